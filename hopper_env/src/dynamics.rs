@@ -1,0 +1,306 @@
+//! Equations of motion of the planar hopper (SPEC sec. 1) in each mode, the low-level
+//! Raibert loops, and the impact maps.
+
+use nalgebra::{SVector, Vector2};
+use std::f64::consts::FRAC_PI_2;
+
+use crate::params::{ControlGains, FootPlacement, PlantParams};
+
+/// Full state: body c.m., pitch, foot point, and their rates.
+/// `[x, y, phi, x_f, y_f, xdot, ydot, phidot, xdot_f, ydot_f]` (m, rad, m/s, rad/s).
+pub type State = SVector<f64, 10>;
+
+pub const X: usize = 0;
+pub const Y: usize = 1;
+pub const PHI: usize = 2;
+pub const XF: usize = 3;
+pub const YF: usize = 4;
+pub const XD: usize = 5;
+pub const YD: usize = 6;
+pub const PHID: usize = 7;
+pub const XFD: usize = 8;
+pub const YFD: usize = 9;
+
+#[inline]
+fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Leg geometry derived from a state.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics {
+    /// Hip relative to the body c.m., h - c.
+    pub hip_rel: Vector2<f64>,
+    pub hip: Vector2<f64>,
+    /// Leg length L = |h - f|, m.
+    pub l: f64,
+    /// Unit vector from foot to hip, (cos theta, sin theta).
+    pub u: Vector2<f64>,
+    /// (-sin theta, cos theta).
+    pub n: Vector2<f64>,
+    /// Leg angle from the +x axis, rad.
+    pub theta: f64,
+    /// dL/dt, m/s.
+    pub ldot: f64,
+    /// dtheta/dt, rad/s.
+    pub thetadot: f64,
+    /// d(h - f)/dt.
+    pub rdot: Vector2<f64>,
+    pub sin_phi: f64,
+    pub cos_phi: f64,
+}
+
+impl Kinematics {
+    #[inline]
+    pub fn of(p: &PlantParams, s: &State) -> Self {
+        let (sin_phi, cos_phi) = s[PHI].sin_cos();
+        let hip_rel = Vector2::new(p.d_hip * sin_phi, -p.d_hip * cos_phi);
+        let hip = Vector2::new(s[X], s[Y]) + hip_rel;
+        let r = hip - Vector2::new(s[XF], s[YF]);
+        let l = r.norm();
+        let u = r / l;
+        let n = Vector2::new(-u.y, u.x);
+        let hip_vel = Vector2::new(
+            s[XD] + p.d_hip * cos_phi * s[PHID],
+            s[YD] + p.d_hip * sin_phi * s[PHID],
+        );
+        let rdot = hip_vel - Vector2::new(s[XFD], s[YFD]);
+        let ldot = u.dot(&rdot);
+        let thetadot = cross(&u, &rdot) / l;
+        Self {
+            hip_rel,
+            hip,
+            l,
+            u,
+            n,
+            theta: u.y.atan2(u.x),
+            ldot,
+            thetadot,
+            rdot,
+            sin_phi,
+            cos_phi,
+        }
+    }
+
+    /// 1 / m_eff of the leg-stop impact along u (SPEC sec. 1), free foot.
+    #[inline]
+    pub fn inv_axial_mass(&self, p: &PlantParams) -> f64 {
+        let c = cross(&self.hip_rel, &self.u);
+        1.0 / p.m_s + c * c / p.i_s + 1.0 / p.m_u
+    }
+}
+
+/// Mode of the hybrid system that selects the vector field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Mode {
+    /// Body and foot free; `stop` is true while the leg stop holds L = L_max.
+    Flight { stop: bool },
+    /// Foot pinned on the ground, actuator released.
+    Stance,
+}
+
+/// Inputs of the low-level loops that stay fixed within a phase.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoopInputs {
+    /// Flight leg-length setting, m.
+    pub l_set: f64,
+    /// Target forward speed, m/s.
+    pub xdot_d: f64,
+    /// Duration of the previous stance T_s, s.
+    pub t_stance_prev: f64,
+}
+
+/// Forces and accelerations at one state.
+#[derive(Clone, Copy, Debug)]
+pub struct Forces {
+    /// Axial leg force F (positive extends), N, including the stop force.
+    pub f_axial: f64,
+    /// Hip torque on the leg, N m.
+    pub tau: f64,
+    /// Free axial acceleration d2L/dt2 without the stop force (flight), m/s^2.
+    pub lddot_free: f64,
+    /// Ground reaction on the foot (stance), N.
+    pub ground: Vector2<f64>,
+    /// Leg-angle set point of the flight servo, rad.
+    pub theta_d: f64,
+}
+
+/// The vector field of one mode with its parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct Dynamics<'a> {
+    pub plant: &'a PlantParams,
+    pub gains: &'a ControlGains,
+    pub mode: Mode,
+    pub inputs: LoopInputs,
+}
+
+impl<'a> Dynamics<'a> {
+    /// Foot-placement leg-angle set point theta_d = pi/2 + asin(x_f / L).
+    #[inline]
+    pub fn theta_d(&self, s: &State, l: f64) -> f64 {
+        let g = self.gains;
+        let xdot = s[XD];
+        let x_f = match g.placement {
+            FootPlacement::Tuned => {
+                g.c_n * xdot * self.inputs.t_stance_prev * 0.5
+                    + g.k_xdot * (xdot - self.inputs.xdot_d)
+                    + g.k_phi * s[PHI]
+                    + g.k_phidot * s[PHID]
+            }
+            FootPlacement::Raibert => {
+                xdot * self.inputs.t_stance_prev * 0.5 + g.k_xdot * (xdot - self.inputs.xdot_d)
+            }
+        };
+        let lim = g.x_f_clip * l;
+        FRAC_PI_2 + (x_f.clamp(-lim, lim) / l).asin()
+    }
+
+    /// Derivative of the state and the forces behind it.
+    #[inline]
+    pub fn eval(&self, s: &State) -> (State, Forces) {
+        let p = self.plant;
+        let k = Kinematics::of(p, s);
+        let mut d = State::zeros();
+        d[X] = s[XD];
+        d[Y] = s[YD];
+        d[PHI] = s[PHID];
+        match self.mode {
+            Mode::Flight { stop } => {
+                let theta_d = self.theta_d(s, k.l);
+                let tau = if self.gains.hip_torque_enabled {
+                    -self.gains.k_p_leg * (k.theta - theta_d) - self.gains.k_v_leg * k.thetadot
+                } else {
+                    0.0
+                };
+                let mut f_ax = -p.k_p_len * (k.l - self.inputs.l_set) - (p.k_d_len + p.mu_k) * k.ldot;
+                let (mut acc_b, mut acc_f, mut phidd) = flight_accels(p, &k, f_ax, tau);
+                let lddot_free = axial_accel(p, &k, s, &acc_b, &acc_f, phidd);
+                if stop {
+                    // The compressive stop force that holds d2L/dt2 = 0.
+                    let lambda = lddot_free / k.inv_axial_mass(p);
+                    f_ax -= lambda;
+                    let (b, f, ph) = flight_accels(p, &k, f_ax, tau);
+                    acc_b = b;
+                    acc_f = f;
+                    phidd = ph;
+                }
+                d[XF] = s[XFD];
+                d[YF] = s[YFD];
+                d[XD] = acc_b.x;
+                d[YD] = acc_b.y;
+                d[PHID] = phidd;
+                d[XFD] = acc_f.x;
+                d[YFD] = acc_f.y;
+                (
+                    d,
+                    Forces {
+                        f_axial: f_ax,
+                        tau,
+                        lddot_free,
+                        ground: Vector2::zeros(),
+                        theta_d,
+                    },
+                )
+            }
+            Mode::Stance => {
+                let tau = if self.gains.hip_torque_enabled {
+                    self.gains.k_p_att * s[PHI] + self.gains.k_v_att * s[PHID]
+                } else {
+                    0.0
+                };
+                let f_ax = p.air_force(k.l) - p.mu_k * k.ldot;
+                let on_body = k.u * f_ax + k.n * (tau / k.l);
+                d[XD] = on_body.x / p.m_s;
+                d[YD] = on_body.y / p.m_s - p.g;
+                d[PHID] = (-tau + cross(&k.hip_rel, &on_body)) / p.i_s;
+                let ground = on_body + Vector2::new(0.0, p.m_u * p.g);
+                (
+                    d,
+                    Forces {
+                        f_axial: f_ax,
+                        tau,
+                        lddot_free: 0.0,
+                        ground,
+                        theta_d: FRAC_PI_2,
+                    },
+                )
+            }
+        }
+    }
+}
+
+/// Body, foot and pitch accelerations in flight for leg force `f_ax` and torque `tau`.
+#[inline]
+fn flight_accels(
+    p: &PlantParams,
+    k: &Kinematics,
+    f_ax: f64,
+    tau: f64,
+) -> (Vector2<f64>, Vector2<f64>, f64) {
+    let on_body = k.u * f_ax + k.n * (tau / k.l);
+    let acc_b = on_body / p.m_s - Vector2::new(0.0, p.g);
+    let acc_f = -on_body / p.m_u - Vector2::new(0.0, p.g);
+    let phidd = (-tau + cross(&k.hip_rel, &on_body)) / p.i_s;
+    (acc_b, acc_f, phidd)
+}
+
+/// d2L/dt2 = u . r'' + (|r'|^2 - L'^2) / L for given accelerations.
+#[inline]
+fn axial_accel(
+    p: &PlantParams,
+    k: &Kinematics,
+    s: &State,
+    acc_b: &Vector2<f64>,
+    acc_f: &Vector2<f64>,
+    phidd: f64,
+) -> f64 {
+    let w = s[PHID];
+    let hip_acc = acc_b
+        + Vector2::new(k.cos_phi, k.sin_phi) * (p.d_hip * phidd)
+        + Vector2::new(-k.sin_phi, k.cos_phi) * (p.d_hip * w * w);
+    let rdd = hip_acc - acc_f;
+    k.u.dot(&rdd) + (k.rdot.norm_squared() - k.ldot * k.ldot) / k.l
+}
+
+/// Plastic impact at the leg stop: the foot takes J u and the body -J u at the hip, with
+/// J making the axial rate zero. With `foot_free = false` the foot was pinned (lift-off
+/// from stance: it starts at rest, so the same formula applies).
+pub fn stop_impact(p: &PlantParams, s: &State) -> State {
+    let k = Kinematics::of(p, s);
+    if k.ldot <= 0.0 {
+        return *s;
+    }
+    let j = k.ldot / k.inv_axial_mass(p);
+    let mut out = *s;
+    out[XD] -= j * k.u.x / p.m_s;
+    out[YD] -= j * k.u.y / p.m_s;
+    out[PHID] += cross(&k.hip_rel, &(-k.u * j)) / p.i_s;
+    out[XFD] += j * k.u.x / p.m_u;
+    out[YFD] += j * k.u.y / p.m_u;
+    out
+}
+
+/// Mechanical energy of the flight system (kinetic + gravity), J.
+pub fn flight_energy(p: &PlantParams, s: &State) -> f64 {
+    0.5 * p.m_s * (s[XD] * s[XD] + s[YD] * s[YD])
+        + 0.5 * p.i_s * s[PHID] * s[PHID]
+        + 0.5 * p.m_u * (s[XFD] * s[XFD] + s[YFD] * s[YFD])
+        + p.g * (p.m_s * s[Y] + p.m_u * s[YF])
+}
+
+/// Centre of mass of body + foot.
+pub fn system_com(p: &PlantParams, s: &State) -> Vector2<f64> {
+    let m = p.m_s + p.m_u;
+    Vector2::new(
+        (p.m_s * s[X] + p.m_u * s[XF]) / m,
+        (p.m_s * s[Y] + p.m_u * s[YF]) / m,
+    )
+}
+
+/// Linear momentum of body + foot.
+pub fn momentum(p: &PlantParams, s: &State) -> Vector2<f64> {
+    Vector2::new(
+        p.m_s * s[XD] + p.m_u * s[XFD],
+        p.m_s * s[YD] + p.m_u * s[YFD],
+    )
+}

@@ -1,0 +1,511 @@
+//! The per-hop environment (SPEC sec. 2): reset to the first apex, step one hop with a
+//! leg-length setting, observe at the next apex.
+
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+
+use crate::error::HopperError;
+use crate::observation::Observation;
+use crate::params::SimConfig;
+use crate::scenario::Scenario;
+use crate::sim::{HopRecord, Phase, Simulator, StepObserver, NOMINAL_STANCE_TIME};
+
+/// How the action is read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// The leg setting in metres, within [action_low, action_high].
+    Metres,
+    /// [-1, 1] mapped linearly onto [action_low, action_high].
+    Normalized,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Status {
+    NotReset,
+    Running,
+    Terminated(String),
+    Truncated,
+}
+
+/// Per-step information; every number is float64 (NaN where a phase did not happen).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StepInfo {
+    pub hop: f64,
+    pub time: f64,
+    pub apex_height: f64,
+    pub target_height: f64,
+    pub error: f64,
+    pub speed: f64,
+    pub target_speed: f64,
+    pub action_raw: f64,
+    pub action_applied: f64,
+    pub action_clipped: bool,
+    pub y_td: f64,
+    pub ydot_td: f64,
+    pub xdot_td: f64,
+    pub l_td: f64,
+    pub theta_td: f64,
+    pub y_lo: f64,
+    pub ydot_lo_minus: f64,
+    pub ydot_lo_plus: f64,
+    pub xdot_lo_minus: f64,
+    pub theta_lo: f64,
+    pub t_descent: f64,
+    pub t_stance: f64,
+    pub t_ascent: f64,
+    pub touchdown_energy_loss: f64,
+    pub unloaded: bool,
+    pub integrator_steps: f64,
+    pub reward_tracking: f64,
+    pub reward_fall: f64,
+    pub failure: Option<String>,
+    pub failure_detail: Option<String>,
+}
+
+impl StepInfo {
+    /// The numeric entries with their names (booleans as 0/1), in a fixed order.
+    pub fn numeric(&self) -> [(&'static str, f64); 28] {
+        [
+            ("hop", self.hop),
+            ("time", self.time),
+            ("apex_height", self.apex_height),
+            ("target_height", self.target_height),
+            ("error", self.error),
+            ("speed", self.speed),
+            ("target_speed", self.target_speed),
+            ("action_raw", self.action_raw),
+            ("action_applied", self.action_applied),
+            ("action_clipped", self.action_clipped as u8 as f64),
+            ("y_td", self.y_td),
+            ("ydot_td", self.ydot_td),
+            ("xdot_td", self.xdot_td),
+            ("l_td", self.l_td),
+            ("theta_td", self.theta_td),
+            ("y_lo", self.y_lo),
+            ("ydot_lo_minus", self.ydot_lo_minus),
+            ("ydot_lo_plus", self.ydot_lo_plus),
+            ("xdot_lo_minus", self.xdot_lo_minus),
+            ("theta_lo", self.theta_lo),
+            ("t_descent", self.t_descent),
+            ("t_stance", self.t_stance),
+            ("t_ascent", self.t_ascent),
+            ("touchdown_energy_loss", self.touchdown_energy_loss),
+            ("unloaded", self.unloaded as u8 as f64),
+            ("integrator_steps", self.integrator_steps),
+            ("reward_tracking", self.reward_tracking),
+            ("reward_fall", self.reward_fall),
+        ]
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResult {
+    pub obs: Observation,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: StepInfo,
+}
+
+/// Everything that changes during an episode: restoring it continues bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvState {
+    pub sim: crate::sim::SimState,
+    pub rng: ChaCha8Rng,
+    pub targets: Vec<(f64, f64)>,
+    pub hop: u32,
+    pub status: Status,
+    /// Noise-free observation at the current apex.
+    pub obs_true: Observation,
+    /// Observation as returned (with sensor noise).
+    pub obs: Observation,
+}
+
+pub struct HopperEnv {
+    scenario: Scenario,
+    cfg: SimConfig,
+    action_mode: ActionMode,
+    sim: Simulator,
+    state: EnvState,
+}
+
+/// Standard normal draw by Box-Muller (rand_distr is not among the project's
+/// dependencies, and two lines do not justify one).
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1 = ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64);
+    let u2 = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+impl HopperEnv {
+    pub fn new(scenario: Scenario, action_mode: ActionMode) -> Result<Self, HopperError> {
+        scenario.validate()?;
+        let cfg = scenario.sim_config()?;
+        let sim = Simulator::new(
+            cfg.clone(),
+            scenario.initial.y0,
+            scenario.initial.xdot0,
+            NOMINAL_STANCE_TIME,
+        );
+        let state = EnvState {
+            sim: sim.st.clone(),
+            rng: ChaCha8Rng::seed_from_u64(0),
+            targets: scenario.targets(),
+            hop: 0,
+            status: Status::NotReset,
+            obs_true: Observation::default(),
+            obs: Observation::default(),
+        };
+        Ok(Self {
+            scenario,
+            cfg,
+            action_mode,
+            sim,
+            state,
+        })
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+    pub fn action_mode(&self) -> ActionMode {
+        self.action_mode
+    }
+    pub fn status(&self) -> &Status {
+        &self.state.status
+    }
+    pub fn hop_index(&self) -> u32 {
+        self.state.hop
+    }
+    pub fn max_hops(&self) -> u32 {
+        self.state.targets.len() as u32
+    }
+    /// Targets (apex height, speed) of every hop of the episode.
+    pub fn targets(&self) -> &[(f64, f64)] {
+        &self.state.targets
+    }
+    pub fn observation(&self) -> Observation {
+        self.state.obs
+    }
+    /// The noise-free observation (what a perfect sensor would give).
+    pub fn true_observation(&self) -> Observation {
+        self.state.obs_true
+    }
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// Action bounds in the current action mode.
+    pub fn action_bounds(&self) -> (f64, f64) {
+        match self.action_mode {
+            ActionMode::Metres => (self.scenario.action_low, self.scenario.action_high),
+            ActionMode::Normalized => (-1.0, 1.0),
+        }
+    }
+
+    /// Starts an episode; `seed` re-seeds the RNG, `None` continues its stream.
+    pub fn reset(&mut self, seed: Option<u64>) -> Observation {
+        if let Some(seed) = seed {
+            self.state.rng = ChaCha8Rng::seed_from_u64(seed);
+        }
+        let rng = &mut self.state.rng;
+        let ini = &self.scenario.initial;
+        let y0 = if ini.y0_jitter > 0.0 {
+            (ini.y0 + ini.y0_jitter * (2.0 * uniform(rng) - 1.0))
+                .max(self.cfg.plant.l_max + self.cfg.plant.d_hip + 1e-3)
+        } else {
+            ini.y0
+        };
+        let mut targets = self.scenario.targets();
+        if let Some(r) = &self.scenario.random_targets {
+            let mut i = 0;
+            while i < targets.len() {
+                let level = r.y_min + (r.y_max - r.y_min) * uniform(rng);
+                let span = (r.hold_max - r.hold_min + 1) as f64;
+                let hold = r.hold_min + ((uniform(rng) * span) as u32).min(r.hold_max - r.hold_min);
+                for t in targets.iter_mut().skip(i).take(hold as usize) {
+                    t.0 = level;
+                }
+                i += hold as usize;
+            }
+        }
+        self.sim = Simulator::new(self.cfg.clone(), y0, ini.xdot0, NOMINAL_STANCE_TIME);
+        self.sim.st.inputs.xdot_d = targets[0].1;
+        let p = &self.cfg.plant;
+        let y_lo = p.l_max + p.d_hip;
+        let ydot_lo_plus = (2.0 * p.g * (y0 - y_lo)).max(0.0).sqrt();
+        self.state.obs_true = Observation {
+            y_max: y0,
+            xdot: ini.xdot0,
+            phi: 0.0,
+            phidot: 0.0,
+            y_d_next: targets[0].0,
+            xdot_d_next: targets[0].1,
+            l_td: p.l_max,
+            theta_td: FRAC_PI_2,
+            theta_lo: FRAC_PI_2,
+            ydot_lo_minus: ydot_lo_plus * p.total_mass() / p.m_s,
+            xdot_lo_minus: ini.xdot0,
+            t_stance: NOMINAL_STANCE_TIME,
+            y_td: y_lo,
+            ydot_td: -ydot_lo_plus,
+            y_lo,
+            theta: FRAC_PI_2,
+        };
+        self.state.targets = targets;
+        self.state.hop = 0;
+        self.state.status = Status::Running;
+        self.state.obs = self.sense();
+        self.state.sim = self.sim.st.clone();
+        self.state.obs
+    }
+
+    /// Sensor noise on the true observation (targets are exact).
+    fn sense(&mut self) -> Observation {
+        let n = &self.scenario.noise;
+        let mut o = self.state.obs_true;
+        if n.is_zero() {
+            return o;
+        }
+        let rng = &mut self.state.rng;
+        let mut add = |v: &mut f64, sd: f64| {
+            if sd > 0.0 {
+                *v += sd * gaussian(rng);
+            }
+        };
+        add(&mut o.y_max, n.height);
+        add(&mut o.xdot, n.speed);
+        add(&mut o.phi, n.angle);
+        add(&mut o.phidot, n.rate);
+        add(&mut o.l_td, n.length);
+        add(&mut o.theta_td, n.angle);
+        add(&mut o.theta_lo, n.angle);
+        add(&mut o.ydot_lo_minus, n.speed);
+        add(&mut o.xdot_lo_minus, n.speed);
+        add(&mut o.t_stance, n.time);
+        add(&mut o.y_td, n.height);
+        add(&mut o.ydot_td, n.speed);
+        add(&mut o.y_lo, n.height);
+        add(&mut o.theta, n.angle);
+        o
+    }
+
+    /// Maps an action to the leg setting, clipped to the bounds.
+    pub fn action_to_setting(&self, action: f64) -> Result<(f64, bool), HopperError> {
+        if !action.is_finite() {
+            return Err(HopperError::NonFinite {
+                field: "action".into(),
+                value: action,
+            });
+        }
+        let (lo, hi) = (self.scenario.action_low, self.scenario.action_high);
+        Ok(match self.action_mode {
+            ActionMode::Metres => (action.clamp(lo, hi), !(lo..=hi).contains(&action)),
+            ActionMode::Normalized => {
+                let a = action.clamp(-1.0, 1.0);
+                (lo + (a + 1.0) * 0.5 * (hi - lo), a != action)
+            }
+        })
+    }
+
+    pub fn step(&mut self, action: f64) -> Result<StepResult, HopperError> {
+        self.step_observed(action, &mut ())
+    }
+
+    /// `step` that reports every accepted integrator step to `observer` (for drawing).
+    pub fn step_observed<O: StepObserver>(
+        &mut self,
+        action: f64,
+        observer: &mut O,
+    ) -> Result<StepResult, HopperError> {
+        match &self.state.status {
+            Status::NotReset => return Err(HopperError::NotReset),
+            Status::Terminated(r) => return Err(HopperError::EpisodeOver { reason: r.clone() }),
+            Status::Truncated => {
+                return Err(HopperError::EpisodeOver {
+                    reason: "hop limit reached".into(),
+                })
+            }
+            Status::Running => {}
+        }
+        let (setting, clipped) = self.action_to_setting(action)?;
+        let k = self.state.hop as usize;
+        let (y_d, xdot_d) = self.state.targets[k];
+        let mut applied = setting;
+        if self.scenario.noise.action > 0.0 {
+            applied = (applied + self.scenario.noise.action * gaussian(&mut self.state.rng))
+                .clamp(self.scenario.action_low, self.scenario.action_high);
+        }
+        self.sim.st.inputs.xdot_d = xdot_d;
+        let mut rec = HopRecord::default();
+        let outcome = self.sim.hop(applied, &mut rec, observer);
+        self.state.hop += 1;
+        let nan = f64::NAN;
+        let stance_done = rec.stances > 0 && rec.liftoff_minus.t > 0.0;
+        let mut info = StepInfo {
+            hop: k as f64,
+            time: self.sim.st.t,
+            target_height: y_d,
+            target_speed: xdot_d,
+            action_raw: action,
+            action_applied: applied,
+            action_clipped: clipped,
+            y_td: if rec.stances > 0 { rec.touchdown.y } else { nan },
+            ydot_td: if rec.stances > 0 { rec.touchdown.ydot } else { nan },
+            xdot_td: if rec.stances > 0 { rec.touchdown.xdot } else { nan },
+            l_td: if rec.stances > 0 { rec.touchdown.l } else { nan },
+            theta_td: if rec.stances > 0 { rec.touchdown.theta } else { nan },
+            y_lo: if stance_done { rec.liftoff_minus.y } else { nan },
+            ydot_lo_minus: if stance_done { rec.liftoff_minus.ydot } else { nan },
+            ydot_lo_plus: if stance_done { rec.liftoff_plus.ydot } else { nan },
+            xdot_lo_minus: if stance_done { rec.liftoff_minus.xdot } else { nan },
+            theta_lo: if stance_done { rec.liftoff_minus.theta } else { nan },
+            t_descent: if rec.stances > 0 { rec.t_descent } else { nan },
+            t_stance: if stance_done { rec.t_stance } else { nan },
+            t_ascent: nan,
+            touchdown_energy_loss: rec.touchdown_energy_loss,
+            unloaded: rec.unloaded,
+            integrator_steps: (rec.accepted_steps + rec.rejected_steps) as f64,
+            ..Default::default()
+        };
+        let (reward, terminated) = match outcome {
+            Ok(()) => {
+                let y_max = rec.apex.y;
+                let err = y_max - y_d;
+                let (y_next, v_next) = self
+                    .state
+                    .targets
+                    .get(k + 1)
+                    .copied()
+                    .unwrap_or((y_d, xdot_d));
+                self.state.obs_true = Observation {
+                    y_max,
+                    xdot: rec.apex.xdot,
+                    phi: rec.apex.phi,
+                    phidot: rec.apex.phidot,
+                    y_d_next: y_next,
+                    xdot_d_next: v_next,
+                    l_td: rec.touchdown.l,
+                    theta_td: rec.touchdown.theta,
+                    theta_lo: rec.liftoff_minus.theta,
+                    ydot_lo_minus: rec.liftoff_minus.ydot,
+                    xdot_lo_minus: rec.liftoff_minus.xdot,
+                    t_stance: rec.t_stance,
+                    y_td: rec.touchdown.y,
+                    ydot_td: rec.touchdown.ydot,
+                    y_lo: rec.liftoff_minus.y,
+                    theta: rec.apex.theta,
+                };
+                info.apex_height = y_max;
+                info.error = err;
+                info.speed = rec.apex.xdot;
+                info.t_ascent = rec.t_ascent;
+                info.reward_tracking = -err.abs();
+                (-err.abs(), false)
+            }
+            Err(fail) => {
+                let s = &self.sim.st.s;
+                // The observation at a failure is the state where it happened.
+                self.state.obs_true.y_max = s[crate::dynamics::Y];
+                self.state.obs_true.xdot = s[crate::dynamics::XD];
+                self.state.obs_true.phi = s[crate::dynamics::PHI];
+                self.state.obs_true.phidot = s[crate::dynamics::PHID];
+                self.state.obs_true.theta = self.sim.theta();
+                info.apex_height = nan;
+                info.error = nan;
+                info.speed = s[crate::dynamics::XD];
+                info.reward_fall = -self.scenario.fall_penalty;
+                info.failure = Some(fail.reason.as_str().to_string());
+                info.failure_detail = Some(fail.detail.clone());
+                self.state.status = Status::Terminated(fail.reason.as_str().to_string());
+                (-self.scenario.fall_penalty, true)
+            }
+        };
+        let truncated = !terminated && self.state.hop as usize >= self.state.targets.len();
+        if truncated {
+            self.state.status = Status::Truncated;
+        }
+        self.state.obs = self.sense();
+        self.state.sim = self.sim.st.clone();
+        Ok(StepResult {
+            obs: self.state.obs,
+            reward,
+            terminated,
+            truncated,
+            info,
+        })
+    }
+
+    /// The whole mutable state (simulator, RNG, targets, counters).
+    pub fn snapshot(&self) -> EnvState {
+        self.state.clone()
+    }
+
+    /// Continues from a snapshot taken from an environment of the same scenario.
+    pub fn restore(&mut self, state: &EnvState) -> Result<(), HopperError> {
+        if state.targets.len() != self.scenario.hops() as usize {
+            return Err(HopperError::BadSnapshot(format!(
+                "snapshot has {} hops, scenario '{}' has {}",
+                state.targets.len(),
+                self.scenario.name,
+                self.scenario.hops()
+            )));
+        }
+        if !state.sim.s.iter().all(|v| v.is_finite()) || state.sim.phase == Phase::Stance {
+            return Err(HopperError::BadSnapshot(
+                "the state must be a finite apex state".into(),
+            ));
+        }
+        self.state = state.clone();
+        self.sim.st = state.sim.clone();
+        Ok(())
+    }
+
+    /// Serialised snapshot + scenario + action mode (for pickling).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(&(&self.scenario, self.action_mode, &self.state))
+            .expect("environment serialises")
+    }
+
+    pub fn from_json(text: &str) -> Result<Self, HopperError> {
+        let (scenario, mode, state): (Scenario, ActionMode, EnvState) =
+            serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))?;
+        let mut env = Self::new(scenario, mode)?;
+        env.state = state;
+        env.sim.st = env.state.sim.clone();
+        Ok(env)
+    }
+
+    pub fn state_to_json(state: &EnvState) -> String {
+        serde_json::to_string(state).expect("state serialises")
+    }
+
+    pub fn state_from_json(text: &str) -> Result<EnvState, HopperError> {
+        serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))
+    }
+}
+
+impl Clone for HopperEnv {
+    fn clone(&self) -> Self {
+        Self {
+            scenario: self.scenario.clone(),
+            cfg: self.cfg.clone(),
+            action_mode: self.action_mode,
+            sim: Simulator {
+                cfg: self.sim.cfg.clone(),
+                st: self.sim.st.clone(),
+            },
+            state: self.state.clone(),
+        }
+    }
+}

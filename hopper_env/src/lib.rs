@@ -1,0 +1,20 @@
+//! Exact hybrid simulator of the planar pneumatic monopod of Harbick & Sukhatme
+//! ("Controlling Hopping Height of a Pneumatic Monopod", ICRA 2002) and a per-hop
+//! environment on top of it: one step is one hop, from apex to apex.
+#![forbid(unsafe_code)]
+
+pub mod dynamics;
+pub mod env;
+pub mod error;
+pub mod integrator;
+pub mod observation;
+pub mod params;
+pub mod scenario;
+pub mod sim;
+
+pub use env::{HopperEnv, StepInfo, StepResult};
+pub use error::HopperError;
+pub use observation::Observation;
+pub use params::{ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig};
+pub use scenario::Scenario;
+pub use sim::{FailureReason, HopRecord, Simulator};

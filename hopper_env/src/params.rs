@@ -1,0 +1,282 @@
+//! Plant parameters, low-level controller gains and integrator options.
+//!
+//! Every struct deserialises with unknown keys rejected and missing keys taken from the
+//! defaults (SPEC sec. 1, the paper's Table III), and has a `validate()` whose error
+//! names the field and its allowed range.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::HopperError;
+
+/// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
+pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(HopperError::OutOfRange {
+            field: field.to_string(),
+            value,
+            lo,
+            hi,
+        })
+    }
+}
+
+/// Physical parameters of the hopper (SI units).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantParams {
+    /// Gravitational acceleration magnitude, m/s^2 (acts along -y).
+    pub g: f64,
+    /// Sprung (body) mass m_s, kg.
+    pub m_s: f64,
+    /// Unsprung (foot) mass m_u, kg.
+    pub m_u: f64,
+    /// Body moment of inertia about its c.m., kg m^2 (not in the paper; assumed).
+    pub i_s: f64,
+    /// Distance from the body c.m. down to the hip, m.
+    pub d_hip: f64,
+    /// Maximum leg length (the leg stop), m.
+    pub l_max: f64,
+    /// Leg length below which the leg bottoms out (a failure), m.
+    pub l_bottom: f64,
+    /// Piston area A_p, m^2.
+    pub a_p: f64,
+    /// Nominal chamber pressure P_0 at L = L_max, Pa.
+    pub p_0: f64,
+    /// Polytropic exponent of the air spring: 1 isothermal (Eq. 1), 1.4 adiabatic.
+    pub n_poly: f64,
+    /// Viscous leg friction mu_k, N/(m/s).
+    pub mu_k: f64,
+    /// Flight leg-length PD proportional gain K_P, N/m.
+    pub k_p_len: f64,
+    /// Flight leg-length PD derivative gain K_D, N/(m/s).
+    pub k_d_len: f64,
+    /// Ground friction coefficient; |R_x| > mu_ground R_y is a slip failure.
+    pub mu_ground: f64,
+    /// Hip height below which the hopper has fallen, m.
+    pub fall_hip_height: f64,
+    /// |pitch| above which the hopper has fallen, rad.
+    pub fall_pitch: f64,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        Self {
+            g: 9.81,
+            m_s: 8.375,
+            m_u: 0.225,
+            i_s: 0.40,
+            d_hip: 0.05,
+            l_max: 0.285,
+            l_bottom: 0.08,
+            a_p: 4.91e-4,
+            p_0: 4.0e5,
+            n_poly: 1.0,
+            mu_k: 5.0,
+            k_p_len: 1300.0,
+            k_d_len: 50.0,
+            mu_ground: 1.0,
+            fall_hip_height: 0.02,
+            fall_pitch: 0.8,
+        }
+    }
+}
+
+impl PlantParams {
+    /// K_s = A_p P_0 L_max, N m (Eq. 1): F_air = K_s / L when n_poly = 1.
+    pub fn k_s(&self) -> f64 {
+        self.a_p * self.p_0 * self.l_max
+    }
+
+    /// Air-spring force F_air(L) = A_p P_0 (L_max / L)^n_poly, N (extending).
+    #[inline]
+    pub fn air_force(&self, l: f64) -> f64 {
+        let ratio = self.l_max / l;
+        let base = self.a_p * self.p_0;
+        if self.n_poly == 1.0 {
+            base * ratio
+        } else {
+            base * ratio.powf(self.n_poly)
+        }
+    }
+
+    /// Potential energy of the air spring relative to L = L_max, J (minus the integral
+    /// of F_air from L_max to L).
+    pub fn air_potential(&self, l: f64) -> f64 {
+        let base = self.a_p * self.p_0;
+        if self.n_poly == 1.0 {
+            -base * self.l_max * (l / self.l_max).ln()
+        } else {
+            let n = self.n_poly;
+            -base * self.l_max / (1.0 - n) * ((l / self.l_max).powf(1.0 - n) - 1.0)
+        }
+    }
+
+    /// Total mass m_s + m_u, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.m_s + self.m_u
+    }
+
+    pub fn validate(&self) -> Result<(), HopperError> {
+        check_range("plant.g", self.g, 0.1, 100.0)?;
+        check_range("plant.m_s", self.m_s, 1e-3, 1e4)?;
+        check_range("plant.m_u", self.m_u, 1e-4, 1e3)?;
+        check_range("plant.i_s", self.i_s, 1e-5, 1e3)?;
+        check_range("plant.d_hip", self.d_hip, 0.0, 1.0)?;
+        check_range("plant.l_max", self.l_max, 0.01, 5.0)?;
+        check_range("plant.l_bottom", self.l_bottom, 1e-4, self.l_max * 0.99)?;
+        check_range("plant.a_p", self.a_p, 1e-7, 1.0)?;
+        check_range("plant.p_0", self.p_0, 1.0, 1e8)?;
+        check_range("plant.n_poly", self.n_poly, 1.0, 2.0)?;
+        check_range("plant.mu_k", self.mu_k, 0.0, 1e4)?;
+        check_range("plant.k_p_len", self.k_p_len, 1.0, 1e6)?;
+        check_range("plant.k_d_len", self.k_d_len, 0.0, 1e5)?;
+        check_range("plant.mu_ground", self.mu_ground, 0.0, 100.0)?;
+        check_range("plant.fall_hip_height", self.fall_hip_height, 0.0, self.l_max)?;
+        check_range("plant.fall_pitch", self.fall_pitch, 0.01, 3.14)?;
+        Ok(())
+    }
+}
+
+/// Which foot-placement rule the flight leg-angle servo follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FootPlacement {
+    /// x_f = c_N xdot T_s / 2 + k_xdot (xdot - xdot_d) + k_phi phi + k_phidot phidot.
+    Tuned,
+    /// Raibert's plain rule: x_f = xdot T_s / 2 + k_xdot (xdot - xdot_d).
+    Raibert,
+}
+
+/// Gains of Raibert's forward-speed (flight) and attitude (stance) loops.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlGains {
+    /// Leg-angle servo stiffness k_p,leg, N m/rad.
+    pub k_p_leg: f64,
+    /// Leg-angle servo damping k_v,leg, N m s/rad.
+    pub k_v_leg: f64,
+    /// Foot-placement rule.
+    pub placement: FootPlacement,
+    /// Neutral-point factor c_N (used by `tuned`; `raibert` uses 1).
+    pub c_n: f64,
+    /// Speed-error gain k_xdot, s.
+    pub k_xdot: f64,
+    /// Pitch gain k_phi, m/rad (used by `tuned`).
+    pub k_phi: f64,
+    /// Pitch-rate gain k_phidot, m s/rad (used by `tuned`).
+    pub k_phidot: f64,
+    /// Foot offset clip: |x_f| <= x_f_clip * L.
+    pub x_f_clip: f64,
+    /// Stance attitude servo stiffness k_p,att, N m/rad.
+    pub k_p_att: f64,
+    /// Stance attitude servo damping k_v,att, N m s/rad.
+    pub k_v_att: f64,
+    /// Switches the hip torque off in both phases (for energy checks).
+    pub hip_torque_enabled: bool,
+}
+
+impl Default for ControlGains {
+    fn default() -> Self {
+        Self {
+            k_p_leg: 60.0,
+            k_v_leg: 4.0,
+            placement: FootPlacement::Tuned,
+            c_n: 0.85,
+            k_xdot: 0.024,
+            k_phi: -0.27,
+            k_phidot: -0.14,
+            x_f_clip: 0.8,
+            k_p_att: 100.0,
+            k_v_att: 10.0,
+            hip_torque_enabled: true,
+        }
+    }
+}
+
+impl ControlGains {
+    pub fn validate(&self) -> Result<(), HopperError> {
+        check_range("control.k_p_leg", self.k_p_leg, 0.0, 1e5)?;
+        check_range("control.k_v_leg", self.k_v_leg, 0.0, 1e4)?;
+        check_range("control.c_n", self.c_n, 0.0, 2.0)?;
+        check_range("control.k_xdot", self.k_xdot, -1.0, 1.0)?;
+        check_range("control.k_phi", self.k_phi, -10.0, 10.0)?;
+        check_range("control.k_phidot", self.k_phidot, -10.0, 10.0)?;
+        check_range("control.x_f_clip", self.x_f_clip, 0.0, 0.99)?;
+        check_range("control.k_p_att", self.k_p_att, 0.0, 1e5)?;
+        check_range("control.k_v_att", self.k_v_att, 0.0, 1e4)?;
+        Ok(())
+    }
+}
+
+/// Options of the Dormand-Prince integrator and of the hang guards.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegratorOptions {
+    /// Relative tolerance of the local error.
+    pub rtol: f64,
+    /// Absolute tolerance of the local error (state units).
+    pub atol: f64,
+    /// Largest step, s.
+    pub h_max: f64,
+    /// Smallest step before the integrator gives up, s.
+    pub h_min: f64,
+    /// Event times are located to this accuracy, s.
+    pub event_tol: f64,
+    /// A phase longer than this (simulated) is an integrator failure, s.
+    pub max_phase_time: f64,
+    /// A phase taking more accepted + rejected steps than this is an integrator failure.
+    pub max_phase_steps: u32,
+}
+
+impl Default for IntegratorOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-9,
+            atol: 1e-10,
+            h_max: 0.02,
+            h_min: 1e-13,
+            event_tol: 1e-12,
+            max_phase_time: 5.0,
+            max_phase_steps: 100_000,
+        }
+    }
+}
+
+impl IntegratorOptions {
+    pub fn validate(&self) -> Result<(), HopperError> {
+        check_range("integrator.rtol", self.rtol, 1e-15, 1e-2)?;
+        check_range("integrator.atol", self.atol, 1e-16, 1e-2)?;
+        check_range("integrator.h_max", self.h_max, 1e-6, 1.0)?;
+        check_range("integrator.h_min", self.h_min, 1e-16, 1e-6)?;
+        check_range("integrator.event_tol", self.event_tol, 1e-15, 1e-9)?;
+        check_range("integrator.max_phase_time", self.max_phase_time, 0.01, 1000.0)?;
+        if !(10..=10_000_000).contains(&self.max_phase_steps) {
+            return Err(HopperError::OutOfRange {
+                field: "integrator.max_phase_steps".into(),
+                value: self.max_phase_steps as f64,
+                lo: 10.0,
+                hi: 1e7,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Everything the hybrid simulator needs besides the state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    pub plant: PlantParams,
+    pub control: ControlGains,
+    pub integrator: IntegratorOptions,
+}
+
+impl SimConfig {
+    pub fn validate(&self) -> Result<(), HopperError> {
+        self.plant.validate()?;
+        self.control.validate()?;
+        self.integrator.validate()
+    }
+}

@@ -1,0 +1,348 @@
+//! Scenarios (SPEC sec. 3): initial condition, per-hop targets, noise, parameter
+//! overrides and which hops the metrics skip, loaded from JSON with unknown keys
+//! rejected.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::error::HopperError;
+use crate::params::{check_range, ControlGains, IntegratorOptions, PlantParams, SimConfig};
+
+/// Drop state of the first apex: body at rest (vertically) at `y0`, level, leg at L_max.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Initial {
+    /// Drop height of the body c.m., m.
+    pub y0: f64,
+    /// Initial forward speed, m/s.
+    pub xdot0: f64,
+    /// Uniform jitter added to y0 at each reset, +- m.
+    pub y0_jitter: f64,
+}
+
+impl Default for Initial {
+    fn default() -> Self {
+        Self {
+            y0: 0.75,
+            xdot0: 0.0,
+            y0_jitter: 0.0,
+        }
+    }
+}
+
+/// `hops` consecutive hops whose targets go linearly from (`y_d`, `xdot_d`) to
+/// (`y_d_end`, `xdot_d_end`) (constant when the end values are absent).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Segment {
+    pub hops: u32,
+    /// Target apex height, m.
+    pub y_d: f64,
+    /// Target forward speed, m/s.
+    #[serde(default)]
+    pub xdot_d: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_d_end: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub xdot_d_end: Option<f64>,
+}
+
+/// Random piecewise-constant apex targets drawn at each reset (for training): each
+/// level is uniform in [y_min, y_max] and held for a uniform number of hops in
+/// [hold_min, hold_max]. Replaces the heights of the profile; speeds are kept.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomTargets {
+    pub y_min: f64,
+    pub y_max: f64,
+    pub hold_min: u32,
+    pub hold_max: u32,
+}
+
+/// Gaussian noise: standard deviations of the sensed observation entries and of the
+/// realised leg setting.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Noise {
+    /// On heights (apex, touch-down, lift-off), m.
+    pub height: f64,
+    /// On linear speeds, m/s.
+    pub speed: f64,
+    /// On angles (pitch, leg angles), rad.
+    pub angle: f64,
+    /// On angular rates, rad/s.
+    pub rate: f64,
+    /// On leg lengths, m.
+    pub length: f64,
+    /// On the stance duration, s.
+    pub time: f64,
+    /// On the leg setting the actuator realises, m.
+    pub action: f64,
+}
+
+impl Noise {
+    pub fn is_zero(&self) -> bool {
+        [
+            self.height,
+            self.speed,
+            self.angle,
+            self.rate,
+            self.length,
+            self.time,
+            self.action,
+        ]
+        .iter()
+        .all(|v| *v == 0.0)
+    }
+}
+
+/// Partial overrides of the simulator configuration: a JSON object per section.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Overrides {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<serde_json::Map<String, serde_json::Value>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control: Option<serde_json::Map<String, serde_json::Value>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<serde_json::Map<String, serde_json::Value>>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default)]
+    pub initial: Initial,
+    pub profile: Vec<Segment>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random_targets: Option<RandomTargets>,
+    #[serde(default)]
+    pub noise: Noise,
+    #[serde(default)]
+    pub overrides: Overrides,
+    /// The metrics ignore this many first hops (the transient after the drop).
+    #[serde(default)]
+    pub skip_hops: u32,
+    /// Reward of a failed hop is -fall_penalty.
+    #[serde(default = "default_fall_penalty")]
+    pub fall_penalty: f64,
+    /// Action bounds of the leg setting, m.
+    #[serde(default = "default_action_low")]
+    pub action_low: f64,
+    #[serde(default = "default_action_high")]
+    pub action_high: f64,
+}
+
+fn default_fall_penalty() -> f64 {
+    1.0
+}
+fn default_action_low() -> f64 {
+    0.15
+}
+fn default_action_high() -> f64 {
+    0.285
+}
+
+/// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
+pub const BUILTIN: [(&str, &str); 6] = [
+    ("vertical", include_str!("../../configs/vertical.json")),
+    ("lateral_050", include_str!("../../configs/lateral_050.json")),
+    ("lateral_045", include_str!("../../configs/lateral_045.json")),
+    ("vertical_short", include_str!("../../configs/vertical_short.json")),
+    ("vertical_noisy", include_str!("../../configs/vertical_noisy.json")),
+    ("random_targets", include_str!("../../configs/random_targets.json")),
+];
+
+fn merge(
+    section: &str,
+    base: serde_json::Value,
+    over: &Option<serde_json::Map<String, serde_json::Value>>,
+) -> Result<serde_json::Value, HopperError> {
+    let mut base = base;
+    if let Some(over) = over {
+        let obj = base.as_object_mut().ok_or_else(|| HopperError::Invalid {
+            field: section.into(),
+            message: "not an object".into(),
+        })?;
+        for (k, v) in over {
+            if !obj.contains_key(k) {
+                let known: Vec<&String> = obj.keys().collect();
+                return Err(HopperError::Invalid {
+                    field: format!("overrides.{section}.{k}"),
+                    message: format!(
+                        "unknown parameter; known: {}",
+                        known
+                            .iter()
+                            .map(|s| s.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
+            obj.insert(k.clone(), v.clone());
+        }
+    }
+    Ok(base)
+}
+
+fn section<T: serde::de::DeserializeOwned + Serialize>(
+    name: &str,
+    default: &T,
+    over: &Option<serde_json::Map<String, serde_json::Value>>,
+) -> Result<T, HopperError> {
+    let base = serde_json::to_value(default).map_err(|e| HopperError::Json(e.to_string()))?;
+    let merged = merge(name, base, over)?;
+    serde_json::from_value(merged).map_err(|e| HopperError::Invalid {
+        field: format!("overrides.{name}"),
+        message: e.to_string(),
+    })
+}
+
+impl Scenario {
+    pub fn from_json(text: &str) -> Result<Self, HopperError> {
+        let sc: Scenario =
+            serde_json::from_str(text).map_err(|e| HopperError::Json(e.to_string()))?;
+        sc.validate()?;
+        Ok(sc)
+    }
+
+    pub fn from_file(path: &Path) -> Result<Self, HopperError> {
+        let text = std::fs::read_to_string(path).map_err(|e| HopperError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_json(&text)
+    }
+
+    /// A shipped scenario by name (see `BUILTIN`).
+    pub fn builtin(name: &str) -> Result<Self, HopperError> {
+        BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, text)| Self::from_json(text))
+            .unwrap_or_else(|| {
+                Err(HopperError::UnknownScenario {
+                    name: name.into(),
+                    known: Self::builtin_names().join(", "),
+                })
+            })
+    }
+
+    pub fn builtin_names() -> Vec<&'static str> {
+        BUILTIN.iter().map(|(n, _)| *n).collect()
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("scenario serialises")
+    }
+
+    /// Number of hops of an episode.
+    pub fn hops(&self) -> u32 {
+        self.profile.iter().map(|s| s.hops).sum()
+    }
+
+    /// The simulator configuration: defaults with the overrides applied, validated.
+    pub fn sim_config(&self) -> Result<SimConfig, HopperError> {
+        let cfg = SimConfig {
+            plant: section("plant", &PlantParams::default(), &self.overrides.plant)?,
+            control: section("control", &ControlGains::default(), &self.overrides.control)?,
+            integrator: section(
+                "integrator",
+                &IntegratorOptions::default(),
+                &self.overrides.integrator,
+            )?,
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Target (apex height, speed) of each hop in order, before random replacement.
+    pub fn targets(&self) -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(self.hops() as usize);
+        for seg in &self.profile {
+            let y1 = seg.y_d_end.unwrap_or(seg.y_d);
+            let v1 = seg.xdot_d_end.unwrap_or(seg.xdot_d);
+            for i in 0..seg.hops {
+                let f = if seg.hops > 1 {
+                    i as f64 / (seg.hops - 1) as f64
+                } else {
+                    0.0
+                };
+                out.push((seg.y_d + (y1 - seg.y_d) * f, seg.xdot_d + (v1 - seg.xdot_d) * f));
+            }
+        }
+        out
+    }
+
+    pub fn validate(&self) -> Result<(), HopperError> {
+        let cfg = self.sim_config()?;
+        let l_max = cfg.plant.l_max;
+        if self.profile.is_empty() {
+            return Err(HopperError::Invalid {
+                field: "profile".into(),
+                message: "must hold at least one segment".into(),
+            });
+        }
+        let floor = l_max + cfg.plant.d_hip;
+        check_range("initial.y0", self.initial.y0, floor, 10.0)?;
+        check_range("initial.xdot0", self.initial.xdot0, -5.0, 5.0)?;
+        check_range("initial.y0_jitter", self.initial.y0_jitter, 0.0, 0.5)?;
+        for (i, seg) in self.profile.iter().enumerate() {
+            if seg.hops == 0 || seg.hops > 1_000_000 {
+                return Err(HopperError::OutOfRange {
+                    field: format!("profile[{i}].hops"),
+                    value: seg.hops as f64,
+                    lo: 1.0,
+                    hi: 1e6,
+                });
+            }
+            check_range(&format!("profile[{i}].y_d"), seg.y_d, floor, 5.0)?;
+            check_range(&format!("profile[{i}].xdot_d"), seg.xdot_d, -5.0, 5.0)?;
+            if let Some(v) = seg.y_d_end {
+                check_range(&format!("profile[{i}].y_d_end"), v, floor, 5.0)?;
+            }
+            if let Some(v) = seg.xdot_d_end {
+                check_range(&format!("profile[{i}].xdot_d_end"), v, -5.0, 5.0)?;
+            }
+        }
+        if let Some(r) = &self.random_targets {
+            check_range("random_targets.y_min", r.y_min, floor, 5.0)?;
+            check_range("random_targets.y_max", r.y_max, r.y_min, 5.0)?;
+            if r.hold_min == 0 || r.hold_max < r.hold_min {
+                return Err(HopperError::Invalid {
+                    field: "random_targets.hold_min".into(),
+                    message: format!(
+                        "need 1 <= hold_min <= hold_max, got {} and {}",
+                        r.hold_min, r.hold_max
+                    ),
+                });
+            }
+        }
+        let n = &self.noise;
+        check_range("noise.height", n.height, 0.0, 1.0)?;
+        check_range("noise.speed", n.speed, 0.0, 1.0)?;
+        check_range("noise.angle", n.angle, 0.0, 1.0)?;
+        check_range("noise.rate", n.rate, 0.0, 10.0)?;
+        check_range("noise.length", n.length, 0.0, 0.1)?;
+        check_range("noise.time", n.time, 0.0, 0.1)?;
+        check_range("noise.action", n.action, 0.0, 0.1)?;
+        check_range("fall_penalty", self.fall_penalty, 0.0, 1e6)?;
+        check_range("action_low", self.action_low, cfg.plant.l_bottom, l_max)?;
+        check_range("action_high", self.action_high, self.action_low, l_max)?;
+        Ok(())
+    }
+
+    /// FNV-1a hash of the canonical JSON, for result provenance.
+    pub fn hash(&self) -> String {
+        let text = serde_json::to_string(self).expect("scenario serialises");
+        let mut h: u64 = 0xcbf29ce484222325;
+        for b in text.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x100000001b3);
+        }
+        format!("{h:016x}")
+    }
+}

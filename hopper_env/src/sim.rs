@@ -1,0 +1,520 @@
+//! The hybrid simulator: integrates one mode at a time, locates every transition as a
+//! root of an event function on the dense output, applies the reset map and steps off
+//! the guard.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{
+    stop_impact, Dynamics, Kinematics, LoopInputs, Mode, State, PHI, PHID, XD, XFD, Y, YD, YF,
+    YFD,
+};
+use crate::integrator::{DenseStep, Dopri5, StepError};
+use crate::params::SimConfig;
+
+/// Flight is split at the apex: before it the setting is L_max, after it the action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    Ascent,
+    Descent,
+    Stance,
+}
+
+/// Why a hop ended the episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FailureReason {
+    /// Hip below `fall_hip_height` or |pitch| above `fall_pitch`.
+    Fall,
+    /// Ground reaction outside the friction cone.
+    Slip,
+    /// Leg shorter than `l_bottom`.
+    BottomOut,
+    /// A state or derivative became NaN or infinite.
+    NonFinite,
+    /// Step size underflow, or a phase too long in time or steps.
+    Integrator,
+}
+
+impl FailureReason {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Fall => "fall",
+            Self::Slip => "slip",
+            Self::BottomOut => "bottom_out",
+            Self::NonFinite => "non_finite",
+            Self::Integrator => "integrator",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    pub reason: FailureReason,
+    /// Simulated time of the failure, s.
+    pub t: f64,
+    pub detail: String,
+}
+
+/// The transitions, each with an event function g that triggers when it falls through 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Event {
+    Apex,
+    TouchDown,
+    StopEngage,
+    StopRelease,
+    LiftOff,
+    Unload,
+    Slip,
+    BottomOut,
+    FallHip,
+    FallPitch,
+}
+
+const FLIGHT_FREE_EVENTS: [Event; 5] = [
+    Event::TouchDown,
+    Event::StopEngage,
+    Event::BottomOut,
+    Event::FallHip,
+    Event::FallPitch,
+];
+const FLIGHT_STOP_EVENTS: [Event; 4] = [
+    Event::TouchDown,
+    Event::StopRelease,
+    Event::FallHip,
+    Event::FallPitch,
+];
+const STANCE_EVENTS: [Event; 6] = [
+    Event::LiftOff,
+    Event::Unload,
+    Event::Slip,
+    Event::BottomOut,
+    Event::FallHip,
+    Event::FallPitch,
+];
+
+/// State of the body at a transition, in the quantities of the paper's Table II.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    pub xdot: f64,
+    pub ydot: f64,
+    pub phi: f64,
+    pub phidot: f64,
+    pub l: f64,
+    pub theta: f64,
+    pub thetadot: f64,
+}
+
+impl Snapshot {
+    fn of(cfg: &SimConfig, t: f64, s: &State) -> Self {
+        let k = Kinematics::of(&cfg.plant, s);
+        Self {
+            t,
+            x: s[0],
+            y: s[Y],
+            xdot: s[XD],
+            ydot: s[YD],
+            phi: s[PHI],
+            phidot: s[PHID],
+            l: k.l,
+            theta: k.theta,
+            thetadot: k.thetadot,
+        }
+    }
+}
+
+/// What happened between two apexes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HopRecord {
+    /// Apex at which the hop started.
+    pub start: Snapshot,
+    /// Touch-down (just before the foot stops; body rates are unchanged by it).
+    pub touchdown: Snapshot,
+    /// Lift-off just before the stop impact (`lo-`).
+    pub liftoff_minus: Snapshot,
+    /// Lift-off just after the stop impact (`lo+`).
+    pub liftoff_plus: Snapshot,
+    /// Apex at which the hop ended.
+    pub apex: Snapshot,
+    pub t_descent: f64,
+    pub t_stance: f64,
+    pub t_ascent: f64,
+    /// Foot kinetic energy lost at touch-down, J.
+    pub touchdown_energy_loss: f64,
+    /// Number of stance phases in the hop (more than 1 after an early unloading).
+    pub stances: u32,
+    /// The stance ended by unloading (foot left without a stop impact).
+    pub unloaded: bool,
+    pub accepted_steps: u32,
+    pub rejected_steps: u32,
+}
+
+/// Simulator state that a snapshot must carry besides the configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimState {
+    pub t: f64,
+    pub s: State,
+    pub phase: Phase,
+    pub stop_active: bool,
+    pub inputs: LoopInputs,
+    pub integrator: Dopri5,
+}
+
+/// Observer of accepted steps (for plotting the path of a hop); `()` ignores them.
+pub trait StepObserver {
+    fn on_step(&mut self, _t: f64, _s: &State, _phase: Phase) {}
+}
+impl StepObserver for () {}
+
+/// Collects the state after every accepted step and at every event.
+#[derive(Clone, Debug, Default)]
+pub struct PathRecorder {
+    pub points: Vec<(f64, State)>,
+}
+impl StepObserver for PathRecorder {
+    fn on_step(&mut self, t: f64, s: &State, _phase: Phase) {
+        self.points.push((t, *s));
+    }
+}
+
+pub struct Simulator {
+    pub cfg: SimConfig,
+    pub st: SimState,
+}
+
+enum PhaseEnd {
+    Event(Event, f64, State),
+}
+
+impl Simulator {
+    /// Body at rest at height `y0` with speed `xdot0`, level, the leg vertical at L_max.
+    pub fn new(cfg: SimConfig, y0: f64, xdot0: f64, t_stance_prev: f64) -> Self {
+        let p = &cfg.plant;
+        let mut s = State::zeros();
+        s[Y] = y0;
+        s[XD] = xdot0;
+        s[crate::dynamics::XF] = 0.0;
+        s[YF] = y0 - p.d_hip - p.l_max;
+        s[XFD] = xdot0;
+        let integ = Dopri5::new(
+            cfg.integrator.rtol,
+            cfg.integrator.atol,
+            cfg.integrator.h_max,
+            cfg.integrator.h_min,
+        );
+        let st = SimState {
+            t: 0.0,
+            s,
+            phase: Phase::Ascent,
+            stop_active: true,
+            inputs: LoopInputs {
+                l_set: p.l_max,
+                xdot_d: 0.0,
+                t_stance_prev,
+            },
+            integrator: integ,
+        };
+        Self { cfg, st }
+    }
+
+    fn mode(&self) -> Mode {
+        match self.st.phase {
+            Phase::Stance => Mode::Stance,
+            _ => Mode::Flight {
+                stop: self.st.stop_active,
+            },
+        }
+    }
+
+    fn dynamics(&self) -> Dynamics<'_> {
+        Dynamics {
+            plant: &self.cfg.plant,
+            gains: &self.cfg.control,
+            mode: self.mode(),
+            inputs: self.st.inputs,
+        }
+    }
+
+    /// Sets the stop from the sign of the free axial acceleration at L = L_max.
+    fn settle_stop(&mut self) {
+        let p = &self.cfg.plant;
+        let k = Kinematics::of(p, &self.st.s);
+        if k.l < p.l_max - 1e-9 || k.ldot < -1e-12 {
+            self.st.stop_active = false;
+            return;
+        }
+        let probe = Dynamics {
+            plant: p,
+            gains: &self.cfg.control,
+            mode: Mode::Flight { stop: false },
+            inputs: self.st.inputs,
+        };
+        let (_, forces) = probe.eval(&self.st.s);
+        self.st.stop_active = forces.lddot_free >= 0.0;
+    }
+
+    fn event_value(&self, dynm: &Dynamics<'_>, ev: Event, s: &State) -> f64 {
+        let p = &self.cfg.plant;
+        match ev {
+            Event::Apex => s[YD],
+            Event::TouchDown => s[YF],
+            Event::StopEngage | Event::LiftOff => p.l_max - Kinematics::of(p, s).l,
+            Event::StopRelease => dynm.eval(s).1.lddot_free,
+            Event::Unload => dynm.eval(s).1.ground.y,
+            Event::Slip => {
+                let r = dynm.eval(s).1.ground;
+                p.mu_ground * r.y - r.x.abs()
+            }
+            Event::BottomOut => Kinematics::of(p, s).l - p.l_bottom,
+            Event::FallHip => Kinematics::of(p, s).hip.y - p.fall_hip_height,
+            Event::FallPitch => p.fall_pitch - s[PHI].abs(),
+        }
+    }
+
+    fn events(&self, stop_at_apex: bool) -> &'static [Event] {
+        const ASC_FREE: [Event; 6] = [
+            Event::Apex,
+            Event::TouchDown,
+            Event::StopEngage,
+            Event::BottomOut,
+            Event::FallHip,
+            Event::FallPitch,
+        ];
+        const ASC_STOP: [Event; 5] = [
+            Event::Apex,
+            Event::TouchDown,
+            Event::StopRelease,
+            Event::FallHip,
+            Event::FallPitch,
+        ];
+        match (self.st.phase, self.st.stop_active) {
+            (Phase::Stance, _) => &STANCE_EVENTS,
+            (Phase::Ascent, false) if stop_at_apex => &ASC_FREE,
+            (Phase::Ascent, true) if stop_at_apex => &ASC_STOP,
+            (_, false) => &FLIGHT_FREE_EVENTS,
+            (_, true) => &FLIGHT_STOP_EVENTS,
+        }
+    }
+
+    /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0 (Illinois).
+    fn locate(&self, dynm: &Dynamics<'_>, ev: Event, step: &DenseStep<10>, g0: f64, g1: f64) -> f64 {
+        let (mut a, mut b) = (0.0f64, 1.0f64);
+        let (mut ga, mut gb) = (g0, g1);
+        let tol = self.cfg.integrator.event_tol / step.h.max(1e-300);
+        let mut side = 0i32;
+        for _ in 0..200 {
+            if (b - a) <= tol {
+                break;
+            }
+            let m = if ga != gb { b - gb * (b - a) / (gb - ga) } else { 0.5 * (a + b) };
+            let m = if m <= a || m >= b { 0.5 * (a + b) } else { m };
+            let gm = self.event_value(dynm, ev, &step.at_fraction(m));
+            if gm > 0.0 {
+                a = m;
+                ga = gm;
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            } else {
+                b = m;
+                gb = gm;
+                if side == -1 {
+                    ga *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        b
+    }
+
+    /// Integrates the current mode until one of its events, returning it with the state
+    /// on the far side of the guard.
+    fn run_phase<O: StepObserver>(
+        &mut self,
+        stop_at_apex: bool,
+        rec: &mut HopRecord,
+        obs: &mut O,
+    ) -> Result<PhaseEnd, Failure> {
+        let events = self.events(stop_at_apex);
+        let t_start = self.st.t;
+        let cfg_int = self.cfg.integrator.clone();
+        let mut steps = 0u32;
+        let dynm = self.dynamics();
+        let f = |_t: f64, y: &State| dynm.eval(y).0;
+        let mut g_prev = [0.0f64; 6];
+        for (i, ev) in events.iter().enumerate() {
+            g_prev[i] = self.event_value(&dynm, *ev, &self.st.s);
+            let failure = matches!(
+                ev,
+                Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch
+            );
+            if failure && g_prev[i] < 0.0 {
+                return Ok(PhaseEnd::Event(*ev, self.st.t, self.st.s));
+            }
+        }
+        let mut t = self.st.t;
+        let mut y = self.st.s;
+        let mut f0 = f(t, &y);
+        let mut integ = self.st.integrator;
+        loop {
+            if !y.iter().all(|v| v.is_finite()) || !f0.iter().all(|v| v.is_finite()) {
+                return Err(Failure {
+                    reason: FailureReason::NonFinite,
+                    t,
+                    detail: format!("non-finite state in phase {:?}", self.st.phase),
+                });
+            }
+            let (step, rejected) = integ.step(&f, t, &y, &f0).map_err(|e| match e {
+                StepError::Underflow { t, h } => Failure {
+                    reason: FailureReason::Integrator,
+                    t,
+                    detail: format!("step size underflow (h = {h:e} s) in {:?}", self.st.phase),
+                },
+                StepError::NonFinite { t } => Failure {
+                    reason: FailureReason::NonFinite,
+                    t,
+                    detail: format!("non-finite derivative in {:?}", self.st.phase),
+                },
+            })?;
+            steps += 1 + rejected;
+            rec.accepted_steps += 1;
+            rec.rejected_steps += rejected;
+            // Earliest event whose function fell through zero in this step.
+            let mut best: Option<(Event, f64, usize)> = None;
+            let mut g_new = [0.0f64; 6];
+            for (i, ev) in events.iter().enumerate() {
+                let g1 = self.event_value(&dynm, *ev, &step.y1);
+                g_new[i] = g1;
+                let g0 = g_prev[i];
+                let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
+                if crossed {
+                    let th = self.locate(&dynm, *ev, &step, g0, g1);
+                    if best.is_none_or(|(_, tb, _)| th < tb) {
+                        best = Some((*ev, th, i));
+                    }
+                }
+            }
+            if let Some((ev, th, _)) = best {
+                let te = step.t0 + th * step.h;
+                let ye = step.at_fraction(th);
+                self.st.integrator = integ;
+                obs.on_step(te, &ye, self.st.phase);
+                return Ok(PhaseEnd::Event(ev, te, ye));
+            }
+            t = step.t1();
+            y = step.y1;
+            f0 = step.f1;
+            g_prev = g_new;
+            obs.on_step(t, &y, self.st.phase);
+            if t - t_start > cfg_int.max_phase_time || steps > cfg_int.max_phase_steps {
+                return Err(Failure {
+                    reason: FailureReason::Integrator,
+                    t,
+                    detail: format!(
+                        "phase {:?} exceeded its limits ({:.3} s, {} steps)",
+                        self.st.phase,
+                        t - t_start,
+                        steps
+                    ),
+                });
+            }
+        }
+    }
+
+    /// Applies the setting `l_set` at the current apex and integrates to the next apex.
+    /// `rec` is filled as the hop goes, so it describes the partial hop on failure.
+    pub fn hop<O: StepObserver>(
+        &mut self,
+        l_set: f64,
+        rec: &mut HopRecord,
+        obs: &mut O,
+    ) -> Result<(), Failure> {
+        *rec = HopRecord {
+            start: Snapshot::of(&self.cfg, self.st.t, &self.st.s),
+            ..Default::default()
+        };
+        self.st.phase = Phase::Descent;
+        self.st.inputs.l_set = l_set;
+        self.settle_stop();
+        let t_hop = self.st.t;
+        let mut t_td = t_hop;
+        let mut t_lo = t_hop;
+        let mut transitions = 0u32;
+        loop {
+            transitions += 1;
+            if transitions > 10_000 {
+                return Err(Failure {
+                    reason: FailureReason::Integrator,
+                    t: self.st.t,
+                    detail: "more than 10000 transitions in one hop (chattering)".into(),
+                });
+            }
+            let PhaseEnd::Event(ev, te, ye) = self.run_phase(true, rec, obs)?;
+            self.st.t = te;
+            self.st.s = ye;
+            let p = &self.cfg.plant;
+            match ev {
+                Event::Apex => {
+                    rec.apex = Snapshot::of(&self.cfg, te, &ye);
+                    rec.t_ascent = te - t_lo;
+                    return Ok(());
+                }
+                Event::TouchDown => {
+                    rec.touchdown = Snapshot::of(&self.cfg, te, &ye);
+                    rec.touchdown_energy_loss =
+                        0.5 * p.m_u * (ye[XFD] * ye[XFD] + ye[YFD] * ye[YFD]);
+                    rec.t_descent = te - t_hop;
+                    self.st.s[YF] = 0.0;
+                    self.st.s[XFD] = 0.0;
+                    self.st.s[YFD] = 0.0;
+                    self.st.phase = Phase::Stance;
+                    rec.stances += 1;
+                    t_td = te;
+                }
+                Event::LiftOff | Event::Unload => {
+                    rec.liftoff_minus = Snapshot::of(&self.cfg, te, &ye);
+                    rec.t_stance = te - t_td;
+                    self.st.inputs.t_stance_prev = rec.t_stance;
+                    if ev == Event::LiftOff {
+                        self.st.s = stop_impact(p, &ye);
+                    } else {
+                        rec.unloaded = true;
+                    }
+                    rec.liftoff_plus = Snapshot::of(&self.cfg, te, &self.st.s);
+                    t_lo = te;
+                    // Rising after stance: the setting returns to L_max until the apex.
+                    self.st.phase = Phase::Ascent;
+                    self.st.inputs.l_set = p.l_max;
+                    self.settle_stop();
+                }
+                Event::StopEngage => {
+                    self.st.s = stop_impact(p, &ye);
+                    self.settle_stop();
+                }
+                Event::StopRelease => self.st.stop_active = false,
+                Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch => {
+                    let reason = match ev {
+                        Event::Slip => FailureReason::Slip,
+                        Event::BottomOut => FailureReason::BottomOut,
+                        _ => FailureReason::Fall,
+                    };
+                    return Err(Failure {
+                        reason,
+                        t: te,
+                        detail: format!("{ev:?} at t = {te:.6} s"),
+                    });
+                }
+            }
+        }
+    }
+
+    /// Leg angle of the current state (rad).
+    pub fn theta(&self) -> f64 {
+        Kinematics::of(&self.cfg.plant, &self.st.s).theta
+    }
+}
+
+/// Nominal stance duration for the virtual lift-off before the first hop, s.
+pub const NOMINAL_STANCE_TIME: f64 = 0.15;
