@@ -14,7 +14,10 @@ fn main() -> ExitCode {
         None => 0.27,
         Some(Ok(v)) => v,
         Some(Err(_)) => {
-            eprintln!("error: SETTING_M must be a number in metres, got '{}'", args[2]);
+            eprintln!(
+                "error: SETTING_M must be a number in metres, got '{}'",
+                args[2]
+            );
             return ExitCode::from(2);
         }
     };
@@ -32,8 +35,14 @@ fn main() -> ExitCode {
     };
     let obs = env.reset(Some(0));
     println!("# scenario {name}, constant setting {setting} m");
-    println!("{:>4} {:>10} {:>10} {:>10} {:>10}", "hop", "apex_m", "target_m", "speed_mps", "target_mps");
-    println!("{:>4} {:>10.5} {:>10.5} {:>10.4} {:>10.4}", 0, obs.y_max, obs.y_d_next, obs.xdot, obs.xdot_d_next);
+    println!(
+        "{:>4} {:>10} {:>10} {:>10} {:>10}",
+        "hop", "apex_m", "target_m", "speed_mps", "target_mps"
+    );
+    println!(
+        "{:>4} {:>10.5} {:>10.5} {:>10.4} {:>10.4}",
+        0, obs.y_max, obs.y_d_next, obs.xdot, obs.xdot_d_next
+    );
     loop {
         let r = match env.step(setting) {
             Ok(r) => r,
@@ -44,7 +53,11 @@ fn main() -> ExitCode {
         };
         let i = &r.info;
         if r.terminated {
-            println!("# failed at hop {}: {}", i.hop, i.failure_detail.clone().unwrap_or_default());
+            println!(
+                "# failed at hop {}: {}",
+                i.hop,
+                i.failure_detail.clone().unwrap_or_default()
+            );
             return ExitCode::from(1);
         }
         println!(

@@ -38,8 +38,6 @@ pub struct Kinematics {
     pub u: Vector2<f64>,
     /// (-sin theta, cos theta).
     pub n: Vector2<f64>,
-    /// Leg angle from the +x axis, rad.
-    pub theta: f64,
     /// dL/dt, m/s.
     pub ldot: f64,
     /// dtheta/dt, rad/s.
@@ -73,13 +71,18 @@ impl Kinematics {
             l,
             u,
             n,
-            theta: u.y.atan2(u.x),
             ldot,
             thetadot,
             rdot,
             sin_phi,
             cos_phi,
         }
+    }
+
+    /// Leg angle from the +x axis, rad.
+    #[inline]
+    pub fn theta(&self) -> f64 {
+        self.u.y.atan2(self.u.x)
     }
 
     /// 1 / m_eff of the leg-stop impact along u (SPEC sec. 1), free foot.
@@ -121,8 +124,12 @@ pub struct Forces {
     pub lddot_free: f64,
     /// Ground reaction on the foot (stance), N.
     pub ground: Vector2<f64>,
-    /// Leg-angle set point of the flight servo, rad.
-    pub theta_d: f64,
+    /// theta - theta_d of the flight leg-angle servo, rad (0 in stance).
+    pub angle_error: f64,
+    /// Leg length, m.
+    pub l: f64,
+    /// Hip height, m.
+    pub hip_y: f64,
 }
 
 /// The vector field of one mode with its parameters.
@@ -135,9 +142,9 @@ pub struct Dynamics<'a> {
 }
 
 impl<'a> Dynamics<'a> {
-    /// Foot-placement leg-angle set point theta_d = pi/2 + asin(x_f / L).
+    /// Foot offset x_f of the placement rule (ahead of the hip positive), clipped, m.
     #[inline]
-    pub fn theta_d(&self, s: &State, l: f64) -> f64 {
+    fn foot_offset(&self, s: &State, l: f64) -> f64 {
         let g = self.gains;
         let xdot = s[XD];
         let x_f = match g.placement {
@@ -152,7 +159,28 @@ impl<'a> Dynamics<'a> {
             }
         };
         let lim = g.x_f_clip * l;
-        FRAC_PI_2 + (x_f.clamp(-lim, lim) / l).asin()
+        x_f.clamp(-lim, lim)
+    }
+
+    /// Foot-placement leg-angle set point theta_d = pi/2 + asin(x_f / L), rad.
+    #[inline]
+    pub fn theta_d(&self, s: &State, l: f64) -> f64 {
+        FRAC_PI_2 + (self.foot_offset(s, l) / l).asin()
+    }
+
+    /// theta - theta_d from one asin instead of atan2 + asin (atan2 was a sixth of the
+    /// run time): with alpha = theta - pi/2 and beta = theta_d - pi/2,
+    /// sin(alpha - beta) = -u_x cos(beta) - u_y sin(beta). Exact while the foot is
+    /// below the hip (u_y > 0) and |alpha - beta| < pi/2.
+    #[inline]
+    fn angle_error(&self, s: &State, k: &Kinematics) -> f64 {
+        let sb = self.foot_offset(s, k.l) / k.l;
+        let cb = (1.0 - sb * sb).sqrt();
+        if k.u.y > 0.0 {
+            (-k.u.x * cb - k.u.y * sb).clamp(-1.0, 1.0).asin()
+        } else {
+            k.theta() - FRAC_PI_2 - sb.asin()
+        }
     }
 
     /// Derivative of the state and the forces behind it.
@@ -166,13 +194,14 @@ impl<'a> Dynamics<'a> {
         d[PHI] = s[PHID];
         match self.mode {
             Mode::Flight { stop } => {
-                let theta_d = self.theta_d(s, k.l);
+                let err = self.angle_error(s, &k);
                 let tau = if self.gains.hip_torque_enabled {
-                    -self.gains.k_p_leg * (k.theta - theta_d) - self.gains.k_v_leg * k.thetadot
+                    -self.gains.k_p_leg * err - self.gains.k_v_leg * k.thetadot
                 } else {
                     0.0
                 };
-                let mut f_ax = -p.k_p_len * (k.l - self.inputs.l_set) - (p.k_d_len + p.mu_k) * k.ldot;
+                let mut f_ax =
+                    -p.k_p_len * (k.l - self.inputs.l_set) - (p.k_d_len + p.mu_k) * k.ldot;
                 let (mut acc_b, mut acc_f, mut phidd) = flight_accels(p, &k, f_ax, tau);
                 let lddot_free = axial_accel(p, &k, s, &acc_b, &acc_f, phidd);
                 if stop {
@@ -198,7 +227,9 @@ impl<'a> Dynamics<'a> {
                         tau,
                         lddot_free,
                         ground: Vector2::zeros(),
-                        theta_d,
+                        angle_error: err,
+                        l: k.l,
+                        hip_y: k.hip.y,
                     },
                 )
             }
@@ -221,7 +252,9 @@ impl<'a> Dynamics<'a> {
                         tau,
                         lddot_free: 0.0,
                         ground,
-                        theta_d: FRAC_PI_2,
+                        angle_error: 0.0,
+                        l: k.l,
+                        hip_y: k.hip.y,
                     },
                 )
             }

@@ -360,16 +360,56 @@ impl HopperEnv {
             action_raw: action,
             action_applied: applied,
             action_clipped: clipped,
-            y_td: if rec.stances > 0 { rec.touchdown.y } else { nan },
-            ydot_td: if rec.stances > 0 { rec.touchdown.ydot } else { nan },
-            xdot_td: if rec.stances > 0 { rec.touchdown.xdot } else { nan },
-            l_td: if rec.stances > 0 { rec.touchdown.l } else { nan },
-            theta_td: if rec.stances > 0 { rec.touchdown.theta } else { nan },
-            y_lo: if stance_done { rec.liftoff_minus.y } else { nan },
-            ydot_lo_minus: if stance_done { rec.liftoff_minus.ydot } else { nan },
-            ydot_lo_plus: if stance_done { rec.liftoff_plus.ydot } else { nan },
-            xdot_lo_minus: if stance_done { rec.liftoff_minus.xdot } else { nan },
-            theta_lo: if stance_done { rec.liftoff_minus.theta } else { nan },
+            y_td: if rec.stances > 0 {
+                rec.touchdown.y
+            } else {
+                nan
+            },
+            ydot_td: if rec.stances > 0 {
+                rec.touchdown.ydot
+            } else {
+                nan
+            },
+            xdot_td: if rec.stances > 0 {
+                rec.touchdown.xdot
+            } else {
+                nan
+            },
+            l_td: if rec.stances > 0 {
+                rec.touchdown.l
+            } else {
+                nan
+            },
+            theta_td: if rec.stances > 0 {
+                rec.touchdown.theta
+            } else {
+                nan
+            },
+            y_lo: if stance_done {
+                rec.liftoff_minus.y
+            } else {
+                nan
+            },
+            ydot_lo_minus: if stance_done {
+                rec.liftoff_minus.ydot
+            } else {
+                nan
+            },
+            ydot_lo_plus: if stance_done {
+                rec.liftoff_plus.ydot
+            } else {
+                nan
+            },
+            xdot_lo_minus: if stance_done {
+                rec.liftoff_minus.xdot
+            } else {
+                nan
+            },
+            theta_lo: if stance_done {
+                rec.liftoff_minus.theta
+            } else {
+                nan
+            },
             t_descent: if rec.stances > 0 { rec.t_descent } else { nan },
             t_stance: if stance_done { rec.t_stance } else { nan },
             t_ascent: nan,

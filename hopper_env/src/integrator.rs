@@ -214,7 +214,11 @@ mod tests {
             y = st.y1;
             f0 = st.f1;
         }
-        assert!((y[0] - t.cos()).abs() < 1e-8, "y0 err {}", (y[0] - t.cos()).abs());
+        assert!(
+            (y[0] - t.cos()).abs() < 1e-8,
+            "y0 err {}",
+            (y[0] - t.cos()).abs()
+        );
         assert!(worst_dense < 1e-8, "dense err {worst_dense}");
     }
 

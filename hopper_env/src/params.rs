@@ -133,7 +133,12 @@ impl PlantParams {
         check_range("plant.k_p_len", self.k_p_len, 1.0, 1e6)?;
         check_range("plant.k_d_len", self.k_d_len, 0.0, 1e5)?;
         check_range("plant.mu_ground", self.mu_ground, 0.0, 100.0)?;
-        check_range("plant.fall_hip_height", self.fall_hip_height, 0.0, self.l_max)?;
+        check_range(
+            "plant.fall_hip_height",
+            self.fall_hip_height,
+            0.0,
+            self.l_max,
+        )?;
         check_range("plant.fall_pitch", self.fall_pitch, 0.01, 3.14)?;
         Ok(())
     }
@@ -233,8 +238,8 @@ pub struct IntegratorOptions {
 impl Default for IntegratorOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-9,
-            atol: 1e-10,
+            rtol: 1e-7,
+            atol: 1e-8,
             h_max: 0.02,
             h_min: 1e-13,
             event_tol: 1e-12,
@@ -251,7 +256,12 @@ impl IntegratorOptions {
         check_range("integrator.h_max", self.h_max, 1e-6, 1.0)?;
         check_range("integrator.h_min", self.h_min, 1e-16, 1e-6)?;
         check_range("integrator.event_tol", self.event_tol, 1e-15, 1e-9)?;
-        check_range("integrator.max_phase_time", self.max_phase_time, 0.01, 1000.0)?;
+        check_range(
+            "integrator.max_phase_time",
+            self.max_phase_time,
+            0.01,
+            1000.0,
+        )?;
         if !(10..=10_000_000).contains(&self.max_phase_steps) {
             return Err(HopperError::OutOfRange {
                 field: "integrator.max_phase_steps".into(),

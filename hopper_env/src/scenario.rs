@@ -149,11 +149,26 @@ fn default_action_high() -> f64 {
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
 pub const BUILTIN: [(&str, &str); 6] = [
     ("vertical", include_str!("../../configs/vertical.json")),
-    ("lateral_050", include_str!("../../configs/lateral_050.json")),
-    ("lateral_045", include_str!("../../configs/lateral_045.json")),
-    ("vertical_short", include_str!("../../configs/vertical_short.json")),
-    ("vertical_noisy", include_str!("../../configs/vertical_noisy.json")),
-    ("random_targets", include_str!("../../configs/random_targets.json")),
+    (
+        "lateral_050",
+        include_str!("../../configs/lateral_050.json"),
+    ),
+    (
+        "lateral_045",
+        include_str!("../../configs/lateral_045.json"),
+    ),
+    (
+        "vertical_short",
+        include_str!("../../configs/vertical_short.json"),
+    ),
+    (
+        "vertical_noisy",
+        include_str!("../../configs/vertical_noisy.json"),
+    ),
+    (
+        "random_targets",
+        include_str!("../../configs/random_targets.json"),
+    ),
 ];
 
 fn merge(
@@ -271,7 +286,10 @@ impl Scenario {
                 } else {
                     0.0
                 };
-                out.push((seg.y_d + (y1 - seg.y_d) * f, seg.xdot_d + (v1 - seg.xdot_d) * f));
+                out.push((
+                    seg.y_d + (y1 - seg.y_d) * f,
+                    seg.xdot_d + (v1 - seg.xdot_d) * f,
+                ));
             }
         }
         out

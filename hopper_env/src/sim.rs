@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
-    stop_impact, Dynamics, Kinematics, LoopInputs, Mode, State, PHI, PHID, XD, XFD, Y, YD, YF,
-    YFD,
+    stop_impact, Dynamics, Forces, Kinematics, LoopInputs, Mode, State, PHI, PHID, XD, XFD, Y, YD,
+    YF, YFD,
 };
 use crate::integrator::{DenseStep, Dopri5, StepError};
 use crate::params::SimConfig;
@@ -118,7 +118,7 @@ impl Snapshot {
             phi: s[PHI],
             phidot: s[PHID],
             l: k.l,
-            theta: k.theta,
+            theta: k.theta(),
             thetadot: k.thetadot,
         }
     }
@@ -255,19 +255,21 @@ impl Simulator {
     }
 
     fn event_value(&self, dynm: &Dynamics<'_>, ev: Event, s: &State) -> f64 {
-        let p = &self.cfg.plant;
+        Self::event_from(&self.cfg.plant, ev, s, &dynm.eval(s).1)
+    }
+
+    /// Event function from a state and the forces already evaluated there.
+    #[inline]
+    fn event_from(p: &crate::params::PlantParams, ev: Event, s: &State, fr: &Forces) -> f64 {
         match ev {
             Event::Apex => s[YD],
             Event::TouchDown => s[YF],
-            Event::StopEngage | Event::LiftOff => p.l_max - Kinematics::of(p, s).l,
-            Event::StopRelease => dynm.eval(s).1.lddot_free,
-            Event::Unload => dynm.eval(s).1.ground.y,
-            Event::Slip => {
-                let r = dynm.eval(s).1.ground;
-                p.mu_ground * r.y - r.x.abs()
-            }
-            Event::BottomOut => Kinematics::of(p, s).l - p.l_bottom,
-            Event::FallHip => Kinematics::of(p, s).hip.y - p.fall_hip_height,
+            Event::StopEngage | Event::LiftOff => p.l_max - fr.l,
+            Event::StopRelease => fr.lddot_free,
+            Event::Unload => fr.ground.y,
+            Event::Slip => p.mu_ground * fr.ground.y - fr.ground.x.abs(),
+            Event::BottomOut => fr.l - p.l_bottom,
+            Event::FallHip => fr.hip_y - p.fall_hip_height,
             Event::FallPitch => p.fall_pitch - s[PHI].abs(),
         }
     }
@@ -298,7 +300,14 @@ impl Simulator {
     }
 
     /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0 (Illinois).
-    fn locate(&self, dynm: &Dynamics<'_>, ev: Event, step: &DenseStep<10>, g0: f64, g1: f64) -> f64 {
+    fn locate(
+        &self,
+        dynm: &Dynamics<'_>,
+        ev: Event,
+        step: &DenseStep<10>,
+        g0: f64,
+        g1: f64,
+    ) -> f64 {
         let (mut a, mut b) = (0.0f64, 1.0f64);
         let (mut ga, mut gb) = (g0, g1);
         let tol = self.cfg.integrator.event_tol / step.h.max(1e-300);
@@ -307,7 +316,11 @@ impl Simulator {
             if (b - a) <= tol {
                 break;
             }
-            let m = if ga != gb { b - gb * (b - a) / (gb - ga) } else { 0.5 * (a + b) };
+            let m = if ga != gb {
+                b - gb * (b - a) / (gb - ga)
+            } else {
+                0.5 * (a + b)
+            };
             let m = if m <= a || m >= b { 0.5 * (a + b) } else { m };
             let gm = self.event_value(dynm, ev, &step.at_fraction(m));
             if gm > 0.0 {
@@ -342,7 +355,14 @@ impl Simulator {
         let cfg_int = self.cfg.integrator.clone();
         let mut steps = 0u32;
         let dynm = self.dynamics();
-        let f = |_t: f64, y: &State| dynm.eval(y).0;
+        // The last evaluation of an accepted step is at its end point (FSAL), so the
+        // cell then holds the forces there and the event functions need no new one.
+        let last_forces = std::cell::Cell::new(None::<Forces>);
+        let f = |_t: f64, y: &State| {
+            let (d, fr) = dynm.eval(y);
+            last_forces.set(Some(fr));
+            d
+        };
         let mut g_prev = [0.0f64; 6];
         for (i, ev) in events.iter().enumerate() {
             g_prev[i] = self.event_value(&dynm, *ev, &self.st.s);
@@ -384,8 +404,12 @@ impl Simulator {
             // Earliest event whose function fell through zero in this step.
             let mut best: Option<(Event, f64, usize)> = None;
             let mut g_new = [0.0f64; 6];
+            let fr1 = match last_forces.get() {
+                Some(fr) => fr,
+                None => dynm.eval(&step.y1).1,
+            };
             for (i, ev) in events.iter().enumerate() {
-                let g1 = self.event_value(&dynm, *ev, &step.y1);
+                let g1 = Self::event_from(&self.cfg.plant, *ev, &step.y1, &fr1);
                 g_new[i] = g1;
                 let g0 = g_prev[i];
                 let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
@@ -512,7 +536,7 @@ impl Simulator {
 
     /// Leg angle of the current state (rad).
     pub fn theta(&self) -> f64 {
-        Kinematics::of(&self.cfg.plant, &self.st.s).theta
+        Kinematics::of(&self.cfg.plant, &self.st.s).theta()
     }
 }
 
