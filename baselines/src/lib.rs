@@ -1,1 +1,102 @@
+//! Height-control baselines for the pneumatic hopper benchmark.
+//!
+//! A [`Policy`] maps the apex [`Observation`] to the leg-length setting `L_set` (m) for
+//! the coming descent. The policies here:
+//!
+//! | name          | type          | what                                                  |
+//! |---------------|---------------|-------------------------------------------------------|
+//! | `paper_1d`    | [`Paper1d`]   | the paper's reduced model, Eqs. 4-5, faithful          |
+//! | `paper_2d`    | [`Paper2d`]   | the paper's 2-D model, Eqs. 2-3, faithful              |
+//! | `fixed`       | [`Fixed`]     | a constant setting (0.27 m by default)                 |
+//! | `exact_td_1d` | [`ExactTd1d`] | 1-D model, measured apex, exact touch-down fixed point |
+//! | `exact_td_2d` | [`ExactTd2d`] | 2-D model, measured apex, exact touch-down fixed point |
+//!
+//! Angles: observations use SPEC sec. 1's convention; the 2-D models convert to the
+//! paper's with [`paper_angle_from_spec`] (`theta_paper = pi - theta_spec`, reasoning in
+//! [`angles`]).
+//!
+//! No policy panics or returns NaN: unreachable or non-finite cases give the documented
+//! fallback (see each type), and model settings are clamped to `[0.15, L_max]`.
 #![forbid(unsafe_code)]
+
+pub mod angles;
+pub mod exact;
+pub mod fixed;
+pub mod model;
+pub mod paper;
+
+pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
+pub use exact::{ExactTd1d, ExactTd2d};
+pub use fixed::Fixed;
+pub use hopper_env::Observation;
+pub use model::{ModelError, ModelParams, Tolerance, L_SET_MIN};
+pub use paper::{Paper1d, Paper2d};
+
+use hopper_env::PlantParams;
+
+/// A height controller: called once per hop at the apex.
+pub trait Policy: Send {
+    /// The registry name (one of [`NAMES`] for the built-in policies).
+    fn name(&self) -> &str;
+    /// The leg-length setting `L_set` in metres for the coming touch-down (the
+    /// environment clips it to its action box, `[0.15, 0.285]` by default). Never NaN.
+    fn act(&mut self, obs: &Observation) -> f64;
+    /// Called at the start of an episode; stateless policies ignore it.
+    fn reset(&mut self) {}
+}
+
+/// Names accepted by [`make`].
+pub const NAMES: &[&str] = &[
+    Paper1d::NAME,
+    Paper2d::NAME,
+    Fixed::NAME,
+    ExactTd1d::NAME,
+    ExactTd2d::NAME,
+];
+
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum BaselineError {
+    #[error("unknown policy `{name}`; known policies: {}", known.join(", "))]
+    UnknownPolicy { name: String, known: Vec<String> },
+}
+
+/// Builds a policy by name for the plant `plant` (the models read its masses, geometry,
+/// spring constant and friction).
+pub fn make(name: &str, plant: &PlantParams) -> Result<Box<dyn Policy>, BaselineError> {
+    match name {
+        Paper1d::NAME => Ok(Box::new(Paper1d::new(plant))),
+        Paper2d::NAME => Ok(Box::new(Paper2d::new(plant))),
+        Fixed::NAME => Ok(Box::new(Fixed::default())),
+        ExactTd1d::NAME => Ok(Box::new(ExactTd1d::new(plant))),
+        ExactTd2d::NAME => Ok(Box::new(ExactTd2d::new(plant))),
+        // "oracle": root-finds the setting on a copy of the true simulator. To be added
+        // by the lead once the environment exists; it needs the full `SimConfig` (or a
+        // simulator snapshot), not only `PlantParams`, so it will likely get its own
+        // constructor (e.g. `make_with_config`) and an entry in `NAMES`.
+        _ => Err(BaselineError::UnknownPolicy {
+            name: name.to_string(),
+            known: NAMES.iter().map(|s| s.to_string()).collect(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn make_builds_every_name_and_rejects_others() {
+        let plant = PlantParams::default();
+        for &n in NAMES {
+            assert_eq!(make(n, &plant).unwrap().name(), n);
+        }
+        let err = make("paper_3d", &plant).err().expect("unknown name must fail");
+        let msg = err.to_string();
+        assert!(msg.contains("paper_3d"), "{msg}");
+        for &n in NAMES {
+            assert!(msg.contains(n), "{msg}");
+        }
+        assert!(make("oracle", &plant).is_err());
+        assert!(make("", &plant).is_err());
+    }
+}

@@ -45,6 +45,12 @@ pub enum ModelError {
     /// More steps than the limit.
     #[error("integrator step limit reached")]
     StepLimit,
+    /// Integrated back past the bottom of stance, the leg grew longer than
+    /// `l_set_max` (at length `l`): the setting would exceed the range (too much energy
+    /// to absorb). The integration stops there, which also keeps it out of the singular
+    /// region where the weak long spring no longer carries the body (`yddot -> 0`).
+    #[error("setting above the range: leg length {l} m > l_set_max on the way to touch-down")]
+    AboveRange { l: f64 },
 }
 
 impl From<StepError> for ModelError {
@@ -176,11 +182,17 @@ fn stance_accel(ks_over_ms: f64, mu_over_ms: f64, g: f64, sin_t: f64, l: f64, s:
     ks_over_ms * sin_t / l + mu_over_ms * s - g
 }
 
+/// How far past `l_set_max` the leg may grow on the way back to touch-down before the
+/// integration stops with [`ModelError::AboveRange`], m.
+pub const L_STOP_MARGIN: f64 = 1e-6;
+
 /// Integrates Eq. 4 from lift-off (`ydot = ydot_lo_minus`, `L = L_max`) back to
 /// `ydot = ydot_td` and returns `L(ydot_td)`: the leg length at touch-down, the setting.
 ///
 /// Requires `ydot_td <= ydot_lo_minus` (true whenever both come from the square roots
-/// of [`ModelParams`]).
+/// of [`ModelParams`]). Past the bottom of stance (`ydot < 0`) `L` grows monotonically
+/// towards touch-down, so once it exceeds `l_set_max + L_STOP_MARGIN` the setting is
+/// known to be above the range and the function returns [`ModelError::AboveRange`].
 pub fn stance_setting_1d(
     p: &ModelParams,
     ydot_lo_minus: f64,
@@ -199,6 +211,7 @@ pub fn stance_setting_1d(
         }
         Vector1::new(s / acc)
     };
+    let l_stop = p.l_set_max + L_STOP_MARGIN;
     let y = integrate(
         &f,
         -ydot_lo_minus,
@@ -207,6 +220,7 @@ pub fn stance_setting_1d(
         tol.rtol,
         tol.atol,
         tol,
+        |s, y| s > 0.0 && y[0] > l_stop,
     )?;
     Ok(y[0])
 }
@@ -218,6 +232,7 @@ pub fn stance_setting_1d(
 /// ([`crate::angles::paper_angle_from_spec`]).
 ///
 /// With `theta_lo_paper = pi/2` and `thetadot_lo = 0` this is Eq. 4 step for step.
+/// Stops with [`ModelError::AboveRange`] as [`stance_setting_1d`] does.
 pub fn stance_setting_2d(
     p: &ModelParams,
     ydot_lo_minus: f64,
@@ -242,6 +257,7 @@ pub fn stance_setting_2d(
         Vector2::new(s / (acc * sin_t), -w / (acc * l * l))
     };
     let k = std::f64::consts::FRAC_1_SQRT_2;
+    let l_stop = p.l_set_max + L_STOP_MARGIN;
     let y = integrate(
         &f,
         -ydot_lo_minus,
@@ -250,6 +266,7 @@ pub fn stance_setting_2d(
         tol.rtol * k,
         tol.atol * k,
         tol,
+        |s, y| s > 0.0 && y[0] > l_stop,
     )?;
     Ok((y[0], y[1]))
 }
@@ -275,8 +292,10 @@ pub fn exact_thetadot(xdot: f64, ydot: f64, theta_paper: f64, l: f64) -> f64 {
 /// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with `Dopri5`, landing on `s1`
 /// exactly. `rtol`/`atol` go to `Dopri5`; the initial step is chosen from the first
 /// component with the caller's unscaled `tol` (Hairer's heuristic), so that the 1-state
-/// and 2-state models start alike.
-fn integrate<const N: usize, F>(
+/// and 2-state models start alike. After each accepted step, `stop(s, y)` true ends the
+/// integration with [`ModelError::AboveRange`] (`l = y[0]`).
+#[allow(clippy::too_many_arguments)]
+fn integrate<const N: usize, F, S>(
     f: &F,
     s0: f64,
     s1: f64,
@@ -284,9 +303,11 @@ fn integrate<const N: usize, F>(
     rtol: f64,
     atol: f64,
     tol: Tolerance,
+    stop: S,
 ) -> Result<SVector<f64, N>, ModelError>
 where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: Fn(f64, &SVector<f64, N>) -> bool,
 {
     if !(s0.is_finite() && s1.is_finite() && y0.iter().all(|v| v.is_finite())) {
         return Err(ModelError::NonFinite);
@@ -328,6 +349,9 @@ where
         };
         y = st.y1;
         f_cur = st.f1;
+        if stop(s, &y) {
+            return Err(ModelError::AboveRange { l: y[0] });
+        }
         if s >= s1 {
             return Ok(y);
         }
@@ -410,7 +434,7 @@ mod tests {
     #[test]
     fn one_d_matches_frictionless_closed_form() {
         let p = frictionless();
-        for &(v_lo, v_td) in &[(2.5, -2.0), (1.9, -1.9), (3.2, -1.0), (1.0, -0.3)] {
+        for &(v_lo, v_td) in &[(2.5, -2.0), (1.9, -1.8), (3.2, -1.0), (1.0, -0.3)] {
             let l = stance_setting_1d(&p, v_lo, v_td, Tolerance::TIGHT).unwrap();
             let res = energy_residual(&p, v_lo, v_td, l);
             assert!(res.abs() < 1e-6, "energy residual {res} at {v_lo}, {v_td}");
@@ -487,7 +511,17 @@ mod tests {
             Vector1::new(s / stance_accel(a, b, p.g, 1.0, y[0], s))
         };
         let tol = Tolerance::PAPER;
-        integrate(&f, -2.0, 1.8, Vector1::new(p.l_max), tol.rtol, tol.atol, tol).unwrap();
+        integrate(
+            &f,
+            -2.0,
+            1.8,
+            Vector1::new(p.l_max),
+            tol.rtol,
+            tol.atol,
+            tol,
+            |_, _| false,
+        )
+        .unwrap();
         // 1 (f0) + 1 (hinit) + 6 per step.
         let steps = (calls.get() - 2) / 6;
         assert!(steps <= 12, "{steps} steps");

@@ -296,8 +296,8 @@ fn axial_accel(
 }
 
 /// Plastic impact at the leg stop: the foot takes J u and the body -J u at the hip, with
-/// J making the axial rate zero. With `foot_free = false` the foot was pinned (lift-off
-/// from stance: it starts at rest, so the same formula applies).
+/// J making the axial rate zero. The same map serves lift-off (the foot was pinned at
+/// rest) and a re-engagement of the stop in flight.
 pub fn stop_impact(p: &PlantParams, s: &State) -> State {
     let k = Kinematics::of(p, s);
     if k.ldot <= 0.0 {
@@ -310,6 +310,41 @@ pub fn stop_impact(p: &PlantParams, s: &State) -> State {
     out[PHID] += cross(&k.hip_rel, &(-k.u * j)) / p.i_s;
     out[XFD] += j * k.u.x / p.m_u;
     out[YFD] += j * k.u.y / p.m_u;
+    out
+}
+
+/// Puts a state back on the active leg stop (L = L_max, dL/dt = 0) by moving body and
+/// foot along u in inverse proportion to their masses, so that the centre of mass and
+/// the linear momentum are untouched. Removes the integrator's drift off the
+/// constraint, which is of the order of its tolerance.
+pub fn project_to_stop(p: &PlantParams, s: &State) -> State {
+    let k = Kinematics::of(p, s);
+    let m = p.m_s + p.m_u;
+    // Excess length and axial rate, shared so that m_s db + m_u df = 0.
+    let dl = k.l - p.l_max;
+    let mut out = *s;
+    let body = -dl * p.m_u / m;
+    let foot = dl * p.m_s / m;
+    out[X] += body * k.u.x;
+    out[Y] += body * k.u.y;
+    out[XF] += foot * k.u.x;
+    out[YF] += foot * k.u.y;
+    let k2 = Kinematics::of(p, &out);
+    let dv = k2.ldot;
+    out[XD] -= dv * p.m_u / m * k2.u.x;
+    out[YD] -= dv * p.m_u / m * k2.u.y;
+    out[XFD] += dv * p.m_s / m * k2.u.x;
+    out[YFD] += dv * p.m_s / m * k2.u.y;
+    out
+}
+
+/// Touch-down: the foot stops dead on the ground (plastic, no slip); the body's state
+/// is unchanged.
+pub fn touchdown_map(s: &State) -> State {
+    let mut out = *s;
+    out[YF] = 0.0;
+    out[XFD] = 0.0;
+    out[YFD] = 0.0;
     out
 }
 

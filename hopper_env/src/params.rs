@@ -139,7 +139,7 @@ impl PlantParams {
             0.0,
             self.l_max,
         )?;
-        check_range("plant.fall_pitch", self.fall_pitch, 0.01, 3.14)?;
+        check_range("plant.fall_pitch", self.fall_pitch, 0.01, 3.0)?;
         Ok(())
     }
 }

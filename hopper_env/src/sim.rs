@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
-    stop_impact, Dynamics, Forces, Kinematics, LoopInputs, Mode, State, PHI, PHID, XD, XFD, Y, YD,
-    YF, YFD,
+    project_to_stop, stop_impact, touchdown_map, Dynamics, Forces, Kinematics, LoopInputs, Mode,
+    State, PHI, PHID, XD, XFD, Y, YD, YF, YFD,
 };
 use crate::integrator::{DenseStep, Dopri5, StepError};
 use crate::params::SimConfig;
@@ -167,14 +167,15 @@ pub trait StepObserver {
 }
 impl StepObserver for () {}
 
-/// Collects the state after every accepted step and at every event.
+/// Collects the state after every accepted step and at every event (the event state
+/// is recorded before its reset map, with the phase that ends there).
 #[derive(Clone, Debug, Default)]
 pub struct PathRecorder {
-    pub points: Vec<(f64, State)>,
+    pub points: Vec<(f64, State, Phase)>,
 }
 impl StepObserver for PathRecorder {
-    fn on_step(&mut self, t: f64, s: &State, _phase: Phase) {
-        self.points.push((t, *s));
+    fn on_step(&mut self, t: f64, s: &State, phase: Phase) {
+        self.points.push((t, *s, phase));
     }
 }
 
@@ -431,6 +432,12 @@ impl Simulator {
             y = step.y1;
             f0 = step.f1;
             g_prev = g_new;
+            if let Mode::Flight { stop: true } = dynm.mode {
+                if (fr1.l - self.cfg.plant.l_max).abs() > 1e-12 {
+                    y = project_to_stop(&self.cfg.plant, &y);
+                    f0 = f(t, &y);
+                }
+            }
             obs.on_step(t, &y, self.st.phase);
             if t - t_start > cfg_int.max_phase_time || steps > cfg_int.max_phase_steps {
                 return Err(Failure {
@@ -490,9 +497,7 @@ impl Simulator {
                     rec.touchdown_energy_loss =
                         0.5 * p.m_u * (ye[XFD] * ye[XFD] + ye[YFD] * ye[YFD]);
                     rec.t_descent = te - t_hop;
-                    self.st.s[YF] = 0.0;
-                    self.st.s[XFD] = 0.0;
-                    self.st.s[YFD] = 0.0;
+                    self.st.s = touchdown_map(&ye);
                     self.st.phase = Phase::Stance;
                     rec.stances += 1;
                     t_td = te;

@@ -1,0 +1,343 @@
+//! Physics checked against physics: energy, momentum, analytic special cases, symmetry
+//! and convergence.
+
+use hopper_env::dynamics::{
+    flight_energy, momentum, stop_impact, system_com, touchdown_map, Kinematics, State, PHI, PHID,
+    X, XD, XF, XFD, Y, YD, YF, YFD,
+};
+use hopper_env::env::ActionMode;
+use hopper_env::sim::{PathRecorder, Phase};
+use hopper_env::{HopperEnv, PlantParams, Scenario};
+use std::f64::consts::FRAC_PI_2;
+
+fn scenario_with(name: &str, overrides: serde_json::Value) -> Scenario {
+    let mut sc = Scenario::builtin(name).unwrap();
+    let o: hopper_env::scenario::Overrides = serde_json::from_value(overrides).unwrap();
+    sc.overrides = o;
+    sc.validate().unwrap();
+    sc
+}
+
+fn env_of(sc: Scenario) -> HopperEnv {
+    let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+    env.reset(Some(7));
+    env
+}
+
+/// Body kinetic + gravity + air-spring potential with the foot pinned, J.
+fn stance_energy(p: &PlantParams, s: &State) -> f64 {
+    let k = Kinematics::of(p, s);
+    0.5 * p.m_s * (s[XD] * s[XD] + s[YD] * s[YD])
+        + 0.5 * p.i_s * s[PHID] * s[PHID]
+        + p.m_s * p.g * s[Y]
+        + p.air_potential(k.l)
+}
+
+#[test]
+fn frictionless_stance_without_hip_torque_conserves_energy() {
+    let sc = scenario_with(
+        "lateral_050",
+        serde_json::json!({
+            "plant": {"mu_k": 0.0},
+            "control": {"hip_torque_enabled": false},
+            "integrator": {"rtol": 1e-12, "atol": 1e-13}
+        }),
+    );
+    let mut env = env_of(sc);
+    let p = env.config().plant.clone();
+    // A drop with a forward speed gives a stance with a swinging leg.
+    let mut checked = 0;
+    for _ in 0..3 {
+        let mut rec = PathRecorder::default();
+        env.step_observed(0.26, &mut rec).unwrap();
+        let stance: Vec<&(f64, State, Phase)> = rec
+            .points
+            .iter()
+            .filter(|(_, _, ph)| *ph == Phase::Stance)
+            .collect();
+        assert!(stance.len() > 10);
+        let e0 = stance_energy(&p, &stance[0].1);
+        for (_, s, _) in &stance {
+            let rel = (stance_energy(&p, s) - e0).abs() / e0.abs();
+            assert!(rel < 1e-9, "stance energy drift {rel:e}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 30);
+}
+
+#[test]
+fn touchdown_loses_exactly_the_foot_kinetic_energy() {
+    let p = PlantParams::default();
+    let mut s = State::zeros();
+    s[Y] = 0.33;
+    s[PHI] = 0.05;
+    s[XD] = 0.8;
+    s[YD] = -1.9;
+    s[PHID] = 0.3;
+    s[XF] = 0.02;
+    s[YF] = 0.0;
+    s[XFD] = 0.7;
+    s[YFD] = -2.1;
+    let after = touchdown_map(&s);
+    let foot_ke = 0.5 * p.m_u * (s[XFD] * s[XFD] + s[YFD] * s[YFD]);
+    let loss = flight_energy(&p, &s) - flight_energy(&p, &after);
+    assert!((loss - foot_ke).abs() < 1e-12 * foot_ke);
+    for i in [X, Y, PHI, XD, YD, PHID] {
+        assert_eq!(after[i], s[i], "body entry {i} changed at touch-down");
+    }
+    // And in the simulator: the recorded loss is the foot's energy at the event.
+    let mut env = env_of(Scenario::builtin("lateral_050").unwrap());
+    let mut rec = PathRecorder::default();
+    let r = env.step_observed(0.27, &mut rec).unwrap();
+    let (_, s_td, _) = rec
+        .points
+        .iter()
+        .find(|(_, s, ph)| *ph == Phase::Descent && s[YF].abs() < 1e-9)
+        .copied()
+        .expect("touch-down point on the path");
+    let ke = 0.5 * p.m_u * (s_td[XFD].powi(2) + s_td[YFD].powi(2));
+    assert!(ke > 1e-3);
+    assert!((r.info.touchdown_energy_loss - ke).abs() < 1e-12);
+}
+
+#[test]
+fn liftoff_impact_conserves_linear_momentum_and_stops_the_axial_rate() {
+    let p = PlantParams::default();
+    let mut s = State::zeros();
+    s[Y] = 0.32;
+    s[PHI] = -0.07;
+    s[XD] = 0.9;
+    s[YD] = 1.7;
+    s[PHID] = -0.4;
+    // Foot on the ground at rest, leg tilted and at L_max.
+    let hip_x = s[X] + p.d_hip * s[PHI].sin();
+    let hip_y = s[Y] - p.d_hip * s[PHI].cos();
+    let dx = (p.l_max * p.l_max - hip_y * hip_y).sqrt();
+    s[XF] = hip_x - dx;
+    let after = stop_impact(&p, &s);
+    let m0 = momentum(&p, &s);
+    let m1 = momentum(&p, &after);
+    assert!((m0 - m1).norm() < 1e-12, "momentum {m0} -> {m1}");
+    let k1 = Kinematics::of(&p, &after);
+    assert!(k1.ldot.abs() < 1e-12);
+    // Vertical special case: ydot+ = m_s / (m_s + m_u) ydot-.
+    let mut v = State::zeros();
+    v[Y] = p.l_max + p.d_hip;
+    v[YD] = 2.0;
+    let va = stop_impact(&p, &v);
+    assert!((va[YD] - 2.0 * p.m_s / (p.m_s + p.m_u)).abs() < 1e-14);
+    assert!((va[YFD] - va[YD]).abs() < 1e-14);
+}
+
+#[test]
+fn flight_centre_of_mass_follows_a_parabola() {
+    let mut env = env_of(Scenario::builtin("lateral_050").unwrap());
+    let p = env.config().plant.clone();
+    let mut worst: f64 = 0.0;
+    let mut n = 0;
+    for _ in 0..40 {
+        let mut rec = PathRecorder::default();
+        env.step_observed(0.27, &mut rec).unwrap();
+        // Descent: from the apex to touch-down, servos active and the setting changing.
+        let flight: Vec<&(f64, State, Phase)> = rec
+            .points
+            .iter()
+            .filter(|(_, _, ph)| *ph == Phase::Descent)
+            .collect();
+        let (t0, s0) = (flight[0].0, flight[0].1);
+        let c0 = system_com(&p, &s0);
+        let v0 = momentum(&p, &s0) / (p.m_s + p.m_u);
+        for (t, s, _) in flight {
+            let dt = t - t0;
+            let c = system_com(&p, s);
+            let ex = c.x - (c0.x + v0.x * dt);
+            let ey = c.y - (c0.y + v0.y * dt - 0.5 * p.g * dt * dt);
+            worst = worst.max(ex.abs()).max(ey.abs());
+            n += 1;
+        }
+    }
+    assert!(n > 200);
+    assert!(
+        worst < 1e-10,
+        "COM departs from the parabola by {worst:e} m"
+    );
+}
+
+#[test]
+fn vertical_drop_stays_vertical() {
+    let mut env = env_of(Scenario::builtin("vertical").unwrap());
+    let mut worst: f64 = 0.0;
+    let settings = [0.27, 0.26, 0.285, 0.275, 0.265];
+    for i in 0..100 {
+        let mut rec = PathRecorder::default();
+        let r = env
+            .step_observed(settings[i % settings.len()], &mut rec)
+            .unwrap();
+        assert!(!r.terminated);
+        for (_, s, _) in &rec.points {
+            let theta =
+                (s[Y] - 0.05 * s[PHI].cos() - s[YF]).atan2(s[X] + 0.05 * s[PHI].sin() - s[XF]);
+            worst = worst
+                .max(s[X].abs())
+                .max(s[PHI].abs())
+                .max((theta - FRAC_PI_2).abs());
+        }
+        if r.truncated {
+            break;
+        }
+    }
+    assert!(worst < 1e-12, "lateral drift {worst:e}");
+}
+
+#[test]
+fn leg_respects_the_stop_on_lateral_runs() {
+    let mut env = env_of(Scenario::builtin("lateral_050").unwrap());
+    let p = env.config().plant.clone();
+    let mut worst = f64::NEG_INFINITY;
+    loop {
+        let mut rec = PathRecorder::default();
+        let r = env.step_observed(0.27, &mut rec).unwrap();
+        assert!(!r.terminated, "{:?}", r.info.failure_detail);
+        for (_, s, _) in &rec.points {
+            worst = worst.max(Kinematics::of(&p, s).l - p.l_max);
+        }
+        if r.truncated {
+            break;
+        }
+    }
+    assert!(worst < 1e-9, "leg exceeds L_max by {worst:e} m");
+}
+
+#[test]
+fn events_land_on_the_analytic_times() {
+    // With the setting at L_max the dropped hopper falls rigidly: the touch-down time
+    // is that of free fall, and after the vertical lift-off the apex comes ydot+/g later.
+    let mut env = env_of(Scenario::builtin("vertical").unwrap());
+    let p = env.config().plant.clone();
+    let y0 = env.observation().y_max;
+    let r = env.step(p.l_max).unwrap();
+    let t_fall = (2.0 * (y0 - p.d_hip - p.l_max) / p.g).sqrt();
+    assert!(
+        (r.info.t_descent - t_fall).abs() < 1e-9,
+        "touch-down at {} s, free fall gives {} s",
+        r.info.t_descent,
+        t_fall
+    );
+    let t_up = r.info.ydot_lo_plus / p.g;
+    assert!((r.info.t_ascent - t_up).abs() < 1e-9);
+    let y_apex = r.info.y_lo + r.info.ydot_lo_plus.powi(2) / (2.0 * p.g);
+    assert!((r.info.apex_height - y_apex).abs() < 1e-9);
+    // Lift-off happens at L_max: body height L_max + d_hip when vertical.
+    assert!((r.info.y_lo - (p.l_max + p.d_hip)).abs() < 1e-9);
+}
+
+fn apex_heights(sc: Scenario, hops: usize, setting: f64) -> Vec<f64> {
+    let mut env = env_of(sc);
+    let mut out = Vec::new();
+    for _ in 0..hops {
+        let r = env.step(setting).unwrap();
+        assert!(!r.terminated);
+        out.push(r.info.apex_height);
+        if r.truncated {
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn tighter_tolerances_move_apex_heights_by_less_than_a_micrometre() {
+    for name in ["vertical", "lateral_050"] {
+        let base = Scenario::builtin(name).unwrap();
+        let d = hopper_env::IntegratorOptions::default();
+        let tight = scenario_with(
+            name,
+            serde_json::json!({"integrator": {"rtol": d.rtol / 100.0, "atol": d.atol / 100.0}}),
+        );
+        let a = apex_heights(base, 100, 0.27);
+        let b = apex_heights(tight, 100, 0.27);
+        assert_eq!(a.len(), 100);
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-6, "{name}: apex heights moved by {worst:e} m");
+    }
+}
+
+#[test]
+fn lateral_scenarios_hold_the_speed_ramp_with_a_constant_setting() {
+    for name in ["lateral_050", "lateral_045"] {
+        let mut env = env_of(Scenario::builtin(name).unwrap());
+        let ramp_hops = env.scenario().profile[0].hops as usize;
+        let mut worst: f64 = 0.0;
+        let mut hops = 0;
+        loop {
+            let r = env.step(0.27).unwrap();
+            assert!(!r.terminated, "{name}: {:?}", r.info.failure_detail);
+            hops += 1;
+            if hops > ramp_hops {
+                worst = worst.max((r.info.speed - r.info.target_speed).abs());
+            }
+            if r.truncated {
+                break;
+            }
+        }
+        assert_eq!(hops, 150);
+        assert!(
+            worst < 0.1,
+            "{name}: speed error {worst} m/s over the held part"
+        );
+    }
+}
+
+#[test]
+fn failures_are_named() {
+    // Bottom-out: a high drop onto a short leg.
+    let mut sc = Scenario::builtin("vertical").unwrap();
+    sc.initial.y0 = 3.0;
+    let mut env = env_of(sc);
+    let r = env.step(0.15).unwrap();
+    assert!(r.terminated);
+    assert_eq!(r.info.failure.as_deref(), Some("bottom_out"));
+    assert_eq!(r.reward, -1.0);
+    // Slip: almost no ground friction at speed.
+    let sc = scenario_with(
+        "lateral_050",
+        serde_json::json!({"plant": {"mu_ground": 0.05}}),
+    );
+    let mut env = env_of(sc);
+    let mut reason = None;
+    for _ in 0..150 {
+        let r = env.step(0.27).unwrap();
+        if r.terminated {
+            reason = r.info.failure.clone();
+            break;
+        }
+    }
+    assert_eq!(reason.as_deref(), Some("slip"));
+    // Fall: Raibert's plain rule at speed (SPEC sec. 1) loses the hopper.
+    let sc = scenario_with(
+        "lateral_050",
+        serde_json::json!({"control": {"placement": "raibert"}}),
+    );
+    let mut env = env_of(sc);
+    let mut reason = None;
+    for _ in 0..150 {
+        let r = env.step(0.27).unwrap();
+        if r.terminated {
+            reason = r.info.failure.clone();
+            break;
+        }
+    }
+    assert!(
+        matches!(reason.as_deref(), Some("fall") | Some("slip")),
+        "plain Raibert rule ended with {reason:?}"
+    );
+    // A terminated env refuses steps until reset, then works again.
+    assert!(env.step(0.27).is_err());
+    env.reset(Some(1));
+    assert!(env.step(0.27).is_ok());
+}
