@@ -486,6 +486,34 @@ impl HopperEnv {
         })
     }
 
+    /// Apex height that the leg setting `setting_m` (metres, unclipped) would reach on
+    /// a copy of the simulator, without noise and without touching this environment;
+    /// `None` when the hop would fail or the episode is not running. For search and
+    /// MPC controllers (the oracle baseline).
+    pub fn preview_apex(&self, setting_m: f64) -> Option<f64> {
+        if self.state.status != Status::Running || !setting_m.is_finite() {
+            return None;
+        }
+        let xdot_d = self.state.targets[self.state.hop as usize].1;
+        let mut sim = Simulator {
+            cfg: self.sim.cfg.clone(),
+            st: self.sim.st.clone(),
+        };
+        sim.st.inputs.xdot_d = xdot_d;
+        let mut rec = HopRecord::default();
+        sim.hop(setting_m, &mut rec, &mut ()).ok().map(|_| rec.apex.y)
+    }
+
+    /// Action bounds in metres, whatever the action mode.
+    pub fn setting_bounds(&self) -> (f64, f64) {
+        (self.scenario.action_low, self.scenario.action_high)
+    }
+
+    /// Target apex height of the coming hop, m (the true one, without noise).
+    pub fn next_target(&self) -> Option<(f64, f64)> {
+        self.state.targets.get(self.state.hop as usize).copied()
+    }
+
     /// The whole mutable state (simulator, RNG, targets, counters).
     pub fn snapshot(&self) -> EnvState {
         self.state.clone()
