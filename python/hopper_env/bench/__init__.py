@@ -1,0 +1,1 @@
+"""The benchmark harness: ``hopper-bench`` (run, reproduce, score)."""
