@@ -5,7 +5,7 @@ use hopper_env::{Observation, PlantParams};
 
 use crate::angles::paper_angle_from_spec;
 use crate::model::{
-    paper_thetadot_lo, stance_setting_1d, stance_setting_2d, ModelError, ModelParams, Tolerance,
+    stance_setting_1d, stance_setting_2d, ModelError, ModelParams, ThetadotRule, Tolerance,
 };
 use crate::paper::require_finite;
 use crate::Policy;
@@ -21,8 +21,8 @@ pub const FIXED_POINT_MAX_ITER: u32 = 50;
 /// the Illinois variant of regula falsi (bracketing, superlinear; bisection where a
 /// value is infinite). `phi` is decreasing in `L` for these models (a longer setting
 /// touches down higher and slower, which needs a shorter leg), so the root is unique.
-/// `Err(AboveRange)` from `phi` counts as `phi = +inf` (above the range); other errors
-/// are passed on. After [`FIXED_POINT_MAX_ITER`] evaluations the best iterate is
+/// `Err(AboveRange)` and `Err(SingularOnDescent)` from `phi` count as `phi = +inf`
+/// (above the range); other errors are passed on. After [`FIXED_POINT_MAX_ITER`] evaluations the best iterate is
 /// returned.
 pub fn solve_fixed_point<F>(phi: F, lo: f64, hi: f64) -> Result<f64, ModelError>
 where
@@ -33,7 +33,9 @@ where
     }
     let resid = |l: f64| match phi(l) {
         Ok(v) => Ok(v - l),
-        Err(ModelError::AboveRange { .. }) => Ok(f64::INFINITY),
+        Err(ModelError::AboveRange { .. } | ModelError::SingularOnDescent { .. }) => {
+            Ok(f64::INFINITY)
+        }
         Err(e) => Err(e),
     };
     let mut fa = resid(lo)?;
@@ -157,6 +159,8 @@ impl Policy for ExactTd1d {
 pub struct ExactTd2d {
     pub model: ModelParams,
     pub tol: Tolerance,
+    /// Lift-off angular rate: the paper's printed formula by default.
+    pub thetadot: ThetadotRule,
 }
 
 impl ExactTd2d {
@@ -167,7 +171,11 @@ impl ExactTd2d {
     }
 
     pub fn with_model(model: ModelParams, tol: Tolerance) -> Self {
-        Self { model, tol }
+        Self {
+            model,
+            tol,
+            thetadot: ThetadotRule::Paper,
+        }
     }
 
     /// `phi(L)` for the 2-D model.
@@ -189,7 +197,9 @@ impl ExactTd2d {
         let y_lo = p.y_lo_2d(theta_lo);
         let ydot_lo = p.lift_off_speed_minus(obs.y_d_next, y_lo);
         let ydot_td = p.touch_down_speed(obs.y_max, (l_set + p.d_hip) * sin_td);
-        let thetadot = paper_thetadot_lo(p, obs.xdot_lo_minus, ydot_lo, theta_lo);
+        let thetadot = self
+            .thetadot
+            .thetadot_lo(p, obs.xdot_lo_minus, ydot_lo, theta_lo);
         stance_setting_2d(p, ydot_lo, ydot_td, theta_lo, thetadot, self.tol).map(|(l, _)| l)
     }
 

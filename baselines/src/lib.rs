@@ -10,6 +10,7 @@
 //! | `fixed`       | [`Fixed`]     | a constant setting (0.27 m by default)                 |
 //! | `exact_td_1d` | [`ExactTd1d`] | 1-D model, measured apex, exact touch-down fixed point |
 //! | `exact_td_2d` | [`ExactTd2d`] | 2-D model, measured apex, exact touch-down fixed point |
+//! | `oracle`      | [`oracle_setting`] | root-finds the setting on a copy of the simulator |
 //!
 //! Angles: observations use SPEC sec. 1's convention; the 2-D models convert to the
 //! paper's with [`paper_angle_from_spec`] (`theta_paper = pi - theta_spec`, reasoning in
@@ -23,13 +24,15 @@ pub mod angles;
 pub mod exact;
 pub mod fixed;
 pub mod model;
+pub mod oracle;
 pub mod paper;
 
 pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
 pub use exact::{ExactTd1d, ExactTd2d};
 pub use fixed::Fixed;
 pub use hopper_env::Observation;
-pub use model::{ModelError, ModelParams, Tolerance, L_SET_MIN};
+pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
+pub use oracle::{oracle_setting, ORACLE_NAME};
 pub use paper::{Paper1d, Paper2d};
 
 use hopper_env::PlantParams;
@@ -69,10 +72,7 @@ pub fn make(name: &str, plant: &PlantParams) -> Result<Box<dyn Policy>, Baseline
         Fixed::NAME => Ok(Box::new(Fixed::default())),
         ExactTd1d::NAME => Ok(Box::new(ExactTd1d::new(plant))),
         ExactTd2d::NAME => Ok(Box::new(ExactTd2d::new(plant))),
-        // "oracle": root-finds the setting on a copy of the true simulator. To be added
-        // by the lead once the environment exists; it needs the full `SimConfig` (or a
-        // simulator snapshot), not only `PlantParams`, so it will likely get its own
-        // constructor (e.g. `make_with_config`) and an entry in `NAMES`.
+        // The oracle needs the simulator, not the observation: see [`oracle_setting`].
         _ => Err(BaselineError::UnknownPolicy {
             name: name.to_string(),
             known: NAMES.iter().map(|s| s.to_string()).collect(),
@@ -90,7 +90,9 @@ mod tests {
         for &n in NAMES {
             assert_eq!(make(n, &plant).unwrap().name(), n);
         }
-        let err = make("paper_3d", &plant).err().expect("unknown name must fail");
+        let err = make("paper_3d", &plant)
+            .err()
+            .expect("unknown name must fail");
         let msg = err.to_string();
         assert!(msg.contains("paper_3d"), "{msg}");
         for &n in NAMES {

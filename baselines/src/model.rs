@@ -10,9 +10,10 @@
 //! The integrations run from lift-off (`ydot = ydot_lo- > 0`, `L = L_max`) backwards in
 //! time to touch-down (`ydot = ydot_td <= 0`). In stance `yddot > 0` (the spring force at
 //! `L_max`, `A_p P_0 = 196 N`, is 2.4 times the body weight), so `ydot` is monotone and a
-//! valid independent variable. A state where `yddot <= 0` (or `L <= 0`, or
-//! `sin theta <= 0`) is outside the model and ends the integration with
-//! [`ModelError::Singular`].
+//! valid independent variable. A state where `yddot (sin theta)` falls below
+//! [`STALL_ACCEL`] (or `L <= 0`, or `sin theta <= 0`) is outside the model and ends the
+//! integration with [`ModelError::Singular`] (before the bottom of stance) or
+//! [`ModelError::SingularOnDescent`] (after it).
 //!
 //! The integrator steps forward in `s = -ydot` (from `-ydot_lo-` up to `-ydot_td`),
 //! because `hopper_env`'s `Dopri5` takes positive steps only.
@@ -51,6 +52,13 @@ pub enum ModelError {
     /// region where the weak long spring no longer carries the body (`yddot -> 0`).
     #[error("setting above the range: leg length {l} m > l_set_max on the way to touch-down")]
     AboveRange { l: f64 },
+    /// The model broke down after the bottom of stance (at `ydot < 0`, leg length `l`):
+    /// going back towards touch-down, `yddot -> 0` (the spring, weakened by a long leg
+    /// or a leaning `sin theta`, no longer decelerates the body) or `sin theta -> 0`, and
+    /// `dL/dydot` grows without bound. No setting in the model reaches this touch-down
+    /// speed; the fixed-point solver treats it like [`ModelError::AboveRange`].
+    #[error("stance model singular after the bottom of stance (ydot = {ydot} m/s, L = {l} m)")]
+    SingularOnDescent { ydot: f64, l: f64 },
 }
 
 impl From<StepError> for ModelError {
@@ -220,7 +228,7 @@ pub fn stance_setting_1d(
         tol.rtol,
         tol.atol,
         tol,
-        |s, y| s > 0.0 && y[0] > l_stop,
+        |s, y| stance_check(s, y[0], stance_accel(a, b, g, 1.0, y[0], s), l_stop),
     )?;
     Ok(y[0])
 }
@@ -266,9 +274,35 @@ pub fn stance_setting_2d(
         tol.rtol * k,
         tol.atol * k,
         tol,
-        |s, y| s > 0.0 && y[0] > l_stop,
+        |s, y| {
+            let sin_t = y[1].sin();
+            let acc = stance_accel(a, b, g, sin_t, y[0], s) * sin_t;
+            stance_check(s, y[0], acc, l_stop)
+        },
     )?;
     Ok((y[0], y[1]))
+}
+
+/// Which lift-off angular rate the 2-D models use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ThetadotRule {
+    /// The formula as printed in the paper ([`paper_thetadot_lo`]); the faithful choice.
+    #[default]
+    Paper,
+    /// Exact kinematics of a hip moving at `(xdot_lo-, ydot_lo-)` about the pinned foot
+    /// ([`exact_thetadot`] at `L_max`). Not the paper's; for comparison.
+    Kinematic,
+}
+
+impl ThetadotRule {
+    /// Lift-off rate of the paper's angle under this rule.
+    pub fn thetadot_lo(self, p: &ModelParams, xdot: f64, ydot: f64, theta_lo_paper: f64) -> f64 {
+        match self {
+            ThetadotRule::Paper => paper_thetadot_lo(p, xdot, ydot, theta_lo_paper),
+            ThetadotRule::Kinematic => exact_thetadot(xdot, ydot, theta_lo_paper, p.l_max),
+        }
+    }
 }
 
 /// The paper's lift-off angular rate (the formula below Eq. 3), in the paper's angle
@@ -289,11 +323,42 @@ pub fn exact_thetadot(xdot: f64, ydot: f64, theta_paper: f64, l: f64) -> f64 {
     (xdot * theta_paper.sin() + ydot * theta_paper.cos()) / l
 }
 
+/// Vertical acceleration (`yddot sin theta` in the 2-D model), m/s^2, below which an
+/// accepted step counts as the model stalling: the integrand `1 / yddot` is blowing up.
+/// Normal stance values are 10-30 m/s^2 (at `L_max` the spring alone gives
+/// `A_p P_0 / m_s - g = 13.6`); 1 m/s^2 needs a leg near 0.6 m or leaning below about
+/// 25 degrees from the ground, states the models have already left behind. With a
+/// smaller floor the integration creeps towards the singularity with ever smaller steps
+/// (tens of microseconds) for the same outcome. The integration then ends with
+/// [`ModelError::SingularOnDescent`] (after the bottom of stance) or
+/// [`ModelError::Singular`] (before it) instead of creeping up to the singularity with
+/// ever smaller steps.
+pub const STALL_ACCEL: f64 = 1.0;
+
+/// Stops the stance integration when the model stalls, or once the setting is known to
+/// be above the range.
+#[inline]
+fn stance_check(s: f64, l: f64, accel: f64, l_stop: f64) -> Option<ModelError> {
+    if accel.is_nan() || accel <= STALL_ACCEL {
+        Some(if s > 0.0 {
+            ModelError::SingularOnDescent { ydot: -s, l }
+        } else {
+            ModelError::Singular
+        })
+    } else if s > 0.0 && l > l_stop {
+        Some(ModelError::AboveRange { l })
+    } else {
+        None
+    }
+}
+
 /// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with `Dopri5`, landing on `s1`
 /// exactly. `rtol`/`atol` go to `Dopri5`; the initial step is chosen from the first
 /// component with the caller's unscaled `tol` (Hairer's heuristic), so that the 1-state
-/// and 2-state models start alike. After each accepted step, `stop(s, y)` true ends the
-/// integration with [`ModelError::AboveRange`] (`l = y[0]`).
+/// and 2-state models start alike. After each accepted step, `check(s, y)` returning an
+/// error ends the integration with it. Only for the stance models
+/// (`s = -ydot`): a step failure at `s > 0` is reported as
+/// [`ModelError::SingularOnDescent`].
 #[allow(clippy::too_many_arguments)]
 fn integrate<const N: usize, F, S>(
     f: &F,
@@ -303,11 +368,11 @@ fn integrate<const N: usize, F, S>(
     rtol: f64,
     atol: f64,
     tol: Tolerance,
-    stop: S,
+    check: S,
 ) -> Result<SVector<f64, N>, ModelError>
 where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
-    S: Fn(f64, &SVector<f64, N>) -> bool,
+    S: Fn(f64, &SVector<f64, N>) -> Option<ModelError>,
 {
     if !(s0.is_finite() && s1.is_finite() && y0.iter().all(|v| v.is_finite())) {
         return Err(ModelError::NonFinite);
@@ -340,7 +405,10 @@ where
         if last {
             dp.h = remaining;
         }
-        let (st, rejected) = dp.step(f, s, &y, &f_cur)?;
+        let (st, rejected) = match dp.step(f, s, &y, &f_cur) {
+            Ok(r) => r,
+            Err(e) => return Err(on_descent(s, &y).unwrap_or(e.into())),
+        };
         steps += 1 + rejected;
         s = if last && st.h == remaining {
             s1
@@ -349,16 +417,22 @@ where
         };
         y = st.y1;
         f_cur = st.f1;
-        if stop(s, &y) {
-            return Err(ModelError::AboveRange { l: y[0] });
+        if let Some(e) = check(s, &y) {
+            return Err(e);
         }
         if s >= s1 {
             return Ok(y);
         }
         if steps >= tol.max_steps {
-            return Err(ModelError::StepLimit);
+            return Err(on_descent(s, &y).unwrap_or(ModelError::StepLimit));
         }
     }
+}
+
+/// A failure after the bottom of stance (`s = -ydot > 0`) is
+/// [`ModelError::SingularOnDescent`].
+fn on_descent<const N: usize>(s: f64, y: &SVector<f64, N>) -> Option<ModelError> {
+    (s > 0.0).then(|| ModelError::SingularOnDescent { ydot: -s, l: y[0] })
 }
 
 /// Hairer, Norsett & Wanner's starting step (dopri5.f `hinit`) on component 0.
@@ -437,6 +511,7 @@ mod tests {
         for &(v_lo, v_td) in &[(2.5, -2.0), (1.9, -1.8), (3.2, -1.0), (1.0, -0.3)] {
             let l = stance_setting_1d(&p, v_lo, v_td, Tolerance::TIGHT).unwrap();
             let res = energy_residual(&p, v_lo, v_td, l);
+            eprintln!("closed form: energy residual {res:.1e}");
             assert!(res.abs() < 1e-6, "energy residual {res} at {v_lo}, {v_td}");
             let l_cf = closed_form_l_td(&p, v_lo, v_td);
             assert!(
@@ -519,11 +594,12 @@ mod tests {
             tol.rtol,
             tol.atol,
             tol,
-            |_, _| false,
+            |_, _| None,
         )
         .unwrap();
         // 1 (f0) + 1 (hinit) + 6 per step.
         let steps = (calls.get() - 2) / 6;
+        eprintln!("paper tolerance: {steps} steps");
         assert!(steps <= 12, "{steps} steps");
     }
 }

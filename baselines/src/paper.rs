@@ -4,7 +4,7 @@ use hopper_env::{Observation, PlantParams};
 
 use crate::angles::paper_angle_from_spec;
 use crate::model::{
-    paper_thetadot_lo, stance_setting_1d, stance_setting_2d, ModelError, ModelParams, Tolerance,
+    stance_setting_1d, stance_setting_2d, ModelError, ModelParams, ThetadotRule, Tolerance,
 };
 use crate::Policy;
 
@@ -103,6 +103,8 @@ impl Policy for Paper1d {
 pub struct Paper2d {
     pub model: ModelParams,
     pub tol: Tolerance,
+    /// Lift-off angular rate: the paper's printed formula by default.
+    pub thetadot: ThetadotRule,
 }
 
 impl Paper2d {
@@ -113,7 +115,11 @@ impl Paper2d {
     }
 
     pub fn with_model(model: ModelParams, tol: Tolerance) -> Self {
-        Self { model, tol }
+        Self {
+            model,
+            tol,
+            thetadot: ThetadotRule::Paper,
+        }
     }
 
     /// The model's touch-down leg length (the setting, unclamped) and touch-down angle
@@ -139,7 +145,9 @@ impl Paper2d {
         let y_max_k = p.apex_from_lift_off(obs.ydot_lo_minus, y_lo);
         let y_td = (obs.l_td + p.d_hip) * sin_td;
         let ydot_td = p.touch_down_speed(y_max_k, y_td);
-        let thetadot = paper_thetadot_lo(p, obs.xdot_lo_minus, ydot_lo, theta_lo);
+        let thetadot = self
+            .thetadot
+            .thetadot_lo(p, obs.xdot_lo_minus, ydot_lo, theta_lo);
         stance_setting_2d(p, ydot_lo, ydot_td, theta_lo, thetadot, self.tol)
     }
 }

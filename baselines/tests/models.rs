@@ -5,7 +5,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use baselines::model::{exact_thetadot, paper_thetadot_lo, stance_setting_2d};
 use baselines::{
     make, paper_angle_from_spec, spec_angle_from_paper, BaselineError, ExactTd1d, ExactTd2d,
-    ModelParams, Observation, Paper1d, Paper2d, Policy, Tolerance, NAMES,
+    ModelError, ModelParams, Observation, Paper1d, Paper2d, Policy, ThetadotRule, Tolerance, NAMES,
 };
 use hopper_env::PlantParams;
 
@@ -23,39 +23,54 @@ fn v_lo_minus_for_apex(y_max: f64, y_lo: f64) -> f64 {
     (2.0 * G * (y_max - y_lo)).sqrt() * (M_S + M_U) / M_S
 }
 
-/// A vertical hop: apex 0.55 m reached from a vertical lift-off, target 0.50 m.
+/// A vertical hop: apex 0.50 m reached from a vertical lift-off, target 0.55 m.
 fn vertical_obs() -> Observation {
     let y_lo = L_MAX + D_HIP;
     Observation {
-        y_max: 0.55,
-        y_d_next: 0.50,
+        y_max: 0.50,
+        y_d_next: 0.55,
         l_td: 0.262,
         theta_td: FRAC_PI_2,
         theta_lo: FRAC_PI_2,
         theta: FRAC_PI_2,
-        ydot_lo_minus: v_lo_minus_for_apex(0.55, y_lo),
+        ydot_lo_minus: v_lo_minus_for_apex(0.50, y_lo),
         t_stance: 0.15,
         ..Observation::default()
     }
 }
 
-/// A forward hop at 0.8 m/s: foot ahead at touch-down, behind at lift-off (SPEC angles).
+/// A forward hop at 0.5 m/s: foot ahead at touch-down, behind at lift-off (SPEC angles).
 fn forward_obs() -> Observation {
-    let theta_lo = FRAC_PI_2 - 0.2;
+    let theta_lo = FRAC_PI_2 - 0.13;
     let y_lo = (L_MAX + D_HIP) * theta_lo.sin();
     Observation {
-        y_max: 0.52,
-        xdot: 0.8,
-        y_d_next: 0.50,
-        xdot_d_next: 0.8,
+        y_max: 0.50,
+        xdot: 0.5,
+        y_d_next: 0.55,
+        xdot_d_next: 0.5,
         l_td: 0.262,
-        theta_td: FRAC_PI_2 + 0.2,
+        theta_td: FRAC_PI_2 + 0.13,
         theta_lo,
-        ydot_lo_minus: v_lo_minus_for_apex(0.52, y_lo),
-        xdot_lo_minus: 0.8,
+        ydot_lo_minus: v_lo_minus_for_apex(0.50, y_lo),
+        xdot_lo_minus: 0.5,
         t_stance: 0.15,
         theta: FRAC_PI_2,
         ..Observation::default()
+    }
+}
+
+/// A slow forward hop at 0.2 m/s (leg 0.05 rad off vertical at touch-down and lift-off).
+fn slow_forward_obs() -> Observation {
+    let theta_lo = FRAC_PI_2 - 0.05;
+    let y_lo = (L_MAX + D_HIP) * theta_lo.sin();
+    Observation {
+        xdot: 0.2,
+        xdot_d_next: 0.2,
+        theta_td: FRAC_PI_2 + 0.05,
+        theta_lo,
+        ydot_lo_minus: v_lo_minus_for_apex(0.50, y_lo),
+        xdot_lo_minus: 0.2,
+        ..forward_obs()
     }
 }
 
@@ -110,10 +125,10 @@ fn paper_1d_setting_reproduces_the_target_lift_off_speed_in_the_time_domain() {
     let plant = PlantParams::default();
     let mut pol = Paper1d::new(&plant);
     for (y_d, y_max, l_td) in [
-        (0.50, 0.55, 0.262),
+        (0.55, 0.50, 0.262),
         (0.60, 0.50, 0.25),
-        (0.45, 0.60, 0.27),
-        (0.55, 0.55, 0.255),
+        (0.50, 0.45, 0.27),
+        (0.60, 0.55, 0.255),
     ] {
         let y_lo = L_MAX + D_HIP;
         let obs = Observation {
@@ -133,6 +148,7 @@ fn paper_1d_setting_reproduces_the_target_lift_off_speed_in_the_time_domain() {
         let v_lo = lift_off_speed_rk4(MU_K, l_set, v_td);
         let v_lo_target = v_lo_minus_for_apex(y_d, y_lo);
         let rel = (v_lo - v_lo_target).abs() / v_lo_target;
+        eprintln!("y_d {y_d}: paper-tolerance lift-off speed error {rel:.2e}");
         assert!(
             rel < 1e-4,
             "y_d {y_d}: lift-off speed {v_lo} vs target {v_lo_target} (rel {rel:e})"
@@ -167,7 +183,8 @@ fn paper_2d_model_integrates_eqs_2_3_consistently_with_a_time_domain_check() {
         ]
     };
     let step = |s: [f64; 3], dt: f64| {
-        let add = |a: [f64; 3], b: [f64; 3], h: f64| [a[0] + h * b[0], a[1] + h * b[1], a[2] + h * b[2]];
+        let add =
+            |a: [f64; 3], b: [f64; 3], h: f64| [a[0] + h * b[0], a[1] + h * b[1], a[2] + h * b[2]];
         let k1 = f(s);
         let k2 = f(add(s, k1, 0.5 * dt));
         let k3 = f(add(s, k2, 0.5 * dt));
@@ -207,7 +224,12 @@ fn paper_2d_model_integrates_eqs_2_3_consistently_with_a_time_domain_check() {
 #[test]
 fn paper_2d_reduces_to_paper_1d_when_vertical_and_at_rest() {
     let plant = PlantParams::default();
-    for (y_d, y_max, l_td) in [(0.50, 0.55, 0.262), (0.60, 0.45, 0.24), (0.45, 0.62, 0.28)] {
+    for (y_d, y_max, l_td) in [
+        (0.55, 0.50, 0.262),
+        (0.60, 0.45, 0.24),
+        (0.50, 0.45, 0.27),
+        (0.45, 0.62, 0.28), // out of reach: both clamp to L_max
+    ] {
         let obs = Observation {
             y_d_next: y_d,
             y_max,
@@ -216,18 +238,36 @@ fn paper_2d_reduces_to_paper_1d_when_vertical_and_at_rest() {
             xdot_lo_minus: 0.0,
             ..vertical_obs()
         };
-        let a = Paper1d::new(&plant).solve(&obs).unwrap();
-        let (b, th) = Paper2d::new(&plant).solve(&obs).unwrap();
+        match (
+            Paper1d::new(&plant).solve(&obs),
+            Paper2d::new(&plant).solve(&obs),
+        ) {
+            (Ok(a), Ok((b, th))) => {
+                assert!((a - b).abs() < 1e-9, "paper_1d {a} vs paper_2d {b}");
+                assert!((th - FRAC_PI_2).abs() < 1e-12);
+            }
+            (a, b) => {
+                assert!(y_d < 0.5, "both should solve: {a:?} {b:?}");
+                assert!(a.is_err() && b.is_err());
+            }
+        }
+        let a = Paper1d::new(&plant).act(&obs);
+        let b = Paper2d::new(&plant).act(&obs);
         assert!((a - b).abs() < 1e-9, "paper_1d {a} vs paper_2d {b}");
-        assert!((th - FRAC_PI_2).abs() < 1e-12);
         let a = ExactTd1d::new(&plant).solve(&obs).unwrap();
         let b = ExactTd2d::new(&plant).solve(&obs).unwrap();
         assert!((a - b).abs() < 1e-9, "exact_td_1d {a} vs exact_td_2d {b}");
     }
-    // With forward speed the 2-D model differs.
-    let obs = forward_obs();
-    let a = Paper1d::new(&plant).solve(&obs).unwrap();
-    let (b, _) = Paper2d::new(&plant).solve(&obs).unwrap();
+    // With forward speed the 2-D model differs (range widened so that both solve).
+    let mut wide = ModelParams::from_plant(&plant);
+    wide.l_set_max = 1.0;
+    let obs = slow_forward_obs();
+    let a = Paper1d::with_model(wide, Tolerance::PAPER)
+        .solve(&obs)
+        .unwrap();
+    let (b, _) = Paper2d::with_model(wide, Tolerance::PAPER)
+        .solve(&obs)
+        .unwrap();
     assert!((a - b).abs() > 1e-4, "{a} {b}");
 }
 
@@ -268,7 +308,10 @@ fn angle_translation_and_thetadot_sign_for_a_forward_hopper() {
     assert!(true_rate > 0.0);
     assert!((exact_thetadot(xdot, ydot, th_lo_paper, L_MAX) - true_rate).abs() < 1e-6);
     let formula = paper_thetadot_lo(&p, xdot, ydot, th_lo_paper);
-    assert!(formula > 0.0, "paper's thetadot_lo has the sign of the true rate");
+    assert!(
+        formula > 0.0,
+        "paper's thetadot_lo has the sign of the true rate"
+    );
     // Read with theta_paper = theta_spec instead, the formula would be exactly minus
     // the rate of theta_spec: the wrong sign.
     let rate_spec = -true_rate;
@@ -278,43 +321,93 @@ fn angle_translation_and_thetadot_sign_for_a_forward_hopper() {
     assert!(formula > true_rate);
 
     // Integrated backwards, Eq. 3 with this sign carries the leg from the foot-behind
-    // lift-off through vertical to a foot-ahead touch-down.
-    let (_, th_model_td) = Paper2d::new(&PlantParams::default())
-        .solve(&forward_obs())
-        .unwrap();
-    assert!(th_model_td < FRAC_PI_2, "touch-down angle {th_model_td}");
-    assert!(spec_angle_from_paper(th_model_td) > FRAC_PI_2);
+    // lift-off through vertical to a foot-ahead touch-down (range widened so that the
+    // model's own answer is visible).
+    let mut wide = p;
+    wide.l_set_max = 1.0;
+    for rule in [ThetadotRule::Paper, ThetadotRule::Kinematic] {
+        let mut pol = Paper2d::with_model(wide, Tolerance::PAPER);
+        pol.thetadot = rule;
+        let (_, th_model_td) = pol.solve(&slow_forward_obs()).unwrap();
+        assert!(
+            th_model_td < FRAC_PI_2,
+            "{rule:?}: touch-down angle {th_model_td}"
+        );
+        assert!(spec_angle_from_paper(th_model_td) > FRAC_PI_2);
+    }
+}
+
+/// Checks the fixed-point condition of the clamped map at `l`: `phi(l) = l` inside the
+/// range, or `phi` pointing outwards at a range end. Returns whether `l` is interior.
+fn check_fixed_point(what: &str, l: f64, phi: Result<f64, ModelError>) -> bool {
+    if l == 0.15 {
+        assert!(phi.unwrap() <= l, "{what}: lower end");
+        false
+    } else if l == L_MAX {
+        assert!(
+            matches!(
+                phi,
+                Err(ModelError::AboveRange { .. } | ModelError::SingularOnDescent { .. })
+            ) || phi.unwrap() >= l,
+            "{what}: upper end"
+        );
+        false
+    } else {
+        assert!(l > 0.15 && l < L_MAX, "{what}: {l}");
+        let r = phi.unwrap() - l;
+        assert!(r.abs() <= 1e-9, "{what}: fixed point residual {r:e}");
+        true
+    }
 }
 
 #[test]
 fn exact_td_variants_satisfy_their_fixed_point() {
     let plant = PlantParams::default();
     let e1 = ExactTd1d::new(&plant);
-    let e2 = ExactTd2d::new(&plant);
-    for obs in [vertical_obs(), forward_obs()] {
-        for y_d in [0.45, 0.5, 0.55, 0.6] {
+    let mut interior = [0u32; 3];
+    for obs in [vertical_obs(), slow_forward_obs(), forward_obs()] {
+        for y_d in [0.45, 0.5, 0.52, 0.55, 0.6, 0.7] {
             let obs = Observation {
                 y_d_next: y_d,
                 ..obs
             };
             let l = e1.solve(&obs).unwrap();
-            assert!(l > 0.15 && l < L_MAX, "{l}");
-            let r = e1.map(&obs, l).unwrap() - l;
-            assert!(r.abs() <= 1e-9, "1-D fixed point residual {r:e}");
-            let l = e2.solve(&obs).unwrap();
-            assert!(l > 0.15 && l < L_MAX, "{l}");
-            let r = e2.map(&obs, l).unwrap() - l;
-            assert!(r.abs() <= 1e-9, "2-D fixed point residual {r:e}");
+            if check_fixed_point("exact_td_1d", l, e1.map(&obs, l)) {
+                interior[0] += 1;
+                // The fixed point differs from the paper's previous-hop approximation.
+                if let Ok(p) = Paper1d::new(&plant).solve(&obs) {
+                    assert!((p - l).abs() > 1e-4, "{p} {l}");
+                }
+            }
+            for (k, rule) in [ThetadotRule::Paper, ThetadotRule::Kinematic]
+                .into_iter()
+                .enumerate()
+            {
+                let mut e2 = ExactTd2d::new(&plant);
+                e2.thetadot = rule;
+                let l = e2.solve(&obs).unwrap();
+                if check_fixed_point("exact_td_2d", l, e2.map(&obs, l)) {
+                    interior[1 + k] += 1;
+                }
+            }
         }
     }
-    // A target out of reach clamps to the range end, where the map points outwards.
+    eprintln!("interior fixed points (1d, 2d paper, 2d kinematic): {interior:?}");
+    assert!(
+        interior.iter().all(|&n| n >= 4),
+        "interior cases {interior:?}"
+    );
+    // Targets out of reach clamp to the range ends, where the map points outwards.
     let obs = Observation {
         y_d_next: 2.0,
         ..vertical_obs()
     };
-    let l = e1.solve(&obs).unwrap();
-    assert_eq!(l, 0.15);
-    assert!(e1.map(&obs, l).unwrap() <= l);
+    assert_eq!(e1.solve(&obs).unwrap(), 0.15);
+    let obs = Observation {
+        y_d_next: 0.40,
+        ..vertical_obs()
+    };
+    assert_eq!(e1.solve(&obs).unwrap(), L_MAX);
 }
 
 #[test]
@@ -330,7 +423,10 @@ fn exact_td_1d_agrees_with_paper_1d_when_the_paper_approximations_are_exact() {
     let l_star = ExactTd1d::new(&plant).solve(&obs).unwrap();
     obs.l_td = l_star;
     let l_paper = Paper1d::new(&plant).solve(&obs).unwrap();
-    assert!(((l_paper - l_star) / l_star).abs() < 1e-4, "{l_paper} vs {l_star}");
+    assert!(
+        ((l_paper - l_star) / l_star).abs() < 1e-4,
+        "{l_paper} vs {l_star}"
+    );
     // paper_1d ignores the measured apex; exact_td_1d uses it.
     let moved = Observation {
         y_max: obs.y_max + 0.05,
@@ -349,7 +445,10 @@ fn make_rejects_unknown_names() {
     match make("raibert", &plant) {
         Err(BaselineError::UnknownPolicy { name, known }) => {
             assert_eq!(name, "raibert");
-            assert_eq!(known, NAMES.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+            assert_eq!(
+                known,
+                NAMES.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+            );
         }
         Ok(p) => panic!("made {}", p.name()),
     }

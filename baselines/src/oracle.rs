@@ -1,0 +1,92 @@
+//! `oracle`: root-finds the setting on a copy of the true simulator (through the
+//! environment's preview, i.e. snapshot and restore) so that the next apex hits the
+//! target. Not a controller one could build: an upper bound on what any policy can do.
+
+use hopper_env::HopperEnv;
+
+/// Registry name of the oracle (it acts on the environment, not on an observation).
+pub const ORACLE_NAME: &str = "oracle";
+
+/// Setting (m) whose next apex is the target, to `tol` m in height, clipped to the
+/// action bounds when the target is out of reach in one hop.
+pub fn oracle_setting(env: &HopperEnv, tol: f64) -> f64 {
+    let (lo, hi) = env.setting_bounds();
+    let Some((y_d, _)) = env.next_target() else {
+        return hi;
+    };
+    // A failing probe (bottom-out on a short leg) means too much energy: count it high.
+    let f = |s: f64| env.preview_apex(s).map(|y| y - y_d).unwrap_or(1.0);
+    let (mut a, mut b) = (lo, hi);
+    let (mut fa, mut fb) = (f(a), f(b));
+    if fb >= 0.0 {
+        return hi;
+    }
+    if fa <= 0.0 {
+        return lo;
+    }
+    // Illinois false position: f decreases with the setting (a longer leg is softer).
+    let mut side = 0;
+    for _ in 0..100 {
+        let m = (a * fb - b * fa) / (fb - fa);
+        let m = if m > a && m < b { m } else { 0.5 * (a + b) };
+        let fm = f(m);
+        if fm.abs() < tol || (b - a) < 1e-12 {
+            return m;
+        }
+        if fm > 0.0 {
+            a = m;
+            fa = fm;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = m;
+            fb = fm;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    0.5 * (a + b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hopper_env::env::ActionMode;
+    use hopper_env::Scenario;
+
+    #[test]
+    fn oracle_reaches_the_target_on_vertical_hops() {
+        let mut env =
+            HopperEnv::new(Scenario::builtin("vertical").unwrap(), ActionMode::Metres).unwrap();
+        env.reset(Some(0));
+        // Hops 20.. climb from 0.50 to 0.60 m, reachable within one hop each time.
+        let mut hit = 0;
+        for k in 0..30 {
+            let s = oracle_setting(&env, 1e-7);
+            let r = env.step(s).unwrap();
+            let reachable = s > 0.15 && s < 0.285;
+            if reachable {
+                assert!(
+                    r.info.error.abs() < 1e-5,
+                    "hop {k}: error {} m",
+                    r.info.error
+                );
+                hit += 1;
+            }
+        }
+        assert!(hit > 10, "only {hit} hops had a reachable target");
+    }
+
+    #[test]
+    fn oracle_clips_when_the_target_is_out_of_reach() {
+        let mut env =
+            HopperEnv::new(Scenario::builtin("vertical").unwrap(), ActionMode::Metres).unwrap();
+        env.reset(Some(0));
+        // Dropped from 0.75 m towards 0.50 m: one hop cannot shed that much energy.
+        assert_eq!(oracle_setting(&env, 1e-7), 0.285);
+    }
+}
