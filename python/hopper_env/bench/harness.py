@@ -44,28 +44,14 @@ CSV_COLUMNS = (
 
 
 def resolve_scenario(spec: str) -> tuple[str, str]:
-    """(name, JSON text) of a builtin name or a path to a JSON file."""
-    from hopper_env import _core
+    """(name, validated JSON text) of a builtin name or a path to a JSON file."""
+    from hopper_env.scenarios import scenario_json
 
-    path = Path(spec)
-    if spec.endswith(".json") or path.exists():
-        if not path.is_file():
-            raise HarnessError(f"scenario file not found: {spec}")
-        text = path.read_text()
-        try:
-            name = str(json.loads(text).get("name", path.stem))
-        except json.JSONDecodeError as e:
-            raise HarnessError(f"scenario {spec} is not valid JSON: {e}") from None
-    else:
-        names = list(_core.scenario_names())
-        if spec not in names:
-            raise HarnessError(f"unknown scenario '{spec}'; known: {', '.join(names)}")
-        name, text = spec, _core.scenario_json(spec)
     try:
-        _core.validate_scenario(text)
-    except ValueError as e:
-        raise HarnessError(f"invalid scenario {spec}: {e}") from None
-    return name, text
+        text = scenario_json(spec)
+    except (ValueError, TypeError, OSError) as e:
+        raise HarnessError(f"scenario '{spec}': {e}") from None
+    return str(json.loads(text)["name"]), text
 
 
 def resolve_policy(spec: str) -> Callable[..., float]:

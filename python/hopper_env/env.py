@@ -1,0 +1,346 @@
+"""The Gymnasium environment: one step is one hop of the pneumatic monopod."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from . import _core
+from .render import render_frame
+from .scenarios import ScenarioLike, scenario_json
+
+OBS_LOW = np.array(_core.OBS_LOW, dtype=np.float32)
+OBS_HIGH = np.array(_core.OBS_HIGH, dtype=np.float32)
+
+#: Frames per second of a rendered episode: one frame per hop, and a hop lasts
+#: about half a second of simulated time.
+RENDER_FPS = 2
+DEFAULT_RENDER_SIZE = (480, 640)
+
+
+def action_to_float(action: Any) -> float:
+    """A scalar action from a float, an int, or an array of shape () or (1,).
+
+    Raises ``ValueError`` for a wrong shape and ``TypeError`` for a non-numeric type;
+    non-finite values are rejected by the core (``HopperEnvError``, a ``ValueError``).
+    """
+    if type(action) is np.ndarray:
+        arr = action
+    elif isinstance(action, (float, int, np.floating, np.integer)) and not isinstance(
+        action, (bool, np.bool_)
+    ):
+        return float(action)
+    elif isinstance(action, (list, tuple)):
+        arr = np.asarray(action)
+    elif isinstance(action, np.ndarray):
+        arr = np.asarray(action)
+    else:
+        raise TypeError(
+            f"action must be a float or an array of shape (1,), got {type(action).__name__}"
+        )
+    if arr.dtype.kind not in "fiu":
+        raise TypeError(f"action must be numeric, got an array of dtype {arr.dtype}")
+    if arr.shape not in ((1,), ()):
+        raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
+    return float(arr.reshape(-1)[0])
+
+
+def check_render_size(render_size: Any) -> tuple[int, int]:
+    """(height, width) in pixels, each in [16, 8192]."""
+    try:
+        size = tuple(render_size)
+    except TypeError:
+        size = ()
+    if len(size) != 2 or not all(
+        isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 16 <= v <= 8192
+        for v in size
+    ):
+        raise ValueError(
+            f"render_size must be (height, width) in pixels within [16, 8192], got {render_size!r}"
+        )
+    return int(size[0]), int(size[1])
+
+
+def rust_seed(generator: np.random.Generator) -> int:
+    """The seed of the Rust RNG (ChaCha8), drawn from the environment's np_random."""
+    return int(generator.integers(2**63))
+
+
+class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """Hopping-height control of a planar pneumatic one-legged hopper.
+
+    ## Description
+
+    The planar monopod of Harbick & Sukhatme, "Controlling Hopping Height of a
+    Pneumatic Monopod" (ICRA 2002): a rigid body on a massless prismatic leg with an
+    air spring and a point foot, running Raibert's three-part controller. Forward speed
+    (foot placement in flight) and body attitude (hip torque in stance) are handled by
+    the built-in low-level loops; the agent is the *height* controller. At every apex
+    it chooses the leg-length setting L_set that the leg servo holds from this apex to
+    the coming touch-down, and the hybrid dynamics (descent, touch-down, stance with the
+    air spring, lift-off at the leg stop, ascent) are integrated exactly, with every
+    transition located as an event, up to the next apex. One `step` is one hop.
+
+    ## Action Space
+
+    `Box(0.15, 0.285, (1,), float32)`: the leg-length setting L_set in metres (the
+    default `action_mode="metres"`), or `Box(-1, 1, (1,), float32)` mapped linearly
+    onto [0.15, 0.285] m with `action_mode="normalized"`. Out-of-range values are
+    clipped (`info["action_clipped"]` says so); NaN, inf and wrong shapes raise
+    `ValueError`. The bounds come from the scenario (`action_low`, `action_high`).
+
+    ## Observation Space
+
+    `Box(low, high, (16,), float32)`, observed at the apex; the "previous hop" entries
+    (superscript k) describe the hop that just ended, and after `reset` a virtual
+    vertical lift-off that reaches the drop height. Values are clipped to the bounds.
+
+    | Index | Name            | Meaning                                              | Unit  |
+    |-------|-----------------|------------------------------------------------------|-------|
+    | 0     | `y_max`         | apex height of the body c.m., y_max^k                | m     |
+    | 1     | `xdot`          | forward speed at the apex                            | m/s   |
+    | 2     | `phi`           | body pitch at the apex (counter-clockwise positive)  | rad   |
+    | 3     | `phidot`        | body pitch rate at the apex                          | rad/s |
+    | 4     | `y_d_next`      | target apex height of the coming hop, y_d^{k+1}      | m     |
+    | 5     | `xdot_d_next`   | target forward speed of the coming hop               | m/s   |
+    | 6     | `l_td`          | previous touch-down leg length L_td^k                | m     |
+    | 7     | `theta_td`      | previous touch-down leg angle theta_td^k             | rad   |
+    | 8     | `theta_lo`      | previous lift-off leg angle theta_lo^k               | rad   |
+    | 9     | `ydot_lo_minus` | previous lift-off vertical speed ydot_lo-^k          | m/s   |
+    | 10    | `xdot_lo_minus` | previous lift-off forward speed xdot_lo-^k           | m/s   |
+    | 11    | `t_stance`      | previous stance duration T_s^k                       | s     |
+    | 12    | `y_td`          | previous touch-down body height y_td^k               | m     |
+    | 13    | `ydot_td`       | previous touch-down vertical speed ydot_td^k         | m/s   |
+    | 14    | `y_lo`          | previous lift-off body height y_lo^k                 | m     |
+    | 15    | `theta`         | leg angle at the apex                                | rad   |
+
+    Leg angles are measured from the ground (+x axis): pi/2 is vertical. The bounds
+    are `hopper_env.OBS_LOW` / `OBS_HIGH`; the names are `hopper_env.OBS_NAMES`. The
+    unclipped float64 observation is `env.unwrapped.observation64()` and the noise-free
+    one `env.unwrapped.true_observation()`.
+
+    ## Rewards
+
+    `-|y_max^{k+1} - y_d^{k+1}|` in metres: minus the distance between the apex
+    height reached by the hop and its target. A failed hop (fall, slip, leg bottom-out,
+    integrator failure) gives `-fall_penalty` (scenario, default 1.0).
+
+    ## Starting State
+
+    The drop of the scenario: the body at rest (vertically) at `initial.y0` (plus a
+    uniform jitter of `initial.y0_jitter`), level, with forward speed `initial.xdot0`,
+    the leg vertical at L_max = 0.285 m. `reset` returns the observation at this first
+    apex. Scenarios with `random_targets` draw new target heights at every reset.
+
+    ## Episode End
+
+    - Termination: the hop failed (`info["failure"]` is `"fall"`, `"slip"`,
+      `"bottom_out"`, `"non_finite"` or `"integrator"`, with `info["failure_detail"]`).
+    - Truncation: the scenario's hop count is reached (`vertical`: 100 hops,
+      `vertical_short`: 20, `lateral_050` / `lateral_045`: 150). The environment
+      truncates itself; it is registered without a `TimeLimit` wrapper.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import hopper_env  # registers the environment
+
+    env = gym.make(
+        "hopper_env/PneumaticHopper-v0",
+        scenario="vertical",          # built-in name, path to a JSON file, or a dict
+        overrides={"plant": {"n_poly": 1.4}},  # merged into the scenario's overrides
+        action_mode="metres",         # or "normalized"
+        render_mode=None,             # or "rgb_array"
+    )
+    ```
+
+    - `scenario`: one of `hopper_env.builtin_scenarios()` (`vertical`, `lateral_050`,
+      `lateral_045`, `vertical_short`, `vertical_noisy`, `random_targets`), a path to a
+      scenario JSON file, or a dict in the same format.
+    - `overrides`: `{"plant": {...}, "control": {...}, "integrator": {...}}`,
+      merged parameter by parameter into the scenario's `overrides`. Unknown sections
+      or parameters and out-of-range values raise `ValueError` naming them.
+    - `action_mode`: `"metres"` (default) or `"normalized"`.
+    - `render_mode`: `None` or `"rgb_array"` (a `(480, 640, 3)` uint8 frame at the
+      current apex with the path of the last hop and the target height).
+    - `render_size`: `(height, width)` of the frame in pixels.
+
+    Info (every step): float64 values of the hop: `hop`, `time`, `apex_height`,
+    `target_height`, `error`, `speed`, `target_speed`, `action_raw`,
+    `action_applied`, touch-down (`y_td`, `ydot_td`, `xdot_td`, `l_td`, `theta_td`)
+    and lift-off (`y_lo`, `ydot_lo_minus`, `ydot_lo_plus`, `xdot_lo_minus`,
+    `theta_lo`) states, phase durations (`t_descent`, `t_stance`, `t_ascent`),
+    `touchdown_energy_loss`, `integrator_steps`, `reward_tracking`, `reward_fall`
+    (NaN where a phase did not happen); the flags `action_clipped` and `unloaded`
+    (bool); `failure` and `failure_detail` (str or None).
+
+    Seeding: `reset(seed=s)` seeds `np_random` and seeds the Rust RNG (ChaCha8, sensor
+    and actuator noise, random targets, drop jitter) with an integer drawn from it;
+    `reset()` without a seed continues the Rust RNG stream. Runs are reproducible bit
+    for bit. `get_state()` / `set_state()` snapshot and restore the whole simulation
+    (for search and MPC); pickling goes through the same serialisation.
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
+
+    def __init__(
+        self,
+        scenario: ScenarioLike = "vertical",
+        overrides: Mapping[str, Any] | None = None,
+        action_mode: str = "metres",
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        if not isinstance(action_mode, str):
+            raise TypeError(f"action_mode must be a str, got {type(action_mode).__name__}")
+        self.render_mode = render_mode
+        self.render_size = check_render_size(render_size)
+        self._scenario_json = scenario_json(scenario, overrides)
+        self._core = _core.Env(
+            self._scenario_json, action_mode, record_path=render_mode is not None
+        )
+        self._rust_seeded = False
+        lo, hi = self._core.action_bounds()
+        self.action_space = spaces.Box(
+            low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32
+        )
+        self.observation_space = spaces.Box(low=OBS_LOW, high=OBS_HIGH, dtype=np.float32)
+        self._setup_view()
+        self._last_info: dict[str, Any] = {}
+
+    def _setup_view(self) -> None:
+        cfg = json.loads(self._core.config_json())
+        self._l_max = float(cfg["plant"]["l_max"])
+        self._d_hip = float(cfg["plant"]["d_hip"])
+        sc = json.loads(self._core.scenario_json())
+        heights = [float(sc["initial"]["y0"]) + float(sc["initial"].get("y0_jitter", 0.0))]
+        heights += [float(h) for h in self._core.targets()[:, 0]]
+        if sc.get("random_targets"):
+            heights.append(float(sc["random_targets"]["y_max"]))
+        self._y_top = max(max(heights), self._l_max + self._d_hip + 0.1) + 0.2
+
+    # ---- the Gymnasium API -------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Starts an episode at the first apex. `options` is accepted and unused."""
+        super().reset(seed=seed)
+        if seed is not None or not self._rust_seeded:
+            self._core.reset(rust_seed(self.np_random))
+            self._rust_seeded = True
+        else:
+            self._core.reset(None)
+        self._last_info = {}
+        return self._core.observation32(), {}
+
+    def step(
+        self, action: Any
+    ) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
+        _, reward, terminated, truncated, info = self._core.step(action_to_float(action))
+        self._last_info = info
+        return self._core.observation32(), reward, terminated, truncated, info
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'You can specify the render_mode at initialization, e.g. render_mode="rgb_array"'
+            )
+            return None
+        core = self._core
+        obs = core.true_observation()
+        info = self._last_info
+        return render_frame(
+            state=core.sim_state(),
+            path=core.last_path(),
+            target_height=float(obs[4]),
+            l_max=self._l_max,
+            d_hip=self._d_hip,
+            y_top=self._y_top,
+            size=self.render_size,
+            hop=core.hop_index,
+            max_hops=core.max_hops,
+            apex_height=float(obs[0]) if core.status != "terminated" else None,
+            failure=info.get("failure"),
+        )
+
+    # ---- beyond the Gymnasium API ------------------------------------------------
+
+    def observation64(self) -> NDArray[np.float64]:
+        """The current observation, float64 and unclipped (with sensor noise if any)."""
+        return self._core.observation()
+
+    def true_observation(self) -> NDArray[np.float64]:
+        """The noise-free observation at the current apex, float64."""
+        return self._core.true_observation()
+
+    @property
+    def targets(self) -> NDArray[np.float64]:
+        """Targets (apex height m, speed m/s) of every hop of the episode, (hops, 2)
+        (scenarios with random targets draw new ones at each reset)."""
+        return self._core.targets()
+
+    @property
+    def max_hops(self) -> int:
+        """Hops of an episode (the truncation limit)."""
+        return self._core.max_hops
+
+    @property
+    def scenario(self) -> dict[str, Any]:
+        """The scenario in effect (with the overrides merged), as a dict."""
+        out: dict[str, Any] = json.loads(self._core.scenario_json())
+        return out
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The simulator configuration (plant, control, integrator), as a dict."""
+        out: dict[str, Any] = json.loads(self._core.config_json())
+        return out
+
+    @property
+    def core(self) -> _core.Env:
+        """The Rust environment."""
+        return self._core
+
+    def get_state(self) -> str:
+        """A JSON snapshot of the whole simulation (state, RNG, targets, counters)."""
+        return self._core.get_state()
+
+    def set_state(self, state: str) -> None:
+        """Continues from a `get_state()` snapshot of an environment of the same
+        scenario; the next `step` is bit-identical to the one after the snapshot."""
+        if not isinstance(state, str):
+            raise TypeError(f"state must be the str from get_state(), got {type(state).__name__}")
+        self._core.set_state(state)
+        self._rust_seeded = True
+        self._last_info = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_core"] = self._core.to_json()
+        state["_record_path"] = self._core.record_path
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        core_json = state.pop("_core")
+        record = state.pop("_record_path", False)
+        self.__dict__.update(state)
+        self._core = _core.Env.from_json(core_json, record_path=record)

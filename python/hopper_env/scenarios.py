@@ -1,0 +1,99 @@
+"""Scenario resolution: a built-in name, a path to a JSON file, or a dict, with
+parameter overrides merged in. The Rust core validates the result (unknown keys are
+rejected with a message that names them)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+from collections.abc import Mapping
+from typing import Any, Union
+
+from . import _core
+
+ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+
+#: Sections of a scenario's ``overrides`` (see ``configs/*.json`` and the core's
+#: ``PlantParams``, ``ControlGains`` and ``IntegratorOptions``).
+OVERRIDE_SECTIONS = ("plant", "control", "integrator")
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``configs/`` (embedded in the extension)."""
+    return list(_core.builtin_scenario_names())
+
+
+def load_scenario(scenario: ScenarioLike) -> dict[str, Any]:
+    """The scenario as a dict: a built-in name, a path to a JSON file, or a dict."""
+    if isinstance(scenario, Mapping):
+        return copy.deepcopy(dict(scenario))
+    if isinstance(scenario, (str, os.PathLike)):
+        name = os.fspath(scenario)
+        if not isinstance(name, str):
+            raise TypeError(f"scenario path must be text, got {type(name).__name__}")
+        if name in _core.builtin_scenario_names():
+            text = _core.builtin_scenario(name)
+        elif name.endswith(".json") or os.sep in name or os.path.exists(name):
+            text = _core.scenario_from_file(name)
+        else:
+            # Raises the core's "unknown scenario 'x'; known: ..." error.
+            text = _core.builtin_scenario(name)
+        loaded = json.loads(text)
+        assert isinstance(loaded, dict)
+        return loaded
+    raise TypeError(
+        "scenario must be a built-in name, a path to a JSON file or a dict, "
+        f"got {type(scenario).__name__}"
+    )
+
+
+def merge_overrides(
+    scenario: dict[str, Any], overrides: Mapping[str, Any] | None
+) -> dict[str, Any]:
+    """Merges ``overrides`` ({section: {parameter: value}}) into the scenario's own
+    overrides, parameter by parameter; returns a new dict."""
+    out = copy.deepcopy(scenario)
+    if overrides is None:
+        return out
+    if not isinstance(overrides, Mapping):
+        raise TypeError(
+            "overrides must be a dict like {'plant': {'m_s': 9.0}}, "
+            f"got {type(overrides).__name__}"
+        )
+    merged = out.get("overrides") or {}
+    if not isinstance(merged, dict):
+        raise TypeError(f"the scenario's overrides must be a dict, got {type(merged).__name__}")
+    merged = dict(merged)
+    for section, values in overrides.items():
+        if section not in OVERRIDE_SECTIONS:
+            raise ValueError(
+                f"overrides.{section}: unknown section; known: {', '.join(OVERRIDE_SECTIONS)}"
+            )
+        if not isinstance(values, Mapping):
+            raise TypeError(
+                f"overrides.{section} must be a dict of parameter values, "
+                f"got {type(values).__name__}"
+            )
+        base = merged.get(section) or {}
+        merged[section] = {**base, **dict(values)}
+    out["overrides"] = merged
+    return out
+
+
+def _json_default(value: Any) -> Any:
+    """numpy scalars and arrays in a scenario dict become plain numbers and lists."""
+    tolist = getattr(value, "tolist", None)
+    if callable(tolist) and type(value).__module__ == "numpy":
+        return tolist()
+    raise TypeError(f"scenario value {value!r} of type {type(value).__name__} is not a number")
+
+
+def scenario_json(scenario: ScenarioLike, overrides: Mapping[str, Any] | None = None) -> str:
+    """Validated, normalised scenario JSON for the Rust core."""
+    d = merge_overrides(load_scenario(scenario), overrides)
+    try:
+        text = json.dumps(d, allow_nan=False, default=_json_default)
+    except ValueError as e:
+        raise ValueError(f"scenario values must be finite numbers: {e}") from None
+    return _core.validate_scenario(text)

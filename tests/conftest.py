@@ -1,0 +1,61 @@
+"""Shared helpers of the Python tests. Most tests use the 20-hop `vertical_short`
+scenario to keep the whole run short."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hopper_env
+
+ENV_ID = hopper_env.ENV_ID
+SHORT = "vertical_short"
+
+
+def make(**kwargs: Any) -> gym.Env:
+    kwargs.setdefault("scenario", SHORT)
+    return gym.make(ENV_ID, **kwargs)
+
+
+def policy_actions(seed: int, n: int, low: float = 0.2, high: float = 0.285) -> np.ndarray:
+    """A reproducible action sequence, shape (n, 1) float32."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(low, high, size=(n, 1)).astype(np.float32)
+
+
+def same_value(a: Any, b: Any) -> bool:
+    """Exact equality that treats NaN as equal to NaN and requires equal types."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return (math.isnan(a) and math.isnan(b)) or a == b
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(
+            a, b, equal_nan=a.dtype.kind == "f"
+        )
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same_value(a[k], b[k]) for k in a)
+    return bool(a == b)
+
+
+def run_episode(env: gym.Env, seed: int, actions: np.ndarray) -> list[tuple]:
+    """Resets with `seed` and steps through `actions` until the episode ends."""
+    obs, info = env.reset(seed=seed)
+    out: list[tuple] = [(obs, info)]
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs, r, term, trunc, info))
+        if term or trunc:
+            break
+    return out
+
+
+@pytest.fixture
+def env() -> gym.Env:
+    e = make()
+    yield e
+    e.close()
