@@ -22,7 +22,11 @@ fn main() {
                 let r = env.step(a).unwrap();
                 obs = r.obs;
                 if r.terminated {
-                    fail = r.info.failure.clone().map(|f| format!("{f} at hop {}", r.info.hop));
+                    fail = r
+                        .info
+                        .failure
+                        .clone()
+                        .map(|f| format!("{f} at hop {}", r.info.hop));
                     break;
                 }
                 errs.push(r.info.error.abs());
@@ -32,7 +36,12 @@ fn main() {
             }
             let scored = &errs[skip.min(errs.len())..];
             let mean = scored.iter().sum::<f64>() / scored.len().max(1) as f64;
-            println!("{sc:<12} {name:<12} mean abs {:.3} cm over {} hops {}", mean * 100.0, scored.len(), fail.unwrap_or_default());
+            println!(
+                "{sc:<12} {name:<12} mean abs {:.3} cm over {} hops {}",
+                mean * 100.0,
+                scored.len(),
+                fail.unwrap_or_default()
+            );
         }
     }
 }

@@ -26,6 +26,15 @@ impl Fixed {
         Self { setting }
     }
 
+    /// A setting checked to be finite and within `[lo, hi]` metres.
+    pub fn checked(setting: f64, lo: f64, hi: f64) -> Result<Self, crate::BaselineError> {
+        if setting.is_finite() && (lo..=hi).contains(&setting) {
+            Ok(Self { setting })
+        } else {
+            Err(crate::BaselineError::BadSetting { setting, lo, hi })
+        }
+    }
+
     pub fn setting(&self) -> f64 {
         self.setting
     }

@@ -57,10 +57,12 @@ pub const NAMES: &[&str] = &[
     ExactTd2d::NAME,
 ];
 
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BaselineError {
     #[error("unknown policy `{name}`; known policies: {}", known.join(", "))]
     UnknownPolicy { name: String, known: Vec<String> },
+    #[error("fixed setting = {setting} m is out of range; allowed [{lo}, {hi}]")]
+    BadSetting { setting: f64, lo: f64, hi: f64 },
 }
 
 /// Builds a policy by name for the plant `plant` (the models read its masses, geometry,

@@ -501,7 +501,9 @@ impl HopperEnv {
         };
         sim.st.inputs.xdot_d = xdot_d;
         let mut rec = HopRecord::default();
-        sim.hop(setting_m, &mut rec, &mut ()).ok().map(|_| rec.apex.y)
+        sim.hop(setting_m, &mut rec, &mut ())
+            .ok()
+            .map(|_| rec.apex.y)
     }
 
     /// Action bounds in metres, whatever the action mode.

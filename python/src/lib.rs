@@ -896,6 +896,92 @@ fn scenario_hash(scenario_json: &str) -> PyResult<String> {
         .map_err(to_py_err)
 }
 
+/// A baseline height controller acting on the observation (see `baselines`).
+#[pyclass(module = "hopper_env._core", name = "Policy")]
+pub struct Policy {
+    // A Mutex makes the `Send` policy shareable, as pyo3 requires of a class.
+    inner: std::sync::Mutex<Box<dyn baselines::Policy>>,
+    name: String,
+}
+
+#[pymethods]
+impl Policy {
+    #[new]
+    #[pyo3(signature = (name, setting = None))]
+    fn new(name: &str, setting: Option<f64>) -> PyResult<Self> {
+        let plant = hopper_env::PlantParams::default();
+        let inner: Box<dyn baselines::Policy> = match (name, setting) {
+            (baselines::Fixed::NAME, Some(s)) => Box::new(
+                baselines::Fixed::checked(s, 0.15, plant.l_max)
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?,
+            ),
+            (_, Some(_)) => {
+                return Err(PyTypeError::new_err(format!(
+                    "only 'fixed' takes a setting, not '{name}'"
+                )))
+            }
+            _ => baselines::make(name, &plant).map_err(|e| PyValueError::new_err(e.to_string()))?,
+        };
+        Ok(Self {
+            inner: std::sync::Mutex::new(inner),
+            name: name.to_string(),
+        })
+    }
+
+    /// The leg setting (m) for a float64 observation of length OBS_DIM.
+    fn act(&self, obs: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+        let v = obs.as_slice()?;
+        let o = Observation::from_slice(v).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "observation must have {OBS_DIM} entries, got {}",
+                v.len()
+            ))
+        })?;
+        Ok(self
+            .inner
+            .lock()
+            .map_err(|_| PyValueError::new_err("policy poisoned"))?
+            .act(&o))
+    }
+
+    fn reset(&self) -> PyResult<()> {
+        self.inner
+            .lock()
+            .map_err(|_| PyValueError::new_err("policy poisoned"))?
+            .reset();
+        Ok(())
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Policy({:?})", self.name)
+    }
+}
+
+/// Names of the baselines: the observation policies, then "oracle".
+#[pyfunction]
+fn baseline_names() -> Vec<&'static str> {
+    let mut v = baselines::NAMES.to_vec();
+    v.push(baselines::ORACLE_NAME);
+    v
+}
+
+/// The oracle's setting (m) for the environment's coming hop, to `tol` m in height.
+#[pyfunction]
+fn oracle_setting(py: Python<'_>, env: PyRef<'_, Env>, tol: f64) -> PyResult<f64> {
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "tol must be a positive number of metres, got {tol}"
+        )));
+    }
+    let inner = &env.inner;
+    Ok(py.detach(|| baselines::oracle_setting(inner, tol)))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -903,6 +989,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HopperEnvError", py.get_type::<HopperEnvError>())?;
     m.add_class::<Env>()?;
     m.add_class::<VecEnv>()?;
+    m.add_class::<Policy>()?;
+    m.add_function(wrap_pyfunction!(baseline_names, m)?)?;
+    m.add_function(wrap_pyfunction!(oracle_setting, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario_names, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_from_file, m)?)?;
