@@ -145,6 +145,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from hopper_env import baselines
     from hopper_env.bench import plots
 
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise HarnessError("reproduce draws PNG plots and needs matplotlib: pip install 'hopper_env[plot]'") from None
     out = Path(args.out)
     policies = list(baselines.NAMES)
     jobs = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
