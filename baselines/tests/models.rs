@@ -450,8 +450,24 @@ fn make_rejects_unknown_names() {
                 NAMES.iter().map(|s| s.to_string()).collect::<Vec<_>>()
             );
         }
+        Err(e) => panic!("wrong error {e}"),
         Ok(p) => panic!("made {}", p.name()),
     }
+}
+
+#[test]
+fn fixed_checked_rejects_settings_outside_the_range() {
+    assert_eq!(
+        baselines::Fixed::checked(0.25, 0.15, 0.285)
+            .unwrap()
+            .setting(),
+        0.25
+    );
+    let e = baselines::Fixed::checked(0.4, 0.15, 0.285)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("0.4") && e.contains("[0.15, 0.285]"), "{e}");
+    assert!(baselines::Fixed::checked(f64::NAN, 0.15, 0.285).is_err());
 }
 
 fn garbage_observations() -> Vec<Observation> {
