@@ -536,6 +536,14 @@ impl HopperEnv {
                 "the state must be a finite apex state".into(),
             ));
         }
+        // step() indexes the targets with the hop counter.
+        if state.status == Status::Running && state.hop as usize >= state.targets.len() {
+            return Err(HopperError::BadSnapshot(format!(
+                "hop {} of a running episode is past its {} targets",
+                state.hop,
+                state.targets.len()
+            )));
+        }
         self.state = state.clone();
         self.sim.st = state.sim.clone();
         Ok(())
@@ -551,8 +559,7 @@ impl HopperEnv {
         let (scenario, mode, state): (Scenario, ActionMode, EnvState) =
             serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))?;
         let mut env = Self::new(scenario, mode)?;
-        env.state = state;
-        env.sim.st = env.state.sim.clone();
+        env.restore(&state)?;
         Ok(env)
     }
 

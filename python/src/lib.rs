@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyInt, PyTuple};
 
 use hopper_env::dynamics::State;
-use hopper_env::env::{ActionMode, EnvState, HopperEnv, Status, StepInfo, StepResult};
+use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo, StepResult};
 use hopper_env::observation::{Observation, OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES};
 use hopper_env::sim::{FailureReason, PathRecorder, Phase};
 use hopper_env::{HopperError, Scenario};
@@ -167,35 +167,16 @@ fn targets_array<'py>(py: Python<'py>, env: &HopperEnv) -> Bound<'py, PyArray2<f
         .into_pyarray(py)
 }
 
-/// Checks what the core's `restore` does not: a running episode must have a target for
-/// its next hop (the core indexes the targets with the hop counter).
-fn check_state(state: &EnvState) -> Result<(), HopperError> {
-    if matches!(state.status, Status::Running) && state.hop as usize >= state.targets.len() {
-        return Err(HopperError::BadSnapshot(format!(
-            "hop {} of a running episode is past its {} targets",
-            state.hop,
-            state.targets.len()
-        )));
-    }
-    Ok(())
-}
-
 fn parse_scenario(scenario_json: &str) -> Result<Scenario, HopperError> {
     Scenario::from_json(scenario_json)
 }
 
 fn env_from_json(text: &str) -> Result<HopperEnv, HopperError> {
-    let mut env = HopperEnv::from_json(text)?;
-    // Route the decoded state through the core's validation.
-    let state = env.snapshot();
-    check_state(&state)?;
-    env.restore(&state)?;
-    Ok(env)
+    HopperEnv::from_json(text)
 }
 
 fn set_env_state(env: &mut HopperEnv, text: &str) -> Result<(), HopperError> {
     let state = HopperEnv::state_from_json(text)?;
-    check_state(&state)?;
     env.restore(&state)
 }
 
