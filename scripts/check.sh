@@ -9,8 +9,9 @@ python3 -m pip install --quiet ".[test]"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace --release
-python3 -m pytest -q tests
 python3 -m mypy.stubtest hopper_env._core --allowlist python/stubtest_allowlist.txt
 # CI gates on tracking error: a faithful and an ideal controller on a short run.
 hopper-bench score --scenario vertical_short --policy paper_1d --max-abs-error-cm 3.0
 hopper-bench score --scenario vertical_short --policy oracle --max-abs-error-cm 0.05
+# Last, so that its summary closes the output.
+python3 -m pytest -q tests

@@ -1,6 +1,7 @@
 //! Improved variants of the paper's models: measured apex and an exact touch-down
 //! height (a fixed point in the setting instead of the previous hop's leg length).
 
+use hopper_env::roots::illinois;
 use hopper_env::{Observation, PlantParams};
 
 use crate::angles::paper_angle_from_spec;
@@ -38,48 +39,23 @@ where
         }
         Err(e) => Err(e),
     };
-    let mut fa = resid(lo)?;
+    let fa = resid(lo)?;
     if fa <= 0.0 {
         return Ok(lo);
     }
-    let mut fb = resid(hi)?;
+    let fb = resid(hi)?;
     if fb >= 0.0 {
         return Ok(hi);
     }
-    let (mut a, mut b) = (lo, hi);
-    let (mut best, mut best_f) = if fa < -fb { (a, fa) } else { (b, fb) };
-    let mut side = 0i8;
-    for _ in 0..FIXED_POINT_MAX_ITER {
-        let mut c = (fa * b - fb * a) / (fa - fb);
-        if !(c > a && c < b) {
-            c = 0.5 * (a + b);
-        }
-        let fc = resid(c)?;
-        if fc.abs() < best_f.abs() {
-            best = c;
-            best_f = fc;
-        }
-        if fc.abs() <= FIXED_POINT_TOL || b - a <= 1e-14 {
-            return Ok(c);
-        }
-        if fc > 0.0 {
-            // Same sign as fa: the root is in (c, b).
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        } else {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    Ok(best)
+    let root = illinois(
+        resid,
+        (lo, hi),
+        (fa, fb),
+        1e-14,
+        FIXED_POINT_TOL,
+        FIXED_POINT_MAX_ITER,
+    )?;
+    Ok(root.best)
 }
 
 /// The 1-D model with an exact touch-down, name `"exact_td_1d"`.
@@ -138,11 +114,7 @@ impl Policy for ExactTd1d {
     }
 
     fn act(&mut self, obs: &Observation) -> f64 {
-        match self.solve(obs) {
-            Ok(l) => self.model.clamp_setting(l),
-            Err(ModelError::AboveRange { .. }) => self.model.clamp_setting(f64::MAX),
-            Err(_) => self.model.fallback(),
-        }
+        self.model.setting_from(self.solve(obs))
     }
 }
 
@@ -219,11 +191,7 @@ impl Policy for ExactTd2d {
     }
 
     fn act(&mut self, obs: &Observation) -> f64 {
-        match self.solve(obs) {
-            Ok(l) => self.model.clamp_setting(l),
-            Err(ModelError::AboveRange { .. }) => self.model.clamp_setting(f64::MAX),
-            Err(_) => self.model.fallback(),
-        }
+        self.model.setting_from(self.solve(obs))
     }
 }
 

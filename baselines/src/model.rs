@@ -150,6 +150,16 @@ impl ModelParams {
         l.max(self.l_set_min).min(self.l_set_max)
     }
 
+    /// The setting a policy returns for a model result: the result clamped, L_max when
+    /// the model needs a leg longer than the range, the fallback on any other error.
+    pub fn setting_from(&self, result: Result<f64, ModelError>) -> f64 {
+        match result {
+            Ok(l) => self.clamp_setting(l),
+            Err(ModelError::AboveRange { .. }) => self.clamp_setting(f64::MAX),
+            Err(_) => self.fallback(),
+        }
+    }
+
     /// Lift-off height of the 1-D model, Eq. 5: `y_lo = L_max + d_hip`.
     pub fn y_lo_1d(&self) -> f64 {
         self.l_max + self.d_hip

@@ -2,7 +2,9 @@
 //! environment's preview, i.e. snapshot and restore) so that the next apex hits the
 //! target. Not a controller one could build: an upper bound on what any policy can do.
 
+use hopper_env::roots::illinois;
 use hopper_env::HopperEnv;
+use std::convert::Infallible;
 
 /// Registry name of the oracle (it acts on the environment, not on an observation).
 pub const ORACLE_NAME: &str = "oracle";
@@ -16,40 +18,26 @@ pub fn oracle_setting(env: &HopperEnv, tol: f64) -> f64 {
     };
     // A failing probe (bottom-out on a short leg) means too much energy: count it high.
     let f = |s: f64| env.preview_apex(s).map(|y| y - y_d).unwrap_or(1.0);
-    let (mut a, mut b) = (lo, hi);
-    let (mut fa, mut fb) = (f(a), f(b));
+    let (a, b) = (lo, hi);
+    let (fa, fb) = (f(a), f(b));
     if fb >= 0.0 {
         return hi;
     }
     if fa <= 0.0 {
         return lo;
     }
-    // Illinois false position: f decreases with the setting (a longer leg is softer).
-    let mut side = 0;
-    for _ in 0..100 {
-        let m = (a * fb - b * fa) / (fb - fa);
-        let m = if m > a && m < b { m } else { 0.5 * (a + b) };
-        let fm = f(m);
-        if fm.abs() < tol || (b - a) < 1e-12 {
-            return m;
-        }
-        if fm > 0.0 {
-            a = m;
-            fa = fm;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        } else {
-            b = m;
-            fb = fm;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        }
+    // f decreases with the setting (a longer leg is a softer spring).
+    match illinois(
+        |s| Ok::<f64, Infallible>(f(s)),
+        (a, b),
+        (fa, fb),
+        1e-12,
+        tol,
+        100,
+    ) {
+        Ok(root) => root.best,
+        Err(never) => match never {},
     }
-    0.5 * (a + b)
 }
 
 #[cfg(test)]

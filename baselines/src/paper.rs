@@ -75,11 +75,7 @@ impl Policy for Paper1d {
     }
 
     fn act(&mut self, obs: &Observation) -> f64 {
-        match self.solve(obs) {
-            Ok(l) => self.model.clamp_setting(l),
-            Err(ModelError::AboveRange { .. }) => self.model.clamp_setting(f64::MAX),
-            Err(_) => self.model.fallback(),
-        }
+        self.model.setting_from(self.solve(obs))
     }
 }
 
@@ -158,10 +154,6 @@ impl Policy for Paper2d {
     }
 
     fn act(&mut self, obs: &Observation) -> f64 {
-        match self.solve(obs) {
-            Ok((l, _)) => self.model.clamp_setting(l),
-            Err(ModelError::AboveRange { .. }) => self.model.clamp_setting(f64::MAX),
-            Err(_) => self.model.fallback(),
-        }
+        self.model.setting_from(self.solve(obs).map(|(l, _)| l))
     }
 }

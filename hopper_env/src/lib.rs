@@ -9,6 +9,7 @@ pub mod error;
 pub mod integrator;
 pub mod observation;
 pub mod params;
+pub mod roots;
 pub mod scenario;
 pub mod sim;
 

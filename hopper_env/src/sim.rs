@@ -10,6 +10,7 @@ use crate::dynamics::{
 };
 use crate::integrator::{DenseStep, Dopri5, StepError};
 use crate::params::SimConfig;
+use crate::roots::illinois;
 
 /// Flight is split at the apex: before it the setting is L_max, after it the action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -300,7 +301,8 @@ impl Simulator {
         }
     }
 
-    /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0 (Illinois).
+    /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0; returns
+    /// the fraction on the far side of the guard.
     fn locate(
         &self,
         dynm: &Dynamics<'_>,
@@ -309,38 +311,14 @@ impl Simulator {
         g0: f64,
         g1: f64,
     ) -> f64 {
-        let (mut a, mut b) = (0.0f64, 1.0f64);
-        let (mut ga, mut gb) = (g0, g1);
         let tol = self.cfg.integrator.event_tol / step.h.max(1e-300);
-        let mut side = 0i32;
-        for _ in 0..200 {
-            if (b - a) <= tol {
-                break;
-            }
-            let m = if ga != gb {
-                b - gb * (b - a) / (gb - ga)
-            } else {
-                0.5 * (a + b)
-            };
-            let m = if m <= a || m >= b { 0.5 * (a + b) } else { m };
-            let gm = self.event_value(dynm, ev, &step.at_fraction(m));
-            if gm > 0.0 {
-                a = m;
-                ga = gm;
-                if side == 1 {
-                    gb *= 0.5;
-                }
-                side = 1;
-            } else {
-                b = m;
-                gb = gm;
-                if side == -1 {
-                    ga *= 0.5;
-                }
-                side = -1;
-            }
+        let g = |th: f64| {
+            Ok::<f64, std::convert::Infallible>(self.event_value(dynm, ev, &step.at_fraction(th)))
+        };
+        match illinois(g, (0.0, 1.0), (g0, g1), tol, 0.0, 200) {
+            Ok(root) => root.b,
+            Err(never) => match never {},
         }
-        b
     }
 
     /// Integrates the current mode until one of its events, returning it with the state
