@@ -51,6 +51,9 @@ pub struct Dopri5 {
     pub atol: f64,
     pub h_max: f64,
     pub h_min: f64,
+    /// Components whose bit is set here are held to `atol_fast` instead of `atol`.
+    pub fast_mask: u32,
+    pub atol_fast: f64,
     /// Proposed size of the next step.
     pub h: f64,
     err_old: f64,
@@ -102,9 +105,18 @@ impl Dopri5 {
             atol,
             h_max,
             h_min,
+            fast_mask: 0,
+            atol_fast: atol,
             h: (1e-4f64).min(h_max),
             err_old: 1e-4,
         }
+    }
+
+    /// Holds the components in `fast` (indices below 32) to `atol_fast`.
+    pub fn with_fast_components(mut self, fast: &[usize], atol_fast: f64) -> Self {
+        self.fast_mask = fast.iter().fold(0, |m, &i| m | (1 << i));
+        self.atol_fast = atol_fast;
+        self
     }
 
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
@@ -144,7 +156,12 @@ impl Dopri5 {
             let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             let mut sum = 0.0;
             for i in 0..N {
-                let sc = self.atol + self.rtol * y[i].abs().max(y1[i].abs());
+                let atol = if (self.fast_mask >> i) & 1 == 1 {
+                    self.atol_fast
+                } else {
+                    self.atol
+                };
+                let sc = atol + self.rtol * y[i].abs().max(y1[i].abs());
                 let e = err_vec[i] / sc;
                 sum += e * e;
             }

@@ -223,6 +223,11 @@ pub struct IntegratorOptions {
     pub rtol: f64,
     /// Absolute tolerance of the local error (state units).
     pub atol: f64,
+    /// Absolute tolerance of the light, fast coordinates (foot position and velocity,
+    /// body pitch rate). Their local errors hardly reach the apex height, and holding
+    /// them to `atol` cost a third more steps on lateral runs for no change there; the
+    /// 100-fold tightening test guards the choice.
+    pub atol_fast: f64,
     /// Largest step, s.
     pub h_max: f64,
     /// Smallest step before the integrator gives up, s.
@@ -240,6 +245,7 @@ impl Default for IntegratorOptions {
         Self {
             rtol: 1e-7,
             atol: 1e-8,
+            atol_fast: 1e-6,
             h_max: 0.02,
             h_min: 1e-13,
             event_tol: 1e-12,
@@ -253,6 +259,7 @@ impl IntegratorOptions {
     pub fn validate(&self) -> Result<(), HopperError> {
         check_range("integrator.rtol", self.rtol, 1e-15, 1e-2)?;
         check_range("integrator.atol", self.atol, 1e-16, 1e-2)?;
+        check_range("integrator.atol_fast", self.atol_fast, 1e-16, 1e-2)?;
         check_range("integrator.h_max", self.h_max, 1e-6, 1.0)?;
         check_range("integrator.h_min", self.h_min, 1e-16, 1e-6)?;
         check_range("integrator.event_tol", self.event_tol, 1e-15, 1e-9)?;

@@ -253,7 +253,11 @@ fn tighter_tolerances_move_apex_heights_by_less_than_a_micrometre() {
         let d = hopper_env::IntegratorOptions::default();
         let tight = scenario_with(
             name,
-            serde_json::json!({"integrator": {"rtol": d.rtol / 100.0, "atol": d.atol / 100.0}}),
+            serde_json::json!({"integrator": {
+                "rtol": d.rtol / 100.0,
+                "atol": d.atol / 100.0,
+                "atol_fast": d.atol_fast / 100.0
+            }}),
         );
         let a = apex_heights(base, 100, 0.27);
         let b = apex_heights(tight, 100, 0.27);

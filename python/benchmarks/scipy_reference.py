@@ -202,7 +202,7 @@ class ScipyHopper:
 def run_rust(scenario: Any, setting: float, hops: int, rtol: float, atol: float) -> tuple[list[float], float]:
     import hopper_env
 
-    env = hopper_env.PneumaticHopperEnv(scenario=scenario, overrides={"integrator": {"rtol": rtol, "atol": atol}})
+    env = hopper_env.PneumaticHopperEnv(scenario=scenario, overrides={"integrator": {"rtol": rtol, "atol": atol, "atol_fast": atol}})
     env.reset(seed=0)
     core = env.unwrapped.core
     t0 = time.perf_counter()
