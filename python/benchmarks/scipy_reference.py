@@ -124,7 +124,7 @@ def _event(fn: Callable[[float, np.ndarray], float]) -> Callable[[float, np.ndar
 class ScipyHopper:
     """Hybrid loop: one solve_ivp call per mode, terminated by its events."""
 
-    def __init__(self, cfg: dict[str, Any], y0: float, rtol: float, atol: float, xdot0: float = 0.0) -> None:
+    def __init__(self, cfg: dict[str, Any], y0: float, rtol: float, atol: Any, xdot0: float = 0.0) -> None:
         self.m = Model(cfg)
         p = self.m.p
         self.s = np.array([0.0, y0, 0.0, 0.0, y0 - p["d_hip"] - p["l_max"], xdot0, 0, 0, xdot0, 0], dtype=float)
@@ -199,10 +199,13 @@ class ScipyHopper:
         raise RuntimeError("too many transitions")
 
 
-def run_rust(scenario: Any, setting: float, hops: int, rtol: float, atol: float) -> tuple[list[float], float]:
+def run_rust(
+    scenario: Any, setting: float, hops: int, rtol: float, atol: float, atol_fast: float | None = None
+) -> tuple[list[float], float]:
     import hopper_env
 
-    env = hopper_env.PneumaticHopperEnv(scenario=scenario, overrides={"integrator": {"rtol": rtol, "atol": atol, "atol_fast": atol}})
+    tols = {"rtol": rtol, "atol": atol, "atol_fast": atol if atol_fast is None else atol_fast}
+    env = hopper_env.PneumaticHopperEnv(scenario=scenario, overrides={"integrator": tols})
     env.reset(seed=0)
     core = env.unwrapped.core
     t0 = time.perf_counter()
@@ -213,14 +216,20 @@ def run_rust(scenario: Any, setting: float, hops: int, rtol: float, atol: float)
     return ys, time.perf_counter() - t0
 
 
-def run_scipy(scenario: Any, setting: float, hops: int, rtol: float, atol: float) -> tuple[list[float], float]:
+def run_scipy(
+    scenario: Any, setting: float, hops: int, rtol: float, atol: float, atol_fast: float | None = None
+) -> tuple[list[float], float]:
+    """`atol_fast` (default `atol`) is the absolute tolerance of the foot entries and the
+    pitch rate, as the core's `integrator.atol_fast`."""
     import hopper_env
 
     env = hopper_env.PneumaticHopperEnv(scenario=scenario)
     cfg = json.loads(env.unwrapped.core.config_json())
     sc = json.loads(env.unwrapped.core.scenario_json())
     targets = env.unwrapped.targets
-    h = ScipyHopper(cfg, sc["initial"]["y0"], rtol, atol, sc["initial"]["xdot0"])
+    atol_vec = np.full(10, atol)
+    atol_vec[[3, 4, 7, 8, 9]] = atol if atol_fast is None else atol_fast
+    h = ScipyHopper(cfg, sc["initial"]["y0"], rtol, atol_vec, sc["initial"]["xdot0"])
     t0 = time.perf_counter()
     ys = [h.hop(setting, float(targets[k][1])) for k in range(hops)]
     return ys, time.perf_counter() - t0
@@ -232,13 +241,14 @@ def main() -> None:
     ap.add_argument("--hops", type=int, default=30)
     ap.add_argument("--setting", type=float, default=0.27)
     args = ap.parse_args()
-    rtol, atol = 1e-7, 1e-8  # the core's defaults, for both
-    ys_s, t_s = run_scipy(args.scenario, args.setting, args.hops, rtol, atol)
-    ys_r, t_r = run_rust(args.scenario, args.setting, args.hops, rtol, atol)
+    rtol, atol, atol_fast = 1e-7, 1e-8, 1e-6  # the core's defaults, for both
+    ys_s, t_s = run_scipy(args.scenario, args.setting, args.hops, rtol, atol, atol_fast)
+    ys_r, t_r = run_rust(args.scenario, args.setting, args.hops, rtol, atol, atol_fast)
     reps = max(1, int(1.0 / max(t_r, 1e-9)))
-    t_r = min(run_rust(args.scenario, args.setting, args.hops, rtol, atol)[1] for _ in range(reps))
+    t_r = min(run_rust(args.scenario, args.setting, args.hops, rtol, atol, atol_fast)[1] for _ in range(reps))
     diff = max(abs(a - b) for a, b in zip(ys_s, ys_r))
-    print(f"{args.scenario}, {args.hops} hops, constant setting {args.setting} m, rtol {rtol}, atol {atol}")
+    print(f"{args.scenario}, {args.hops} hops, constant setting {args.setting} m, "
+          f"rtol {rtol}, atol {atol} (foot and pitch rate {atol_fast})")
     print(f"scipy solve_ivp (RK45): {args.hops / t_s:10.1f} hops/s")
     print(f"Rust core (one env):    {args.hops / t_r:10.1f} hops/s")
     print(f"speed-up: {t_s / t_r:.0f}x per hop; largest apex difference {diff:.2e} m")
