@@ -118,7 +118,7 @@ def test_core_errors_are_value_errors() -> None:
         core.reset(-1)
     with pytest.raises(TypeError):
         core.step("x")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="num_envs must be in"):
+    with pytest.raises(ValueError, match=r"num_envs = 0 is out of range; allowed \[1, 1000000\]"):
         hopper_env._core.VecEnv(hopper_env.scenario_json(SHORT), 0)
 
 

@@ -12,6 +12,7 @@ pub mod params;
 pub mod roots;
 pub mod scenario;
 pub mod sim;
+pub mod vec_env;
 
 pub use env::{HopperEnv, StepInfo, StepResult};
 pub use error::HopperError;

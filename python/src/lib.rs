@@ -16,9 +16,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyInt, PyTuple};
 
 use hopper_env::dynamics::State;
-use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo, StepResult};
+use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo};
 use hopper_env::observation::{Observation, OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES};
 use hopper_env::sim::{FailureReason, PathRecorder, Phase};
+use hopper_env::vec_env::{step_recording, Slot, VecHopperEnv};
 use hopper_env::{HopperError, Scenario};
 
 create_exception!(
@@ -180,25 +181,6 @@ fn set_env_state(env: &mut HopperEnv, text: &str) -> Result<(), HopperError> {
     env.restore(&state)
 }
 
-/// One hop, recording the path (starting at the current apex) when asked.
-fn step_one(
-    env: &mut HopperEnv,
-    action: f64,
-    path: Option<&mut PathRecorder>,
-) -> Result<StepResult, HopperError> {
-    match path {
-        None => env.step(action),
-        Some(path) => {
-            let mut rec = PathRecorder::default();
-            let st = &env.simulator().st;
-            rec.points.push((st.t, st.s, st.phase));
-            let r = env.step_observed(action, &mut rec)?;
-            *path = rec;
-            Ok(r)
-        }
-    }
-}
-
 /// A single hopper environment (one step = one hop, apex to apex).
 #[pyclass(module = "hopper_env._core", name = "Env")]
 pub struct Env {
@@ -255,7 +237,7 @@ impl Env {
             None
         };
         let r = py
-            .detach(move || step_one(inner, action, path))
+            .detach(move || step_recording(inner, action, path))
             .map_err(to_py_err)?;
         Ok((
             obs_array(py, &r.obs),
@@ -412,58 +394,6 @@ impl Env {
     }
 }
 
-/// What one sub-environment produced in a vector step.
-#[derive(Clone, Default)]
-struct Out {
-    obs: [f32; OBS_DIM],
-    reward: f64,
-    terminated: bool,
-    truncated: bool,
-    /// The sub-environment was reset in this step (next-step autoreset); no info.
-    autoreset: bool,
-    numeric: [f64; N_NUMERIC],
-    failure: Option<String>,
-    error: Option<HopperError>,
-}
-
-struct Slot {
-    env: HopperEnv,
-    path: PathRecorder,
-    /// The episode ended in the previous step: reset on the next one.
-    pending_reset: bool,
-}
-
-fn step_slot(slot: &mut Slot, action: f64, record: bool, out: &mut Out) {
-    if slot.pending_reset {
-        let obs = slot.env.reset(None);
-        slot.path.points.clear();
-        slot.pending_reset = false;
-        *out = Out {
-            obs: obs_f32(&obs),
-            autoreset: true,
-            ..Default::default()
-        };
-        return;
-    }
-    let path = if record { Some(&mut slot.path) } else { None };
-    match step_one(&mut slot.env, action, path) {
-        Ok(r) => {
-            slot.pending_reset = r.terminated || r.truncated;
-            out.obs = obs_f32(&r.obs);
-            out.reward = r.reward;
-            out.terminated = r.terminated;
-            out.truncated = r.truncated;
-            out.autoreset = false;
-            for (dst, (_, v)) in out.numeric.iter_mut().zip(r.info.numeric()) {
-                *dst = v;
-            }
-            out.failure = r.info.failure;
-            out.error = None;
-        }
-        Err(e) => out.error = Some(e),
-    }
-}
-
 fn fixed_unicode(s: &str) -> PyFixedUnicode<REASON_WIDTH> {
     let mut chars = [0u32; REASON_WIDTH];
     for (dst, c) in chars.iter_mut().zip(s.chars()) {
@@ -475,28 +405,15 @@ fn fixed_unicode(s: &str) -> PyFixedUnicode<REASON_WIDTH> {
 /// N hopper environments stepped together in Rust, with next-step autoreset.
 #[pyclass(module = "hopper_env._core", name = "VecEnv")]
 pub struct VecEnv {
-    slots: Vec<Slot>,
-    outs: Vec<Out>,
-    actions: Vec<f64>,
-    threads: usize,
-    record_path: bool,
+    inner: VecHopperEnv,
 }
 
 impl VecEnv {
     fn slot(&self, index: usize) -> PyResult<&Slot> {
-        self.slots.get(index).ok_or_else(|| {
+        self.inner.slots().get(index).ok_or_else(|| {
             PyIndexError::new_err(format!(
                 "sub-environment index {index} out of range for {} environments",
-                self.slots.len()
-            ))
-        })
-    }
-
-    fn slot_mut(&mut self, index: usize) -> PyResult<&mut Slot> {
-        let n = self.slots.len();
-        self.slots.get_mut(index).ok_or_else(|| {
-            PyIndexError::new_err(format!(
-                "sub-environment index {index} out of range for {n} environments"
+                self.inner.len()
             ))
         })
     }
@@ -507,11 +424,12 @@ impl VecEnv {
         f: impl Fn(&HopperEnv) -> Observation,
     ) -> Bound<'py, PyArray2<f32>> {
         let flat: Vec<f32> = self
-            .slots
+            .inner
+            .slots()
             .iter()
             .flat_map(|s| obs_f32(&f(&s.env)))
             .collect();
-        Array2::from_shape_vec((self.slots.len(), OBS_DIM), flat)
+        Array2::from_shape_vec((self.inner.len(), OBS_DIM), flat)
             .expect("observation shape matches its data")
             .into_pyarray(py)
     }
@@ -528,49 +446,27 @@ impl VecEnv {
         num_threads: usize,
         record_path: bool,
     ) -> PyResult<Self> {
-        if !(1..=1_000_000).contains(&num_envs) {
-            return Err(PyValueError::new_err(format!(
-                "num_envs must be in [1, 1000000], got {num_envs}"
-            )));
-        }
         let mode = parse_mode(action_mode)?;
         let scenario = parse_scenario(scenario_json).map_err(to_py_err)?;
         let proto = HopperEnv::new(scenario, mode).map_err(to_py_err)?;
-        let threads = if num_threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        } else {
-            num_threads
-        }
-        .clamp(1, num_envs);
-        let slots = (0..num_envs)
-            .map(|_| Slot {
-                env: proto.clone(),
-                path: PathRecorder::default(),
-                pending_reset: false,
-            })
-            .collect();
-        Ok(Self {
-            slots,
-            outs: vec![Out::default(); num_envs],
-            actions: vec![0.0; num_envs],
-            threads,
-            record_path,
-        })
+        let inner =
+            VecHopperEnv::new(&proto, num_envs, num_threads, record_path).map_err(to_py_err)?;
+        Ok(Self { inner })
     }
 
     #[getter]
     fn num_envs(&self) -> usize {
-        self.slots.len()
+        self.inner.len()
     }
 
     #[getter]
     fn num_threads(&self) -> usize {
-        self.threads
+        self.inner.threads()
     }
 
     #[getter]
     fn record_path(&self) -> bool {
-        self.record_path
+        self.inner.record_path()
     }
 
     /// Resets the sub-environments where `mask` is true (all when None), each with its
@@ -582,34 +478,13 @@ impl VecEnv {
         seeds: Option<Vec<Option<u64>>>,
         mask: Option<PyReadonlyArray1<'py, bool>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let n = self.slots.len();
+        let n = self.inner.len();
         let seeds = seeds.unwrap_or_else(|| vec![None; n]);
-        if seeds.len() != n {
-            return Err(PyValueError::new_err(format!(
-                "seeds must have one entry per sub-environment ({n}), got {}",
-                seeds.len()
-            )));
-        }
         let mask: Vec<bool> = match &mask {
             None => vec![true; n],
-            Some(m) => {
-                let m = m.as_array();
-                if m.len() != n {
-                    return Err(PyValueError::new_err(format!(
-                        "mask must have shape ({n},), got ({},)",
-                        m.len()
-                    )));
-                }
-                m.to_vec()
-            }
+            Some(m) => m.as_array().to_vec(),
         };
-        for ((slot, seed), reset) in self.slots.iter_mut().zip(seeds).zip(mask) {
-            if reset {
-                slot.env.reset(seed);
-                slot.path.points.clear();
-                slot.pending_reset = false;
-            }
-        }
+        self.inner.reset(&seeds, &mask).map_err(to_py_err)?;
         Ok(self.obs_matrix(py, |e| e.observation()))
     }
 
@@ -629,122 +504,47 @@ impl VecEnv {
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyDict>,
     )> {
-        let n = self.slots.len();
-        let a = actions.as_array();
-        if a.len() != n {
-            return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n},), got ({},)",
-                a.len()
-            )));
-        }
-        // Validate everything before stepping anything, so that an error leaves every
-        // sub-environment as it was.
-        for (i, (slot, &v)) in self.slots.iter().zip(a.iter()).enumerate() {
-            match slot.env.status() {
-                Status::NotReset => return Err(to_py_err(HopperError::NotReset)),
-                Status::Terminated(_) | Status::Truncated if !slot.pending_reset => {
-                    return Err(to_py_err(HopperError::Invalid {
-                        field: format!("sub-environment {i}"),
-                        message: "its episode has ended; reset it".into(),
-                    }))
-                }
-                _ => {}
-            }
-            if !slot.pending_reset {
-                slot.env.action_to_setting(v).map_err(|e| {
-                    to_py_err(HopperError::Invalid {
-                        field: format!("actions[{i}]"),
-                        message: e.to_string(),
-                    })
-                })?;
-            }
-        }
-        self.actions.clear();
-        self.actions.extend(a.iter());
+        let acts = actions.as_array().to_vec();
         drop(actions);
-
-        let record = self.record_path;
-        // A thread start costs about as much as a hop; autoreset steps are cheap.
-        let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
-        let threads = if hops >= 2 { self.threads.min(hops) } else { 1 };
-        let slots = &mut self.slots;
-        let outs = &mut self.outs;
-        let acts = &self.actions;
-        py.detach(move || {
-            let chunk = n.div_ceil(threads);
-            let run = |s: &mut [Slot], o: &mut [Out], a: &[f64]| {
-                for ((slot, out), &act) in s.iter_mut().zip(o.iter_mut()).zip(a) {
-                    step_slot(slot, act, record, out);
-                }
-            };
-            std::thread::scope(|scope| {
-                let mut parts = slots
-                    .chunks_mut(chunk)
-                    .zip(outs.chunks_mut(chunk))
-                    .zip(acts.chunks(chunk));
-                let first = parts.next();
-                for ((s, o), a) in parts {
-                    let spawned = std::thread::Builder::new()
-                        .spawn_scoped(scope, move || run(&mut *s, &mut *o, a));
-                    if spawned.is_err() {
-                        // No thread to be had: this chunk was moved into the failed
-                        // closure, so the spawn error is reported below.
-                        return Err(HopperError::Invalid {
-                            field: "num_threads".into(),
-                            message: "could not start a worker thread".into(),
-                        });
-                    }
-                }
-                if let Some(((s, o), a)) = first {
-                    run(s, o, a);
-                }
-                Ok(())
-            })
-        })
-        .map_err(to_py_err)?;
-        if let Some(e) = self.outs.iter_mut().find_map(|o| o.error.take()) {
-            return Err(to_py_err(e));
-        }
-
-        let outs = &self.outs;
-        let flat: Vec<f32> = outs.iter().flat_map(|o| o.obs).collect();
+        let inner = &mut self.inner;
+        let outs = py
+            .detach(move || inner.step(&acts).map(|o| o.to_vec()))
+            .map_err(to_py_err)?;
+        let n = outs.len();
+        let flat: Vec<f32> = outs.iter().flat_map(|o| obs_f32(&o.obs)).collect();
         let obs = Array2::from_shape_vec((n, OBS_DIM), flat)
             .expect("observation shape matches its data")
             .into_pyarray(py);
         let rewards = PyArray1::from_iter(py, outs.iter().map(|o| o.reward));
         let terminated = PyArray1::from_iter(py, outs.iter().map(|o| o.terminated));
         let truncated = PyArray1::from_iter(py, outs.iter().map(|o| o.truncated));
+        let numeric: Vec<[(&str, f64); N_NUMERIC]> =
+            outs.iter().map(|o| o.info.numeric()).collect();
+        let valid = || PyArray1::from_iter(py, outs.iter().map(|o| !o.autoreset));
         let info = PyDict::new(py);
-        let names = StepInfo::default().numeric();
-        for (k, (name, _)) in names.iter().enumerate() {
+        for (k, (name, _)) in StepInfo::default().numeric().iter().enumerate() {
             if BOOL_KEYS.contains(name) {
                 info.set_item(
                     *name,
-                    PyArray1::from_iter(py, outs.iter().map(|o| o.numeric[k] != 0.0)),
+                    PyArray1::from_iter(py, numeric.iter().map(|v| v[k].1 != 0.0)),
                 )?;
             } else {
                 info.set_item(
                     *name,
-                    PyArray1::from_iter(py, outs.iter().map(|o| o.numeric[k])),
+                    PyArray1::from_iter(py, numeric.iter().map(|v| v[k].1)),
                 )?;
             }
-            info.set_item(
-                format!("_{name}"),
-                PyArray1::from_iter(py, outs.iter().map(|o| !o.autoreset)),
-            )?;
+            info.set_item(format!("_{name}"), valid())?;
         }
         info.set_item(
             "failure",
             PyArray1::from_iter(
                 py,
                 outs.iter()
-                    .map(|o| fixed_unicode(o.failure.as_deref().unwrap_or(""))),
+                    .map(|o| fixed_unicode(o.info.failure.as_deref().unwrap_or(""))),
             ),
         )?;
-        info.set_item(
-            "_failure",
-            PyArray1::from_iter(py, outs.iter().map(|o| !o.autoreset)),
-        )?;
+        info.set_item("_failure", valid())?;
         Ok((obs, rewards, terminated, truncated, info))
     }
 
@@ -755,7 +555,7 @@ impl VecEnv {
 
     /// Sub-environments whose episode ended in the last step (reset on the next one).
     fn pending_reset<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_iter(py, self.slots.iter().map(|s| s.pending_reset))
+        PyArray1::from_iter(py, self.inner.slots().iter().map(|s| s.pending_reset))
     }
 
     fn observation<'py>(
@@ -792,25 +592,25 @@ impl VecEnv {
     }
 
     fn action_bounds(&self) -> (f64, f64) {
-        self.slots[0].env.action_bounds()
+        self.inner.first().action_bounds()
     }
 
     #[getter]
     fn max_hops(&self) -> u32 {
-        self.slots[0].env.max_hops()
+        self.inner.first().max_hops()
     }
 
     #[getter]
     fn action_mode(&self) -> &'static str {
-        mode_name(self.slots[0].env.action_mode())
+        mode_name(self.inner.first().action_mode())
     }
 
     fn scenario_json(&self) -> String {
-        self.slots[0].env.scenario().to_json()
+        self.inner.first().scenario().to_json()
     }
 
     fn config_json(&self) -> String {
-        serde_json::to_string(self.slots[0].env.config()).expect("configuration serialises")
+        serde_json::to_string(self.inner.first().config()).expect("configuration serialises")
     }
 
     fn get_state(&self, index: usize) -> PyResult<String> {
@@ -820,21 +620,18 @@ impl VecEnv {
     /// Sets one sub-environment's state (a `get_state()` of the same scenario); a
     /// snapshot of an ended episode is autoreset on the next step.
     fn set_state(&mut self, index: usize, state_json: &str) -> PyResult<()> {
-        let slot = self.slot_mut(index)?;
-        set_env_state(&mut slot.env, state_json).map_err(to_py_err)?;
-        slot.path.points.clear();
-        // A snapshot of an ended episode is reset on the next step, as after a step.
-        slot.pending_reset = matches!(slot.env.status(), Status::Terminated(_) | Status::Truncated);
-        Ok(())
+        self.slot(index)?;
+        let state = HopperEnv::state_from_json(state_json).map_err(to_py_err)?;
+        self.inner.restore(index, &state).map_err(to_py_err)
     }
 
     fn __repr__(&self) -> String {
         format!(
             "VecEnv(scenario={:?}, num_envs={}, action_mode={:?}, num_threads={})",
-            self.slots[0].env.scenario().name,
-            self.slots.len(),
-            mode_name(self.slots[0].env.action_mode()),
-            self.threads
+            self.inner.first().scenario().name,
+            self.inner.len(),
+            mode_name(self.inner.first().action_mode()),
+            self.inner.threads()
         )
     }
 }

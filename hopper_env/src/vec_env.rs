@@ -1,0 +1,315 @@
+//! N environments stepped together on scoped threads, with Gymnasium's next-step
+//! autoreset: a sub-environment whose episode ended in one step is reset in the next,
+//! which returns its first observation with reward 0 and no flags.
+
+use crate::env::{HopperEnv, Status, StepInfo, StepResult};
+use crate::error::HopperError;
+use crate::observation::Observation;
+use crate::sim::PathRecorder;
+
+/// One sub-environment with the path of its last hop.
+pub struct Slot {
+    pub env: HopperEnv,
+    /// Accepted integrator states of the last hop, from its starting apex (when
+    /// recording).
+    pub path: PathRecorder,
+    /// The episode ended in the previous step: the next step resets it.
+    pub pending_reset: bool,
+}
+
+/// What one sub-environment produced in a step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SlotOutput {
+    pub obs: Observation,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// Reset in this step (next-step autoreset); `info` is then the default.
+    pub autoreset: bool,
+    pub info: StepInfo,
+}
+
+pub struct VecHopperEnv {
+    slots: Vec<Slot>,
+    outs: Vec<SlotOutput>,
+    threads: usize,
+    record_path: bool,
+}
+
+/// One hop, recording the path (starting at the current apex) when asked.
+pub fn step_recording(
+    env: &mut HopperEnv,
+    action: f64,
+    path: Option<&mut PathRecorder>,
+) -> Result<StepResult, HopperError> {
+    match path {
+        None => env.step(action),
+        Some(path) => {
+            let mut rec = PathRecorder::default();
+            let st = &env.simulator().st;
+            rec.points.push((st.t, st.s, st.phase));
+            let r = env.step_observed(action, &mut rec)?;
+            *path = rec;
+            Ok(r)
+        }
+    }
+}
+
+fn step_slot(slot: &mut Slot, action: f64, record: bool, out: &mut SlotOutput) {
+    if slot.pending_reset {
+        let obs = slot.env.reset(None);
+        slot.path.points.clear();
+        slot.pending_reset = false;
+        *out = SlotOutput {
+            obs,
+            autoreset: true,
+            ..Default::default()
+        };
+        return;
+    }
+    let path = if record { Some(&mut slot.path) } else { None };
+    // The actions were validated before any slot was stepped, so this cannot fail.
+    if let Ok(r) = step_recording(&mut slot.env, action, path) {
+        slot.pending_reset = r.terminated || r.truncated;
+        *out = SlotOutput {
+            obs: r.obs,
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: r.truncated,
+            autoreset: false,
+            info: r.info,
+        };
+    }
+}
+
+impl VecHopperEnv {
+    /// `num_envs` copies of `proto`; `threads = 0` uses every core.
+    pub fn new(
+        proto: &HopperEnv,
+        num_envs: usize,
+        threads: usize,
+        record_path: bool,
+    ) -> Result<Self, HopperError> {
+        if !(1..=1_000_000).contains(&num_envs) {
+            return Err(HopperError::OutOfRange {
+                field: "num_envs".into(),
+                value: num_envs as f64,
+                lo: 1.0,
+                hi: 1e6,
+            });
+        }
+        let threads = if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        }
+        .clamp(1, num_envs);
+        let slots = (0..num_envs)
+            .map(|_| Slot {
+                env: proto.clone(),
+                path: PathRecorder::default(),
+                pending_reset: false,
+            })
+            .collect();
+        Ok(Self {
+            slots,
+            outs: vec![SlotOutput::default(); num_envs],
+            threads,
+            record_path,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+    pub fn record_path(&self) -> bool {
+        self.record_path
+    }
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+    /// The first sub-environment (all share scenario, configuration and action mode).
+    pub fn first(&self) -> &HopperEnv {
+        &self.slots[0].env
+    }
+
+    /// Resets the sub-environments where `mask` is true, each with its seed (`None`
+    /// continues its RNG stream).
+    pub fn reset(&mut self, seeds: &[Option<u64>], mask: &[bool]) -> Result<(), HopperError> {
+        let n = self.slots.len();
+        for (field, len) in [("seeds", seeds.len()), ("mask", mask.len())] {
+            if len != n {
+                return Err(HopperError::Invalid {
+                    field: field.into(),
+                    message: format!("needs one entry per sub-environment ({n}), got {len}"),
+                });
+            }
+        }
+        for ((slot, seed), &reset) in self.slots.iter_mut().zip(seeds).zip(mask) {
+            if reset {
+                slot.env.reset(*seed);
+                slot.path.points.clear();
+                slot.pending_reset = false;
+            }
+        }
+        Ok(())
+    }
+
+    /// Restores sub-environment `index`; a snapshot of an ended episode is reset on the
+    /// next step, as after a step that ended it.
+    pub fn restore(
+        &mut self,
+        index: usize,
+        state: &crate::env::EnvState,
+    ) -> Result<(), HopperError> {
+        let n = self.slots.len();
+        let slot = self
+            .slots
+            .get_mut(index)
+            .ok_or_else(|| HopperError::Invalid {
+                field: "index".into(),
+                message: format!("{index} is out of range for {n} environments"),
+            })?;
+        slot.env.restore(state)?;
+        slot.path.points.clear();
+        slot.pending_reset = matches!(slot.env.status(), Status::Terminated(_) | Status::Truncated);
+        Ok(())
+    }
+
+    /// Steps every sub-environment with its action. Everything is validated before
+    /// anything is stepped, so an error leaves every sub-environment as it was.
+    pub fn step(&mut self, actions: &[f64]) -> Result<&[SlotOutput], HopperError> {
+        let n = self.slots.len();
+        if actions.len() != n {
+            return Err(HopperError::Invalid {
+                field: "actions".into(),
+                message: format!("must have shape ({n},), got ({},)", actions.len()),
+            });
+        }
+        for (i, (slot, &v)) in self.slots.iter().zip(actions).enumerate() {
+            match slot.env.status() {
+                Status::NotReset => return Err(HopperError::NotReset),
+                Status::Terminated(_) | Status::Truncated if !slot.pending_reset => {
+                    return Err(HopperError::Invalid {
+                        field: format!("sub-environment {i}"),
+                        message: "its episode has ended; reset it".into(),
+                    })
+                }
+                _ => {}
+            }
+            if !slot.pending_reset {
+                slot.env
+                    .action_to_setting(v)
+                    .map_err(|e| HopperError::Invalid {
+                        field: format!("actions[{i}]"),
+                        message: e.to_string(),
+                    })?;
+            }
+        }
+        let record = self.record_path;
+        // A thread start costs about as much as a hop; autoreset steps are cheap.
+        let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
+        let threads = if hops >= 2 { self.threads.min(hops) } else { 1 };
+        let chunk = n.div_ceil(threads);
+        let run = |s: &mut [Slot], o: &mut [SlotOutput], a: &[f64]| {
+            for ((slot, out), &act) in s.iter_mut().zip(o.iter_mut()).zip(a) {
+                step_slot(slot, act, record, out);
+            }
+        };
+        let spawned = std::thread::scope(|scope| {
+            let mut parts = self
+                .slots
+                .chunks_mut(chunk)
+                .zip(self.outs.chunks_mut(chunk))
+                .zip(actions.chunks(chunk));
+            let first = parts.next();
+            let mut ok = true;
+            for ((s, o), a) in parts {
+                let started = std::thread::Builder::new().spawn_scoped(scope, move || run(s, o, a));
+                if started.is_err() {
+                    ok = false;
+                }
+            }
+            if let Some(((s, o), a)) = first {
+                run(s, o, a);
+            }
+            ok
+        });
+        if !spawned {
+            return Err(HopperError::Invalid {
+                field: "threads".into(),
+                message: "could not start a worker thread; some sub-environments were not stepped"
+                    .into(),
+            });
+        }
+        Ok(&self.outs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::ActionMode;
+    use crate::scenario::Scenario;
+
+    fn proto() -> HopperEnv {
+        HopperEnv::new(
+            Scenario::builtin("vertical_noisy").unwrap(),
+            ActionMode::Metres,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn threads_match_single_environments_bit_for_bit_with_autoreset() {
+        let mut v = VecHopperEnv::new(&proto(), 5, 2, false).unwrap();
+        let seeds: Vec<Option<u64>> = (0..5).map(|i| Some(10 + i)).collect();
+        v.reset(&seeds, &[true; 5]).unwrap();
+        let mut singles: Vec<HopperEnv> = (0..5).map(|_| proto()).collect();
+        for (e, s) in singles.iter_mut().zip(&seeds) {
+            e.reset(*s);
+        }
+        let mut ended = [false; 5];
+        let mut resets = 0;
+        for k in 0..110 {
+            let acts: Vec<f64> = (0..5)
+                .map(|i| 0.25 + 0.005 * ((i + k) % 5) as f64)
+                .collect();
+            let outs = v.step(&acts).unwrap().to_vec();
+            for i in 0..5 {
+                if ended[i] {
+                    assert!(outs[i].autoreset && outs[i].reward == 0.0);
+                    assert_eq!(outs[i].obs, singles[i].reset(None));
+                    ended[i] = false;
+                    resets += 1;
+                    continue;
+                }
+                let r = singles[i].step(acts[i]).unwrap();
+                assert_eq!(outs[i].obs, r.obs, "env {i} hop {k}");
+                assert_eq!(outs[i].reward.to_bits(), r.reward.to_bits());
+                ended[i] = r.terminated || r.truncated;
+            }
+        }
+        assert_eq!(resets, 5, "every env ended its 100-hop episode once");
+    }
+
+    #[test]
+    fn a_bad_action_leaves_every_environment_as_it_was() {
+        let mut v = VecHopperEnv::new(&proto(), 3, 2, false).unwrap();
+        assert!(matches!(v.step(&[0.27; 3]), Err(HopperError::NotReset)));
+        v.reset(&[Some(1), Some(2), Some(3)], &[true; 3]).unwrap();
+        let before: Vec<_> = v.slots().iter().map(|s| s.env.snapshot()).collect();
+        let e = v.step(&[0.27, f64::NAN, 0.27]).unwrap_err().to_string();
+        assert!(e.contains("actions[1]"), "{e}");
+        assert!(v.step(&[0.27; 2]).is_err());
+        let after: Vec<_> = v.slots().iter().map(|s| s.env.snapshot()).collect();
+        assert_eq!(before, after);
+        assert!(VecHopperEnv::new(&proto(), 0, 1, false).is_err());
+    }
+}
