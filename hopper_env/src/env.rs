@@ -352,6 +352,9 @@ impl HopperEnv {
         self.state.hop += 1;
         let nan = f64::NAN;
         let stance_done = rec.stances > 0 && rec.liftoff_minus.t > 0.0;
+        // Entries of a phase that did not happen are NaN.
+        let td = |v: f64| if rec.stances > 0 { v } else { nan };
+        let lo = |v: f64| if stance_done { v } else { nan };
         let mut info = StepInfo {
             hop: k as f64,
             time: self.sim.st.t,
@@ -360,58 +363,18 @@ impl HopperEnv {
             action_raw: action,
             action_applied: applied,
             action_clipped: clipped,
-            y_td: if rec.stances > 0 {
-                rec.touchdown.y
-            } else {
-                nan
-            },
-            ydot_td: if rec.stances > 0 {
-                rec.touchdown.ydot
-            } else {
-                nan
-            },
-            xdot_td: if rec.stances > 0 {
-                rec.touchdown.xdot
-            } else {
-                nan
-            },
-            l_td: if rec.stances > 0 {
-                rec.touchdown.l
-            } else {
-                nan
-            },
-            theta_td: if rec.stances > 0 {
-                rec.touchdown.theta
-            } else {
-                nan
-            },
-            y_lo: if stance_done {
-                rec.liftoff_minus.y
-            } else {
-                nan
-            },
-            ydot_lo_minus: if stance_done {
-                rec.liftoff_minus.ydot
-            } else {
-                nan
-            },
-            ydot_lo_plus: if stance_done {
-                rec.liftoff_plus.ydot
-            } else {
-                nan
-            },
-            xdot_lo_minus: if stance_done {
-                rec.liftoff_minus.xdot
-            } else {
-                nan
-            },
-            theta_lo: if stance_done {
-                rec.liftoff_minus.theta
-            } else {
-                nan
-            },
-            t_descent: if rec.stances > 0 { rec.t_descent } else { nan },
-            t_stance: if stance_done { rec.t_stance } else { nan },
+            y_td: td(rec.touchdown.y),
+            ydot_td: td(rec.touchdown.ydot),
+            xdot_td: td(rec.touchdown.xdot),
+            l_td: td(rec.touchdown.l),
+            theta_td: td(rec.touchdown.theta),
+            y_lo: lo(rec.liftoff_minus.y),
+            ydot_lo_minus: lo(rec.liftoff_minus.ydot),
+            ydot_lo_plus: lo(rec.liftoff_plus.ydot),
+            xdot_lo_minus: lo(rec.liftoff_minus.xdot),
+            theta_lo: lo(rec.liftoff_minus.theta),
+            t_descent: td(rec.t_descent),
+            t_stance: lo(rec.t_stance),
             t_ascent: nan,
             touchdown_energy_loss: rec.touchdown_energy_loss,
             unloaded: rec.unloaded,

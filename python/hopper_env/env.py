@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -65,6 +65,15 @@ def check_render_size(render_size: Any) -> tuple[int, int]:
             f"render_size must be (height, width) in pixels within [16, 8192], got {render_size!r}"
         )
     return int(size[0]), int(size[1])
+
+
+def check_modes(render_mode: Any, action_mode: Any, render_modes: Sequence[str]) -> None:
+    """`render_mode` None or one of `render_modes`; `action_mode` a str (its value is
+    checked by the core)."""
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(f"render_mode must be None or one of {list(render_modes)}, got {render_mode!r}")
+    if not isinstance(action_mode, str):
+        raise TypeError(f"action_mode must be a str, got {type(action_mode).__name__}")
 
 
 def rust_seed(generator: np.random.Generator) -> int:
@@ -202,13 +211,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         render_mode: str | None = None,
         render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        if not isinstance(action_mode, str):
-            raise TypeError(f"action_mode must be a str, got {type(action_mode).__name__}")
+        check_modes(render_mode, action_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.render_size = check_render_size(render_size)
         self._scenario_json = scenario_json(scenario, overrides)

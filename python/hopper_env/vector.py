@@ -14,7 +14,15 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from . import _core
-from .env import DEFAULT_RENDER_SIZE, OBS_HIGH, OBS_LOW, RENDER_FPS, check_render_size, rust_seed
+from .env import (
+    DEFAULT_RENDER_SIZE,
+    OBS_HIGH,
+    OBS_LOW,
+    RENDER_FPS,
+    check_modes,
+    check_render_size,
+    rust_seed,
+)
 from .render import render_frame
 from .scenarios import ScenarioLike, scenario_json
 
@@ -71,13 +79,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
             not isinstance(num_threads, (int, np.integer)) or num_threads < 1
         ):
             raise ValueError(f"num_threads must be None or a positive int, got {num_threads!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        if not isinstance(action_mode, str):
-            raise TypeError(f"action_mode must be a str, got {type(action_mode).__name__}")
+        check_modes(render_mode, action_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.render_size = check_render_size(render_size)
         self._scenario_json = scenario_json(scenario, overrides)
