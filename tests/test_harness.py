@@ -99,3 +99,15 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path: Path) -> None:
         harness.atomic_write(target, 12345)  # type: ignore[arg-type]
     assert target.read_text() == "old\n"
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+def test_the_example_controller_runs_through_the_harness() -> None:
+    examples = Path(__file__).resolve().parents[1] / "python" / "examples"
+    env = dict(__import__("os").environ, PYTHONPATH=str(examples))
+    p = subprocess.run(
+        [sys.executable, "-m", "hopper_env.bench.cli", "score", "--scenario", "vertical",
+         "--policy", "apex_feedback:ApexFeedback", "--max-abs-error-cm", "5"],
+        capture_output=True, text=True, timeout=300, env=env,
+    )
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("PASS: apex_feedback:ApexFeedback on vertical")
