@@ -185,10 +185,6 @@ pub struct Simulator {
     pub st: SimState,
 }
 
-enum PhaseEnd {
-    Event(Event, f64, State),
-}
-
 impl Simulator {
     /// Body at rest at height `y0` with speed `xdot0`, level, the leg vertical at L_max.
     pub fn new(cfg: SimConfig, y0: f64, xdot0: f64, t_stance_prev: f64) -> Self {
@@ -196,7 +192,6 @@ impl Simulator {
         let mut s = State::zeros();
         s[Y] = y0;
         s[XD] = xdot0;
-        s[XF] = 0.0;
         s[YF] = y0 - p.d_hip - p.l_max;
         s[XFD] = xdot0;
         let integ = Dopri5::new(
@@ -277,7 +272,7 @@ impl Simulator {
         }
     }
 
-    fn events(&self, stop_at_apex: bool) -> &'static [Event] {
+    fn events(&self) -> &'static [Event] {
         const ASC_FREE: [Event; 6] = [
             Event::Apex,
             Event::TouchDown,
@@ -295,8 +290,8 @@ impl Simulator {
         ];
         match (self.st.phase, self.st.stop_active) {
             (Phase::Stance, _) => &STANCE_EVENTS,
-            (Phase::Ascent, false) if stop_at_apex => &ASC_FREE,
-            (Phase::Ascent, true) if stop_at_apex => &ASC_STOP,
+            (Phase::Ascent, false) => &ASC_FREE,
+            (Phase::Ascent, true) => &ASC_STOP,
             (_, false) => &FLIGHT_FREE_EVENTS,
             (_, true) => &FLIGHT_STOP_EVENTS,
         }
@@ -326,11 +321,10 @@ impl Simulator {
     /// on the far side of the guard.
     fn run_phase<O: StepObserver>(
         &mut self,
-        stop_at_apex: bool,
         rec: &mut HopRecord,
         obs: &mut O,
-    ) -> Result<PhaseEnd, Failure> {
-        let events = self.events(stop_at_apex);
+    ) -> Result<(Event, f64, State), Failure> {
+        let events = self.events();
         let t_start = self.st.t;
         let cfg_int = self.cfg.integrator.clone();
         let mut steps = 0u32;
@@ -346,12 +340,14 @@ impl Simulator {
         let mut g_prev = [0.0f64; 6];
         for (i, ev) in events.iter().enumerate() {
             g_prev[i] = self.event_value(&dynm, *ev, &self.st.s);
-            let failure = matches!(
+            // Failures, and an unloading, may already hold where the phase starts. Other
+            // guards start at (or rounding-close to) zero by their reset maps.
+            let immediate = matches!(
                 ev,
-                Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch
+                Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch | Event::Unload
             );
-            if failure && g_prev[i] < 0.0 {
-                return Ok(PhaseEnd::Event(*ev, self.st.t, self.st.s));
+            if immediate && g_prev[i] < 0.0 {
+                return Ok((*ev, self.st.t, self.st.s));
             }
         }
         let mut t = self.st.t;
@@ -382,7 +378,7 @@ impl Simulator {
             rec.accepted_steps += 1;
             rec.rejected_steps += rejected;
             // Earliest event whose function fell through zero in this step.
-            let mut best: Option<(Event, f64, usize)> = None;
+            let mut best: Option<(Event, f64)> = None;
             let mut g_new = [0.0f64; 6];
             let fr1 = match last_forces.get() {
                 Some(fr) => fr,
@@ -395,17 +391,17 @@ impl Simulator {
                 let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
                 if crossed {
                     let th = self.locate(&dynm, *ev, &step, g0, g1);
-                    if best.is_none_or(|(_, tb, _)| th < tb) {
-                        best = Some((*ev, th, i));
+                    if best.is_none_or(|(_, tb)| th < tb) {
+                        best = Some((*ev, th));
                     }
                 }
             }
-            if let Some((ev, th, _)) = best {
+            if let Some((ev, th)) = best {
                 let te = step.t0 + th * step.h;
                 let ye = step.at_fraction(th);
                 self.st.integrator = integ;
                 obs.on_step(te, &ye, self.st.phase);
-                return Ok(PhaseEnd::Event(ev, te, ye));
+                return Ok((ev, te, ye));
             }
             t = step.t1();
             y = step.y1;
@@ -461,7 +457,7 @@ impl Simulator {
                     detail: "more than 10000 transitions in one hop (chattering)".into(),
                 });
             }
-            let PhaseEnd::Event(ev, te, ye) = self.run_phase(true, rec, obs)?;
+            let (ev, te, ye) = self.run_phase(rec, obs)?;
             self.st.t = te;
             self.st.s = ye;
             let p = &self.cfg.plant;
@@ -492,9 +488,14 @@ impl Simulator {
                     }
                     rec.liftoff_plus = Snapshot::of(&self.cfg, te, &self.st.s);
                     t_lo = te;
-                    // Rising after stance: the setting returns to L_max until the apex.
-                    self.st.phase = Phase::Ascent;
-                    self.st.inputs.l_set = p.l_max;
+                    if ev == Event::LiftOff || ye[YD] > 0.0 {
+                        // Rising after stance: the setting returns to L_max until the apex.
+                        self.st.phase = Phase::Ascent;
+                        self.st.inputs.l_set = p.l_max;
+                    } else {
+                        // Unloaded while still falling: the hop's setting still holds.
+                        self.st.phase = Phase::Descent;
+                    }
                     self.settle_stop();
                 }
                 Event::StopEngage => {
