@@ -164,29 +164,36 @@ fn flight_centre_of_mass_follows_a_parabola() {
     );
 }
 
-#[test]
-fn vertical_drop_stays_vertical() {
-    let mut env = env_of(Scenario::builtin("vertical").unwrap());
-    let mut worst: f64 = 0.0;
-    let settings = [0.27, 0.26, 0.285, 0.275, 0.265];
-    for i in 0..100 {
+/// Every recorded state of a whole episode, cycling through `settings`; the episode
+/// must not fail.
+fn episode_path(env: &mut HopperEnv, settings: &[f64]) -> Vec<(f64, State, Phase)> {
+    let mut points = Vec::new();
+    for i in 0.. {
         let mut rec = PathRecorder::default();
         let r = env
             .step_observed(settings[i % settings.len()], &mut rec)
             .unwrap();
-        assert!(!r.terminated);
-        for (_, s, _) in &rec.points {
-            let theta =
-                (s[Y] - 0.05 * s[PHI].cos() - s[YF]).atan2(s[X] + 0.05 * s[PHI].sin() - s[XF]);
-            worst = worst
-                .max(s[X].abs())
-                .max(s[PHI].abs())
-                .max((theta - FRAC_PI_2).abs());
-        }
+        assert!(!r.terminated, "{:?}", r.info.failure_detail);
+        points.extend(rec.points);
         if r.truncated {
             break;
         }
     }
+    points
+}
+
+#[test]
+fn vertical_drop_stays_vertical() {
+    let mut env = env_of(Scenario::builtin("vertical").unwrap());
+    let p = env.config().plant.clone();
+    let path = episode_path(&mut env, &[0.27, 0.26, 0.285, 0.275, 0.265]);
+    let worst = path.iter().fold(0.0f64, |w, (_, s, _)| {
+        let theta = Kinematics::of(&p, s).theta();
+        w.max(s[X].abs())
+            .max(s[PHI].abs())
+            .max((theta - FRAC_PI_2).abs())
+    });
+    assert!(path.len() > 1000);
     assert!(worst < 1e-12, "lateral drift {worst:e}");
 }
 
@@ -194,18 +201,10 @@ fn vertical_drop_stays_vertical() {
 fn leg_respects_the_stop_on_lateral_runs() {
     let mut env = env_of(Scenario::builtin("lateral_050").unwrap());
     let p = env.config().plant.clone();
-    let mut worst = f64::NEG_INFINITY;
-    loop {
-        let mut rec = PathRecorder::default();
-        let r = env.step_observed(0.27, &mut rec).unwrap();
-        assert!(!r.terminated, "{:?}", r.info.failure_detail);
-        for (_, s, _) in &rec.points {
-            worst = worst.max(Kinematics::of(&p, s).l - p.l_max);
-        }
-        if r.truncated {
-            break;
-        }
-    }
+    let path = episode_path(&mut env, &[0.27]);
+    let worst = path.iter().fold(f64::NEG_INFINITY, |w, (_, s, _)| {
+        w.max(Kinematics::of(&p, s).l - p.l_max)
+    });
     assert!(worst < 1e-9, "leg exceeds L_max by {worst:e} m");
 }
 
