@@ -147,7 +147,7 @@ fn default_action_high() -> f64 {
 }
 
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
-pub const BUILTIN: [(&str, &str); 6] = [
+pub const BUILTIN: [(&str, &str); 7] = [
     ("vertical", include_str!("../../configs/vertical.json")),
     (
         "lateral_050",
@@ -168,6 +168,10 @@ pub const BUILTIN: [(&str, &str); 6] = [
     (
         "random_targets",
         include_str!("../../configs/random_targets.json"),
+    ),
+    (
+        "vertical_mismatch",
+        include_str!("../../configs/vertical_mismatch.json"),
     ),
 ];
 
