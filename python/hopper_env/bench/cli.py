@@ -163,7 +163,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 _TITLES = {
-    "vertical": "Vertical hopping (paper Fig. 3): dropped from 0.75 m",
+    "vertical": "Vertical hopping (paper Fig. 3): dropped from 0.75 m; paper_2d equals paper_1d here",
     "lateral_050": "Lateral hopping, target 0.50 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
     "lateral_045": "Lateral hopping, target 0.45 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
 }

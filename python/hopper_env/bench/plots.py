@@ -28,7 +28,7 @@ def apex_plot(runs: Sequence[RunResult], title: str) -> bytes:
 
     lateral = any(abs(r["target_speed"]) > 0 for run in runs for r in run.rows)
     nrows = 2 if lateral else 1
-    fig, axes = plt.subplots(nrows, 1, figsize=(10, 6.5 if lateral else 4.8), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(nrows, 1, figsize=(13, 6.5 if lateral else 4.8), sharex=True, squeeze=False)
     ax = axes[0][0]
     if runs:
         ref = max(runs, key=lambda r: len(r.rows))
@@ -45,7 +45,8 @@ def apex_plot(runs: Sequence[RunResult], title: str) -> bytes:
     ax.set_ylabel("apex height y_max (m)")
     ax.set_title(title, fontsize=11)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best", ncol=2)
+    # Outside the axes, so that no controller's points are hidden.
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     if lateral:
         ax2 = axes[1][0]
         if runs:
@@ -55,7 +56,7 @@ def apex_plot(runs: Sequence[RunResult], title: str) -> bytes:
             ax2.plot([r["hop"] for r in run.rows], [r["speed"] for r in run.rows], lw=0.9, color=color, label=run.policy)
         ax2.set_ylabel("forward speed at apex (m/s)")
         ax2.grid(alpha=0.3)
-        ax2.legend(fontsize=8, loc="best", ncol=3)
+        ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     axes[-1][0].set_xlabel("hop")
     fig.tight_layout()
     buf = io.BytesIO()
