@@ -124,6 +124,7 @@ pub struct EnvState {
     pub obs: Observation,
 }
 
+#[derive(Clone)]
 pub struct HopperEnv {
     scenario: Scenario,
     cfg: SimConfig,
@@ -458,10 +459,7 @@ impl HopperEnv {
             return None;
         }
         let xdot_d = self.state.targets[self.state.hop as usize].1;
-        let mut sim = Simulator {
-            cfg: self.sim.cfg.clone(),
-            st: self.sim.st.clone(),
-        };
+        let mut sim = self.sim.clone();
         sim.st.inputs.xdot_d = xdot_d;
         let mut rec = HopRecord::default();
         sim.hop(setting_m, &mut rec, &mut ())
@@ -532,20 +530,5 @@ impl HopperEnv {
 
     pub fn state_from_json(text: &str) -> Result<EnvState, HopperError> {
         serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))
-    }
-}
-
-impl Clone for HopperEnv {
-    fn clone(&self) -> Self {
-        Self {
-            scenario: self.scenario.clone(),
-            cfg: self.cfg.clone(),
-            action_mode: self.action_mode,
-            sim: Simulator {
-                cfg: self.sim.cfg.clone(),
-                st: self.sim.st.clone(),
-            },
-            state: self.state.clone(),
-        }
     }
 }

@@ -180,6 +180,7 @@ impl StepObserver for PathRecorder {
     }
 }
 
+#[derive(Clone)]
 pub struct Simulator {
     pub cfg: SimConfig,
     pub st: SimState,

@@ -33,6 +33,14 @@ fn stance_energy(p: &PlantParams, s: &State) -> f64 {
         + p.air_potential(k.l)
 }
 
+/// The recorded states of one hop with `setting` that lie in `phase`.
+fn hop_points_in(env: &mut HopperEnv, setting: f64, phase: Phase) -> Vec<(f64, State, Phase)> {
+    let mut rec = PathRecorder::default();
+    env.step_observed(setting, &mut rec).unwrap();
+    rec.points.retain(|(_, _, ph)| *ph == phase);
+    rec.points
+}
+
 #[test]
 fn frictionless_stance_without_hip_torque_conserves_energy() {
     let sc = scenario_with(
@@ -48,13 +56,7 @@ fn frictionless_stance_without_hip_torque_conserves_energy() {
     // A drop with a forward speed gives a stance with a swinging leg.
     let mut checked = 0;
     for _ in 0..3 {
-        let mut rec = PathRecorder::default();
-        env.step_observed(0.26, &mut rec).unwrap();
-        let stance: Vec<&(f64, State, Phase)> = rec
-            .points
-            .iter()
-            .filter(|(_, _, ph)| *ph == Phase::Stance)
-            .collect();
+        let stance = hop_points_in(&mut env, 0.26, Phase::Stance);
         assert!(stance.len() > 10);
         let e0 = stance_energy(&p, &stance[0].1);
         for (_, s, _) in &stance {
@@ -137,18 +139,12 @@ fn flight_centre_of_mass_follows_a_parabola() {
     let mut worst: f64 = 0.0;
     let mut n = 0;
     for _ in 0..40 {
-        let mut rec = PathRecorder::default();
-        env.step_observed(0.27, &mut rec).unwrap();
         // Descent: from the apex to touch-down, servos active and the setting changing.
-        let flight: Vec<&(f64, State, Phase)> = rec
-            .points
-            .iter()
-            .filter(|(_, _, ph)| *ph == Phase::Descent)
-            .collect();
+        let flight = hop_points_in(&mut env, 0.27, Phase::Descent);
         let (t0, s0) = (flight[0].0, flight[0].1);
         let c0 = system_com(&p, &s0);
         let v0 = momentum(&p, &s0) / (p.m_s + p.m_u);
-        for (t, s, _) in flight {
+        for (t, s, _) in &flight {
             let dt = t - t0;
             let c = system_com(&p, s);
             let ex = c.x - (c0.x + v0.x * dt);
