@@ -6,9 +6,15 @@ use std::f64::consts::FRAC_PI_2;
 
 use crate::params::{ControlGains, FootPlacement, PlantParams};
 
+/// Number of state entries.
+pub const STATE_DIM: usize = 10;
 /// Full state: body c.m., pitch, foot point, and their rates.
 /// `[x, y, phi, x_f, y_f, xdot, ydot, phidot, xdot_f, ydot_f]` (m, rad, m/s, rad/s).
-pub type State = SVector<f64, 10>;
+pub type State = SVector<f64, STATE_DIM>;
+/// Names of the state entries, in index order (the indices below).
+pub const STATE_NAMES: [&str; STATE_DIM] = [
+    "x", "y", "phi", "x_f", "y_f", "xdot", "ydot", "phidot", "xdot_f", "ydot_f",
+];
 
 pub const X: usize = 0;
 pub const Y: usize = 1;

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
 use crate::error::HopperError;
-use crate::observation::Observation;
+use crate::observation::{NoiseKind, Observation, OBS_FIELDS};
 use crate::params::SimConfig;
 use crate::scenario::Scenario;
 use crate::sim::{HopRecord, Phase, Simulator, StepObserver, NOMINAL_STANCE_TIME};
@@ -30,76 +30,7 @@ pub enum Status {
     Truncated,
 }
 
-/// Per-step information; every number is float64 (NaN where a phase did not happen).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct StepInfo {
-    pub hop: f64,
-    pub time: f64,
-    pub apex_height: f64,
-    pub target_height: f64,
-    pub error: f64,
-    pub speed: f64,
-    pub target_speed: f64,
-    pub action_raw: f64,
-    pub action_applied: f64,
-    pub action_clipped: bool,
-    pub y_td: f64,
-    pub ydot_td: f64,
-    pub xdot_td: f64,
-    pub l_td: f64,
-    pub theta_td: f64,
-    pub y_lo: f64,
-    pub ydot_lo_minus: f64,
-    pub ydot_lo_plus: f64,
-    pub xdot_lo_minus: f64,
-    pub theta_lo: f64,
-    pub t_descent: f64,
-    pub t_stance: f64,
-    pub t_ascent: f64,
-    pub touchdown_energy_loss: f64,
-    pub unloaded: bool,
-    pub integrator_steps: f64,
-    pub reward_tracking: f64,
-    pub reward_fall: f64,
-    pub failure: Option<String>,
-    pub failure_detail: Option<String>,
-}
-
-impl StepInfo {
-    /// The numeric entries with their names (booleans as 0/1), in a fixed order.
-    pub fn numeric(&self) -> [(&'static str, f64); 28] {
-        [
-            ("hop", self.hop),
-            ("time", self.time),
-            ("apex_height", self.apex_height),
-            ("target_height", self.target_height),
-            ("error", self.error),
-            ("speed", self.speed),
-            ("target_speed", self.target_speed),
-            ("action_raw", self.action_raw),
-            ("action_applied", self.action_applied),
-            ("action_clipped", self.action_clipped as u8 as f64),
-            ("y_td", self.y_td),
-            ("ydot_td", self.ydot_td),
-            ("xdot_td", self.xdot_td),
-            ("l_td", self.l_td),
-            ("theta_td", self.theta_td),
-            ("y_lo", self.y_lo),
-            ("ydot_lo_minus", self.ydot_lo_minus),
-            ("ydot_lo_plus", self.ydot_lo_plus),
-            ("xdot_lo_minus", self.xdot_lo_minus),
-            ("theta_lo", self.theta_lo),
-            ("t_descent", self.t_descent),
-            ("t_stance", self.t_stance),
-            ("t_ascent", self.t_ascent),
-            ("touchdown_energy_loss", self.touchdown_energy_loss),
-            ("unloaded", self.unloaded as u8 as f64),
-            ("integrator_steps", self.integrator_steps),
-            ("reward_tracking", self.reward_tracking),
-            ("reward_fall", self.reward_fall),
-        ]
-    }
-}
+pub use crate::info::StepInfo;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepResult {
@@ -271,34 +202,30 @@ impl HopperEnv {
         self.state.obs
     }
 
-    /// Sensor noise on the true observation (targets are exact).
+    /// Sensor noise on the true observation (targets are exact), drawn in index order
+    /// with the standard deviation that `OBS_FIELDS` names for each entry.
     fn sense(&mut self) -> Observation {
         let n = &self.scenario.noise;
-        let mut o = self.state.obs_true;
         if n.is_zero() {
-            return o;
+            return self.state.obs_true;
         }
         let rng = &mut self.state.rng;
-        let mut add = |v: &mut f64, sd: f64| {
+        let mut a = self.state.obs_true.to_array();
+        for (v, field) in a.iter_mut().zip(&OBS_FIELDS) {
+            let sd = match field.noise {
+                NoiseKind::Height => n.height,
+                NoiseKind::Speed => n.speed,
+                NoiseKind::Angle => n.angle,
+                NoiseKind::Rate => n.rate,
+                NoiseKind::Length => n.length,
+                NoiseKind::Time => n.time,
+                NoiseKind::Exact => 0.0,
+            };
             if sd > 0.0 {
                 *v += sd * gaussian(rng);
             }
-        };
-        add(&mut o.y_max, n.height);
-        add(&mut o.xdot, n.speed);
-        add(&mut o.phi, n.angle);
-        add(&mut o.phidot, n.rate);
-        add(&mut o.l_td, n.length);
-        add(&mut o.theta_td, n.angle);
-        add(&mut o.theta_lo, n.angle);
-        add(&mut o.ydot_lo_minus, n.speed);
-        add(&mut o.xdot_lo_minus, n.speed);
-        add(&mut o.t_stance, n.time);
-        add(&mut o.y_td, n.height);
-        add(&mut o.ydot_td, n.speed);
-        add(&mut o.y_lo, n.height);
-        add(&mut o.theta, n.angle);
-        o
+        }
+        Observation::from_array(a)
     }
 
     /// Maps an action to the leg setting, clipped to the bounds.

@@ -3,9 +3,15 @@
 //! environment on top of it: one step is one hop, from apex to apex.
 #![forbid(unsafe_code)]
 
+/// Version of the plant's physics (equations of motion, events, low-level loops,
+/// parameter defaults): bumped whenever a change alters simulated trajectories.
+/// Results from different plant versions are not comparable.
+pub const PLANT_VERSION: u32 = 1;
+
 pub mod dynamics;
 pub mod env;
 pub mod error;
+pub mod info;
 pub mod integrator;
 pub mod observation;
 pub mod params;

@@ -1,24 +1,9 @@
 //! What a height controller sees at the apex: the apex state, the next targets, and the
 //! previous hop's touch-down and lift-off quantities (the paper's superscript k).
 //!
-//! | index | field           | meaning                                              | unit  |
-//! |-------|-----------------|------------------------------------------------------|-------|
-//! | 0     | `y_max`         | apex height of the body c.m., y_max^k                | m     |
-//! | 1     | `xdot`          | forward speed at the apex                            | m/s   |
-//! | 2     | `phi`           | body pitch at the apex (ccw positive)                | rad   |
-//! | 3     | `phidot`        | body pitch rate at the apex                          | rad/s |
-//! | 4     | `y_d_next`      | target apex height of the coming hop, y_d^{k+1}      | m     |
-//! | 5     | `xdot_d_next`   | target forward speed of the coming hop               | m/s   |
-//! | 6     | `l_td`          | previous touch-down leg length L_td^k                | m     |
-//! | 7     | `theta_td`      | previous touch-down leg angle theta_td^k             | rad   |
-//! | 8     | `theta_lo`      | previous lift-off leg angle theta_lo^k               | rad   |
-//! | 9     | `ydot_lo_minus` | previous lift-off vertical speed ydot_lo-^k          | m/s   |
-//! | 10    | `xdot_lo_minus` | previous lift-off forward speed xdot_lo-^k           | m/s   |
-//! | 11    | `t_stance`      | previous stance duration T_s^k                       | s     |
-//! | 12    | `y_td`          | previous touch-down body height y_td^k               | m     |
-//! | 13    | `ydot_td`       | previous touch-down vertical speed ydot_td^k         | m/s   |
-//! | 14    | `y_lo`          | previous lift-off body height y_lo^k                 | m     |
-//! | 15    | `theta`         | leg angle at the apex                                | rad   |
+//! The layout is one table, [`OBS_FIELDS`]: the struct [`Observation`], its flat array
+//! order, the names, units and bounds all come from the `observation_layout!` invocation
+//! below, so they cannot drift apart (see docs/environment.md, Observation).
 //!
 //! Angles follow SPEC sec. 1: theta from the +x axis, pi/2 vertical.
 
@@ -26,100 +11,119 @@ use serde::{Deserialize, Serialize};
 
 pub const OBS_DIM: usize = 16;
 
-/// Names of the flat observation entries, in index order.
-pub const OBS_NAMES: [&str; OBS_DIM] = [
-    "y_max",
-    "xdot",
-    "phi",
-    "phidot",
-    "y_d_next",
-    "xdot_d_next",
-    "l_td",
-    "theta_td",
-    "theta_lo",
-    "ydot_lo_minus",
-    "xdot_lo_minus",
-    "t_stance",
-    "y_td",
-    "ydot_td",
-    "y_lo",
-    "theta",
-];
-
-/// Lower and upper bounds of each entry (the observation space), in index order.
-pub const OBS_LOW: [f64; OBS_DIM] = [
-    0.0, -10.0, -3.2, -100.0, 0.0, -10.0, 0.0, 0.0, 0.0, -20.0, -10.0, 0.0, 0.0, -20.0, 0.0, -3.2,
-];
-pub const OBS_HIGH: [f64; OBS_DIM] = [
-    10.0, 10.0, 3.2, 100.0, 10.0, 10.0, 1.0, 3.2, 3.2, 20.0, 10.0, 10.0, 10.0, 20.0, 10.0, 3.2,
-];
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Observation {
-    pub y_max: f64,
-    pub xdot: f64,
-    pub phi: f64,
-    pub phidot: f64,
-    pub y_d_next: f64,
-    pub xdot_d_next: f64,
-    pub l_td: f64,
-    pub theta_td: f64,
-    pub theta_lo: f64,
-    pub ydot_lo_minus: f64,
-    pub xdot_lo_minus: f64,
-    pub t_stance: f64,
-    pub y_td: f64,
-    pub ydot_td: f64,
-    pub y_lo: f64,
-    pub theta: f64,
+/// Which sensor noise of the scenario (`noise.*`, standard deviations) perturbs an entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoiseKind {
+    Height,
+    Speed,
+    Angle,
+    Rate,
+    Length,
+    Time,
+    /// Targets are given, not sensed: no noise.
+    Exact,
 }
 
-impl Observation {
-    pub fn to_array(&self) -> [f64; OBS_DIM] {
-        [
-            self.y_max,
-            self.xdot,
-            self.phi,
-            self.phidot,
-            self.y_d_next,
-            self.xdot_d_next,
-            self.l_td,
-            self.theta_td,
-            self.theta_lo,
-            self.ydot_lo_minus,
-            self.xdot_lo_minus,
-            self.t_stance,
-            self.y_td,
-            self.ydot_td,
-            self.y_lo,
-            self.theta,
-        ]
-    }
+/// One entry of the flat observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObsField {
+    /// The field name of [`Observation`] (the paper's symbol).
+    pub name: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    pub meaning: &'static str,
+    /// Bounds of the observation space.
+    pub low: f64,
+    pub high: f64,
+    pub noise: NoiseKind,
+}
 
-    pub fn from_slice(v: &[f64]) -> Option<Self> {
-        if v.len() != OBS_DIM {
-            return None;
+/// Defines [`Observation`], [`OBS_FIELDS`] and the array conversions from one list, in
+/// index order.
+macro_rules! observation_layout {
+    ($( $field:ident: $unit:literal, [$low:expr, $high:expr], $noise:ident, $meaning:literal; )*) => {
+        /// The observation at an apex; field order is the flat array's index order.
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+        pub struct Observation {
+            $(
+                #[doc = concat!($meaning, ", ", $unit, ".")]
+                pub $field: f64,
+            )*
         }
-        Some(Self {
-            y_max: v[0],
-            xdot: v[1],
-            phi: v[2],
-            phidot: v[3],
-            y_d_next: v[4],
-            xdot_d_next: v[5],
-            l_td: v[6],
-            theta_td: v[7],
-            theta_lo: v[8],
-            ydot_lo_minus: v[9],
-            xdot_lo_minus: v[10],
-            t_stance: v[11],
-            y_td: v[12],
-            ydot_td: v[13],
-            y_lo: v[14],
-            theta: v[15],
-        })
-    }
 
+        /// The observation layout, in index order.
+        pub const OBS_FIELDS: [ObsField; OBS_DIM] = [
+            $(
+                ObsField {
+                    name: stringify!($field),
+                    unit: $unit,
+                    meaning: $meaning,
+                    low: $low,
+                    high: $high,
+                    noise: NoiseKind::$noise,
+                },
+            )*
+        ];
+
+        impl Observation {
+            pub fn to_array(&self) -> [f64; OBS_DIM] {
+                [$(self.$field),*]
+            }
+
+            pub fn from_array(a: [f64; OBS_DIM]) -> Self {
+                let [$($field),*] = a;
+                Self { $($field),* }
+            }
+
+            /// `None` unless `v` has exactly [`OBS_DIM`] entries.
+            pub fn from_slice(v: &[f64]) -> Option<Self> {
+                v.try_into().ok().map(Self::from_array)
+            }
+        }
+    };
+}
+
+observation_layout! {
+    y_max: "m", [0.0, 10.0], Height, "apex height of the body c.m., y_max^k";
+    xdot: "m/s", [-10.0, 10.0], Speed, "forward speed at the apex";
+    phi: "rad", [-3.2, 3.2], Angle, "body pitch at the apex (counter-clockwise positive)";
+    phidot: "rad/s", [-100.0, 100.0], Rate, "body pitch rate at the apex";
+    y_d_next: "m", [0.0, 10.0], Exact, "target apex height of the coming hop, y_d^{k+1}";
+    xdot_d_next: "m/s", [-10.0, 10.0], Exact, "target forward speed of the coming hop";
+    l_td: "m", [0.0, 1.0], Length, "previous touch-down leg length L_td^k";
+    theta_td: "rad", [0.0, 3.2], Angle, "previous touch-down leg angle theta_td^k";
+    theta_lo: "rad", [0.0, 3.2], Angle, "previous lift-off leg angle theta_lo^k";
+    ydot_lo_minus: "m/s", [-20.0, 20.0], Speed, "previous lift-off vertical speed ydot_lo-^k";
+    xdot_lo_minus: "m/s", [-10.0, 10.0], Speed, "previous lift-off forward speed xdot_lo-^k";
+    t_stance: "s", [0.0, 10.0], Time, "previous stance duration T_s^k";
+    y_td: "m", [0.0, 10.0], Height, "previous touch-down body height y_td^k";
+    ydot_td: "m/s", [-20.0, 20.0], Speed, "previous touch-down vertical speed ydot_td^k";
+    y_lo: "m", [0.0, 10.0], Height, "previous lift-off body height y_lo^k";
+    theta: "rad", [-3.2, 3.2], Angle, "leg angle at the apex";
+}
+
+/// One column of [`OBS_FIELDS`] as an array (for the constants below).
+macro_rules! obs_column {
+    ($col:ident, $ty:ty, $zero:expr) => {{
+        let mut out: [$ty; OBS_DIM] = [$zero; OBS_DIM];
+        let mut i = 0;
+        while i < OBS_DIM {
+            out[i] = OBS_FIELDS[i].$col;
+            i += 1;
+        }
+        out
+    }};
+}
+
+/// Names of the flat observation entries, in index order.
+pub const OBS_NAMES: [&str; OBS_DIM] = obs_column!(name, &str, "");
+/// Units of the flat observation entries, in index order.
+pub const OBS_UNITS: [&str; OBS_DIM] = obs_column!(unit, &str, "");
+/// Lower and upper bounds of each entry (the observation space), in index order.
+pub const OBS_LOW: [f64; OBS_DIM] = obs_column!(low, f64, 0.0);
+pub const OBS_HIGH: [f64; OBS_DIM] = obs_column!(high, f64, 0.0);
+
+impl Observation {
     /// The array clipped to the observation bounds.
     pub fn to_clipped_array(&self) -> [f64; OBS_DIM] {
         let mut a = self.to_array();
@@ -145,5 +149,28 @@ mod tests {
         assert_eq!(o.l_td, 6.5);
         assert_eq!(o.theta, 15.5);
         assert!(Observation::from_slice(&v[..3]).is_none());
+    }
+
+    #[test]
+    fn table_columns_follow_the_fields() {
+        // The bounds as they were written out by hand before the table.
+        let low = [
+            0.0, -10.0, -3.2, -100.0, 0.0, -10.0, 0.0, 0.0, 0.0, -20.0, -10.0, 0.0, 0.0, -20.0,
+            0.0, -3.2,
+        ];
+        let high = [
+            10.0, 10.0, 3.2, 100.0, 10.0, 10.0, 1.0, 3.2, 3.2, 20.0, 10.0, 10.0, 10.0, 20.0, 10.0,
+            3.2,
+        ];
+        assert_eq!(OBS_LOW, low);
+        assert_eq!(OBS_HIGH, high);
+        assert_eq!(OBS_NAMES[0], "y_max");
+        assert_eq!(OBS_NAMES[6], "l_td");
+        assert_eq!(OBS_NAMES[15], "theta");
+        assert_eq!(OBS_UNITS[3], "rad/s");
+        for (i, f) in OBS_FIELDS.iter().enumerate() {
+            assert!(f.low < f.high, "{}", f.name);
+            assert!(!OBS_NAMES[..i].contains(&f.name), "{} twice", f.name);
+        }
     }
 }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
     project_to_stop, stop_impact, touchdown_map, Dynamics, Forces, Kinematics, LoopInputs, Mode,
-    State, PHI, PHID, XD, XF, XFD, Y, YD, YF, YFD,
+    State, PHI, PHID, STATE_DIM, STATE_NAMES, XD, XF, XFD, Y, YD, YF, YFD,
 };
 use crate::integrator::{DenseStep, Dopri5, StepError};
 use crate::params::SimConfig;
@@ -18,6 +18,28 @@ pub enum Phase {
     Ascent,
     Descent,
     Stance,
+}
+
+impl Phase {
+    /// Every phase, in the order of its [`code`](Self::code).
+    pub const ALL: [Phase; 3] = [Phase::Descent, Phase::Stance, Phase::Ascent];
+
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Descent => "descent",
+            Self::Stance => "stance",
+            Self::Ascent => "ascent",
+        }
+    }
+
+    /// The phase's index in [`Phase::ALL`] (the last column of a recorded path).
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Descent => 0,
+            Self::Stance => 1,
+            Self::Ascent => 2,
+        }
+    }
 }
 
 /// Why a hop ended the episode.
@@ -36,7 +58,17 @@ pub enum FailureReason {
 }
 
 impl FailureReason {
-    pub fn as_str(&self) -> &'static str {
+    /// Every reason, in the order of this enum.
+    pub const ALL: [FailureReason; 5] = [
+        Self::Fall,
+        Self::Slip,
+        Self::BottomOut,
+        Self::NonFinite,
+        Self::Integrator,
+    ];
+
+    /// The reason's name in `info["failure"]`.
+    pub const fn as_str(&self) -> &'static str {
         match self {
             Self::Fall => "fall",
             Self::Slip => "slip",
@@ -168,11 +200,40 @@ pub trait StepObserver {
 }
 impl StepObserver for () {}
 
+/// Columns of a recorded path ([`PathRecorder::rows`]): time, the state, the phase code.
+pub const PATH_DIM: usize = STATE_DIM + 2;
+/// Names of the columns of a recorded path: "t" (s), [`STATE_NAMES`], "phase"
+/// ([`Phase::code`]).
+pub const PATH_COLUMNS: [&str; PATH_DIM] = {
+    let mut out = [""; PATH_DIM];
+    out[0] = "t";
+    let mut i = 0;
+    while i < STATE_DIM {
+        out[i + 1] = STATE_NAMES[i];
+        i += 1;
+    }
+    out[PATH_DIM - 1] = "phase";
+    out
+};
+
 /// Collects the state after every accepted step and at every event (the event state
 /// is recorded before its reset map, with the phase that ends there).
 #[derive(Clone, Debug, Default)]
 pub struct PathRecorder {
     pub points: Vec<(f64, State, Phase)>,
+}
+
+impl PathRecorder {
+    /// The points as rows of [`PATH_COLUMNS`], flattened row by row.
+    pub fn rows(&self) -> Vec<f64> {
+        let mut flat = Vec::with_capacity(self.points.len() * PATH_DIM);
+        for (t, s, phase) in &self.points {
+            flat.push(*t);
+            flat.extend(s.iter());
+            flat.push(f64::from(phase.code()));
+        }
+        flat
+    }
 }
 impl StepObserver for PathRecorder {
     fn on_step(&mut self, t: f64, s: &State, phase: Phase) {

@@ -82,6 +82,9 @@ fn step_slot(slot: &mut Slot, action: f64, record: bool, out: &mut SlotOutput) {
     }
 }
 
+/// Most sub-environments a vector environment holds.
+pub const MAX_ENVS: usize = 1_000_000;
+
 impl VecHopperEnv {
     /// `num_envs` copies of `proto`; `threads = 0` uses every core.
     pub fn new(
@@ -90,12 +93,12 @@ impl VecHopperEnv {
         threads: usize,
         record_path: bool,
     ) -> Result<Self, HopperError> {
-        if !(1..=1_000_000).contains(&num_envs) {
+        if !(1..=MAX_ENVS).contains(&num_envs) {
             return Err(HopperError::OutOfRange {
                 field: "num_envs".into(),
                 value: num_envs as f64,
                 lo: 1.0,
-                hi: 1e6,
+                hi: MAX_ENVS as f64,
             });
         }
         let threads = if threads == 0 {

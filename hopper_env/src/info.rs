@@ -1,0 +1,177 @@
+//! The per-step information of the environment as one table, [`INFO_FIELDS`]: the
+//! struct [`StepInfo`], the order of [`StepInfo::numeric`], the kinds and units all
+//! come from the `step_info_layout!` invocation below (see docs/environment.md, Info).
+
+use serde::{Deserialize, Serialize};
+
+/// How an info entry is typed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InfoKind {
+    /// float64; NaN where the phase it describes did not happen.
+    Float,
+    /// A flag; 0/1 in [`StepInfo::numeric`], a bool in Python.
+    Flag,
+    /// A string or nothing (`Option<String>`); not among the numeric entries.
+    Text,
+}
+
+/// One info entry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InfoField {
+    pub name: &'static str,
+    pub kind: InfoKind,
+    /// SI unit; "1" for counts and plain numbers, "-" for flags and text.
+    pub unit: &'static str,
+    pub meaning: &'static str,
+}
+
+/// The Rust type of an info entry of a kind.
+macro_rules! info_type {
+    (Float) => {
+        f64
+    };
+    (Flag) => {
+        bool
+    };
+}
+
+/// A numeric entry as f64 (flags as 0/1).
+trait AsNumber {
+    fn to_number(self) -> f64;
+}
+impl AsNumber for f64 {
+    fn to_number(self) -> f64 {
+        self
+    }
+}
+impl AsNumber for bool {
+    fn to_number(self) -> f64 {
+        self as u8 as f64
+    }
+}
+
+/// Defines [`StepInfo`], [`INFO_FIELDS`] and [`StepInfo::numeric`] from one list: the
+/// numeric entries in their fixed order, then the text entries.
+macro_rules! step_info_layout {
+    (
+        numeric { $( $field:ident: $kind:ident, $unit:literal, $meaning:literal; )* }
+        text { $( $tfield:ident: $tmeaning:literal; )* }
+    ) => {
+        /// Per-step information; every number is float64 (NaN where a phase did not
+        /// happen).
+        #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+        pub struct StepInfo {
+            $(
+                #[doc = concat!($meaning, " (", $unit, ").")]
+                pub $field: info_type!($kind),
+            )*
+            $(
+                #[doc = concat!($tmeaning, ".")]
+                pub $tfield: Option<String>,
+            )*
+        }
+
+        /// Number of numeric entries (floats and flags), the first of [`INFO_FIELDS`].
+        pub const INFO_NUMERIC_DIM: usize = [$(stringify!($field)),*].len();
+        /// Number of info entries.
+        pub const INFO_DIM: usize = INFO_NUMERIC_DIM + [$(stringify!($tfield)),*].len();
+
+        /// Every info entry, the numeric ones first in the order of
+        /// [`StepInfo::numeric`].
+        pub const INFO_FIELDS: [InfoField; INFO_DIM] = [
+            $(
+                InfoField {
+                    name: stringify!($field),
+                    kind: InfoKind::$kind,
+                    unit: $unit,
+                    meaning: $meaning,
+                },
+            )*
+            $(
+                InfoField {
+                    name: stringify!($tfield),
+                    kind: InfoKind::Text,
+                    unit: "-",
+                    meaning: $tmeaning,
+                },
+            )*
+        ];
+
+        impl StepInfo {
+            /// The numeric entries with their names (flags as 0/1), in the order of
+            /// [`INFO_FIELDS`].
+            pub fn numeric(&self) -> [(&'static str, f64); INFO_NUMERIC_DIM] {
+                [$((stringify!($field), self.$field.to_number())),*]
+            }
+        }
+    };
+}
+
+step_info_layout! {
+    numeric {
+        hop: Float, "1", "index k of the hop, from 0";
+        time: Float, "s", "simulated time at the end of the hop";
+        apex_height: Float, "m", "apex height the hop reached, y_max^{k+1} (NaN after a failure)";
+        target_height: Float, "m", "target apex height of the hop, y_d^{k+1}";
+        error: Float, "m", "apex_height - target_height";
+        speed: Float, "m/s", "forward speed at the apex (at the failure after one)";
+        target_speed: Float, "m/s", "target forward speed of the hop";
+        action_raw: Float, "m or 1", "the action as given (metres, or [-1, 1] normalized)";
+        action_applied: Float, "m", "leg setting L_set applied, after clipping and actuator noise";
+        action_clipped: Flag, "-", "the action was outside its bounds and clipped";
+        y_td: Float, "m", "body height at touch-down, y_td";
+        ydot_td: Float, "m/s", "vertical speed at touch-down, ydot_td";
+        xdot_td: Float, "m/s", "forward speed at touch-down";
+        l_td: Float, "m", "leg length at touch-down, L_td";
+        theta_td: Float, "rad", "leg angle at touch-down, theta_td";
+        y_lo: Float, "m", "body height at lift-off, y_lo";
+        ydot_lo_minus: Float, "m/s", "vertical speed just before the stop impact at lift-off, ydot_lo-";
+        ydot_lo_plus: Float, "m/s", "vertical speed just after the stop impact at lift-off, ydot_lo+";
+        xdot_lo_minus: Float, "m/s", "forward speed just before the stop impact at lift-off, xdot_lo-";
+        theta_lo: Float, "rad", "leg angle at lift-off, theta_lo";
+        t_descent: Float, "s", "duration of the descent (apex to touch-down)";
+        t_stance: Float, "s", "duration of the stance, T_s";
+        t_ascent: Float, "s", "duration of the ascent (lift-off to apex)";
+        touchdown_energy_loss: Float, "J", "foot kinetic energy lost at touch-down";
+        unloaded: Flag, "-", "the stance ended by unloading (the foot left without a stop impact)";
+        integrator_steps: Float, "1", "integrator steps of the hop, accepted and rejected";
+        reward_tracking: Float, "m", "tracking part of the reward, -|error| (0 after a failure)";
+        reward_fall: Float, "1", "failure part of the reward, -fall_penalty (0 without a failure)";
+    }
+    text {
+        failure: "why the hop ended the episode (one of the failure reasons), or none";
+        failure_detail: "what the failure was, in words, or none";
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numeric_follows_the_table() {
+        let info = StepInfo {
+            hop: 3.0,
+            action_clipped: true,
+            reward_fall: -1.0,
+            ..Default::default()
+        };
+        let numeric = info.numeric();
+        assert_eq!(INFO_NUMERIC_DIM, 28);
+        for (i, (name, _)) in numeric.iter().enumerate() {
+            assert_eq!(*name, INFO_FIELDS[i].name);
+            assert_ne!(INFO_FIELDS[i].kind, InfoKind::Text);
+        }
+        assert_eq!(numeric[0], ("hop", 3.0));
+        assert_eq!(numeric[9], ("action_clipped", 1.0));
+        assert_eq!(numeric[27], ("reward_fall", -1.0));
+        let flags: Vec<&str> = INFO_FIELDS
+            .iter()
+            .filter(|f| f.kind == InfoKind::Flag)
+            .map(|f| f.name)
+            .collect();
+        assert_eq!(flags, ["action_clipped", "unloaded"]);
+        assert_eq!(INFO_FIELDS[INFO_NUMERIC_DIM].name, "failure");
+        assert_eq!(INFO_FIELDS[INFO_DIM - 1].name, "failure_detail");
+    }
+}

@@ -1,0 +1,242 @@
+//! Conversions between Python values and the core's types: arguments in (modes, seeds,
+//! numbers, counts, indices), numpy arrays and dicts out.
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyFixedUnicode};
+use pyo3::exceptions::PyOverflowError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyInt};
+
+use hopper_env::dynamics::State;
+use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo};
+use hopper_env::info::{InfoKind, INFO_FIELDS};
+use hopper_env::observation::{Observation, OBS_DIM, OBS_HIGH, OBS_LOW};
+use hopper_env::sim::{PathRecorder, PATH_DIM};
+
+use crate::error::{BindError, BindResult};
+
+/// Width of the fixed-width unicode `failure` array of the vector environment.
+pub const REASON_WIDTH: usize = 16;
+
+// Every failure reason fits the fixed-width array.
+const _: () = {
+    let mut i = 0;
+    while i < hopper_env::sim::FailureReason::ALL.len() {
+        assert!(hopper_env::sim::FailureReason::ALL[i].as_str().len() <= REASON_WIDTH);
+        i += 1;
+    }
+};
+
+pub fn parse_mode(mode: &str) -> BindResult<ActionMode> {
+    match mode {
+        "metres" | "meters" => Ok(ActionMode::Metres),
+        "normalized" | "normalised" => Ok(ActionMode::Normalized),
+        _ => Err(BindError::Value(format!(
+            "action_mode must be 'metres' or 'normalized', got {mode:?}"
+        ))),
+    }
+}
+
+pub fn mode_name(mode: ActionMode) -> &'static str {
+    match mode {
+        ActionMode::Metres => "metres",
+        ActionMode::Normalized => "normalized",
+    }
+}
+
+pub fn status_name(status: &Status) -> &'static str {
+    match status {
+        Status::NotReset => "not_reset",
+        Status::Running => "running",
+        Status::Terminated(_) => "terminated",
+        Status::Truncated => "truncated",
+    }
+}
+
+/// A seed argument: None, or a Python int in [0, 2**64).
+pub fn extract_seed(seed: Option<&Bound<'_, PyAny>>) -> BindResult<Option<u64>> {
+    match seed {
+        None => Ok(None),
+        Some(s) if s.is_none() => Ok(None),
+        Some(s) => {
+            if !s.is_instance_of::<PyInt>() {
+                return Err(BindError::Type(format!(
+                    "seed must be an int or None, got {}",
+                    type_name(s)
+                )));
+            }
+            s.extract::<u64>()
+                .map(Some)
+                .map_err(|_| BindError::Value(format!("seed must be in [0, 2**64), got {s}")))
+        }
+    }
+}
+
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| "?".into(), |n| n.to_string())
+}
+
+/// A float argument; an int too large for float64 is a `ValueError` (Python's own
+/// conversion raises `OverflowError`), anything not a number a `TypeError`.
+pub fn extract_float(v: &Bound<'_, PyAny>, field: &str) -> BindResult<f64> {
+    v.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(v.py()) {
+            BindError::Value(format!(
+                "{field} must be a finite number with magnitude below 1.8e308, got an int of {} bits",
+                v.call_method0("bit_length")
+                    .map_or_else(|_| "?".into(), |b| b.to_string())
+            ))
+        } else {
+            BindError::Type(format!("{field} must be a number, got {}", type_name(v)))
+        }
+    })
+}
+
+/// A non-negative count argument within `[lo, hi]` (the core validates its own
+/// ranges; this catches ints that do not even fit a `usize`).
+pub fn extract_count(v: &Bound<'_, PyAny>, field: &str, lo: usize, hi: usize) -> BindResult<usize> {
+    if !v.is_instance_of::<PyInt>() {
+        return Err(BindError::Type(format!(
+            "{field} must be an int, got {}",
+            type_name(v)
+        )));
+    }
+    match v.extract::<usize>() {
+        Ok(n) if (lo..=hi).contains(&n) => Ok(n),
+        _ => Err(BindError::Value(format!(
+            "{field} = {v} is out of range; allowed [{lo}, {hi}]"
+        ))),
+    }
+}
+
+/// A sub-environment index in `[0, len)`; negative and huge ints are an `IndexError`.
+pub fn extract_index(v: &Bound<'_, PyAny>, len: usize) -> BindResult<usize> {
+    if !v.is_instance_of::<PyInt>() {
+        return Err(BindError::Type(format!(
+            "index must be an int, got {}",
+            type_name(v)
+        )));
+    }
+    match v.extract::<usize>() {
+        Ok(i) if i < len => Ok(i),
+        _ => Err(BindError::Index {
+            index: v.to_string(),
+            len,
+        }),
+    }
+}
+
+/// The observation as the observation space holds it: clipped to the bounds, float32;
+/// a NaN entry (only possible in the state where a `non_finite` failure happened)
+/// becomes 0, which every bound admits.
+pub fn obs_f32(o: &Observation) -> [f32; OBS_DIM] {
+    let mut out = [0.0f32; OBS_DIM];
+    for (i, v) in o.to_array().iter().enumerate() {
+        let v = if v.is_nan() { 0.0 } else { *v };
+        out[i] = v.clamp(OBS_LOW[i], OBS_HIGH[i]) as f32;
+    }
+    out
+}
+
+pub fn obs_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, &o.to_array())
+}
+
+pub fn obs32_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f32>> {
+    PyArray1::from_slice(py, &obs_f32(o))
+}
+
+/// Float32 observations, one row each, shape (rows, OBS_DIM).
+pub fn obs_matrix<'py>(
+    py: Python<'py>,
+    obs: impl Iterator<Item = Observation>,
+) -> Bound<'py, PyArray2<f32>> {
+    let flat: Vec<f32> = obs.flat_map(|o| obs_f32(&o)).collect();
+    let rows = flat.len() / OBS_DIM;
+    Array2::from_shape_vec((rows, OBS_DIM), flat)
+        .expect("observation shape matches its data")
+        .into_pyarray(py)
+}
+
+/// The info dict of one step: floats, flags as bool, text as str or None.
+pub fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (field, (name, v)) in INFO_FIELDS.iter().zip(info.numeric()) {
+        if field.kind == InfoKind::Flag {
+            d.set_item(name, v != 0.0)?;
+        } else {
+            d.set_item(name, v)?;
+        }
+    }
+    d.set_item("failure", info.failure.as_deref())?;
+    d.set_item("failure_detail", info.failure_detail.as_deref())?;
+    Ok(d)
+}
+
+/// The info of a vector step: one array a numeric key (bool for flags), each with its
+/// gymnasium `_key` mask `valid`, and `failure` as fixed-width unicode.
+pub fn info_arrays<'py>(
+    py: Python<'py>,
+    infos: &[&StepInfo],
+    valid: &[bool],
+) -> PyResult<Bound<'py, PyDict>> {
+    let numeric: Vec<_> = infos.iter().map(|i| i.numeric()).collect();
+    let mask = || PyArray1::from_slice(py, valid);
+    let d = PyDict::new(py);
+    for (k, field) in INFO_FIELDS.iter().enumerate() {
+        match field.kind {
+            InfoKind::Flag => d.set_item(
+                field.name,
+                PyArray1::from_iter(py, numeric.iter().map(|v| v[k].1 != 0.0)),
+            )?,
+            InfoKind::Float => d.set_item(
+                field.name,
+                PyArray1::from_iter(py, numeric.iter().map(|v| v[k].1)),
+            )?,
+            // Only `failure` is exported, below; `failure_detail` is too long for a
+            // fixed-width array.
+            InfoKind::Text => continue,
+        }
+        d.set_item(format!("_{}", field.name), mask())?;
+    }
+    d.set_item(
+        "failure",
+        PyArray1::from_iter(
+            py,
+            infos
+                .iter()
+                .map(|i| fixed_unicode(i.failure.as_deref().unwrap_or(""))),
+        ),
+    )?;
+    d.set_item("_failure", mask())?;
+    Ok(d)
+}
+
+fn fixed_unicode(s: &str) -> PyFixedUnicode<REASON_WIDTH> {
+    let mut chars = [0u32; REASON_WIDTH];
+    for (dst, c) in chars.iter_mut().zip(s.chars()) {
+        *dst = c as u32;
+    }
+    PyFixedUnicode(chars)
+}
+
+/// A recorded path, shape (points, PATH_DIM), columns `PATH_COLUMNS`.
+pub fn path_array<'py>(py: Python<'py>, path: &PathRecorder) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_vec((path.points.len(), PATH_DIM), path.rows())
+        .expect("path shape matches its data")
+        .into_pyarray(py)
+}
+
+pub fn state_array<'py>(py: Python<'py>, s: &State) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, s.as_slice())
+}
+
+pub fn targets_array<'py>(py: Python<'py>, env: &HopperEnv) -> Bound<'py, PyArray2<f64>> {
+    let t = env.targets();
+    let flat: Vec<f64> = t.iter().flat_map(|(y, v)| [*y, *v]).collect();
+    Array2::from_shape_vec((t.len(), 2), flat)
+        .expect("targets shape matches its data")
+        .into_pyarray(py)
+}

@@ -1,0 +1,108 @@
+//! `Policy`: the baseline height controllers, and the oracle on an `Env`.
+
+use std::sync::Mutex;
+
+use numpy::PyReadonlyArray1;
+use pyo3::prelude::*;
+
+use hopper_env::observation::{Observation, OBS_DIM};
+
+use crate::conversions::extract_float;
+use crate::env::Env;
+use crate::error::{BindError, BindResult};
+
+/// A baseline height controller acting on the observation (see `baselines`).
+#[pyclass(module = "hopper_env._core", name = "Policy")]
+pub struct Policy {
+    // A Mutex makes the `Send` policy shareable, as pyo3 requires of a class.
+    inner: Mutex<Box<dyn baselines::Policy>>,
+    name: String,
+}
+
+impl Policy {
+    fn lock(&self) -> BindResult<std::sync::MutexGuard<'_, Box<dyn baselines::Policy>>> {
+        self.inner
+            .lock()
+            .map_err(|_| BindError::Poisoned { what: "policy" })
+    }
+}
+
+#[pymethods]
+impl Policy {
+    #[new]
+    #[pyo3(signature = (name, setting = None))]
+    fn new(name: &str, setting: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
+        let setting = match setting {
+            Some(s) if !s.is_none() => Some(extract_float(s, "setting")?),
+            _ => None,
+        };
+        let plant = hopper_env::PlantParams::default();
+        let inner: Box<dyn baselines::Policy> = match (name, setting) {
+            (baselines::Fixed::NAME, Some(s)) => {
+                Box::new(baselines::Fixed::checked(s, 0.15, plant.l_max)?)
+            }
+            (_, Some(_)) => {
+                return Err(BindError::Type(format!(
+                    "only 'fixed' takes a setting, not '{name}'"
+                )))
+            }
+            _ => baselines::make(name, &plant)?,
+        };
+        Ok(Self {
+            inner: Mutex::new(inner),
+            name: name.to_string(),
+        })
+    }
+
+    /// The leg setting (m) for a float64 observation of length OBS_DIM.
+    fn act(&self, obs: PyReadonlyArray1<'_, f64>) -> BindResult<f64> {
+        let v = obs.as_slice().map_err(PyErr::from)?;
+        let o = Observation::from_slice(v).ok_or_else(|| {
+            BindError::Value(format!(
+                "observation must have {OBS_DIM} entries, got {}",
+                v.len()
+            ))
+        })?;
+        Ok(self.lock()?.act(&o))
+    }
+
+    fn reset(&self) -> BindResult<()> {
+        self.lock()?.reset();
+        Ok(())
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Policy({:?})", self.name)
+    }
+}
+
+/// Names of the baselines: the observation policies, then "oracle".
+#[pyfunction]
+pub fn baseline_names() -> Vec<&'static str> {
+    let mut v = baselines::NAMES.to_vec();
+    v.push(baselines::ORACLE_NAME);
+    v
+}
+
+/// The oracle's setting (m) for the environment's coming hop, to `tol` m in height.
+#[pyfunction]
+pub fn oracle_setting(
+    py: Python<'_>,
+    env: &Bound<'_, Env>,
+    tol: &Bound<'_, PyAny>,
+) -> BindResult<f64> {
+    let tol = extract_float(tol, "tol")?;
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(BindError::Value(format!(
+            "tol must be a positive number of metres, got {tol}"
+        )));
+    }
+    let cell = env.get().lock()?;
+    let inner = &cell.inner;
+    Ok(py.detach(|| baselines::oracle_setting(inner, tol)))
+}
