@@ -135,7 +135,7 @@ step_info_layout! {
         touchdown_energy_loss: Float, "J", "foot kinetic energy lost at touch-down";
         unloaded: Flag, "-", "the stance ended by unloading (the foot left without a stop impact)";
         integrator_steps: Float, "1", "integrator steps of the hop, accepted and rejected";
-        reward_tracking: Float, "m", "tracking part of the reward, -|error| (0 after a failure)";
+        reward_tracking: Float, "m", "tracking part of the reward, minus the absolute error (0 after a failure)";
         reward_fall: Float, "1", "failure part of the reward, -fall_penalty (0 without a failure)";
     }
     text {

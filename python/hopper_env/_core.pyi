@@ -19,29 +19,43 @@ __all__ = [
     "Policy",
     "baseline_names",
     "oracle_setting",
+    "PLANT_VERSION",
     "OBS_DIM",
     "OBS_NAMES",
+    "OBS_UNITS",
     "OBS_LOW",
     "OBS_HIGH",
     "STATE_DIM",
     "STATE_NAMES",
+    "PATH_COLUMNS",
     "PHASE_NAMES",
     "INFO_KEYS",
     "INFO_BOOL_KEYS",
+    "INFO_UNITS",
     "FAILURE_REASONS",
 ]
 
 __version__: Final[str]
 
+#: Version of the plant's physics; results of different plant versions are not comparable.
+PLANT_VERSION: Final[int]
 OBS_DIM: Final[int]
+#: Observation entries in index order: names, SI units, bounds.
 OBS_NAMES: Final[tuple[str, ...]]
+OBS_UNITS: Final[tuple[str, ...]]
 OBS_LOW: Final[tuple[float, ...]]
 OBS_HIGH: Final[tuple[float, ...]]
 STATE_DIM: Final[int]
+#: Entries of `sim_state()`.
 STATE_NAMES: Final[tuple[str, ...]]
+#: Columns of `last_path()`: "t", the STATE_NAMES, "phase" (an index into PHASE_NAMES).
+PATH_COLUMNS: Final[tuple[str, ...]]
 PHASE_NAMES: Final[tuple[str, ...]]
+#: Keys of a step's info, in order; INFO_UNITS is parallel to it ("1": plain number,
+#: "-": flag or text), INFO_BOOL_KEYS are the flags.
 INFO_KEYS: Final[tuple[str, ...]]
 INFO_BOOL_KEYS: Final[tuple[str, ...]]
+INFO_UNITS: Final[tuple[str, ...]]
 FAILURE_REASONS: Final[tuple[str, ...]]
 
 class HopperEnvError(ValueError):
@@ -106,7 +120,7 @@ class VecEnv:
         scenario_json: str,
         num_envs: int,
         action_mode: str = "metres",
-        num_threads: int = 0,
+        num_threads: int | None = None,
         record_path: bool = False,
     ) -> VecEnv: ...
     @property

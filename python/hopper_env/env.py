@@ -35,7 +35,13 @@ def action_to_float(action: Any) -> float:
     elif isinstance(action, (float, int, np.floating, np.integer)) and not isinstance(
         action, (bool, np.bool_)
     ):
-        return float(action)
+        try:
+            return float(action)
+        except OverflowError:
+            raise ValueError(
+                f"action must be a finite number with magnitude below 1.8e308, got an int "
+                f"of {int(action).bit_length()} bits"
+            ) from None
     elif isinstance(action, (list, tuple)):
         arr = np.asarray(action)
     elif isinstance(action, np.ndarray):
@@ -182,16 +188,48 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
       current apex with the path of the last hop and the target height).
     - `render_size`: `(height, width)` of the frame in pixels.
 
-    Info (every step): float64 values of the hop: `hop`, `time`, `apex_height`,
-    `target_height`, `error`, `speed`, `target_speed`, `action_raw`,
-    `action_applied`, touch-down (`y_td`, `ydot_td`, `xdot_td`, `l_td`, `theta_td`)
-    and lift-off (`y_lo`, `ydot_lo_minus`, `ydot_lo_plus`, `xdot_lo_minus`,
-    `theta_lo`) states, phase durations (`t_descent`, `t_stance`, `t_ascent`),
-    `touchdown_energy_loss`, `integrator_steps`, `reward_tracking`, `reward_fall`
-    (NaN where a phase did not happen); the flags `action_clipped` and `unloaded`
-    (bool); `failure` and `failure_detail` (str or None).
+    ## Info
 
-    Seeding: `reset(seed=s)` seeds `np_random` and seeds the Rust RNG (ChaCha8, sensor
+    Every step returns these keys, in this order (`hopper_env.INFO_KEYS`, units
+    `INFO_UNITS`, flags `INFO_BOOL_KEYS`); a float is NaN where its phase did not
+    happen (a hop that failed before touch-down has no touch-down entries).
+
+    | Key                     | Type        | Unit   | Meaning                                                                   |
+    |-------------------------|-------------|--------|---------------------------------------------------------------------------|
+    | `hop`                   | float       | 1      | index k of the hop, from 0                                                |
+    | `time`                  | float       | s      | simulated time at the end of the hop                                      |
+    | `apex_height`           | float       | m      | apex height the hop reached, y_max^{k+1} (NaN after a failure)            |
+    | `target_height`         | float       | m      | target apex height of the hop, y_d^{k+1}                                  |
+    | `error`                 | float       | m      | apex_height - target_height                                               |
+    | `speed`                 | float       | m/s    | forward speed at the apex (at the failure after one)                      |
+    | `target_speed`          | float       | m/s    | target forward speed of the hop                                           |
+    | `action_raw`            | float       | m or 1 | the action as given (metres, or [-1, 1] normalized)                       |
+    | `action_applied`        | float       | m      | leg setting L_set applied, after clipping and actuator noise              |
+    | `action_clipped`        | bool        | -      | the action was outside its bounds and clipped                             |
+    | `y_td`                  | float       | m      | body height at touch-down, y_td                                           |
+    | `ydot_td`               | float       | m/s    | vertical speed at touch-down, ydot_td                                     |
+    | `xdot_td`               | float       | m/s    | forward speed at touch-down                                               |
+    | `l_td`                  | float       | m      | leg length at touch-down, L_td                                            |
+    | `theta_td`              | float       | rad    | leg angle at touch-down, theta_td                                         |
+    | `y_lo`                  | float       | m      | body height at lift-off, y_lo                                             |
+    | `ydot_lo_minus`         | float       | m/s    | vertical speed just before the stop impact at lift-off, ydot_lo-          |
+    | `ydot_lo_plus`          | float       | m/s    | vertical speed just after the stop impact at lift-off, ydot_lo+           |
+    | `xdot_lo_minus`         | float       | m/s    | forward speed just before the stop impact at lift-off, xdot_lo-           |
+    | `theta_lo`              | float       | rad    | leg angle at lift-off, theta_lo                                           |
+    | `t_descent`             | float       | s      | duration of the descent (apex to touch-down)                              |
+    | `t_stance`              | float       | s      | duration of the stance, T_s                                               |
+    | `t_ascent`              | float       | s      | duration of the ascent (lift-off to apex)                                 |
+    | `touchdown_energy_loss` | float       | J      | foot kinetic energy lost at touch-down                                    |
+    | `unloaded`              | bool        | -      | the stance ended by unloading (the foot left without a stop impact)       |
+    | `integrator_steps`      | float       | 1      | integrator steps of the hop, accepted and rejected                        |
+    | `reward_tracking`       | float       | m      | tracking part of the reward, minus the absolute error (0 after a failure) |
+    | `reward_fall`           | float       | 1      | failure part of the reward, -fall_penalty (0 without a failure)           |
+    | `failure`               | str or None | -      | why the hop ended the episode (one of the failure reasons), or none       |
+    | `failure_detail`        | str or None | -      | what the failure was, in words, or none                                   |
+
+    ## Seeding and Snapshots
+
+    `reset(seed=s)` seeds `np_random` and seeds the Rust RNG (ChaCha8, sensor
     and actuator noise, random targets, drop jitter) with an integer drawn from it;
     `reset()` without a seed continues the Rust RNG stream. Runs are reproducible bit
     for bit. `get_state()` / `set_state()` snapshot and restore the whole simulation
