@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _core
+
 Color = tuple[int, int, int]
 #: A point in pixel coordinates (x right, y down).
 Point = tuple[Any, Any]
@@ -143,41 +145,41 @@ def convex_polygon(img: NDArray[np.uint8], pts: list[Point], color: Color) -> No
 
 # A 5x7 bitmap font for the legend (only the characters it uses), row by row.
 _GLYPHS = {
-    '0': ".###. #...# #..## #.#.# ##..# #...# .###.",
-    '1': "..#.. .##.. ..#.. ..#.. ..#.. ..#.. .###.",
-    '2': ".###. #...# ....# ...#. ..#.. .#... #####",
-    '3': "##### ...#. ..#.. ...#. ....# #...# .###.",
-    '4': "...#. ..##. .#.#. #..#. ##### ...#. ...#.",
-    '5': "##### #.... ####. ....# ....# #...# .###.",
-    '6': "..##. .#... #.... ####. #...# #...# .###.",
-    '7': "##### ....# ...#. ..#.. .#... .#... .#...",
-    '8': ".###. #...# #...# .###. #...# #...# .###.",
-    '9': ".###. #...# #...# .#### ....# ...#. .##..",
-    '.': "..... ..... ..... ..... ..... .##.. .##..",
-    '/': "..... ....# ...#. ..#.. .#... #.... .....",
-    ':': "..... .##.. .##.. ..... .##.. .##.. .....",
-    '-': "..... ..... ..... ##### ..... ..... .....",
-    ' ': "..... ..... ..... ..... ..... ..... .....",
-    'a': "..... ..... .###. ....# .#### #...# .####",
-    'c': "..... ..... .###. #.... #.... #...# .###.",
-    'd': "....# ....# .##.# #..## #...# #...# .####",
-    'e': "..... ..... .###. #...# ##### #.... .###.",
-    'f': "..##. .#..# .#... ###.. .#... .#... .#...",
-    'g': "..... .#### #...# #...# .#### ....# .###.",
-    'h': "#.... #.... #.##. ##..# #...# #...# #...#",
-    'i': "..#.. ..... .##.. ..#.. ..#.. ..#.. .###.",
-    'k': "#.... #.... #..#. #.#.. ##... #.#.. #..#.",
-    'l': ".##.. ..#.. ..#.. ..#.. ..#.. ..#.. .###.",
-    'm': "..... ..... ##.#. #.#.# #.#.# #...# #...#",
-    'n': "..... ..... #.##. ##..# #...# #...# #...#",
-    'o': "..... ..... .###. #...# #...# #...# .###.",
-    'p': "..... ####. #...# #...# ####. #.... #....",
-    'r': "..... ..... #.##. ##..# #.... #.... #....",
-    's': "..... ..... .#### #.... .###. ....# ####.",
-    't': ".#... .#... ###.. .#... .#... .#..# ..##.",
-    'u': "..... ..... #...# #...# #...# #..## .##.#",
-    'x': "..... ..... #...# .#.#. ..#.. .#.#. #...#",
-    'y': "..... #...# #...# #...# .#### ....# .###.",
+    "0": ".###. #...# #..## #.#.# ##..# #...# .###.",
+    "1": "..#.. .##.. ..#.. ..#.. ..#.. ..#.. .###.",
+    "2": ".###. #...# ....# ...#. ..#.. .#... #####",
+    "3": "##### ...#. ..#.. ...#. ....# #...# .###.",
+    "4": "...#. ..##. .#.#. #..#. ##### ...#. ...#.",
+    "5": "##### #.... ####. ....# ....# #...# .###.",
+    "6": "..##. .#... #.... ####. #...# #...# .###.",
+    "7": "##### ....# ...#. ..#.. .#... .#... .#...",
+    "8": ".###. #...# #...# .###. #...# #...# .###.",
+    "9": ".###. #...# #...# .#### ....# ...#. .##..",
+    ".": "..... ..... ..... ..... ..... .##.. .##..",
+    "/": "..... ....# ...#. ..#.. .#... #.... .....",
+    ":": "..... .##.. .##.. ..... .##.. .##.. .....",
+    "-": "..... ..... ..... ##### ..... ..... .....",
+    " ": "..... ..... ..... ..... ..... ..... .....",
+    "a": "..... ..... .###. ....# .#### #...# .####",
+    "c": "..... ..... .###. #.... #.... #...# .###.",
+    "d": "....# ....# .##.# #..## #...# #...# .####",
+    "e": "..... ..... .###. #...# ##### #.... .###.",
+    "f": "..##. .#..# .#... ###.. .#... .#... .#...",
+    "g": "..... .#### #...# #...# .#### ....# .###.",
+    "h": "#.... #.... #.##. ##..# #...# #...# #...#",
+    "i": "..#.. ..... .##.. ..#.. ..#.. ..#.. .###.",
+    "k": "#.... #.... #..#. #.#.. ##... #.#.. #..#.",
+    "l": ".##.. ..#.. ..#.. ..#.. ..#.. ..#.. .###.",
+    "m": "..... ..... ##.#. #.#.# #.#.# #...# #...#",
+    "n": "..... ..... #.##. ##..# #...# #...# #...#",
+    "o": "..... ..... .###. #...# #...# #...# .###.",
+    "p": "..... ####. #...# #...# ####. #.... #....",
+    "r": "..... ..... #.##. ##..# #.... #.... #....",
+    "s": "..... ..... .#### #.... .###. ....# ####.",
+    "t": ".#... .#... ###.. .#... .#... .#..# ..##.",
+    "u": "..... ..... #...# #...# #...# #..## .##.#",
+    "x": "..... ..... #...# .#.#. ..#.. .#.#. #...#",
+    "y": "..... #...# #...# #...# .#### ....# .###.",
 }
 
 
@@ -206,6 +208,12 @@ def _dashed_hline(img: NDArray[np.uint8], y: float, width: float, color: Color, 
         x += dash + gap
 
 
+#: Column index of each quantity in a recorded path (rows ``[t, *state, phase]``).
+_COL = {name: i for i, name in enumerate(_core.PATH_COLUMNS)}
+#: The phase code of stance in a path's ``phase`` column.
+_STANCE = float(_core.PHASE_NAMES.index("stance"))
+
+
 def render_frame(
     *,
     state: NDArray[np.float64],
@@ -224,7 +232,8 @@ def render_frame(
 
     Args:
         state: ``[x, y, phi, x_f, y_f, xdot, ydot, phidot, xdot_f, ydot_f]``.
-        path: the last hop's path, rows ``[t, *state, phase]`` (phase 1 is stance).
+        path: the last hop's path, columns ``_core.PATH_COLUMNS`` (``t``, the state,
+            ``phase`` coded as in ``_core.PHASE_NAMES``).
         target_height: the target apex height drawn as a dashed line, m.
         l_max, d_hip: leg stop length and c.m.-to-hip distance, m.
         y_top: world height at the top of the frame, m (raised when the body is higher).
@@ -233,20 +242,47 @@ def render_frame(
     img = np.empty((height, width, 3), dtype=np.uint8)
     img[:] = SKY
     x, y, phi, xf, yf = (float(v) for v in state[:5])
+    view = _frame_view(x, y, path, y_top, height, width)
+    _draw_grid(img, view)
+    _draw_ground(img, view)
+    if np.isfinite(target_height):
+        _, ty = view.px(0.0, target_height)
+        _dashed_hline(img, float(ty), 2.5, TARGET)
+    _draw_hopper(img, view, x, y, phi, (xf, yf), d_hip)
+    # The paths go over the hopper, the c.m. marker over the paths.
+    if path is not None and len(path) > 1:
+        _draw_paths(img, view, path)
+    s = view.scale
+    disc(img, view.px(x, y), max(0.014 * s, 3.0), (255, 255, 255))
+    disc(img, view.px(x, y), max(0.007 * s, 1.5), BODY_EDGE)
+    sc = 2 if height >= 240 else 1
+    _draw_legend(img, sc, hop, max_hops, apex_height, target_height, failure)
+    _draw_key(img, sc)
+    return img
+
+
+def _frame_view(x: float, y: float, path: NDArray[np.float64] | None, y_top: float, height: int, width: int) -> View:
+    """The window on the hopper, raised so that the body and its last path stay in it."""
     if np.isfinite(y):
         # Keep the body in the frame when it overshoots the planned window.
         y_top = max(y_top, y + BODY_HEIGHT + 0.06)
-    if path is not None and len(path) > 0 and np.all(np.isfinite(path[:, 2])):
-        y_top = max(y_top, float(path[:, 2].max()) + 0.05)
-    view = View(y_top=y_top, x_centre=x if np.isfinite(x) else 0.0, height=height, width=width)
-    s = view.scale
+    if path is not None and len(path) > 0:
+        path_y = path[:, _COL["y"]]
+        if np.all(np.isfinite(path_y)):
+            y_top = max(y_top, float(path_y.max()) + 0.05)
+    return View(y_top=y_top, x_centre=x if np.isfinite(x) else 0.0, height=height, width=width)
 
-    # Height grid every 0.1 m.
-    for k in range(1, int(y_top / 0.1) + 1):
+
+def _draw_grid(img: NDArray[np.uint8], view: View) -> None:
+    """Height grid every 0.1 m."""
+    for k in range(1, int(view.y_top / 0.1) + 1):
         _, gy = view.px(0.0, k * 0.1)
-        segment(img, (0, gy), (width, gy), 1.0, GRID)
+        segment(img, (0, gy), (view.width, gy), 1.0, GRID)
 
-    # Ground with tick marks every 0.1 m that move with the hopper.
+
+def _draw_ground(img: NDArray[np.uint8], view: View) -> None:
+    """The ground, with tick marks every 0.1 m that move with the hopper."""
+    s, width = view.scale, view.width
     _, g0 = view.px(0.0, 0.0)
     gi = int(round(float(g0)))
     img[max(gi, 0) :, :] = GROUND
@@ -256,15 +292,29 @@ def render_frame(
         tx, _ = view.px(k * 0.1, 0.0)
         segment(img, (tx, g0 + 2), (tx - 0.04 * s, g0 + 0.04 * s), 1.5, GROUND_TOP)
 
-    # Target apex height of the coming hop.
-    if np.isfinite(target_height):
-        _, ty = view.px(0.0, target_height)
-        _dashed_hline(img, float(ty), 2.5, TARGET)
 
-    # The hopper: leg (cylinder from the hip, then the rod to the foot), foot, body.
+def _body_corners(view: View, x: float, y: float, c: float, sn: float, inset: float) -> list[Point]:
+    """Pixel corners of the body rectangle pitched by (cos, sin), shrunk by `inset` m."""
+    corners = []
+    for bxo, byo in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        ox, oy = bxo * (BODY_WIDTH / 2 - inset), byo * (BODY_HEIGHT / 2 - inset)
+        corners.append(view.px(x + c * ox - sn * oy, y + sn * ox + c * oy))
+    return corners
+
+
+def _draw_hopper(
+    img: NDArray[np.uint8],
+    view: View,
+    x: float,
+    y: float,
+    phi: float,
+    foot: tuple[float, float],
+    d_hip: float,
+) -> None:
+    """Leg (cylinder from the hip, then the rod to the foot), foot and body."""
+    s = view.scale
     c, sn = np.cos(phi), np.sin(phi)
     hip = (x + d_hip * sn, y - d_hip * c)
-    foot = (xf, yf)
     lx, ly = hip[0] - foot[0], hip[1] - foot[1]
     leg_len = float(np.hypot(lx, ly))
     if leg_len > 0 and np.isfinite(leg_len):
@@ -274,35 +324,33 @@ def render_frame(
         segment(img, view.px(*hip), view.px(*foot), max(0.012 * s, 2.0), ROD)
         segment(img, view.px(*hip), view.px(*cyl_end), max(0.032 * s, 4.0), CYLINDER)
     disc(img, view.px(*foot), max(FOOT_RADIUS * s, 2.5), FOOT)
-    corners = []
-    for bxo, byo in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        ox, oy = bxo * BODY_WIDTH / 2, byo * BODY_HEIGHT / 2
-        corners.append(view.px(x + c * ox - sn * oy, y + sn * ox + c * oy))
-    convex_polygon(img, corners, BODY_EDGE)
-    inset = []
-    for bxo, byo in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        ox, oy = bxo * (BODY_WIDTH / 2 - 2.5 / s), byo * (BODY_HEIGHT / 2 - 2.5 / s)
-        inset.append(view.px(x + c * ox - sn * oy, y + sn * ox + c * oy))
-    convex_polygon(img, inset, BODY)
+    convex_polygon(img, _body_corners(view, x, y, c, sn, 0.0), BODY_EDGE)
+    convex_polygon(img, _body_corners(view, x, y, c, sn, 2.5 / s), BODY)
     disc(img, view.px(*hip), max(0.012 * s, 2.0), BODY_EDGE)
-    # Paths of the last hop, over the hopper: foot (grey), then body c.m. (blue in flight,
-    # orange in stance).
-    if path is not None and len(path) > 1:
-        bx, by = view.px(path[:, 1], path[:, 2])
-        fx, fy = view.px(path[:, 4], path[:, 5])
-        stance = path[:, -1] == 1.0
-        for i in range(len(path) - 1):
-            segment(img, (fx[i], fy[i]), (fx[i + 1], fy[i + 1]), 1.5, FOOT_PATH)
-        for i in range(len(path) - 1):
-            color = PATH_STANCE if stance[i] and stance[i + 1] else PATH_FLIGHT
-            segment(img, (bx[i], by[i]), (bx[i + 1], by[i + 1]), 2.5, color)
 
-    # c.m. marker.
-    disc(img, view.px(x, y), max(0.014 * s, 3.0), (255, 255, 255))
-    disc(img, view.px(x, y), max(0.007 * s, 1.5), BODY_EDGE)
 
-    # Legend.
-    sc = 2 if height >= 240 else 1
+def _draw_paths(img: NDArray[np.uint8], view: View, path: NDArray[np.float64]) -> None:
+    """The last hop's paths: foot (grey), then body c.m. (blue in flight, orange in stance)."""
+    bx, by = view.px(path[:, _COL["x"]], path[:, _COL["y"]])
+    fx, fy = view.px(path[:, _COL["x_f"]], path[:, _COL["y_f"]])
+    stance = path[:, _COL["phase"]] == _STANCE
+    for i in range(len(path) - 1):
+        segment(img, (fx[i], fy[i]), (fx[i + 1], fy[i + 1]), 1.5, FOOT_PATH)
+    for i in range(len(path) - 1):
+        color = PATH_STANCE if stance[i] and stance[i + 1] else PATH_FLIGHT
+        segment(img, (bx[i], by[i]), (bx[i + 1], by[i + 1]), 2.5, color)
+
+
+def _draw_legend(
+    img: NDArray[np.uint8],
+    sc: int,
+    hop: int | None,
+    max_hops: int | None,
+    apex_height: float | None,
+    target_height: float,
+    failure: str | None,
+) -> None:
+    """Hop count, apex and target heights and the failure, top left, one a line."""
     line = 10 * sc
     row = 6
     if hop is not None:
@@ -316,11 +364,13 @@ def render_frame(
         row += line
     if failure:
         text(img, 8, row, f"failed: {failure.replace('_', ' ')}", TARGET, sc)
-    # Key of the line colours, top right.
-    key_x = width - (6 * 6 + 30) * sc - 8
-    for i, (label, color) in enumerate(
-        (("flight", PATH_FLIGHT), ("stance", PATH_STANCE), ("target", TARGET))
-    ):
+
+
+def _draw_key(img: NDArray[np.uint8], sc: int) -> None:
+    """Key of the line colours, top right."""
+    line = 10 * sc
+    key_x = img.shape[1] - (6 * 6 + 30) * sc - 8
+    for i, (label, color) in enumerate((("flight", PATH_FLIGHT), ("stance", PATH_STANCE), ("target", TARGET))):
         ky = 6 + i * line + 3.5 * sc
         if label == "target":
             segment(img, (key_x, ky), (key_x + 9 * sc, ky), 2.5, color)
@@ -328,4 +378,3 @@ def render_frame(
         else:
             segment(img, (key_x, ky), (key_x + 22 * sc, ky), 2.5, color)
         text(img, int(key_x + 28 * sc), 6 + i * line, label, TEXT, sc)
-    return img
