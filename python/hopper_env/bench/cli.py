@@ -7,32 +7,19 @@ error (printed as one line, never a traceback).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
-from hopper_env.bench.harness import (
-    HarnessError,
-    RunResult,
-    atomic_write,
-    resolve_policy,
-    resolve_scenario,
-    rows_to_csv,
-    run_many,
-    summary_record,
-)
-
-#: The paper's Table IV (average absolute error cm, average relative error %).
-PAPER_TABLE_IV = {
-    ("paper_2d", "lateral_050"): (0.62, 1.24),
-    ("paper_2d", "lateral_045"): (0.40, 0.89),
-    ("paper_1d", "lateral_050"): (0.21, 0.42),
-    ("paper_1d", "lateral_045"): (0.13, 0.28),
-}
-
-REPRODUCE_SCENARIOS = ("vertical", "lateral_050", "lateral_045")
+from hopper_env.bench.engine import run_many
+from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.output import atomic_write, write_results
+from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_SCENARIOS
+from hopper_env.bench.policies import resolve_policy
+from hopper_env.bench.report import fmt, metrics_table, table_iv
+from hopper_env.bench.scenario import resolve_scenario
 
 
 def _parse_seeds(text: str) -> list[int]:
@@ -54,74 +41,6 @@ def _parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def _fmt(v: Any, nd: int = 3) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "–"
-    return f"{v:.{nd}f}"
-
-
-def write_results(results: Sequence[RunResult], out: Path) -> dict[str, Any]:
-    records = []
-    for r in results:
-        stem = f"{r.scenario}__{r.policy.replace(':', '_').replace('/', '_')}__seed{r.seed}"
-        atomic_write(out / "csv" / f"{stem}.csv", rows_to_csv(r.rows))
-        records.append(summary_record(r))
-    summary = {"runs": records}
-    atomic_write(out / "summary.json", json.dumps(summary, indent=2, allow_nan=True) + "\n")
-    return summary
-
-
-def metrics_table(results: Sequence[RunResult]) -> str:
-    head = (
-        "| scenario | policy | seed | mean abs (cm) | mean rel (%) | RMS (cm) | max (cm) "
-        "| speed err (m/s) | falls | settle hops |\n|---|---|---|---|---|---|---|---|---|---|\n"
-    )
-    lines = []
-    for r in results:
-        m = r.metrics
-        settle = ",".join("–" if s is None else str(s) for s in m["settle_hops"]) or "–"
-        lines.append(
-            f"| {r.scenario} | {r.policy} | {r.seed} | {_fmt(m['mean_abs_error_cm'])} "
-            f"| {_fmt(m['mean_rel_error_pct'])} | {_fmt(m['rms_error_cm'])} "
-            f"| {_fmt(m['max_abs_error_cm'])} | {_fmt(m['mean_abs_speed_error_mps'])} "
-            f"| {m['falls']}{' (' + m['failure'] + ' at hop ' + str(m['hops']) + ')' if m['failure'] else ''} "
-            f"| {settle} |"
-        )
-    return head + "\n".join(lines) + "\n"
-
-
-def table_iv(results: Sequence[RunResult]) -> str:
-    by = {(r.policy, r.scenario): r.metrics for r in results}
-    out = [
-        "# Table IV reproduced",
-        "",
-        "Average absolute and relative apex-height error in the lateral runs (target speed",
-        "ramped 0 to 1.0 m/s over 120 hops, then held 30). Same definitions as the paper:",
-        "mean over the scored hops of |y_max - y_d| and of |y_max - y_d| / y_d; the first",
-        "`skip_hops` hops of each scenario (the drop transient) are not scored. A run that",
-        "fell is scored over the hops before the fall and marked.",
-        "",
-        "| controller | desired apex (m) | paper abs (cm) | paper rel (%) | ours abs (cm) | ours rel (%) | falls |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    names = {"paper_2d": "2D model (paper_2d)", "paper_1d": "1D model (paper_1d)"}
-    policies = ["paper_2d", "paper_1d"] + sorted({r.policy for r in results} - {"paper_1d", "paper_2d"})
-    for pol in policies:
-        for sc, y in (("lateral_050", 0.50), ("lateral_045", 0.45)):
-            m = by.get((pol, sc))
-            if m is None:
-                continue
-            paper = PAPER_TABLE_IV.get((pol, sc))
-            pa, pr = (f"{paper[0]:.2f}", f"{paper[1]:.2f}") if paper else ("–", "–")
-            fell = f"{m['falls']} ({m['failure']} at hop {m['hops']})" if m["falls"] else "0"
-            out.append(
-                f"| {names.get(pol, pol)} | {y:.2f} | {pa} | {pr} | {_fmt(m['mean_abs_error_cm'], 2)} "
-                f"| {_fmt(m['mean_rel_error_pct'], 2)} | {fell} |"
-            )
-    out += ["", "## All runs", "", metrics_table(results)]
-    return "\n".join(out)
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     seeds = args.seeds
     resolve_scenario(args.scenario)
@@ -134,8 +53,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     for r in results:
         m = r.metrics
         print(
-            f"{r.scenario} {r.policy} seed {r.seed}: mean abs {_fmt(m['mean_abs_error_cm'])} cm, "
-            f"rel {_fmt(m['mean_rel_error_pct'])} %, max {_fmt(m['max_abs_error_cm'])} cm, falls {m['falls']}"
+            f"{r.scenario} {r.policy} seed {r.seed}: mean abs {fmt(m['mean_abs_error_cm'])} cm, "
+            f"rel {fmt(m['mean_rel_error_pct'])} %, max {fmt(m['max_abs_error_cm'])} cm, falls {m['falls']}"
         )
     print(f"wrote {out}")
     return 0
@@ -157,16 +76,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     atomic_write(out / "table_iv.md", table_iv(results))
     for sc in REPRODUCE_SCENARIOS:
         runs = [r for r in results if r.scenario == sc]
-        atomic_write(out / f"{sc}.png", plots.apex_plot(runs, title=_TITLES[sc]))
+        atomic_write(out / f"{sc}.png", plots.apex_plot(runs, title=PLOT_TITLES[sc]))
     print(f"wrote {out}: table_iv.md, summary.json, csv/, " + ", ".join(f"{s}.png" for s in REPRODUCE_SCENARIOS))
     return 0
-
-
-_TITLES = {
-    "vertical": "Vertical hopping (paper Fig. 3): dropped from 0.75 m; paper_2d equals paper_1d here",
-    "lateral_050": "Lateral hopping, target 0.50 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
-    "lateral_045": "Lateral hopping, target 0.45 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
-}
 
 
 def cmd_score(args: argparse.Namespace) -> int:
@@ -180,7 +92,7 @@ def cmd_score(args: argparse.Namespace) -> int:
     ok = falls == 0 and math.isfinite(worst) and worst <= args.max_abs_error_cm
     print(
         f"{'PASS' if ok else 'FAIL'}: {args.policy} on {args.scenario} seeds {','.join(map(str, args.seeds))}: "
-        f"mean abs error {_fmt(worst)} cm (limit {args.max_abs_error_cm} cm), falls {falls}"
+        f"mean abs error {fmt(worst)} cm (limit {args.max_abs_error_cm} cm), falls {falls}"
     )
     return 0 if ok else 1
 
@@ -188,7 +100,7 @@ def cmd_score(args: argparse.Namespace) -> int:
 class _OneLineParser(argparse.ArgumentParser):
     """Usage errors as one line and exit code 2."""
 
-    def error(self, message: str) -> Any:  # type: ignore[override]
+    def error(self, message: str) -> Any:
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -200,7 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
         try:
             return _parse_seeds(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"seeds must be non-negative integers like 0,1,2 or 0-9, got '{text}'") from None
+            raise argparse.ArgumentTypeError(
+                f"seeds must be non-negative integers like 0,1,2 or 0-9, got '{text}'"
+            ) from None
 
     r = sub.add_parser("run", help="run one scenario with one policy over seeds")
     r.add_argument("--scenario", required=True, help="builtin name or path to a JSON file")

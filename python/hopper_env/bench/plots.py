@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import io
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
-from hopper_env.bench.harness import RunResult
+from hopper_env.bench.episode import RunResult
 
 _STYLE = {
     "paper_1d": ("tab:blue", "o"),
@@ -36,12 +36,25 @@ def apex_plot(runs: Sequence[RunResult], title: str) -> bytes:
         ax.step(hops, [r["target_height"] for r in ref.rows], where="mid", color="k", ls="--", lw=1.2, label="target")
     for run in runs:
         color, marker = _STYLE.get(run.policy, (None, "+"))
-        pts = [(r["hop"], r["apex_height"]) for r in run.rows if isinstance(r["apex_height"], float) and math.isfinite(r["apex_height"])]
+        pts = [
+            (r["hop"], r["apex_height"])
+            for r in run.rows
+            if isinstance(r["apex_height"], float) and math.isfinite(r["apex_height"])
+        ]
         m = run.metrics
         label = f"{run.policy}: {m['mean_abs_error_cm']:.2f} cm mean abs"
         if m["falls"]:
             label += f", fell at hop {m['hops']} ({m['failure']})"
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=marker, ms=3.5, lw=0.6, color=color, label=label, mfc="none")
+        ax.plot(
+            [p[0] for p in pts],
+            [p[1] for p in pts],
+            marker=marker,
+            ms=3.5,
+            lw=0.6,
+            color=color,
+            label=label,
+            mfc="none",
+        )
     ax.set_ylabel("apex height y_max (m)")
     ax.set_title(title, fontsize=11)
     ax.grid(alpha=0.3)
@@ -53,7 +66,9 @@ def apex_plot(runs: Sequence[RunResult], title: str) -> bytes:
             ax2.plot(hops, [r["target_speed"] for r in ref.rows], "k--", lw=1.2, label="target speed")
         for run in runs:
             color, _ = _STYLE.get(run.policy, (None, "+"))
-            ax2.plot([r["hop"] for r in run.rows], [r["speed"] for r in run.rows], lw=0.9, color=color, label=run.policy)
+            ax2.plot(
+                [r["hop"] for r in run.rows], [r["speed"] for r in run.rows], lw=0.9, color=color, label=run.policy
+            )
         ax2.set_ylabel("forward speed at apex (m/s)")
         ax2.grid(alpha=0.3)
         ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)

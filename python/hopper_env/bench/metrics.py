@@ -1,0 +1,55 @@
+"""Scores of one episode from its per-hop rows (SPEC sec. 5)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+
+def _settle_hops(rows: Sequence[dict[str, Any]], band: float = 0.01, hold: int = 3) -> list[int | None]:
+    """Hops after each target change until |error| < band for `hold` hops in a row."""
+    out: list[int | None] = []
+    targets = [r["target_height"] for r in rows]
+    changes = [i for i in range(1, len(rows)) if abs(targets[i] - targets[i - 1]) > 1e-9]
+    for c in changes:
+        end = next((j for j in changes if j > c), len(rows))
+        settled = None
+        run = 0
+        for j in range(c, end):
+            e = rows[j]["error"]
+            if isinstance(e, float) and math.isfinite(e) and abs(e) < band:
+                run += 1
+                if run >= hold:
+                    settled = j - hold + 1 - c + 1
+                    break
+            else:
+                run = 0
+        out.append(settled)
+    return out
+
+
+def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) -> dict[str, Any]:
+    """SPEC sec. 5 metrics over the hops after the first `skip`."""
+    fell = any(r["failure"] for r in rows)
+    scored = [r for r in rows[skip:] if not r["failure"]]
+    err = np.array([r["error"] for r in scored], dtype=float)
+    tgt = np.array([r["target_height"] for r in scored], dtype=float)
+    spd = np.array([r["speed"] - r["target_speed"] for r in scored], dtype=float)
+    nan = float("nan")
+    m: dict[str, Any] = {
+        "hops": len(rows),
+        "hops_scored": int(err.size),
+        "completed": (not fell) and len(rows) == total_hops,
+        "falls": int(fell),
+        "failure": next((r["failure"] for r in rows if r["failure"]), None),
+        "mean_abs_error_cm": float(np.mean(np.abs(err)) * 100) if err.size else nan,
+        "mean_rel_error_pct": float(np.mean(np.abs(err) / tgt) * 100) if err.size else nan,
+        "rms_error_cm": float(np.sqrt(np.mean(err**2)) * 100) if err.size else nan,
+        "max_abs_error_cm": float(np.max(np.abs(err)) * 100) if err.size else nan,
+        "mean_abs_speed_error_mps": float(np.mean(np.abs(spd))) if spd.size else nan,
+        "settle_hops": _settle_hops(rows),
+    }
+    return m
