@@ -155,8 +155,17 @@ def test_normalized_mode_maps_onto_metres() -> None:
 def test_actions_of_accepted_forms() -> None:
     env = make()
     env.reset(seed=0)
-    for a in (0.25, 0.25, np.float32(0.25), np.float64(0.25), [0.25], (0.25,),
-              np.array(0.25), np.array([0.25]), np.array([0.25], dtype=np.float32)):
+    for a in (
+        0.25,
+        0.25,
+        np.float32(0.25),
+        np.float64(0.25),
+        [0.25],
+        (0.25,),
+        np.array(0.25),
+        np.array([0.25]),
+        np.array([0.25], dtype=np.float32),
+    ):
         env.step(a)
 
 

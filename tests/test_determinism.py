@@ -30,9 +30,7 @@ def test_same_seed_same_episode(scenario: str) -> None:
     _assert_same_transitions(first, second)
     other = run_episode(make(scenario=scenario), 43, actions)
     if scenario != SHORT:  # noise or random targets depend on the seed
-        assert not all(
-            np.array_equal(x[0], y[0]) for x, y in zip(first, other)
-        )
+        assert not all(np.array_equal(x[0], y[0]) for x, y in zip(first, other))
 
 
 def test_unseeded_resets_continue_the_stream_reproducibly() -> None:
@@ -138,9 +136,7 @@ def test_native_vector_env_matches_sync_vector_env() -> None:
     n = 3
     actions = policy_actions(3, 45 * n, 0.15, 0.285).reshape(45, n, 1)
     sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", scenario=SHORT)
-    native = gym.make_vec(
-        ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=SHORT
-    )
+    native = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=SHORT)
     assert isinstance(native.unwrapped, hopper_env.VectorPneumaticHopperEnv)
     o1, _ = sync.reset(seed=21)
     o2, _ = native.reset(seed=21)

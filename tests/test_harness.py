@@ -16,7 +16,9 @@ from hopper_env.bench.cli import main
 def bench(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "hopper_env.bench.cli", *args],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
 
 
@@ -43,7 +45,25 @@ def test_metrics_follow_their_definitions() -> None:
 
 def test_run_writes_csv_and_summary(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    assert main(["run", "--scenario", "vertical_short", "--policy", "paper_1d", "--seeds", "0,1", "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "vertical_short",
+                "--policy",
+                "paper_1d",
+                "--seeds",
+                "0,1",
+                "--out",
+                str(out),
+                "--quiet",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert [r["seed"] for r in summary["runs"]] == [0, 1]
     rec = summary["runs"][0]
@@ -75,10 +95,19 @@ def test_score_gate_passes_and_fails_on_the_threshold() -> None:
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["score", "--scenario", "vertical_short", "--policy", "nope", "--max-abs-error-cm", "1"], "unknown policy 'nope'"),
+        (
+            ["score", "--scenario", "vertical_short", "--policy", "nope", "--max-abs-error-cm", "1"],
+            "unknown policy 'nope'",
+        ),
         (["score", "--scenario", "nowhere", "--policy", "fixed", "--max-abs-error-cm", "1"], "unknown scenario"),
-        (["score", "--scenario", "vertical_short", "--policy", "no_such_module_xyz:f", "--max-abs-error-cm", "1"], "cannot import module"),
-        (["score", "--scenario", "vertical_short", "--policy", "fixed", "--max-abs-error-cm", "-3"], "max-abs-error-cm"),
+        (
+            ["score", "--scenario", "vertical_short", "--policy", "no_such_module_xyz:f", "--max-abs-error-cm", "1"],
+            "cannot import module",
+        ),
+        (
+            ["score", "--scenario", "vertical_short", "--policy", "fixed", "--max-abs-error-cm", "-3"],
+            "max-abs-error-cm",
+        ),
         (["score", "--scenario", "vertical_short", "--policy", "fixed", "--max-abs-error-cm", "abc"], "invalid float"),
         (["run", "--scenario", "vertical_short", "--policy", "fixed", "--seeds", "x"], "seeds"),
     ],
@@ -105,9 +134,22 @@ def test_the_example_controller_runs_through_the_harness() -> None:
     examples = Path(__file__).resolve().parents[1] / "python" / "examples"
     env = dict(__import__("os").environ, PYTHONPATH=str(examples))
     p = subprocess.run(
-        [sys.executable, "-m", "hopper_env.bench.cli", "score", "--scenario", "vertical",
-         "--policy", "apex_feedback:ApexFeedback", "--max-abs-error-cm", "5"],
-        capture_output=True, text=True, timeout=300, env=env,
+        [
+            sys.executable,
+            "-m",
+            "hopper_env.bench.cli",
+            "score",
+            "--scenario",
+            "vertical",
+            "--policy",
+            "apex_feedback:ApexFeedback",
+            "--max-abs-error-cm",
+            "5",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
     )
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("PASS: apex_feedback:ApexFeedback on vertical")

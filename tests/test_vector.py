@@ -45,8 +45,9 @@ def test_async_vector_env_with_spawn_matches_native() -> None:
 
 
 def test_make_vec_reaches_the_native_vector_env() -> None:
-    envs = gym.make_vec(ENV_ID, num_envs=4, vectorization_mode="vector_entry_point",
-                        scenario=SHORT, action_mode="normalized")
+    envs = gym.make_vec(
+        ENV_ID, num_envs=4, vectorization_mode="vector_entry_point", scenario=SHORT, action_mode="normalized"
+    )
     assert isinstance(envs.unwrapped, hopper_env.VectorPneumaticHopperEnv)
     assert envs.single_action_space.low[0] == -1.0
     assert envs.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
@@ -65,7 +66,7 @@ def test_native_returns_numpy_only_and_autoresets_next_step() -> None:
     venv = hopper_env.VectorPneumaticHopperEnv(n, scenario=SHORT)
     venv.reset(seed=0)
     a = np.full((n, 1), 0.27, dtype=np.float32)
-    for t in range(20):
+    for _ in range(20):
         obs, rew, term, trunc, info = venv.step(a)
     assert trunc.all() and not term.any()  # the 20-hop limit
     for key, value in info.items():

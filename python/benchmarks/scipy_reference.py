@@ -15,8 +15,9 @@ import argparse
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -59,8 +60,12 @@ class Model:
         sp, cp, hx, hy, length, ux, uy, rdx, rdy, ldot, thetadot = self.kin(s)
         nx, ny = -uy, ux
         if c["placement"] == "tuned":
-            x_f = (c["c_n"] * xd * self.t_stance_prev / 2 + c["k_xdot"] * (xd - self.xdot_d)
-                   + c["k_phi"] * phi + c["k_phidot"] * phid)
+            x_f = (
+                c["c_n"] * xd * self.t_stance_prev / 2
+                + c["k_xdot"] * (xd - self.xdot_d)
+                + c["k_phi"] * phi
+                + c["k_phidot"] * phid
+            )
         else:
             x_f = xd * self.t_stance_prev / 2 + c["k_xdot"] * (xd - self.xdot_d)
         lim = c["x_f_clip"] * length
@@ -73,8 +78,13 @@ class Model:
 
         def accel(f_ax: float) -> tuple[float, float, float, float, float]:
             bx, by = f_ax * ux + tau / length * nx, f_ax * uy + tau / length * ny
-            return (bx / p["m_s"], by / p["m_s"] - p["g"], (-tau + relx * by - rely * bx) / p["i_s"],
-                    -bx / p["m_u"], -by / p["m_u"] - p["g"])
+            return (
+                bx / p["m_s"],
+                by / p["m_s"] - p["g"],
+                (-tau + relx * by - rely * bx) / p["i_s"],
+                -bx / p["m_u"],
+                -by / p["m_u"] - p["g"],
+            )
 
         abx, aby, phdd, afx, afy = accel(force)
         d = p["d_hip"]
@@ -94,8 +104,20 @@ class Model:
         f_ax = p["a_p"] * p["p_0"] * (p["l_max"] / length) ** p["n_poly"] - p["mu_k"] * ldot
         bx, by = f_ax * ux - tau / length * uy, f_ax * uy + tau / length * ux
         relx, rely = hx - x, hy - y
-        ds = np.array([xd, yd, phid, 0.0, 0.0, bx / p["m_s"], by / p["m_s"] - p["g"],
-                       (-tau + relx * by - rely * bx) / p["i_s"], 0.0, 0.0])
+        ds = np.array(
+            [
+                xd,
+                yd,
+                phid,
+                0.0,
+                0.0,
+                bx / p["m_s"],
+                by / p["m_s"] - p["g"],
+                (-tau + relx * by - rely * bx) / p["i_s"],
+                0.0,
+                0.0,
+            ]
+        )
         return ds, bx, by + p["m_u"] * p["g"]
 
     def stop_impact(self, s: np.ndarray) -> np.ndarray:
@@ -140,9 +162,19 @@ class ScipyHopper:
         else:
             self.stop = self.m.flight(self.s, False)[1] >= 0.0
 
-    def _solve(self, rhs: Callable[[float, np.ndarray], np.ndarray], events: list[Any]) -> tuple[int, float, np.ndarray]:
-        sol = solve_ivp(rhs, (self.t, self.t + 5.0), self.s, method="RK45", rtol=self.rtol,
-                        atol=self.atol, events=events, max_step=0.02)
+    def _solve(
+        self, rhs: Callable[[float, np.ndarray], np.ndarray], events: list[Any]
+    ) -> tuple[int, float, np.ndarray]:
+        sol = solve_ivp(
+            rhs,
+            (self.t, self.t + 5.0),
+            self.s,
+            method="RK45",
+            rtol=self.rtol,
+            atol=self.atol,
+            events=events,
+            max_step=0.02,
+        )
         if sol.status != 1:
             raise RuntimeError(f"no event within 5 s: {sol.message}")
         hits = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
@@ -182,7 +214,7 @@ class ScipyHopper:
                 evs.append(_event(lambda t, s: p["l_max"] - m.kin(s)[4]))
             if phase == "ascent":
                 evs.append(_event(lambda t, s: s[6]))  # apex
-            i, t, s = self._solve(lambda t, s: m.flight(s, stop)[0], evs)
+            i, t, s = self._solve(lambda t, s, stop=stop: m.flight(s, stop)[0], evs)
             self.t = t
             if i == 0:
                 s = s.copy()
@@ -247,8 +279,10 @@ def main() -> None:
     reps = max(1, int(1.0 / max(t_r, 1e-9)))
     t_r = min(run_rust(args.scenario, args.setting, args.hops, rtol, atol, atol_fast)[1] for _ in range(reps))
     diff = max(abs(a - b) for a, b in zip(ys_s, ys_r))
-    print(f"{args.scenario}, {args.hops} hops, constant setting {args.setting} m, "
-          f"rtol {rtol}, atol {atol} (foot and pitch rate {atol_fast})")
+    print(
+        f"{args.scenario}, {args.hops} hops, constant setting {args.setting} m, "
+        f"rtol {rtol}, atol {atol} (foot and pitch rate {atol_fast})"
+    )
     print(f"scipy solve_ivp (RK45): {args.hops / t_s:10.1f} hops/s")
     print(f"Rust core (one env):    {args.hops / t_r:10.1f} hops/s")
     print(f"speed-up: {t_s / t_r:.0f}x per hop; largest apex difference {diff:.2e} m")

@@ -61,9 +61,7 @@ def core_rate(scenario: str, setting: float, seconds: float) -> float:
     return hops / (time.perf_counter() - start)
 
 
-def vector_rate(
-    scenario: str, setting: float, seconds: float, num_envs: int, num_threads: int | None
-) -> float:
+def vector_rate(scenario: str, setting: float, seconds: float, num_envs: int, num_threads: int | None) -> float:
     envs = gym.make_vec(
         hopper_env.ENV_ID,
         num_envs=num_envs,
@@ -97,14 +95,15 @@ def main() -> None:
         f"scenario {args.scenario}, constant setting {args.setting} m"
     )
     rate, steps = gym_make_rate(args.scenario, args.setting, args.seconds)
-    print(f"gymnasium.make, 1 env             {rate:>10,.0f} hops/s  ({steps:.0f} integrator steps/hop)  [target 30,000]")
+    print(
+        f"gymnasium.make, 1 env             {rate:>10,.0f} hops/s  ({steps:.0f} integrator steps/hop)  [target 30,000]"
+    )
     print(f"Rust env called directly, 1 env   {core_rate(args.scenario, args.setting, args.seconds):>10,.0f} hops/s")
     n = args.num_envs
-    print(f"native vector env, {n} envs, 1 thread {vector_rate(args.scenario, args.setting, args.seconds, n, 1):>8,.0f} hops/s")
-    print(
-        f"native vector env, {n} envs, all cores {vector_rate(args.scenario, args.setting, args.seconds, n, None):>7,.0f} hops/s"
-        "  [target 150,000 on 2 cores]"
-    )
+    one_thread = vector_rate(args.scenario, args.setting, args.seconds, n, 1)
+    print(f"native vector env, {n} envs, 1 thread {one_thread:>8,.0f} hops/s")
+    all_cores = vector_rate(args.scenario, args.setting, args.seconds, n, None)
+    print(f"native vector env, {n} envs, all cores {all_cores:>7,.0f} hops/s  [target 150,000 on 2 cores]")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,8 @@ mismatch changes the simulated plant, not the controllers' model.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

@@ -42,39 +42,26 @@ def load_scenario(scenario: ScenarioLike) -> dict[str, Any]:
         loaded = json.loads(text)
         assert isinstance(loaded, dict)
         return loaded
-    raise TypeError(
-        "scenario must be a built-in name, a path to a JSON file or a dict, "
-        f"got {type(scenario).__name__}"
-    )
+    raise TypeError(f"scenario must be a built-in name, a path to a JSON file or a dict, got {type(scenario).__name__}")
 
 
-def merge_overrides(
-    scenario: dict[str, Any], overrides: Mapping[str, Any] | None
-) -> dict[str, Any]:
+def merge_overrides(scenario: dict[str, Any], overrides: Mapping[str, Any] | None) -> dict[str, Any]:
     """Merges ``overrides`` ({section: {parameter: value}}) into the scenario's own
     overrides, parameter by parameter; returns a new dict."""
     out = copy.deepcopy(scenario)
     if overrides is None:
         return out
     if not isinstance(overrides, Mapping):
-        raise TypeError(
-            "overrides must be a dict like {'plant': {'m_s': 9.0}}, "
-            f"got {type(overrides).__name__}"
-        )
+        raise TypeError(f"overrides must be a dict like {{'plant': {{'m_s': 9.0}}}}, got {type(overrides).__name__}")
     merged = out.get("overrides") or {}
     if not isinstance(merged, dict):
         raise TypeError(f"the scenario's overrides must be a dict, got {type(merged).__name__}")
     merged = dict(merged)
     for section, values in overrides.items():
         if section not in OVERRIDE_SECTIONS:
-            raise ValueError(
-                f"overrides.{section}: unknown section; known: {', '.join(OVERRIDE_SECTIONS)}"
-            )
+            raise ValueError(f"overrides.{section}: unknown section; known: {', '.join(OVERRIDE_SECTIONS)}")
         if not isinstance(values, Mapping):
-            raise TypeError(
-                f"overrides.{section} must be a dict of parameter values, "
-                f"got {type(values).__name__}"
-            )
+            raise TypeError(f"overrides.{section} must be a dict of parameter values, got {type(values).__name__}")
         base = merged.get(section) or {}
         merged[section] = {**base, **dict(values)}
     out["overrides"] = merged
