@@ -2,37 +2,82 @@
 
 from __future__ import annotations
 
+import functools
+import multiprocessing
 import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 from hopper_env.bench.episode import RunResult, run_episode
+from hopper_env.bench.errors import HarnessError
 
 #: One episode to run: (scenario spec, policy spec, seed).
 Job = tuple[str, str, int]
 
 
-def _job(args: Job) -> RunResult:
-    return run_episode(*args)
+def _job(args: Job, timeout_s: float | None = None) -> RunResult:
+    return run_episode(*args, timeout_s=timeout_s)
 
 
-def run_many(jobs: Sequence[Job], workers: int | None = None, progress: bool = True) -> list[RunResult]:
-    """Runs the jobs across processes (one per core by default), in job order."""
+def run_many(
+    jobs: Sequence[Job], workers: int | None = None, progress: bool = True, timeout_s: float | None = None
+) -> list[RunResult]:
+    """Runs the jobs across processes (one per core by default), in job order; each
+    episode ends with an error after `timeout_s` seconds (None: no limit)."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
     bar = _progress(len(jobs), progress)
     results: list[RunResult] = []
     if workers <= 1 or len(jobs) <= 1:
         for j in jobs:
-            results.append(_job(j))
+            results.append(_job(j, timeout_s))
             bar(1)
     else:
-        import multiprocessing as mp
-
-        with mp.get_context("spawn").Pool(workers) as pool:
-            for r in pool.imap(_job, jobs):
-                results.append(r)
-                bar(1)
+        results = _in_pool(jobs, workers, functools.partial(_job, timeout_s=timeout_s), bar)
     bar(0, close=True)
     return results
+
+
+def _in_pool(
+    jobs: Sequence[Job], workers: int, job: Callable[[Job], RunResult], bar: Callable[..., None]
+) -> list[RunResult]:
+    # concurrent.futures, not multiprocessing.Pool: a worker that dies (os._exit, a
+    # crash) breaks the pool with BrokenProcessPool instead of losing its task and
+    # leaving the wait for it hanging.
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    futures: list[Future[RunResult]] = []
+    finished = False
+    try:
+        futures = [pool.submit(job, j) for j in jobs]
+        results = []
+        for f in futures:
+            results.append(f.result())
+            bar(1)
+        finished = True
+        return results
+    except BrokenProcessPool:
+        raise HarnessError(
+            "a worker process died while running an episode (a policy that calls os._exit() "
+            "or crashes the interpreter); run with --workers 1 to see it"
+        ) from None
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            # On an error or Ctrl-C the other episodes are not waited for.
+            for f in futures:
+                f.cancel()
+            _kill_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _kill_workers(pool: ProcessPoolExecutor) -> None:
+    kill = getattr(pool, "kill_workers", None)  # Python 3.14
+    if kill is not None:
+        kill()
+        return
+    for p in list((getattr(pool, "_processes", None) or {}).values()):
+        p.kill()
 
 
 def _progress(total: int, enabled: bool) -> Callable[..., None]:

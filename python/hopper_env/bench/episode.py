@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
-from typing import Any
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, Any
 
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
-from hopper_env.bench.policies import resolve_policy
+from hopper_env.bench.policies import as_setting, describe, resolve_policy
 from hopper_env.bench.provenance import scenario_hash
 from hopper_env.bench.scenario import resolve_scenario
+
+if TYPE_CHECKING:
+    from hopper_env import PneumaticHopperEnv
 
 #: Keys of a per-hop row, in the order of the CSV columns.
 CSV_COLUMNS = (
@@ -61,34 +68,91 @@ def _hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def run_episode(scenario_spec: str, policy_spec: str, seed: int) -> RunResult:
-    """One episode of one policy on one scenario."""
-    from hopper_env import PneumaticHopperEnv
+class EpisodeTimeout(HarnessError):
+    """An episode ran past its ``timeout_s``."""
 
-    name, text = resolve_scenario(scenario_spec)
-    policy = resolve_policy(policy_spec)
-    env = PneumaticHopperEnv(scenario=json.loads(text))
-    obs, _ = env.reset(seed=seed)
-    if hasattr(policy, "reset"):
-        policy.reset()
-    needs_env = bool(getattr(policy, "needs_env", False))
-    rows: list[dict[str, Any]] = []
+
+@contextlib.contextmanager
+def _deadline(timeout_s: float | None, message: Callable[[], str]) -> Iterator[None]:
+    """Raises EpisodeTimeout(message()) in the block once `timeout_s` seconds have passed.
+
+    SIGALRM interrupts Python code (a policy in an endless loop); a call into native code
+    is interrupted when it returns to Python.
+    """
+    if timeout_s is None:
+        yield
+        return
+    if not hasattr(signal, "setitimer") or threading.current_thread() is not threading.main_thread():
+        raise HarnessError("--timeout-s needs SIGALRM in the main thread (POSIX)")
+
+    def fire(signum: int, frame: Any) -> None:
+        raise EpisodeTimeout(message())
+
+    previous = signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, timeout_s)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: Any) -> float:
+    """The policy's setting for this hop; any failure of the policy is a HarnessError."""
+    try:
+        value = policy(obs, env=env) if env is not None else policy(obs)
+    except (KeyboardInterrupt, HarnessError):
+        raise
+    except BaseException as e:  # sys.exit() in a policy is its failure, not the harness's exit
+        raise HarnessError(f"policy {policy_spec} failed at hop {hop}: {describe(e)}") from None
+    try:
+        action = as_setting(value)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise HarnessError(
+            f"policy {policy_spec} returned {e} at hop {hop}; a policy returns a real number "
+            "(int, float, numpy scalar or size-1 array)"
+        ) from None
+    if not math.isfinite(action):
+        raise HarnessError(f"policy {policy_spec} returned a non-finite setting {action} at hop {hop}")
+    return action
+
+
+def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: float | None = None) -> RunResult:
+    """One episode of one policy on one scenario, ended with EpisodeTimeout after
+    `timeout_s` seconds (None: no limit)."""
     hop = 0
-    while True:
-        try:
-            action = float(policy(obs, env=env) if needs_env else policy(obs))
-        except HarnessError:
-            raise
-        except Exception as e:
-            raise HarnessError(f"policy {policy_spec} failed at hop {hop}: {type(e).__name__}: {e}") from None
-        if not math.isfinite(action):
-            raise HarnessError(f"policy {policy_spec} returned a non-finite setting {action} at hop {hop}")
-        obs, _reward, terminated, truncated, info = env.step(action)
-        rows.append(_hop_row(hop + 1, action, info))
-        hop += 1
-        if terminated or truncated:
-            break
+
+    def late() -> str:
+        return f"policy {policy_spec} did not finish the episode within {timeout_s} s (stopped at hop {hop})"
+
+    with _deadline(timeout_s, late):
+        name, text = resolve_scenario(scenario_spec)
+        policy = resolve_policy(policy_spec)
+        env = _make_env(text)
+        obs, _ = env.reset(seed=seed)
+        if hasattr(policy, "reset"):
+            try:
+                policy.reset()
+            except (KeyboardInterrupt, HarnessError):
+                raise
+            except BaseException as e:
+                raise HarnessError(f"policy {policy_spec} failed in reset(): {describe(e)}") from None
+        pass_env = env if getattr(policy, "needs_env", False) else None
+        rows: list[dict[str, Any]] = []
+        while True:
+            action = _ask(policy, policy_spec, hop, obs, pass_env)
+            obs, _reward, terminated, truncated, info = env.step(action)
+            rows.append(_hop_row(hop + 1, action, info))
+            hop += 1
+            if terminated or truncated:
+                break
     skip = int(json.loads(text).get("skip_hops", 0))
     metrics = compute_metrics(rows, skip, total_hops=len(env.targets))
     env.close()
     return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics)
+
+
+def _make_env(text: str) -> PneumaticHopperEnv:
+    from hopper_env import PneumaticHopperEnv
+
+    return PneumaticHopperEnv(scenario=json.loads(text))

@@ -8,8 +8,11 @@ in metres. Policies that need the simulator itself (the oracle) declare
 from __future__ import annotations
 
 import importlib
+import numbers
 from collections.abc import Callable
 from typing import Any
+
+import numpy as np
 
 from hopper_env.bench.errors import HarnessError
 
@@ -28,8 +31,10 @@ def resolve_policy(spec: str) -> Callable[..., float]:
     module_name, _, attr = spec.partition(":")
     try:
         module = importlib.import_module(module_name)
-    except Exception as e:  # any import-time failure is the user's module's
-        raise HarnessError(f"cannot import module '{module_name}': {type(e).__name__}: {e}") from None
+    except KeyboardInterrupt:
+        raise
+    except BaseException as e:  # any import-time failure is the user's module's, sys.exit() included
+        raise HarnessError(f"cannot import module '{module_name}': {describe(e)}") from None
     target: Any = module
     for part in attr.split("."):
         if not hasattr(target, part):
@@ -38,8 +43,32 @@ def resolve_policy(spec: str) -> Callable[..., float]:
     if isinstance(target, type):
         try:
             target = target()
-        except Exception as e:
-            raise HarnessError(f"cannot instantiate {spec}: {type(e).__name__}: {e}") from None
+        except KeyboardInterrupt:
+            raise
+        except BaseException as e:
+            raise HarnessError(f"cannot instantiate {spec}: {describe(e)}") from None
     if not callable(target):
         raise HarnessError(f"{spec} is not callable")
     return target  # type: ignore[no-any-return]
+
+
+def describe(e: BaseException) -> str:
+    """An exception on one line: its type, and its message when it has one."""
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def as_setting(value: Any) -> float:
+    """The leg setting a policy returned, as a float.
+
+    Only real numbers are settings: int and float, numpy integer and floating scalars,
+    and arrays of those with exactly one element. A bool, a string, a complex number or
+    None is an error (a TypeError naming what came back), never silently converted.
+    """
+    if isinstance(value, np.ndarray):
+        if value.size != 1:
+            raise TypeError(f"an array of shape {value.shape}")
+        value = value.reshape(-1)[0]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{type(value).__name__} {value!r}")
+    return float(value)
