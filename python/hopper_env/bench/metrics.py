@@ -38,18 +38,26 @@ def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) 
     err = np.array([r["error"] for r in scored], dtype=float)
     tgt = np.array([r["target_height"] for r in scored], dtype=float)
     spd = np.array([r["speed"] - r["target_speed"] for r in scored], dtype=float)
-    nan = float("nan")
     m: dict[str, Any] = {
         "hops": len(rows),
         "hops_scored": int(err.size),
         "completed": (not fell) and len(rows) == total_hops,
         "falls": int(fell),
         "failure": next((r["failure"] for r in rows if r["failure"]), None),
-        "mean_abs_error_cm": float(np.mean(np.abs(err)) * 100) if err.size else nan,
-        "mean_rel_error_pct": float(np.mean(np.abs(err) / tgt) * 100) if err.size else nan,
-        "rms_error_cm": float(np.sqrt(np.mean(err**2)) * 100) if err.size else nan,
-        "max_abs_error_cm": float(np.max(np.abs(err)) * 100) if err.size else nan,
-        "mean_abs_speed_error_mps": float(np.mean(np.abs(spd))) if spd.size else nan,
+        # None (JSON null) when no hop is scored, with the reason under "not_scored".
+        "mean_abs_error_cm": float(np.mean(np.abs(err)) * 100) if err.size else None,
+        "mean_rel_error_pct": float(np.mean(np.abs(err) / tgt) * 100) if err.size else None,
+        "rms_error_cm": float(np.sqrt(np.mean(err**2)) * 100) if err.size else None,
+        "max_abs_error_cm": float(np.max(np.abs(err)) * 100) if err.size else None,
+        "mean_abs_speed_error_mps": float(np.mean(np.abs(spd))) if spd.size else None,
         "settle_hops": _settle_hops(rows),
     }
+    if not err.size:
+        m["not_scored"] = _why_not_scored(rows, skip)
     return m
+
+
+def _why_not_scored(rows: Sequence[dict[str, Any]], skip: int) -> str:
+    failure = next((r["failure"] for r in rows if r["failure"]), None)
+    ended = f"the episode ended at hop {len(rows)}" + (f" ({failure})" if failure else "")
+    return f"no hop scored: {ended} and the first skip_hops = {skip} hops are not scored"

@@ -7,6 +7,7 @@ import math
 from collections.abc import Sequence
 
 from hopper_env.bench.episode import RunResult
+from hopper_env.bench.report import fmt
 
 _STYLE = {
     "paper_1d": ("tab:blue", "o"),
@@ -42,7 +43,7 @@ def apex_plot(runs: Sequence[RunResult], title: str) -> bytes:
             if isinstance(r["apex_height"], float) and math.isfinite(r["apex_height"])
         ]
         m = run.metrics
-        label = f"{run.policy}: {m['mean_abs_error_cm']:.2f} cm mean abs"
+        label = f"{run.policy}: {fmt(m['mean_abs_error_cm'], 2)} cm mean abs"
         if m["falls"]:
             label += f", fell at hop {m['hops']} ({m['failure']})"
         ax.plot(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 from pathlib import Path
 
@@ -19,15 +20,36 @@ def scenario_hash(text: str) -> str:
     return _core.scenario_hash(text)
 
 
-def git_commit() -> str | None:
+def git_commit(package_dir: Path | None = None, cwd: Path | None = None) -> str | None:
+    """The HEAD commit of this project's repository, or None.
+
+    Taken from the repository holding the running package (an editable install from a
+    clone) or else from the working directory's, and only when that repository is this
+    project: a wheel installed under some other repository records None, not that
+    repository's commit. (A commit fixed at build time would also cover wheels; the
+    build does not record one yet.)
+    """
+    for d in (package_dir or Path(__file__).resolve().parent, cwd or Path.cwd()):
+        top = _git(d, "rev-parse", "--show-toplevel")
+        if top is not None and _is_this_project(Path(top)):
+            return _git(Path(top), "rev-parse", "HEAD")
+    return None
+
+
+def _is_this_project(top: Path) -> bool:
+    """Whether a repository's top directory is a clone of this project."""
     try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            cwd=Path(__file__).resolve().parent,
-        )
+        pyproject = (top / "pyproject.toml").read_text()
+    except OSError:
+        return False
+    named = re.search(r'^name = "hopper_env"$', pyproject, re.MULTILINE) is not None
+    return named and (top / "hopper_env" / "Cargo.toml").is_file()
+
+
+def _git(cwd: Path, *args: str) -> str | None:
+    """The output of a git command, or None when git or the repository is missing."""
+    try:
+        out = subprocess.run(["git", *args], capture_output=True, text=True, timeout=5, cwd=cwd)
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    return (out.stdout.strip() or None) if out.returncode == 0 else None
