@@ -15,11 +15,15 @@ from typing import Any
 
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import atomic_write, write_results
+from hopper_env.bench.output import locked, write_results
 from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_SCENARIOS
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.report import fmt, metrics_table, table_iv
 from hopper_env.bench.scenario import resolve_scenario
+
+#: Per-episode time limit of ``score`` (s): far beyond any scenario's run time (a few
+#: seconds), so that only a hanging policy meets it.
+SCORE_TIMEOUT_S = 600.0
 
 
 def _parse_seeds(text: str) -> list[int]:
@@ -46,10 +50,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     resolve_scenario(args.scenario)
     resolve_policy(args.policy)
     jobs = [(args.scenario, args.policy, s) for s in seeds]
-    results = run_many(jobs, workers=args.workers, progress=not args.quiet)
     out = Path(args.out)
-    write_results(results, out)
-    atomic_write(out / "table.md", metrics_table(results))
+    with locked(out):
+        results = run_many(jobs, workers=args.workers, progress=not args.quiet, timeout_s=args.timeout_s)
+        write_results(results, out, extra={"table.md": metrics_table(results)})
     for r in results:
         m = r.metrics
         print(
@@ -71,12 +75,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     policies = list(baselines.NAMES)
     jobs = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
-    results = run_many(jobs, workers=args.workers, progress=not args.quiet)
-    write_results(results, out)
-    atomic_write(out / "table_iv.md", table_iv(results))
-    for sc in REPRODUCE_SCENARIOS:
-        runs = [r for r in results if r.scenario == sc]
-        atomic_write(out / f"{sc}.png", plots.apex_plot(runs, title=PLOT_TITLES[sc]))
+    with locked(out):
+        results = run_many(jobs, workers=args.workers, progress=not args.quiet)
+        extra: dict[str, str | bytes] = {"table_iv.md": table_iv(results)}
+        for sc in REPRODUCE_SCENARIOS:
+            runs = [r for r in results if r.scenario == sc]
+            extra[f"{sc}.png"] = plots.apex_plot(runs, title=PLOT_TITLES[sc])
+        write_results(results, out, extra=extra)
     print(f"wrote {out}: table_iv.md, summary.json, csv/, " + ", ".join(f"{s}.png" for s in REPRODUCE_SCENARIOS))
     return 0
 
@@ -86,7 +91,13 @@ def cmd_score(args: argparse.Namespace) -> int:
         raise HarnessError(f"--max-abs-error-cm must be a positive number, got {args.max_abs_error_cm}")
     resolve_scenario(args.scenario)
     resolve_policy(args.policy)
-    results = run_many([(args.scenario, args.policy, s) for s in args.seeds], workers=args.workers, progress=False)
+    jobs = [(args.scenario, args.policy, s) for s in args.seeds]
+    results = run_many(jobs, workers=args.workers, progress=False, timeout_s=args.timeout_s)
+    for r in results:
+        if r.metrics["hops_scored"] == 0:
+            raise HarnessError(
+                f"nothing scored for {args.policy} on {args.scenario} seed {r.seed}: {r.metrics['not_scored']}"
+            )
     worst = max(r.metrics["mean_abs_error_cm"] for r in results)
     falls = sum(r.metrics["falls"] for r in results)
     ok = falls == 0 and math.isfinite(worst) and worst <= args.max_abs_error_cm
@@ -116,6 +127,15 @@ def build_parser() -> argparse.ArgumentParser:
                 f"seeds must be non-negative integers like 0,1,2 or 0-9, got '{text}'"
             ) from None
 
+    def timeout(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got '{text}'")
+        return value
+
     r = sub.add_parser("run", help="run one scenario with one policy over seeds")
     r.add_argument("--scenario", required=True, help="builtin name or path to a JSON file")
     r.add_argument("--policy", required=True, help="baseline name or module:callable")
@@ -123,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="results/run", help="output directory")
     r.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument(
+        "--timeout-s", type=timeout, default=None, help="end an episode after this many seconds (default: off)"
+    )
     r.set_defaults(func=cmd_run)
 
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
@@ -137,6 +160,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-abs-error-cm", type=float, required=True)
     s.add_argument("--seeds", type=seeds, default=[0])
     s.add_argument("--workers", type=int, default=None)
+    s.add_argument(
+        "--timeout-s",
+        type=timeout,
+        default=SCORE_TIMEOUT_S,
+        help=f"end an episode after this many seconds, a usage error (default {SCORE_TIMEOUT_S:g})",
+    )
     s.set_defaults(func=cmd_score)
     return p
 
