@@ -182,6 +182,49 @@ def test_a_write_that_fails_half_way_leaves_the_old_output_whole(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+def test_the_leftovers_of_a_killed_writer_are_recovered(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert run(out, "0") == 0
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    # Killed while writing: a half-filled work directory beside the intact output.
+    half = tmp_path / ".out.new-999999"
+    (half / "csv").mkdir(parents=True)
+    (half / "csv" / "vertical_short__paper_1d__seed5.csv").write_text("hop\n")
+    with output.locked(out):
+        assert not half.exists()
+        assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    # Killed between the two renames of the fallback swap: the old output is put back.
+    out.rename(tmp_path / ".out.old-999999")
+    (tmp_path / ".out.new-999999").mkdir()
+    with output.locked(out):
+        assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_the_fallback_swap_without_an_exchange_publishes_whole(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(output, "_exchange", lambda a, b: False)
+    out = tmp_path / "out"
+    assert run(out, "0,1") == 0
+    assert run(out, "2") == 0
+    assert sorted(p.name for p in (out / "csv").iterdir()) == ["vertical_short__paper_1d__seed2.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_temp_files_of_an_older_killed_run_are_swept_away(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    (out / "csv").mkdir(parents=True)
+    (out / "summary.json").write_text("{}\n")
+    (out / ".summary.json.k2j3h4.tmp").write_text("{")
+    (out / "csv" / ".vertical_short__fixed__seed0.csv.abc123.tmp").write_text("hop")
+    assert run(out, "0") == 0
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == [
+        "csv",
+        "csv/vertical_short__paper_1d__seed0.csv",
+        "summary.json",
+        "table.md",
+    ]
+
+
 def test_out_holding_foreign_files_is_refused_and_kept(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out"
     out.mkdir()

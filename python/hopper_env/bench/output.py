@@ -196,6 +196,12 @@ def _recover(out: Path) -> None:
         shutil.rmtree(p, ignore_errors=True)
 
 
+def _stale_temp(name: str) -> str:
+    """The file an atomic_write temp file (``.<name>.<random>.tmp``) was for, else ""."""
+    m = re.fullmatch(r"\.(.+)\.[^.]+\.tmp", name)
+    return m.group(1) if m else ""
+
+
 def _check_ours(out: Path) -> None:
     """Refuses an `out` that holds anything the harness did not write: replacing the
     directory would lose it."""
@@ -204,9 +210,11 @@ def _check_ours(out: Path) -> None:
     if not out.is_dir():
         raise HarnessError(f"--out {out} is a file, not a directory")
     for p in sorted(out.iterdir()):
-        ours = p.name in MANAGED_FILES and p.is_file()
+        ours = p.is_file() and (p.name in MANAGED_FILES or _stale_temp(p.name) in MANAGED_FILES)
         if p.name == MANAGED_DIR and p.is_dir():
-            ours = all(q.is_file() and q.suffix == ".csv" for q in p.iterdir())
+            ours = all(
+                q.is_file() and (q.suffix == ".csv" or _stale_temp(q.name).endswith(".csv")) for q in p.iterdir()
+            )
         if not ours:
             raise HarnessError(
                 f"--out {out} holds '{p.relative_to(out)}', which hopper-bench did not write; "
