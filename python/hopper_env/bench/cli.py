@@ -1,7 +1,9 @@
 """``hopper-bench``: run, reproduce and score height controllers.
 
 Exit codes: 0 success (or a passing score), 1 a failing score, 2 a usage or input
-error (printed as one line, never a traceback).
+error (printed as one line, never a traceback): a bad argument, scenario or policy, a
+policy that fails in any way or runs past ``--timeout-s``, a run with nothing scored in
+``score``, an ``--out`` another writer holds; 130 on Ctrl-C.
 """
 
 from __future__ import annotations
