@@ -10,12 +10,19 @@ python3 -m pip install --quiet ".[test]"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace --release
-ruff check python tests
-ruff format --check python tests
+ruff check python tests examples
+ruff format --check python tests examples
 mypy python/hopper_env
 python3 -m mypy.stubtest hopper_env._core --allowlist python/stubtest_allowlist.txt
 # CI gates on tracking error: a faithful and an ideal controller on a short run.
 hopper-bench score --scenario vertical_short --policy paper_1d --max-abs-error-cm 3.0
 hopper-bench score --scenario vertical_short --policy oracle --max-abs-error-cm 0.05
+# The README's "Use in CI" job, the command of examples/ci/*.yml on the shipped baseline;
+# its reports go to the repository root as in CI, checked, then removed.
+ci_summary="$(mktemp)"
+trap 'rm -f hopper-bench.xml hopper-bench.json "$ci_summary"' EXIT
+GITHUB_STEP_SUMMARY="$ci_summary" PYTHONPATH=examples/ci hopper-bench score --policy controller:policy --baseline examples/ci/baseline/summary.json --junit hopper-bench.xml --json hopper-bench.json --github
+python3 -c "import xml.etree.ElementTree as E; r = E.parse('hopper-bench.xml').getroot(); assert r.get('failures') == '0' and int(r.get('tests')) > 0"
+grep -q PASS "$ci_summary"
 # Last, so that its summary closes the output.
 python3 -m pytest -q tests

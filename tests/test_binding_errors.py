@@ -4,14 +4,15 @@ environment between threads, and Python ints that do not fit the Rust types."""
 from __future__ import annotations
 
 import threading
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
 
 import hopper_env
-from hopper_env import _core
 from conftest import SHORT
+from hopper_env import _core
 
 THREAD_HINT = "not thread-safe"
 
@@ -125,8 +126,15 @@ def test_bad_sub_environment_index_is_an_index_error(index: int) -> None:
     with pytest.raises(IndexError, match="out of range"):
         envs.set_state(index, state)
     core = envs.core
-    for call in (core.observation, core.true_observation, core.sim_state, core.last_path,
-                 core.targets, core.hop_index, core.get_state):
+    for call in (
+        core.observation,
+        core.true_observation,
+        core.sim_state,
+        core.last_path,
+        core.targets,
+        core.hop_index,
+        core.get_state,
+    ):
         with pytest.raises(IndexError, match="out of range"):
             call(index)
     envs.set_state(1, state)

@@ -9,9 +9,9 @@ import re
 import numpy as np
 
 import hopper_env
+from conftest import SHORT
 from hopper_env import _core
 from hopper_env.env import PneumaticHopperEnv
-from conftest import SHORT
 
 
 def _section(title: str) -> str:

@@ -32,9 +32,7 @@ def action_to_float(action: Any) -> float:
     """
     if type(action) is np.ndarray:
         arr = action
-    elif isinstance(action, (float, int, np.floating, np.integer)) and not isinstance(
-        action, (bool, np.bool_)
-    ):
+    elif isinstance(action, (float, int, np.floating, np.integer)) and not isinstance(action, (bool, np.bool_)):
         try:
             return float(action)
         except OverflowError:
@@ -47,9 +45,7 @@ def action_to_float(action: Any) -> float:
     elif isinstance(action, np.ndarray):
         arr = np.asarray(action)
     else:
-        raise TypeError(
-            f"action must be a float or an array of shape (1,), got {type(action).__name__}"
-        )
+        raise TypeError(f"action must be a float or an array of shape (1,), got {type(action).__name__}")
     if arr.dtype.kind not in "fiu":
         raise TypeError(f"action must be numeric, got an array of dtype {arr.dtype}")
     if arr.shape not in ((1,), ()):
@@ -64,12 +60,9 @@ def check_render_size(render_size: Any) -> tuple[int, int]:
     except TypeError:
         size = ()
     if len(size) != 2 or not all(
-        isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 16 <= v <= 8192
-        for v in size
+        isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 16 <= v <= 8192 for v in size
     ):
-        raise ValueError(
-            f"render_size must be (height, width) in pixels within [16, 8192], got {render_size!r}"
-        )
+        raise ValueError(f"render_size must be (height, width) in pixels within [16, 8192], got {render_size!r}")
     return int(size[0]), int(size[1])
 
 
@@ -254,14 +247,10 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.render_mode = render_mode
         self.render_size = check_render_size(render_size)
         self._scenario_json = scenario_json(scenario, overrides)
-        self._core = _core.Env(
-            self._scenario_json, action_mode, record_path=render_mode is not None
-        )
+        self._core = _core.Env(self._scenario_json, action_mode, record_path=render_mode is not None)
         self._rust_seeded = False
         lo, hi = self._core.action_bounds()
-        self.action_space = spaces.Box(
-            low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32
-        )
+        self.action_space = spaces.Box(low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32)
         self.observation_space = spaces.Box(low=OBS_LOW, high=OBS_HIGH, dtype=np.float32)
         self._setup_view()
         self._last_info: dict[str, Any] = {}
@@ -292,9 +281,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._last_info = {}
         return self._core.observation32(), {}
 
-    def step(
-        self, action: Any
-    ) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
         _, reward, terminated, truncated, info = self._core.step(action_to_float(action))
         self._last_info = info
         return self._core.observation32(), reward, terminated, truncated, info

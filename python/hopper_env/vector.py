@@ -75,9 +75,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
             raise TypeError(f"num_envs must be an int, got {type(num_envs).__name__}")
-        if num_threads is not None and (
-            not isinstance(num_threads, (int, np.integer)) or num_threads < 1
-        ):
+        if num_threads is not None and (not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
             raise ValueError(f"num_threads must be None or a positive int, got {num_threads!r}")
         check_modes(render_mode, action_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -92,9 +90,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
         )
         self.num_envs = int(num_envs)
         lo, hi = self._core.action_bounds()
-        self.single_action_space = spaces.Box(
-            low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32
-        )
+        self.single_action_space = spaces.Box(low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32)
         self.single_observation_space = spaces.Box(low=OBS_LOW, high=OBS_HIGH, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -127,8 +123,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(
-                    f"If seeds are passed as a list the length must match num_envs={n} "
-                    f"but got length={len(seeds)}."
+                    f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
                 )
         else:
             raise TypeError(f"seed must be None, an int or a list of ints, got {type(seed).__name__}")
@@ -138,9 +133,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
             if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
                 raise TypeError("options['reset_mask'] must be a numpy array of dtype bool")
             if mask.shape != (n,):
-                raise ValueError(
-                    f"options['reset_mask'] must have shape ({n},), got {mask.shape}"
-                )
+                raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
         rust_seeds: list[int | None] = []
         for i, s in enumerate(seeds):
             if mask is not None and not mask[i]:
@@ -172,10 +165,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
         if a.dtype.kind not in "fiu":
             raise TypeError(f"actions must be numeric, got an array of dtype {a.dtype}")
         if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
-            raise ValueError(
-                f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), "
-                f"got shape {a.shape}"
-            )
+            raise ValueError(f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), got shape {a.shape}")
         out = self._core.step(np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs))
         if self.render_mode is not None:
             failure = out[4]["failure"]

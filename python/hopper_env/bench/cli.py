@@ -17,7 +17,7 @@ from typing import Any
 
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import locked, write_results
+from hopper_env.bench.output import atomic_write, locked, summary_json, summary_record, write_results
 from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_SCENARIOS
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.report import fmt, metrics_table, table_iv
@@ -89,25 +89,124 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_score(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.max_abs_error_cm) and args.max_abs_error_cm > 0):
-        raise HarnessError(f"--max-abs-error-cm must be a positive number, got {args.max_abs_error_cm}")
-    resolve_scenario(args.scenario)
+    """The fixed gate (--max-abs-error-cm) and/or the baseline gate (--baseline): with
+    both, both must pass (see docs/ci.md)."""
+    from hopper_env.bench import compare, reports
+
+    limit = args.max_abs_error_cm
+    if limit is None and args.baseline is None:
+        raise HarnessError("score needs --max-abs-error-cm, --baseline or both")
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        raise HarnessError(f"--max-abs-error-cm must be a positive number, got {limit}")
+    compare.check_settings(args.tol_abs_cm, args.tol_rel, args.alpha)
     resolve_policy(args.policy)
-    jobs = [(args.scenario, args.policy, s) for s in args.seeds]
+    if args.baseline is not None:
+        base = compare.select_policy(compare.load_run(args.baseline), args.baseline_policy, "--baseline-policy")
+        plan = compare.plan_score(base, args.scenario, args.seeds)
+    else:
+        if not args.scenario:
+            raise HarnessError("score needs --scenario (or --baseline to take the baseline's scenarios)")
+        plan = [(sc, s) for sc in args.scenario for s in (args.seeds or [0])]
+    for sc in dict.fromkeys(sc for sc, _ in plan):
+        resolve_scenario(sc)
+    jobs = [(sc, args.policy, s) for sc, s in plan]
     results = run_many(jobs, workers=args.workers, progress=False, timeout_s=args.timeout_s)
     for r in results:
         if r.metrics["hops_scored"] == 0:
             raise HarnessError(
-                f"nothing scored for {args.policy} on {args.scenario} seed {r.seed}: {r.metrics['not_scored']}"
+                f"nothing scored for {args.policy} on {r.scenario} seed {r.seed}: {r.metrics['not_scored']}"
             )
-    worst = max(r.metrics["mean_abs_error_cm"] for r in results)
-    falls = sum(r.metrics["falls"] for r in results)
-    ok = falls == 0 and math.isfinite(worst) and worst <= args.max_abs_error_cm
-    print(
-        f"{'PASS' if ok else 'FAIL'}: {args.policy} on {args.scenario} seeds {','.join(map(str, args.seeds))}: "
-        f"mean abs error {fmt(worst)} cm (limit {args.max_abs_error_cm} cm), falls {falls}"
+    records = [summary_record(r) for r in results]
+    if args.out:
+        atomic_write(Path(args.out) / "summary.json", summary_json(records))
+    lines: list[str] = []
+    cases: list[reports.Case] = []
+    comp = None
+    if limit is not None:
+        for sc in dict.fromkeys(r.scenario for r in results):
+            rs = [r for r in results if r.scenario == sc]
+            worst = max(r.metrics["mean_abs_error_cm"] for r in rs)
+            falls = sum(r.metrics["falls"] for r in rs)
+            ok = falls == 0 and math.isfinite(worst) and worst <= limit
+            lines.append(
+                f"{'PASS' if ok else 'FAIL'}: {args.policy} on {sc} seeds {','.join(str(r.seed) for r in rs)}: "
+                f"mean abs error {fmt(worst)} cm (limit {limit} cm), falls {falls}"
+            )
+        cases += reports.threshold_cases(records, limit)
+    if args.baseline is not None:
+        current = compare.Run(f"{args.policy} (this run)", records)
+        comp = compare.compare_runs(base, current, args.tol_abs_cm, args.tol_rel, args.alpha, require_all_current=True)
+        lines += [s.line() for s in comp.scenarios] + [comp.summary_line()]
+        cases += reports.comparison_cases(comp)
+    cases = reports.merge_cases(cases)
+    for ln in lines:
+        print(ln)
+    title = f"hopper-bench score {args.policy}"
+    reports.write_reports("score", title, cases, lines, comp, args.junit, args.json, args.github)
+    return 0 if all(c.ok for c in cases) else 1
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from hopper_env.bench import compare, reports
+
+    # Without --policy-a/-b, runs holding several policies pair by policy too.
+    base, cur = compare.load_run(args.a), compare.load_run(args.b)
+    if args.policy_a:
+        base = compare.select_policy(base, args.policy_a, "--policy-a")
+    if args.policy_b:
+        cur = compare.select_policy(cur, args.policy_b, "--policy-b")
+    comp = compare.compare_runs(base, cur, args.tol_abs_cm, args.tol_rel, args.alpha)
+    lines = [s.line() for s in comp.scenarios] + [comp.summary_line()]
+    for ln in lines:
+        print(ln)
+    for u in comp.unpaired:
+        print(f"not compared: {u}")
+    cases = reports.comparison_cases(comp)
+    title = f"hopper-bench compare {args.a} {args.b}"
+    reports.write_reports("compare", title, cases, lines, comp, args.junit, args.json, args.github)
+    if args.out:
+        out = Path(args.out)
+        atomic_write(out / "comparison.md", reports.markdown(title, lines, cases, comp))
+        atomic_write(out / "comparison.json", reports.report_json("compare", cases, lines, comp))
+        try:
+            atomic_write(out / "comparison.png", reports.comparison_png(comp))
+        except ImportError:
+            raise HarnessError(
+                "compare --out draws a PNG and needs matplotlib: pip install 'hopper_env[plot]'"
+            ) from None
+        print(f"wrote {out}: comparison.md, comparison.json, comparison.png")
+    return 0 if comp.ok else 1
+
+
+def _add_gate_flags(p: argparse.ArgumentParser) -> None:
+    from hopper_env.bench import compare
+
+    p.add_argument(
+        "--tol-abs-cm",
+        type=float,
+        default=compare.TOL_ABS_CM,
+        help=f"a cell may be worse by this many cm plus --tol-rel x baseline (default {compare.TOL_ABS_CM})",
     )
-    return 0 if ok else 1
+    p.add_argument(
+        "--tol-rel",
+        type=float,
+        default=compare.TOL_REL,
+        help=f"relative part of the tolerance, 0.05 = 5 %% (default {compare.TOL_REL})",
+    )
+    p.add_argument(
+        "--alpha",
+        type=float,
+        default=compare.ALPHA,
+        help=f"level of the one-sided paired Wilcoxon test over seeds, run from "
+        f"{compare.MIN_SEEDS_FOR_TEST} changed seeds on (default {compare.ALPHA})",
+    )
+    p.add_argument("--junit", metavar="FILE", help="write a JUnit XML report (one testcase per scenario x seed)")
+    p.add_argument("--json", metavar="FILE", help="write a JSON report")
+    p.add_argument(
+        "--github",
+        action="store_true",
+        help="print GitHub Actions annotations; append a job summary to $GITHUB_STEP_SUMMARY",
+    )
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -156,11 +255,18 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quiet", action="store_true")
     rp.set_defaults(func=cmd_reproduce)
 
-    s = sub.add_parser("score", help="exit 1 when the policy's mean abs error exceeds a limit or it falls")
-    s.add_argument("--scenario", required=True)
+    s = sub.add_parser(
+        "score",
+        help="exit 1 when the policy's mean abs error exceeds a limit or it falls, "
+        "or when its tracking score is worse than a baseline's",
+    )
+    s.add_argument("--scenario", action="append", help="repeatable; default with --baseline: the baseline's")
     s.add_argument("--policy", required=True)
-    s.add_argument("--max-abs-error-cm", type=float, required=True)
-    s.add_argument("--seeds", type=seeds, default=[0])
+    s.add_argument("--max-abs-error-cm", type=float, default=None)
+    s.add_argument("--baseline", metavar="PATH", help="summary.json or results directory to compare against")
+    s.add_argument("--baseline-policy", help="the baseline's policy, when it holds several")
+    s.add_argument("--seeds", type=seeds, default=None, help="default 0, or with --baseline the baseline's")
+    s.add_argument("--out", help="also write the run's summary.json here (a baseline for later runs)")
     s.add_argument("--workers", type=int, default=None)
     s.add_argument(
         "--timeout-s",
@@ -168,7 +274,17 @@ def build_parser() -> argparse.ArgumentParser:
         default=SCORE_TIMEOUT_S,
         help=f"end an episode after this many seconds, a usage error (default {SCORE_TIMEOUT_S:g})",
     )
+    _add_gate_flags(s)
     s.set_defaults(func=cmd_score)
+
+    c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")
+    c.add_argument("a", help="baseline: summary.json or results directory")
+    c.add_argument("b", help="candidate: summary.json or results directory")
+    c.add_argument("--policy-a", help="A's policy, when it holds several on a scenario")
+    c.add_argument("--policy-b", help="B's policy, when it holds several on a scenario")
+    c.add_argument("--out", help="write comparison.md, comparison.json and comparison.png here")
+    _add_gate_flags(c)
+    c.set_defaults(func=cmd_compare)
     return p
 
 

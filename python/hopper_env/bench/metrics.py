@@ -31,19 +31,35 @@ def _settle_hops(rows: Sequence[dict[str, Any]], band: float = 0.01, hold: int =
     return out
 
 
+#: Tracking score's charge for each scheduled hop lost to a fall, in cm (see
+#: docs/ci.md, Tracking score): above the apex error of any hop flown on the shipped
+#: scenarios over the whole leg-setting range (at most 66 cm), so falling scores worse
+#: than flying on, however badly.
+LOST_HOP_CAP_CM = 100.0
+
+
 def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) -> dict[str, Any]:
-    """SPEC sec. 5 metrics over the hops after the first `skip`."""
+    """SPEC sec. 5 metrics over the hops after the first `skip`, and the tracking score:
+    the mean absolute apex error in cm over all scheduled scored hops, each hop not
+    flown (the fall's and those after it) charged `LOST_HOP_CAP_CM`."""
     fell = any(r["failure"] for r in rows)
     scored = [r for r in rows[skip:] if not r["failure"]]
     err = np.array([r["error"] for r in scored], dtype=float)
     tgt = np.array([r["target_height"] for r in scored], dtype=float)
     spd = np.array([r["speed"] - r["target_speed"] for r in scored], dtype=float)
+    scheduled = max(total_hops - skip, 0)
+    lost = scheduled - int(err.size)
     m: dict[str, Any] = {
         "hops": len(rows),
         "hops_scored": int(err.size),
         "completed": (not fell) and len(rows) == total_hops,
         "falls": int(fell),
         "failure": next((r["failure"] for r in rows if r["failure"]), None),
+        "hops_lost": lost,
+        # Built like mean_abs_error_cm so that the two are the same bits when nothing is lost.
+        "tracking_score_cm": float(np.mean(np.concatenate([np.abs(err), np.full(lost, LOST_HOP_CAP_CM / 100)])) * 100)
+        if scheduled
+        else None,
         # None (JSON null) when no hop is scored, with the reason under "not_scored".
         "mean_abs_error_cm": float(np.mean(np.abs(err)) * 100) if err.size else None,
         "mean_rel_error_pct": float(np.mean(np.abs(err) / tgt) * 100) if err.size else None,

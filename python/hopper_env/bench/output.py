@@ -22,6 +22,7 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from hopper_env import _core
 from hopper_env.bench.episode import CSV_COLUMNS, RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.paper import REPRODUCE_SCENARIOS
@@ -72,6 +73,7 @@ def rows_to_csv(rows: Iterable[dict[str, Any]]) -> str:
 def summary_record(res: RunResult) -> dict[str, Any]:
     return {
         "package_version": package_version(),
+        "plant_version": _core.PLANT_VERSION,
         "git_commit": git_commit(),
         "scenario": res.scenario,
         "scenario_hash": res.scenario_hash,
@@ -112,8 +114,13 @@ def result_files(results: Sequence[RunResult]) -> tuple[dict[str, str | bytes], 
         files[f"{MANAGED_DIR}/{csv_name(r)}"] = rows_to_csv(r.rows)
         records.append(summary_record(r))
     summary = _strict({"runs": records})
-    files["summary.json"] = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    files["summary.json"] = summary_json(records)
     return files, summary
+
+
+def summary_json(records: Sequence[dict[str, Any]]) -> str:
+    """``summary.json``'s text: strict JSON, every non-finite number as null."""
+    return json.dumps(_strict({"runs": list(records)}), indent=2, allow_nan=False) + "\n"
 
 
 def write_results(

@@ -1,0 +1,261 @@
+"""Reports of a score or a comparison that CI systems read without custom code: JUnit
+XML, JSON, GitHub Actions annotations and job summary, markdown and a PNG (see
+docs/ci.md, Reports).
+
+Everything is built from `Case`s: one per scenario x seed (and one per scenario for
+the paired test over seeds when it ran), each with the failure texts of every gate it
+failed (the fixed limit and the baseline, when score runs both).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from hopper_env.bench.compare import Comparison
+from hopper_env.bench.output import atomic_write
+
+
+@dataclasses.dataclass
+class Case:
+    """One JUnit testcase: a scenario x seed cell, or a scenario's paired test."""
+
+    scenario: str
+    name: str
+    failures: list[str]
+    details: str
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+
+def merge_cases(cases: Sequence[Case]) -> list[Case]:
+    """One case per scenario and name, in first-seen order, with all their failures."""
+    out: dict[tuple[str, str], Case] = {}
+    for c in cases:
+        k = (c.scenario, c.name)
+        if k in out:
+            m = out[k]
+            out[k] = Case(c.scenario, c.name, m.failures + c.failures, m.details + "\n" + c.details)
+        else:
+            out[k] = Case(c.scenario, c.name, list(c.failures), c.details)
+    return list(out.values())
+
+
+def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[Case]:
+    """Cases of the fixed gate: mean absolute error within `limit_cm` and no fall."""
+    out = []
+    for r in records:
+        m = r["metrics"]
+        err = m["mean_abs_error_cm"]
+        fails = []
+        if not (math.isfinite(err) and err <= limit_cm):
+            fails.append(f"mean abs error {err:.4f} cm exceeds the limit {limit_cm} cm")
+        if m["falls"]:
+            fails.append(f"fell ({m['failure']}) at hop {m['hops']}, {m.get('hops_lost', '?')} scored hops lost")
+        out.append(
+            Case(
+                r["scenario"],
+                f"seed {r['seed']}",
+                fails,
+                f"{r['policy']} on {r['scenario']} seed {r['seed']}: mean abs error {err:.4f} cm, "
+                f"tracking score {m.get('tracking_score_cm', float('nan')):.4f} cm, falls {m['falls']}",
+            )
+        )
+    return out
+
+
+def comparison_cases(comp: Comparison) -> list[Case]:
+    out = []
+    for s in comp.scenarios:
+        for c in s.cells:
+            f = c.failure()
+            out.append(
+                Case(
+                    s.scenario,
+                    f"seed {c.seed}",
+                    [f] if f else [],
+                    f"{c.current_policy} against {c.baseline_policy}: tracking score {c.baseline_cm:.4f} -> "
+                    f"{c.current_cm:.4f} cm ({c.change_cm:+.4f} cm, allowed +{c.allowed_cm:.4f} cm)",
+                )
+            )
+        if s.p_value is not None:
+            f = s.test_failure()
+            out.append(Case(s.scenario, f"paired Wilcoxon over {len(s.cells)} seeds", [f] if f else [], s.line()))
+    return out
+
+
+def junit_xml(cases: Sequence[Case], suite: str = "hopper-bench") -> str:
+    """JUnit XML: one <testsuite> per scenario, one <testcase> per case, a <failure>
+    per failed case carrying the numbers."""
+    root = ET.Element(
+        "testsuites",
+        name=suite,
+        tests=str(len(cases)),
+        failures=str(sum(not c.ok for c in cases)),
+        errors="0",
+        skipped="0",
+    )
+    by: dict[str, list[Case]] = {}
+    for c in cases:
+        by.setdefault(c.scenario, []).append(c)
+    for sc, cs in by.items():
+        ts = ET.SubElement(
+            root,
+            "testsuite",
+            name=f"{suite}.{sc}",
+            tests=str(len(cs)),
+            failures=str(sum(not c.ok for c in cs)),
+            errors="0",
+            skipped="0",
+            time="0",
+        )
+        for c in cs:
+            tc = ET.SubElement(ts, "testcase", classname=f"{suite}.{sc}", name=c.name, time="0")
+            if c.failures:
+                fe = ET.SubElement(tc, "failure", message=c.failures[0], type="regression")
+                fe.text = "\n".join(c.failures)
+            ET.SubElement(tc, "system-out").text = c.details
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _esc_data(s: str) -> str:
+    return s.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+def _esc_prop(s: str) -> str:
+    return _esc_data(s).replace(":", "%3A").replace(",", "%2C")
+
+
+def github_annotations(cases: Sequence[Case], lines: Sequence[str]) -> str:
+    """`::error` per failed case, `::notice` per result line (GitHub Actions workflow
+    commands, escaped as the runner expects)."""
+    out = []
+    for c in cases:
+        for f in c.failures:
+            out.append(f"::error title={_esc_prop(f'hopper-bench {c.scenario} {c.name}')}::{_esc_data(f)}")
+    for ln in lines:
+        out.append(f"::notice title=hopper-bench::{_esc_data(ln)}")
+    return "\n".join(out) + "\n"
+
+
+def _md_cell(v: Any) -> str:
+    return str(v).replace("|", "\\|")
+
+
+def markdown(title: str, lines: Sequence[str], cases: Sequence[Case], comp: Comparison | None) -> str:
+    """Job summary / pull-request comment: verdict, per-scenario table, failures."""
+    ok = all(c.ok for c in cases)
+    out = [f"## {title}: {'PASS' if ok else 'FAIL'}", ""]
+    if comp is not None:
+        out += [
+            f"Tracking score (cm, lower is better; each hop lost to a fall is charged a fixed cap), "
+            f"baseline `{comp.baseline}` against `{comp.current}`. A cell fails when it is worse by more than "
+            f"{comp.tol_abs_cm} cm + {comp.tol_rel:g} x baseline; the interval is the range of the paired "
+            f"per-seed changes.",
+            "",
+            "| | scenario | seeds | baseline (cm) | current (cm) | change (cm) | per-seed range (cm) "
+            "| cells worse | Wilcoxon p |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for s in comp.scenarios:
+            ch = s.changes
+            p = "–" if s.p_value is None else f"{s.p_value:.3g}"
+            out.append(
+                f"| {'✅' if s.ok else '❌'} | {_md_cell(s.scenario)} | {len(ch)} | {s.baseline_mean_cm:.4f} "
+                f"| {s.current_mean_cm:.4f} | {s.mean_change_cm:+.4f} | {min(ch):+.4f} .. {max(ch):+.4f} "
+                f"| {len(s.failed_cells)} | {p} |"
+            )
+        if comp.unpaired:
+            out += ["", f"Not compared (in one run only): {', '.join(comp.unpaired)}"]
+        out.append("")
+    else:
+        out += [f"- {_md_cell(ln)}" for ln in lines] + [""]
+    failed = [c for c in cases if not c.ok]
+    if failed:
+        out += ["### Failures", ""]
+        out += [f"- **{_md_cell(c.scenario)} {_md_cell(c.name)}**: {_md_cell('; '.join(c.failures))}" for c in failed]
+        out.append("")
+    return "\n".join(out)
+
+
+def report_json(
+    command: str,
+    cases: Sequence[Case],
+    lines: Sequence[str],
+    comp: Comparison | None,
+    extra: dict[str, Any] | None = None,
+) -> str:
+    data: dict[str, Any] = {
+        "tool": "hopper-bench",
+        "command": command,
+        "ok": all(c.ok for c in cases),
+        "lines": list(lines),
+        "cases": [dataclasses.asdict(c) | {"ok": c.ok} for c in cases],
+        "comparison": comp.to_json() if comp is not None else None,
+    }
+    data.update(extra or {})
+    return json.dumps(data, indent=2, allow_nan=True) + "\n"
+
+
+def comparison_png(comp: Comparison) -> bytes:
+    """Per-seed tracking score of both runs, one panel per scenario; failing cells red."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(comp.scenarios)
+    fig, axes = plt.subplots(1, n, figsize=(max(4.0, 3.6 * n), 3.4), squeeze=False)
+    for ax, s in zip(axes[0], comp.scenarios):
+        x = list(range(len(s.cells)))
+        ax.plot(x, [c.baseline_cm for c in s.cells], "o", color="0.45", label="baseline")
+        ax.plot(x, [c.current_cm for c in s.cells], "x", color="tab:blue", label="current", ms=8)
+        bad = [i for i, c in enumerate(s.cells) if not c.ok]
+        if bad:
+            ax.plot(bad, [s.cells[i].current_cm for i in bad], "x", color="tab:red", ms=10, label="worse")
+        ax.set_xticks(x, [str(c.seed) for c in s.cells])
+        ax.set_xlabel("seed")
+        ax.set_title(f"{s.scenario}: {s.mean_change_cm:+.3f} cm", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("tracking score (cm)")
+    axes[0][-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write_reports(
+    command: str,
+    title: str,
+    cases: Sequence[Case],
+    lines: Sequence[str],
+    comp: Comparison | None,
+    junit: str | None = None,
+    json_path: str | None = None,
+    github: bool = False,
+    extra: dict[str, Any] | None = None,
+) -> None:
+    """Write the reports asked for; annotations go to stdout, the job summary is
+    appended to $GITHUB_STEP_SUMMARY when that is set."""
+    if junit:
+        atomic_write(Path(junit), junit_xml(cases))
+    if json_path:
+        atomic_write(Path(json_path), report_json(command, cases, lines, comp, extra))
+    if github:
+        print(github_annotations(cases, lines), end="")
+        summary = os.environ.get("GITHUB_STEP_SUMMARY")
+        if summary:
+            with open(summary, "a", encoding="utf-8") as f:
+                f.write(markdown(title, lines, cases, comp) + "\n")
