@@ -18,7 +18,7 @@
 //! The integrator steps forward in `s = -ydot` (from `-ydot_lo-` up to `-ydot_td`),
 //! because `hopper_env`'s `Dopri5` takes positive steps only.
 
-use hopper_env::integrator::{Dopri5, StepError};
+use hopper_env::integrator::{self, SpanError, SpanOptions, StepError};
 use hopper_env::PlantParams;
 use nalgebra::{SVector, Vector1, Vector2};
 use serde::{Deserialize, Serialize};
@@ -362,11 +362,11 @@ fn stance_check(s: f64, l: f64, accel: f64, l_stop: f64) -> Option<ModelError> {
     }
 }
 
-/// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with `Dopri5`, landing on `s1`
-/// exactly. `rtol`/`atol` go to `Dopri5`; the initial step is chosen from the first
-/// component with the caller's unscaled `tol` (Hairer's heuristic), so that the 1-state
-/// and 2-state models start alike. After each accepted step, `check(s, y)` returning an
-/// error ends the integration with it. Only for the stance models
+/// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with
+/// [`hopper_env::integrator::integrate`]. `rtol`/`atol` go to `Dopri5`; the initial step
+/// is chosen from the first component with the caller's unscaled `tol` (Hairer's
+/// heuristic), so that the 1-state and 2-state models start alike. `check(s, y)`
+/// returning an error ends the integration with it. Only for the stance models
 /// (`s = -ydot`): a step failure at `s > 0` is reported as
 /// [`ModelError::SingularOnDescent`].
 #[allow(clippy::too_many_arguments)]
@@ -384,101 +384,26 @@ where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     S: Fn(f64, &SVector<f64, N>) -> Option<ModelError>,
 {
-    if !(s0.is_finite() && s1.is_finite() && y0.iter().all(|v| v.is_finite())) {
-        return Err(ModelError::NonFinite);
-    }
-    let span = s1 - s0;
-    if span < 0.0 {
-        return Err(ModelError::NonFinite);
-    }
-    if span == 0.0 {
-        return Ok(y0);
-    }
-    let f0 = f(s0, &y0);
-    if !f0.iter().all(|v| v.is_finite()) {
-        return Err(ModelError::Singular);
-    }
-    let mut dp = Dopri5::new(rtol, atol, span, span * 1e-13);
-    dp.h = initial_step(f, s0, &y0, &f0, span, tol);
-
-    let mut s = s0;
-    let mut y = y0;
-    let mut f_cur = f0;
-    let mut steps = 0u32;
-    loop {
-        let remaining = s1 - s;
-        if remaining <= span * 1e-14 {
-            return Ok(y);
-        }
-        // Land on s1: stretch a last step by up to 1 % rather than leave a sliver.
-        let last = dp.h * 1.01 >= remaining;
-        if last {
-            dp.h = remaining;
-        }
-        let (st, rejected) = match dp.step(f, s, &y, &f_cur) {
-            Ok(r) => r,
-            Err(e) => return Err(on_descent(s, &y).unwrap_or(e.into())),
-        };
-        steps += 1 + rejected;
-        s = if last && st.h == remaining {
-            s1
-        } else {
-            st.t1()
-        };
-        y = st.y1;
-        f_cur = st.f1;
-        if let Some(e) = check(s, &y) {
-            return Err(e);
-        }
-        if s >= s1 {
-            return Ok(y);
-        }
-        if steps >= tol.max_steps {
-            return Err(on_descent(s, &y).unwrap_or(ModelError::StepLimit));
-        }
-    }
+    let opts = SpanOptions {
+        rtol,
+        atol,
+        first_step_rtol: tol.rtol,
+        first_step_atol: tol.atol,
+        max_steps: tol.max_steps,
+    };
+    integrator::integrate(f, (s0, s1), y0, &opts, check).map_err(|e| match e {
+        SpanError::BadSpan => ModelError::NonFinite,
+        SpanError::NonFiniteStart => ModelError::Singular,
+        SpanError::Step { error, s, y } => on_descent(s, &y).unwrap_or(error.into()),
+        SpanError::StepLimit { s, y } => on_descent(s, &y).unwrap_or(ModelError::StepLimit),
+        SpanError::Stopped(e) => e,
+    })
 }
 
 /// A failure after the bottom of stance (`s = -ydot > 0`) is
 /// [`ModelError::SingularOnDescent`].
 fn on_descent<const N: usize>(s: f64, y: &SVector<f64, N>) -> Option<ModelError> {
     (s > 0.0).then(|| ModelError::SingularOnDescent { ydot: -s, l: y[0] })
-}
-
-/// Hairer, Norsett & Wanner's starting step (dopri5.f `hinit`) on component 0.
-fn initial_step<const N: usize, F>(
-    f: &F,
-    s0: f64,
-    y0: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
-    span: f64,
-    tol: Tolerance,
-) -> f64
-where
-    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
-{
-    let sk = tol.atol + tol.rtol * y0[0].abs();
-    let d0 = (y0[0] / sk).abs();
-    let d1 = (f0[0] / sk).abs();
-    let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6 * span
-    } else {
-        0.01 * d0 / d1
-    };
-    h0 = h0.min(span);
-    let y1 = y0 + f0 * h0;
-    let f1 = f(s0 + h0, &y1);
-    let d2 = ((f1[0] - f0[0]) / sk).abs() / h0;
-    if !d2.is_finite() {
-        return h0 * 0.1;
-    }
-    let dm = d1.max(d2);
-    let h1 = if dm <= 1e-15 {
-        (h0 * 1e-3).max(1e-6 * span)
-    } else {
-        (0.01 / dm).powf(0.2)
-    };
-    (100.0 * h0).min(h1).min(span)
 }
 
 #[cfg(test)]

@@ -11,9 +11,13 @@ use nalgebra::SVector;
 /// One accepted step with everything needed to interpolate inside it.
 #[derive(Clone, Copy, Debug)]
 pub struct DenseStep<const N: usize> {
+    /// Start of the step (independent variable, s in the simulator).
     pub t0: f64,
+    /// Length of the step.
     pub h: f64,
+    /// State at `t0`.
     pub y0: SVector<f64, N>,
+    /// State at `t0 + h`.
     pub y1: SVector<f64, N>,
     /// f(t1, y1): the first stage of the next step (FSAL).
     pub f1: SVector<f64, N>,
@@ -24,6 +28,7 @@ pub struct DenseStep<const N: usize> {
 }
 
 impl<const N: usize> DenseStep<N> {
+    /// End of the step, `t0 + h`.
     pub fn t1(&self) -> f64 {
         self.t0 + self.h
     }
@@ -36,28 +41,106 @@ impl<const N: usize> DenseStep<N> {
     }
 }
 
+/// Why [`Dopri5::step`] gave no step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepError {
     /// The step size fell below `h_min`.
-    Underflow { t: f64, h: f64 },
+    Underflow {
+        /// Where the step started.
+        t: f64,
+        /// The rejected step size.
+        h: f64,
+    },
     /// The derivative or the new state is not finite.
-    NonFinite { t: f64 },
+    NonFinite {
+        /// Where the step started.
+        t: f64,
+    },
 }
 
-/// Adaptive step-size state (the proposal carries over from step to step).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Dopri5 {
+/// First step proposal when the options give none (capped by `h_max`).
+pub const DEFAULT_FIRST_STEP: f64 = 1e-4;
+
+/// Named options of [`Dopri5`]; build one with [`Dopri5Options::new`] and the `with_*`
+/// methods. See docs/integrator.md.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dopri5Options {
+    /// Relative tolerance of the local error.
     pub rtol: f64,
+    /// Absolute tolerance of the local error (state units).
     pub atol: f64,
+    /// Largest step.
     pub h_max: f64,
+    /// Smallest step before [`StepError::Underflow`].
     pub h_min: f64,
     /// Components whose bit is set here are held to `atol_fast` instead of `atol`.
     pub fast_mask: u32,
+    /// Absolute tolerance of the components in `fast_mask`.
     pub atol_fast: f64,
+    /// Size of the first attempted step; `None` takes [`DEFAULT_FIRST_STEP`].
+    pub first_step: Option<f64>,
+}
+
+impl Dopri5Options {
+    /// Tolerances and step bounds; no fast components, the default first step.
+    pub fn new(rtol: f64, atol: f64, h_max: f64, h_min: f64) -> Self {
+        Self {
+            rtol,
+            atol,
+            h_max,
+            h_min,
+            fast_mask: 0,
+            atol_fast: atol,
+            first_step: None,
+        }
+    }
+
+    /// Holds the components in `fast` (indices below 32) to `atol_fast`.
+    pub fn with_fast_components(mut self, fast: &[usize], atol_fast: f64) -> Self {
+        self.fast_mask = fast.iter().fold(0, |m, &i| m | (1 << i));
+        self.atol_fast = atol_fast;
+        self
+    }
+
+    /// Starts with a step of `h` (still capped by `h_max`).
+    pub fn with_first_step(mut self, h: f64) -> Self {
+        self.first_step = Some(h);
+        self
+    }
+}
+
+/// Adaptive Dormand-Prince stepper: its tolerances and the step-size state (the
+/// proposal carries over from step to step). Built from [`Dopri5Options`]; the fields
+/// are private so that only [`Dopri5::step`] and [`integrate`] move the step size.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Dopri5 {
+    rtol: f64,
+    atol: f64,
+    h_max: f64,
+    h_min: f64,
+    fast_mask: u32,
+    atol_fast: f64,
     /// Proposed size of the next step.
-    pub h: f64,
+    h: f64,
     err_old: f64,
 }
+
+/// Error norm remembered before the first step (dopri5.f's `facold`).
+const ERR_OLD_INITIAL: f64 = 1e-4;
+/// Safety factor on the step-size proposals.
+const SAFETY: f64 = 0.9;
+/// PI controller exponents (Hairer's beta = 0.04; 0.17 = 1/5 - 0.75 beta).
+const PI_ALPHA: f64 = 0.17;
+const PI_BETA: f64 = 0.04;
+/// Bounds of the growth factor of an accepted step.
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+/// Floor of the error norm in the PI factor (keeps the power finite).
+const ERR_FLOOR: f64 = 1e-10;
+/// A non-finite trial step is retried this much smaller.
+const NON_FINITE_SHRINK: f64 = 0.1;
+/// Exponent of the shrink factor after a rejected step (1/5).
+const REJECT_EXP: f64 = 0.2;
 
 // Butcher tableau of Dormand & Prince (1980), error and dense-output weights from
 // Hairer, Norsett & Wanner, "Solving ODEs I", dopri5.f.
@@ -99,24 +182,26 @@ const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
 impl Dopri5 {
-    pub fn new(rtol: f64, atol: f64, h_max: f64, h_min: f64) -> Self {
+    /// A stepper with the options `opts`.
+    pub fn new(opts: &Dopri5Options) -> Self {
         Self {
-            rtol,
-            atol,
-            h_max,
-            h_min,
-            fast_mask: 0,
-            atol_fast: atol,
-            h: (1e-4f64).min(h_max),
-            err_old: 1e-4,
+            rtol: opts.rtol,
+            atol: opts.atol,
+            h_max: opts.h_max,
+            h_min: opts.h_min,
+            fast_mask: opts.fast_mask,
+            atol_fast: opts.atol_fast,
+            h: opts
+                .first_step
+                .unwrap_or(DEFAULT_FIRST_STEP)
+                .min(opts.h_max),
+            err_old: ERR_OLD_INITIAL,
         }
     }
 
-    /// Holds the components in `fast` (indices below 32) to `atol_fast`.
-    pub fn with_fast_components(mut self, fast: &[usize], atol_fast: f64) -> Self {
-        self.fast_mask = fast.iter().fold(0, |m, &i| m | (1 << i));
-        self.atol_fast = atol_fast;
-        self
+    /// Size of the next step attempt (the last proposal).
+    pub fn proposed_step(&self) -> f64 {
+        self.h
     }
 
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
@@ -172,15 +257,15 @@ impl Dopri5 {
                 if !y.iter().all(|v| v.is_finite()) || !f0.iter().all(|v| v.is_finite()) {
                     return Err(StepError::NonFinite { t });
                 }
-                h *= 0.1;
+                h *= NON_FINITE_SHRINK;
                 rejected += 1;
                 continue;
             }
             if err <= 1.0 {
                 // PI step-size control (Hairer's beta = 0.04).
-                let fac = 0.9 * err.max(1e-10).powf(-0.17) * self.err_old.powf(0.04);
-                let fac = fac.clamp(0.2, 10.0);
-                self.err_old = err.max(1e-4);
+                let fac = SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.err_old.powf(PI_BETA);
+                let fac = fac.clamp(FAC_MIN, FAC_MAX);
+                self.err_old = err.max(ERR_OLD_INITIAL);
                 let h_new = (h * fac).min(self.h_max);
                 self.h = if rejected > 0 { h_new.min(h) } else { h_new };
                 let ydiff = y1 - y;
@@ -202,11 +287,170 @@ impl Dopri5 {
                     rejected,
                 ));
             }
-            let fac = (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
+            let fac = (SAFETY * err.powf(-REJECT_EXP)).clamp(FAC_MIN, 1.0);
             h *= fac;
             rejected += 1;
         }
     }
+}
+
+/// Options of [`integrate`]: the stepper tolerances, the tolerances that choose the
+/// first step, and the step budget.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpanOptions {
+    /// Relative tolerance of the local error (to [`Dopri5Options::rtol`]).
+    pub rtol: f64,
+    /// Absolute tolerance of the local error (to [`Dopri5Options::atol`]).
+    pub atol: f64,
+    /// Relative tolerance with which [`initial_step`] scales component 0.
+    pub first_step_rtol: f64,
+    /// Absolute tolerance with which [`initial_step`] scales component 0.
+    pub first_step_atol: f64,
+    /// Upper limit on accepted + rejected steps.
+    pub max_steps: u32,
+}
+
+/// Why [`integrate`] stopped before the end of its span.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SpanError<E, const N: usize> {
+    /// The span ends or the initial state are not finite, or the span is negative.
+    BadSpan,
+    /// The derivative at the start is not finite.
+    NonFiniteStart,
+    /// A step failed; `(s, y)` is the last accepted point.
+    Step {
+        /// The stepper's error.
+        error: StepError,
+        /// Independent variable of the last accepted point.
+        s: f64,
+        /// State at the last accepted point.
+        y: SVector<f64, N>,
+    },
+    /// More than [`SpanOptions::max_steps`] steps; `(s, y)` is where they ran out.
+    StepLimit {
+        /// Independent variable where the budget ran out.
+        s: f64,
+        /// State there.
+        y: SVector<f64, N>,
+    },
+    /// The caller's check ended the integration.
+    Stopped(E),
+}
+
+/// Smallest step of [`integrate`], as a fraction of its span.
+pub const SPAN_H_MIN: f64 = 1e-13;
+/// [`integrate`] is done when less than this fraction of the span remains.
+pub const SPAN_END_TOL: f64 = 1e-14;
+/// [`integrate`] stretches a last step by up to this factor to land on the end rather
+/// than leave a sliver.
+pub const LAST_STEP_STRETCH: f64 = 1.01;
+
+/// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with [`Dopri5`], landing on
+/// `s1` exactly. The first step comes from [`initial_step`]. After each accepted step,
+/// `check(s, y)` returning an error ends the integration with it.
+pub fn integrate<const N: usize, F, S, E>(
+    f: &F,
+    (s0, s1): (f64, f64),
+    y0: SVector<f64, N>,
+    opts: &SpanOptions,
+    check: S,
+) -> Result<SVector<f64, N>, SpanError<E, N>>
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    S: Fn(f64, &SVector<f64, N>) -> Option<E>,
+{
+    if !(s0.is_finite() && s1.is_finite() && y0.iter().all(|v| v.is_finite())) {
+        return Err(SpanError::BadSpan);
+    }
+    let span = s1 - s0;
+    if span < 0.0 {
+        return Err(SpanError::BadSpan);
+    }
+    if span == 0.0 {
+        return Ok(y0);
+    }
+    let f0 = f(s0, &y0);
+    if !f0.iter().all(|v| v.is_finite()) {
+        return Err(SpanError::NonFiniteStart);
+    }
+    let h0 = initial_step(f, s0, &y0, &f0, span, opts);
+    let mut dp = Dopri5::new(
+        &Dopri5Options::new(opts.rtol, opts.atol, span, span * SPAN_H_MIN).with_first_step(h0),
+    );
+
+    let mut s = s0;
+    let mut y = y0;
+    let mut f_cur = f0;
+    let mut steps = 0u32;
+    loop {
+        let remaining = s1 - s;
+        if remaining <= span * SPAN_END_TOL {
+            return Ok(y);
+        }
+        let last = dp.h * LAST_STEP_STRETCH >= remaining;
+        if last {
+            dp.h = remaining;
+        }
+        let (st, rejected) = match dp.step(f, s, &y, &f_cur) {
+            Ok(r) => r,
+            Err(error) => return Err(SpanError::Step { error, s, y }),
+        };
+        steps += 1 + rejected;
+        s = if last && st.h == remaining {
+            s1
+        } else {
+            st.t1()
+        };
+        y = st.y1;
+        f_cur = st.f1;
+        if let Some(e) = check(s, &y) {
+            return Err(SpanError::Stopped(e));
+        }
+        if s >= s1 {
+            return Ok(y);
+        }
+        if steps >= opts.max_steps {
+            return Err(SpanError::StepLimit { s, y });
+        }
+    }
+}
+
+/// Hairer, Norsett & Wanner's starting step (dopri5.f `hinit`) on component 0, with
+/// the tolerances `first_step_rtol` and `first_step_atol` of `opts`, at most `span`.
+pub fn initial_step<const N: usize, F>(
+    f: &F,
+    s0: f64,
+    y0: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    span: f64,
+    opts: &SpanOptions,
+) -> f64
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    // The numbers below are hinit's own.
+    let sk = opts.first_step_atol + opts.first_step_rtol * y0[0].abs();
+    let d0 = (y0[0] / sk).abs();
+    let d1 = (f0[0] / sk).abs();
+    let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6 * span
+    } else {
+        0.01 * d0 / d1
+    };
+    h0 = h0.min(span);
+    let y1 = y0 + f0 * h0;
+    let f1 = f(s0 + h0, &y1);
+    let d2 = ((f1[0] - f0[0]) / sk).abs() / h0;
+    if !d2.is_finite() {
+        return h0 * 0.1;
+    }
+    let dm = d1.max(d2);
+    let h1 = if dm <= 1e-15 {
+        (h0 * 1e-3).max(1e-6 * span)
+    } else {
+        (0.01 / dm).powf(0.2)
+    };
+    (100.0 * h0).min(h1).min(span)
 }
 
 #[cfg(test)]
@@ -217,7 +461,7 @@ mod tests {
     #[test]
     fn harmonic_oscillator_is_accurate_and_dense_output_matches() {
         let f = |_t: f64, y: &Vector2<f64>| Vector2::new(y[1], -y[0]);
-        let mut dp = Dopri5::new(1e-10, 1e-12, 0.1, 1e-14);
+        let mut dp = Dopri5::new(&Dopri5Options::new(1e-10, 1e-12, 0.1, 1e-14));
         let mut t = 0.0;
         let mut y = Vector2::new(1.0, 0.0);
         let mut f0 = f(t, &y);
@@ -242,7 +486,7 @@ mod tests {
     #[test]
     fn dense_output_hits_the_endpoints() {
         let f = |_t: f64, y: &Vector2<f64>| Vector2::new(y[1], -4.0 * y[0]);
-        let mut dp = Dopri5::new(1e-6, 1e-9, 0.5, 1e-14);
+        let mut dp = Dopri5::new(&Dopri5Options::new(1e-6, 1e-9, 0.5, 1e-14));
         let y = Vector2::new(0.3, 1.0);
         let (st, _) = dp.step(&f, 0.0, &y, &f(0.0, &y)).unwrap();
         assert!((st.at_fraction(0.0) - y).norm() < 1e-15);
@@ -253,7 +497,7 @@ mod tests {
     fn underflow_is_reported_not_looped() {
         // Finite-time blow-up: y' = y^2 from y = 1 explodes at t = 1.
         let f = |_t: f64, y: &SVector<f64, 1>| SVector::<f64, 1>::new(y[0] * y[0]);
-        let mut dp = Dopri5::new(1e-10, 1e-12, 0.1, 1e-9);
+        let mut dp = Dopri5::new(&Dopri5Options::new(1e-10, 1e-12, 0.1, 1e-9));
         let mut t = 0.0;
         let mut y = SVector::<f64, 1>::new(1.0);
         let mut f0 = f(t, &y);

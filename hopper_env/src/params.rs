@@ -6,7 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::dynamics::{PHID, XF, XFD, YF, YFD};
 use crate::error::HopperError;
+use crate::integrator::Dopri5Options;
 
 /// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
 pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
@@ -256,6 +258,13 @@ impl Default for IntegratorOptions {
 }
 
 impl IntegratorOptions {
+    /// The stepper options: these tolerances and step bounds, with the light, fast
+    /// coordinates (foot position and velocity, body pitch rate) held to `atol_fast`.
+    pub fn dopri5(&self) -> Dopri5Options {
+        Dopri5Options::new(self.rtol, self.atol, self.h_max, self.h_min)
+            .with_fast_components(&[XF, YF, PHID, XFD, YFD], self.atol_fast)
+    }
+
     pub fn validate(&self) -> Result<(), HopperError> {
         check_range("integrator.rtol", self.rtol, 1e-15, 1e-2)?;
         check_range("integrator.atol", self.atol, 1e-16, 1e-2)?;

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
     project_to_stop, stop_impact, touchdown_map, Dynamics, Forces, Kinematics, LoopInputs, Mode,
-    State, PHI, PHID, XD, XF, XFD, Y, YD, YF, YFD,
+    State, PHI, PHID, XD, XFD, Y, YD, YF, YFD,
 };
 use crate::integrator::{DenseStep, Dopri5, StepError};
 use crate::params::SimConfig;
@@ -195,13 +195,7 @@ impl Simulator {
         s[XD] = xdot0;
         s[YF] = y0 - p.d_hip - p.l_max;
         s[XFD] = xdot0;
-        let integ = Dopri5::new(
-            cfg.integrator.rtol,
-            cfg.integrator.atol,
-            cfg.integrator.h_max,
-            cfg.integrator.h_min,
-        )
-        .with_fast_components(&[XF, YF, PHID, XFD, YFD], cfg.integrator.atol_fast);
+        let integ = Dopri5::new(&cfg.integrator.dopri5());
         let st = SimState {
             t: 0.0,
             s,
