@@ -19,13 +19,14 @@
 //! because `hopper_env`'s `Dopri5` takes positive steps only.
 
 use hopper_env::integrator::{self, SpanError, SpanOptions, StepError};
+use hopper_env::params::L_MAX_DEFAULT;
 use hopper_env::PlantParams;
 use nalgebra::{SVector, Vector1, Vector2};
 use serde::{Deserialize, Serialize};
 
-/// Lower end of the leg-setting range the policies return (the env's action box
-/// `[0.15, 0.285]`).
-pub const L_SET_MIN: f64 = 0.15;
+/// Lower end of the leg-setting range the policies return (the env's default action
+/// box is `[L_SET_MIN, L_MAX_DEFAULT]`); one constant with the core's.
+pub use hopper_env::params::L_SET_MIN;
 
 /// Why a model evaluation gave no setting. Policies turn every one of these into their
 /// documented fallback; they never panic.
@@ -133,12 +134,13 @@ impl ModelParams {
     }
 
     /// The setting a policy returns when the model gives none: `l_set_max` (`L_max`:
-    /// the softest spring, the least energy injected), or 0.285 if that is not finite.
+    /// the softest spring, the least energy injected), or [`L_MAX_DEFAULT`] if that is
+    /// not finite.
     pub fn fallback(&self) -> f64 {
         if self.l_set_max.is_finite() {
             self.l_set_max
         } else {
-            0.285
+            L_MAX_DEFAULT
         }
     }
 

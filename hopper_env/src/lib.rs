@@ -17,6 +17,9 @@ pub mod vec_env;
 pub use env::{HopperEnv, StepInfo, StepResult};
 pub use error::HopperError;
 pub use observation::Observation;
-pub use params::{ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig};
+pub use params::{
+    ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT,
+    L_SET_MIN,
+};
 pub use scenario::Scenario;
 pub use sim::{FailureReason, HopRecord, Simulator};

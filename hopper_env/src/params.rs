@@ -10,6 +10,14 @@ use crate::dynamics::{PHID, XF, XFD, YF, YFD};
 use crate::error::HopperError;
 use crate::integrator::Dopri5Options;
 
+/// Lower end of the leg setting's range, m: the default lower bound of the action box
+/// and the baselines' lower clamp (see docs/environment.md, Action).
+pub const L_SET_MIN: f64 = 0.15;
+
+/// Default maximum leg length L_max (the leg stop), m: also the default upper bound of
+/// the action box (see docs/model.md, Parameters).
+pub const L_MAX_DEFAULT: f64 = 0.285;
+
 /// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
 pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
     if value.is_finite() && value >= lo && value <= hi {
@@ -20,6 +28,20 @@ pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(
             value,
             lo,
             hi,
+        })
+    }
+}
+
+/// Checks `lo <= value <= hi` for a count, naming `field` in the error.
+fn check_count(field: &str, value: u32, lo: u32, hi: u32) -> Result<(), HopperError> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(HopperError::OutOfRange {
+            field: field.to_string(),
+            value: value as f64,
+            lo: lo as f64,
+            hi: hi as f64,
         })
     }
 }
@@ -70,7 +92,7 @@ impl Default for PlantParams {
             m_u: 0.225,
             i_s: 0.40,
             d_hip: 0.05,
-            l_max: 0.285,
+            l_max: L_MAX_DEFAULT,
             l_bottom: 0.08,
             a_p: 4.91e-4,
             p_0: 4.0e5,
@@ -240,6 +262,9 @@ pub struct IntegratorOptions {
     pub max_phase_time: f64,
     /// A phase taking more accepted + rejected steps than this is an integrator failure.
     pub max_phase_steps: u32,
+    /// A hop with more transitions (events) than this is an integrator failure: the
+    /// guards are chattering.
+    pub max_transitions: u32,
 }
 
 impl Default for IntegratorOptions {
@@ -253,6 +278,7 @@ impl Default for IntegratorOptions {
             event_tol: 1e-12,
             max_phase_time: 5.0,
             max_phase_steps: 100_000,
+            max_transitions: 10_000,
         }
     }
 }
@@ -278,15 +304,18 @@ impl IntegratorOptions {
             0.01,
             1000.0,
         )?;
-        if !(10..=10_000_000).contains(&self.max_phase_steps) {
-            return Err(HopperError::OutOfRange {
-                field: "integrator.max_phase_steps".into(),
-                value: self.max_phase_steps as f64,
-                lo: 10.0,
-                hi: 1e7,
-            });
-        }
-        Ok(())
+        check_count(
+            "integrator.max_phase_steps",
+            self.max_phase_steps,
+            10,
+            10_000_000,
+        )?;
+        check_count(
+            "integrator.max_transitions",
+            self.max_transitions,
+            10,
+            1_000_000,
+        )
     }
 }
 
@@ -304,5 +333,23 @@ impl SimConfig {
         self.plant.validate()?;
         self.control.validate()?;
         self.integrator.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transition_limit_is_validated_with_its_range() {
+        let mut o = IntegratorOptions::default();
+        assert_eq!(o.max_transitions, 10_000);
+        assert!(o.validate().is_ok());
+        o.max_transitions = 5;
+        let msg = o.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("integrator.max_transitions") && msg.contains("[10, 1000000]"),
+            "{msg}"
+        );
     }
 }

@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::error::HopperError;
-use crate::params::{check_range, ControlGains, IntegratorOptions, PlantParams, SimConfig};
+use crate::params::{
+    check_range, ControlGains, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT, L_SET_MIN,
+};
 
 /// Drop state of the first apex: body at rest (vertically) at `y0`, level, leg at L_max.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -140,10 +142,10 @@ fn default_fall_penalty() -> f64 {
     1.0
 }
 fn default_action_low() -> f64 {
-    0.15
+    L_SET_MIN
 }
 fn default_action_high() -> f64 {
-    0.285
+    L_MAX_DEFAULT
 }
 
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.

@@ -70,27 +70,99 @@ enum Event {
     FallPitch,
 }
 
-const FLIGHT_FREE_EVENTS: [Event; 5] = [
+impl Event {
+    /// A failure, or an unloading, may already hold where a phase starts; the other
+    /// guards start at (or rounding-close to) zero by their reset maps.
+    fn can_hold_at_start(self) -> bool {
+        matches!(
+            self,
+            Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch | Event::Unload
+        )
+    }
+}
+
+/// Most events one phase watches: the size of the per-step arrays of event values.
+const MAX_EVENTS: usize = 6;
+
+/// The events one phase watches, in a fixed-size array so that the event values need
+/// no allocation. Built only by [`EventList::new`], which rejects a list longer than
+/// [`MAX_EVENTS`] when the constants below are compiled.
+#[derive(Clone, Copy, Debug)]
+struct EventList {
+    events: [Event; MAX_EVENTS],
+    len: usize,
+}
+
+impl EventList {
+    const fn new<const K: usize>(list: [Event; K]) -> Self {
+        assert!(K <= MAX_EVENTS, "a phase watches at most MAX_EVENTS events");
+        let mut events = [Event::Apex; MAX_EVENTS];
+        let mut i = 0;
+        while i < K {
+            events[i] = list[i];
+            i += 1;
+        }
+        Self { events, len: K }
+    }
+
+    fn as_slice(&self) -> &[Event] {
+        &self.events[..self.len]
+    }
+}
+
+/// Flight before the apex, leg free of the stop.
+const ASCENT_FREE_EVENTS: EventList = EventList::new([
+    Event::Apex,
     Event::TouchDown,
     Event::StopEngage,
     Event::BottomOut,
     Event::FallHip,
     Event::FallPitch,
-];
-const FLIGHT_STOP_EVENTS: [Event; 4] = [
+]);
+/// Flight before the apex, leg held at the stop.
+const ASCENT_STOP_EVENTS: EventList = EventList::new([
+    Event::Apex,
     Event::TouchDown,
     Event::StopRelease,
     Event::FallHip,
     Event::FallPitch,
-];
-const STANCE_EVENTS: [Event; 6] = [
+]);
+/// Flight after the apex, leg free of the stop.
+const FLIGHT_FREE_EVENTS: EventList = EventList::new([
+    Event::TouchDown,
+    Event::StopEngage,
+    Event::BottomOut,
+    Event::FallHip,
+    Event::FallPitch,
+]);
+/// Flight after the apex, leg held at the stop.
+const FLIGHT_STOP_EVENTS: EventList = EventList::new([
+    Event::TouchDown,
+    Event::StopRelease,
+    Event::FallHip,
+    Event::FallPitch,
+]);
+const STANCE_EVENTS: EventList = EventList::new([
     Event::LiftOff,
     Event::Unload,
     Event::Slip,
     Event::BottomOut,
     Event::FallHip,
     Event::FallPitch,
-];
+]);
+
+/// A leg within this of L_max counts as at the stop when the stop is settled, m.
+const STOP_LENGTH_TOL: f64 = 1e-9;
+/// A leg shortening faster than this is leaving the stop when it is settled, m/s.
+const STOP_SPEED_TOL: f64 = 1e-12;
+/// While the stop holds, a leg length this far from L_max after a step is projected
+/// back onto it (integration drift), m.
+const STOP_DRIFT_TOL: f64 = 1e-12;
+/// Floor of the step length when the event tolerance is turned into a fraction of the
+/// step (keeps the division finite), s.
+const MIN_STEP_FOR_EVENT_TOL: f64 = 1e-300;
+/// Root-finder evaluations allowed to locate one event inside one step.
+const EVENT_MAX_ITER: u32 = 200;
 
 /// State of the body at a transition, in the quantities of the paper's Table II.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -233,7 +305,7 @@ impl Simulator {
     fn settle_stop(&mut self) {
         let p = &self.cfg.plant;
         let k = Kinematics::of(p, &self.st.s);
-        if k.l < p.l_max - 1e-9 || k.ldot < -1e-12 {
+        if k.l < p.l_max - STOP_LENGTH_TOL || k.ldot < -STOP_SPEED_TOL {
             self.st.stop_active = false;
             return;
         }
@@ -268,28 +340,14 @@ impl Simulator {
     }
 
     fn events(&self) -> &'static [Event] {
-        const ASC_FREE: [Event; 6] = [
-            Event::Apex,
-            Event::TouchDown,
-            Event::StopEngage,
-            Event::BottomOut,
-            Event::FallHip,
-            Event::FallPitch,
-        ];
-        const ASC_STOP: [Event; 5] = [
-            Event::Apex,
-            Event::TouchDown,
-            Event::StopRelease,
-            Event::FallHip,
-            Event::FallPitch,
-        ];
-        match (self.st.phase, self.st.stop_active) {
+        let list = match (self.st.phase, self.st.stop_active) {
             (Phase::Stance, _) => &STANCE_EVENTS,
-            (Phase::Ascent, false) => &ASC_FREE,
-            (Phase::Ascent, true) => &ASC_STOP,
+            (Phase::Ascent, false) => &ASCENT_FREE_EVENTS,
+            (Phase::Ascent, true) => &ASCENT_STOP_EVENTS,
             (_, false) => &FLIGHT_FREE_EVENTS,
             (_, true) => &FLIGHT_STOP_EVENTS,
-        }
+        };
+        list.as_slice()
     }
 
     /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0; returns
@@ -302,11 +360,11 @@ impl Simulator {
         g0: f64,
         g1: f64,
     ) -> f64 {
-        let tol = self.cfg.integrator.event_tol / step.h.max(1e-300);
+        let tol = self.cfg.integrator.event_tol / step.h.max(MIN_STEP_FOR_EVENT_TOL);
         let g = |th: f64| {
             Ok::<f64, std::convert::Infallible>(self.event_value(dynm, ev, &step.at_fraction(th)))
         };
-        match illinois(g, (0.0, 1.0), (g0, g1), tol, 0.0, 200) {
+        match illinois(g, (0.0, 1.0), (g0, g1), tol, 0.0, EVENT_MAX_ITER) {
             Ok(root) => root.b,
             Err(never) => match never {},
         }
@@ -320,10 +378,11 @@ impl Simulator {
         obs: &mut O,
     ) -> Result<(Event, f64, State), Failure> {
         let events = self.events();
-        let t_start = self.st.t;
-        let cfg_int = self.cfg.integrator.clone();
-        let mut steps = 0u32;
         let dynm = self.dynamics();
+        let mut g_prev = [0.0f64; MAX_EVENTS];
+        if let Some(ev) = self.start_values(&dynm, events, &mut g_prev) {
+            return Ok((ev, self.st.t, self.st.s));
+        }
         // The last evaluation of an accepted step is at its end point (FSAL), so the
         // cell then holds the forces there and the event functions need no new one.
         let last_forces = std::cell::Cell::new(None::<Forces>);
@@ -332,66 +391,24 @@ impl Simulator {
             last_forces.set(Some(fr));
             d
         };
-        let mut g_prev = [0.0f64; 6];
-        for (i, ev) in events.iter().enumerate() {
-            g_prev[i] = self.event_value(&dynm, *ev, &self.st.s);
-            // Failures, and an unloading, may already hold where the phase starts. Other
-            // guards start at (or rounding-close to) zero by their reset maps.
-            let immediate = matches!(
-                ev,
-                Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch | Event::Unload
-            );
-            if immediate && g_prev[i] < 0.0 {
-                return Ok((*ev, self.st.t, self.st.s));
-            }
-        }
+        let t_start = self.st.t;
+        let mut steps = 0u32;
         let mut t = self.st.t;
         let mut y = self.st.s;
         let mut f0 = f(t, &y);
         let mut integ = self.st.integrator;
         loop {
-            if !y.iter().all(|v| v.is_finite()) || !f0.iter().all(|v| v.is_finite()) {
-                return Err(Failure {
-                    reason: FailureReason::NonFinite,
-                    t,
-                    detail: format!("non-finite state in phase {:?}", self.st.phase),
-                });
-            }
-            let (step, rejected) = integ.step(&f, t, &y, &f0).map_err(|e| match e {
-                StepError::Underflow { t, h } => Failure {
-                    reason: FailureReason::Integrator,
-                    t,
-                    detail: format!("step size underflow (h = {h:e} s) in {:?}", self.st.phase),
-                },
-                StepError::NonFinite { t } => Failure {
-                    reason: FailureReason::NonFinite,
-                    t,
-                    detail: format!("non-finite derivative in {:?}", self.st.phase),
-                },
-            })?;
+            self.check_finite(t, &y, &f0)?;
+            let (step, rejected) = integ
+                .step(&f, t, &y, &f0)
+                .map_err(|e| self.step_failure(e))?;
             steps += 1 + rejected;
             rec.accepted_steps += 1;
             rec.rejected_steps += rejected;
-            // Earliest event whose function fell through zero in this step.
-            let mut best: Option<(Event, f64)> = None;
-            let mut g_new = [0.0f64; 6];
-            let fr1 = match last_forces.get() {
-                Some(fr) => fr,
-                None => dynm.eval(&step.y1).1,
-            };
-            for (i, ev) in events.iter().enumerate() {
-                let g1 = Self::event_from(&self.cfg.plant, *ev, &step.y1, &fr1);
-                g_new[i] = g1;
-                let g0 = g_prev[i];
-                let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
-                if crossed {
-                    let th = self.locate(&dynm, *ev, &step, g0, g1);
-                    if best.is_none_or(|(_, tb)| th < tb) {
-                        best = Some((*ev, th));
-                    }
-                }
-            }
-            if let Some((ev, th)) = best {
+            let fr1 = last_forces.get().unwrap_or_else(|| dynm.eval(&step.y1).1);
+            let mut g_new = [0.0f64; MAX_EVENTS];
+            let first = self.first_crossing(&dynm, events, &step, &fr1, &g_prev, &mut g_new);
+            if let Some((ev, th)) = first {
                 let te = step.t0 + th * step.h;
                 let ye = step.at_fraction(th);
                 self.st.integrator = integ;
@@ -403,25 +420,102 @@ impl Simulator {
             f0 = step.f1;
             g_prev = g_new;
             if let Mode::Flight { stop: true } = dynm.mode {
-                if (fr1.l - self.cfg.plant.l_max).abs() > 1e-12 {
+                if (fr1.l - self.cfg.plant.l_max).abs() > STOP_DRIFT_TOL {
                     y = project_to_stop(&self.cfg.plant, &y);
                     f0 = f(t, &y);
                 }
             }
             obs.on_step(t, &y, self.st.phase);
-            if t - t_start > cfg_int.max_phase_time || steps > cfg_int.max_phase_steps {
-                return Err(Failure {
-                    reason: FailureReason::Integrator,
-                    t,
-                    detail: format!(
-                        "phase {:?} exceeded its limits ({:.3} s, {} steps)",
-                        self.st.phase,
-                        t - t_start,
-                        steps
-                    ),
-                });
+            self.check_phase_limits(t, t - t_start, steps)?;
+        }
+    }
+
+    /// Event values at the start of a phase, into `g`; returns an event that already
+    /// holds there (see [`Event::can_hold_at_start`]).
+    fn start_values(
+        &self,
+        dynm: &Dynamics<'_>,
+        events: &[Event],
+        g: &mut [f64; MAX_EVENTS],
+    ) -> Option<Event> {
+        for (i, ev) in events.iter().enumerate() {
+            g[i] = self.event_value(dynm, *ev, &self.st.s);
+            if ev.can_hold_at_start() && g[i] < 0.0 {
+                return Some(*ev);
             }
         }
+        None
+    }
+
+    /// Earliest event whose function fell through zero in `step`, with the fraction of
+    /// the step where it did; `g_new` receives the values at the step's end, where the
+    /// forces are `fr1`.
+    fn first_crossing(
+        &self,
+        dynm: &Dynamics<'_>,
+        events: &[Event],
+        step: &DenseStep<10>,
+        fr1: &Forces,
+        g_prev: &[f64; MAX_EVENTS],
+        g_new: &mut [f64; MAX_EVENTS],
+    ) -> Option<(Event, f64)> {
+        let mut best: Option<(Event, f64)> = None;
+        for (i, ev) in events.iter().enumerate() {
+            let g1 = Self::event_from(&self.cfg.plant, *ev, &step.y1, fr1);
+            g_new[i] = g1;
+            let g0 = g_prev[i];
+            let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
+            if crossed {
+                let th = self.locate(dynm, *ev, step, g0, g1);
+                if best.is_none_or(|(_, tb)| th < tb) {
+                    best = Some((*ev, th));
+                }
+            }
+        }
+        best
+    }
+
+    fn check_finite(&self, t: f64, y: &State, f0: &State) -> Result<(), Failure> {
+        if y.iter().all(|v| v.is_finite()) && f0.iter().all(|v| v.is_finite()) {
+            return Ok(());
+        }
+        Err(Failure {
+            reason: FailureReason::NonFinite,
+            t,
+            detail: format!("non-finite state in phase {:?}", self.st.phase),
+        })
+    }
+
+    fn step_failure(&self, e: StepError) -> Failure {
+        match e {
+            StepError::Underflow { t, h } => Failure {
+                reason: FailureReason::Integrator,
+                t,
+                detail: format!("step size underflow (h = {h:e} s) in {:?}", self.st.phase),
+            },
+            StepError::NonFinite { t } => Failure {
+                reason: FailureReason::NonFinite,
+                t,
+                detail: format!("non-finite derivative in {:?}", self.st.phase),
+            },
+        }
+    }
+
+    /// The hang guards: a phase that has lasted `elapsed` (s) or taken `steps` steps
+    /// beyond the integrator options' limits is a failure at `t`.
+    fn check_phase_limits(&self, t: f64, elapsed: f64, steps: u32) -> Result<(), Failure> {
+        let opts = &self.cfg.integrator;
+        if elapsed > opts.max_phase_time || steps > opts.max_phase_steps {
+            return Err(Failure {
+                reason: FailureReason::Integrator,
+                t,
+                detail: format!(
+                    "phase {:?} exceeded its limits ({elapsed:.3} s, {steps} steps)",
+                    self.st.phase
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// Applies the setting `l_set` at the current apex and integrates to the next apex.
@@ -445,11 +539,12 @@ impl Simulator {
         let mut transitions = 0u32;
         loop {
             transitions += 1;
-            if transitions > 10_000 {
+            let max = self.cfg.integrator.max_transitions;
+            if transitions > max {
                 return Err(Failure {
                     reason: FailureReason::Integrator,
                     t: self.st.t,
-                    detail: "more than 10000 transitions in one hop (chattering)".into(),
+                    detail: format!("more than {max} transitions in one hop (chattering)"),
                 });
             }
             let (ev, te, ye) = self.run_phase(rec, obs)?;
