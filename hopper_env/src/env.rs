@@ -6,9 +6,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
+use crate::dynamics::{PHI, PHID, XD, Y};
 use crate::error::HopperError;
 use crate::observation::Observation;
-use crate::params::SimConfig;
+use crate::params::{PlantParams, SimConfig};
 use crate::scenario::Scenario;
 use crate::sim::{HopRecord, Phase, Simulator, StepObserver, NOMINAL_STANCE_TIME};
 
@@ -66,6 +67,38 @@ pub struct StepInfo {
 }
 
 impl StepInfo {
+    /// The entries read off the record of hop `k`, ended at time `time` (s): the
+    /// touch-down and lift-off quantities (NaN for a phase that did not happen), the
+    /// phase durations, the foot's energy loss and the integrator steps. The apex, the
+    /// targets, the action, the reward and the failure are left to the caller.
+    pub fn from_record(k: usize, time: f64, rec: &HopRecord) -> Self {
+        let nan = f64::NAN;
+        let stance_done = rec.stances > 0 && rec.liftoff_minus.t > 0.0;
+        let td = |v: f64| if rec.stances > 0 { v } else { nan };
+        let lo = |v: f64| if stance_done { v } else { nan };
+        StepInfo {
+            hop: k as f64,
+            time,
+            y_td: td(rec.touchdown.y),
+            ydot_td: td(rec.touchdown.ydot),
+            xdot_td: td(rec.touchdown.xdot),
+            l_td: td(rec.touchdown.l),
+            theta_td: td(rec.touchdown.theta),
+            y_lo: lo(rec.liftoff_minus.y),
+            ydot_lo_minus: lo(rec.liftoff_minus.ydot),
+            ydot_lo_plus: lo(rec.liftoff_plus.ydot),
+            xdot_lo_minus: lo(rec.liftoff_minus.xdot),
+            theta_lo: lo(rec.liftoff_minus.theta),
+            t_descent: td(rec.t_descent),
+            t_stance: lo(rec.t_stance),
+            t_ascent: nan,
+            touchdown_energy_loss: rec.touchdown_energy_loss,
+            unloaded: rec.unloaded,
+            integrator_steps: (rec.accepted_steps + rec.rejected_steps) as f64,
+            ..Default::default()
+        }
+    }
+
     /// The numeric entries with their names (booleans as 0/1), in a fixed order.
     pub fn numeric(&self) -> [(&'static str, f64); 28] {
         [
@@ -110,13 +143,16 @@ pub struct StepResult {
     pub info: StepInfo,
 }
 
-/// Everything that changes during an episode: restoring it continues bit for bit.
+/// What changes during an episode besides the simulator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EnvState {
-    pub sim: crate::sim::SimState,
+pub struct EpisodeState {
+    /// Noise and random-target stream.
     pub rng: ChaCha8Rng,
+    /// Targets (apex height m, forward speed m/s) of every hop.
     pub targets: Vec<(f64, f64)>,
+    /// Index of the coming hop.
     pub hop: u32,
+    /// Where the episode stands.
     pub status: Status,
     /// Noise-free observation at the current apex.
     pub obs_true: Observation,
@@ -124,14 +160,56 @@ pub struct EnvState {
     pub obs: Observation,
 }
 
+/// Everything that changes during an episode: restoring it continues bit for bit. The
+/// environment keeps the simulator state in its simulator only; a snapshot copies it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvState {
+    /// The simulator's state (time, state vector, phase, loop inputs, step size).
+    pub sim: crate::sim::SimState,
+    /// The rest of the episode.
+    pub episode: EpisodeState,
+}
+
+/// The per-hop environment: one [`HopperEnv::step`] is one hop from apex to apex.
 #[derive(Clone)]
 pub struct HopperEnv {
     scenario: Scenario,
     cfg: SimConfig,
     action_mode: ActionMode,
     sim: Simulator,
-    state: EnvState,
+    state: EpisodeState,
 }
+
+/// The three reward terms of one hop (see docs/environment.md, Reward).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reward {
+    /// What `step` returns.
+    pub total: f64,
+    /// Minus the absolute apex error, m (0 after a failure).
+    pub tracking: f64,
+    /// Minus the fall penalty after a failure (0 otherwise).
+    pub fall: f64,
+}
+
+/// Reward of a hop whose apex missed its target by `apex_error` (m), or that failed
+/// (`None`) and costs `fall_penalty`.
+pub fn reward(apex_error: Option<f64>, fall_penalty: f64) -> Reward {
+    match apex_error {
+        Some(err) => Reward {
+            total: -err.abs(),
+            tracking: -err.abs(),
+            fall: 0.0,
+        },
+        None => Reward {
+            total: -fall_penalty,
+            tracking: 0.0,
+            fall: -fall_penalty,
+        },
+    }
+}
+
+/// A jittered drop height stays at least this far above the lift-off height, m.
+const MIN_DROP_CLEARANCE: f64 = 1e-3;
 
 /// Standard normal draw by Box-Muller (rand_distr is not among the project's
 /// dependencies, and two lines do not justify one).
@@ -145,6 +223,32 @@ fn uniform(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
+/// The observation before the first hop: the drop from rest at `y0` (m) with speed
+/// `xdot0` (m/s) reads as a virtual vertical lift-off at L_max that would reach `y0`,
+/// after a stance of the nominal duration; `target` is the first hop's.
+fn drop_observation(p: &PlantParams, y0: f64, xdot0: f64, target: (f64, f64)) -> Observation {
+    let y_lo = p.l_max + p.d_hip;
+    let ydot_lo_plus = (2.0 * p.g * (y0 - y_lo)).max(0.0).sqrt();
+    Observation {
+        y_max: y0,
+        xdot: xdot0,
+        phi: 0.0,
+        phidot: 0.0,
+        y_d_next: target.0,
+        xdot_d_next: target.1,
+        l_td: p.l_max,
+        theta_td: FRAC_PI_2,
+        theta_lo: FRAC_PI_2,
+        ydot_lo_minus: ydot_lo_plus * p.total_mass() / p.m_s,
+        xdot_lo_minus: xdot0,
+        t_stance: NOMINAL_STANCE_TIME,
+        y_td: y_lo,
+        ydot_td: -ydot_lo_plus,
+        y_lo,
+        theta: FRAC_PI_2,
+    }
+}
+
 impl HopperEnv {
     pub fn new(scenario: Scenario, action_mode: ActionMode) -> Result<Self, HopperError> {
         scenario.validate()?;
@@ -155,8 +259,7 @@ impl HopperEnv {
             scenario.initial.xdot0,
             NOMINAL_STANCE_TIME,
         );
-        let state = EnvState {
-            sim: sim.st.clone(),
+        let state = EpisodeState {
             rng: ChaCha8Rng::seed_from_u64(0),
             targets: scenario.targets(),
             hop: 0,
@@ -223,7 +326,7 @@ impl HopperEnv {
         let ini = &self.scenario.initial;
         let y0 = if ini.y0_jitter > 0.0 {
             (ini.y0 + ini.y0_jitter * (2.0 * uniform(rng) - 1.0))
-                .max(self.cfg.plant.l_max + self.cfg.plant.d_hip + 1e-3)
+                .max(self.cfg.plant.l_max + self.cfg.plant.d_hip + MIN_DROP_CLEARANCE)
         } else {
             ini.y0
         };
@@ -242,32 +345,11 @@ impl HopperEnv {
         }
         self.sim = Simulator::new(self.cfg.clone(), y0, ini.xdot0, NOMINAL_STANCE_TIME);
         self.sim.st.inputs.xdot_d = targets[0].1;
-        let p = &self.cfg.plant;
-        let y_lo = p.l_max + p.d_hip;
-        let ydot_lo_plus = (2.0 * p.g * (y0 - y_lo)).max(0.0).sqrt();
-        self.state.obs_true = Observation {
-            y_max: y0,
-            xdot: ini.xdot0,
-            phi: 0.0,
-            phidot: 0.0,
-            y_d_next: targets[0].0,
-            xdot_d_next: targets[0].1,
-            l_td: p.l_max,
-            theta_td: FRAC_PI_2,
-            theta_lo: FRAC_PI_2,
-            ydot_lo_minus: ydot_lo_plus * p.total_mass() / p.m_s,
-            xdot_lo_minus: ini.xdot0,
-            t_stance: NOMINAL_STANCE_TIME,
-            y_td: y_lo,
-            ydot_td: -ydot_lo_plus,
-            y_lo,
-            theta: FRAC_PI_2,
-        };
+        self.state.obs_true = drop_observation(&self.cfg.plant, y0, ini.xdot0, targets[0]);
         self.state.targets = targets;
         self.state.hop = 0;
         self.state.status = Status::Running;
         self.state.obs = self.sense();
-        self.state.sim = self.sim.st.clone();
         self.state.obs
     }
 
@@ -329,125 +411,96 @@ impl HopperEnv {
         action: f64,
         observer: &mut O,
     ) -> Result<StepResult, HopperError> {
-        match &self.state.status {
-            Status::NotReset => return Err(HopperError::NotReset),
-            Status::Terminated(r) => return Err(HopperError::EpisodeOver { reason: r.clone() }),
-            Status::Truncated => {
-                return Err(HopperError::EpisodeOver {
-                    reason: "hop limit reached".into(),
-                })
-            }
-            Status::Running => {}
-        }
+        self.check_running()?;
         let (setting, clipped) = self.action_to_setting(action)?;
         let k = self.state.hop as usize;
         let (y_d, xdot_d) = self.state.targets[k];
-        let mut applied = setting;
-        if self.scenario.noise.action > 0.0 {
-            applied = (applied + self.scenario.noise.action * gaussian(&mut self.state.rng))
-                .clamp(self.scenario.action_low, self.scenario.action_high);
-        }
+        let applied = self.actuate(setting);
         self.sim.st.inputs.xdot_d = xdot_d;
         let mut rec = HopRecord::default();
         let outcome = self.sim.hop(applied, &mut rec, observer);
         self.state.hop += 1;
-        let nan = f64::NAN;
-        let stance_done = rec.stances > 0 && rec.liftoff_minus.t > 0.0;
-        // Entries of a phase that did not happen are NaN.
-        let td = |v: f64| if rec.stances > 0 { v } else { nan };
-        let lo = |v: f64| if stance_done { v } else { nan };
         let mut info = StepInfo {
-            hop: k as f64,
-            time: self.sim.st.t,
             target_height: y_d,
             target_speed: xdot_d,
             action_raw: action,
             action_applied: applied,
             action_clipped: clipped,
-            y_td: td(rec.touchdown.y),
-            ydot_td: td(rec.touchdown.ydot),
-            xdot_td: td(rec.touchdown.xdot),
-            l_td: td(rec.touchdown.l),
-            theta_td: td(rec.touchdown.theta),
-            y_lo: lo(rec.liftoff_minus.y),
-            ydot_lo_minus: lo(rec.liftoff_minus.ydot),
-            ydot_lo_plus: lo(rec.liftoff_plus.ydot),
-            xdot_lo_minus: lo(rec.liftoff_minus.xdot),
-            theta_lo: lo(rec.liftoff_minus.theta),
-            t_descent: td(rec.t_descent),
-            t_stance: lo(rec.t_stance),
-            t_ascent: nan,
-            touchdown_energy_loss: rec.touchdown_energy_loss,
-            unloaded: rec.unloaded,
-            integrator_steps: (rec.accepted_steps + rec.rejected_steps) as f64,
-            ..Default::default()
+            ..StepInfo::from_record(k, self.sim.st.t, &rec)
         };
-        let (reward, terminated) = match outcome {
+        let r = match outcome {
             Ok(()) => {
-                let y_max = rec.apex.y;
-                let err = y_max - y_d;
-                let (y_next, v_next) = self
-                    .state
-                    .targets
-                    .get(k + 1)
-                    .copied()
-                    .unwrap_or((y_d, xdot_d));
-                self.state.obs_true = Observation {
-                    y_max,
-                    xdot: rec.apex.xdot,
-                    phi: rec.apex.phi,
-                    phidot: rec.apex.phidot,
-                    y_d_next: y_next,
-                    xdot_d_next: v_next,
-                    l_td: rec.touchdown.l,
-                    theta_td: rec.touchdown.theta,
-                    theta_lo: rec.liftoff_minus.theta,
-                    ydot_lo_minus: rec.liftoff_minus.ydot,
-                    xdot_lo_minus: rec.liftoff_minus.xdot,
-                    t_stance: rec.t_stance,
-                    y_td: rec.touchdown.y,
-                    ydot_td: rec.touchdown.ydot,
-                    y_lo: rec.liftoff_minus.y,
-                    theta: rec.apex.theta,
-                };
-                info.apex_height = y_max;
+                let next = self.state.targets.get(k + 1).copied();
+                self.state.obs_true = Observation::at_apex(&rec, next.unwrap_or((y_d, xdot_d)));
+                let err = rec.apex.y - y_d;
+                info.apex_height = rec.apex.y;
                 info.error = err;
                 info.speed = rec.apex.xdot;
                 info.t_ascent = rec.t_ascent;
-                info.reward_tracking = -err.abs();
-                (-err.abs(), false)
+                reward(Some(err), self.scenario.fall_penalty)
             }
             Err(fail) => {
-                let s = &self.sim.st.s;
-                // The observation at a failure is the state where it happened.
-                self.state.obs_true.y_max = s[crate::dynamics::Y];
-                self.state.obs_true.xdot = s[crate::dynamics::XD];
-                self.state.obs_true.phi = s[crate::dynamics::PHI];
-                self.state.obs_true.phidot = s[crate::dynamics::PHID];
-                self.state.obs_true.theta = self.sim.theta();
-                info.apex_height = nan;
-                info.error = nan;
-                info.speed = s[crate::dynamics::XD];
-                info.reward_fall = -self.scenario.fall_penalty;
+                self.observe_failure();
+                info.apex_height = f64::NAN;
+                info.error = f64::NAN;
+                info.speed = self.sim.st.s[XD];
                 info.failure = Some(fail.reason.as_str().to_string());
-                info.failure_detail = Some(fail.detail.clone());
+                info.failure_detail = Some(fail.detail);
                 self.state.status = Status::Terminated(fail.reason.as_str().to_string());
-                (-self.scenario.fall_penalty, true)
+                reward(None, self.scenario.fall_penalty)
             }
         };
+        info.reward_tracking = r.tracking;
+        info.reward_fall = r.fall;
+        let terminated = matches!(self.state.status, Status::Terminated(_));
         let truncated = !terminated && self.state.hop as usize >= self.state.targets.len();
         if truncated {
             self.state.status = Status::Truncated;
         }
         self.state.obs = self.sense();
-        self.state.sim = self.sim.st.clone();
         Ok(StepResult {
             obs: self.state.obs,
-            reward,
+            reward: r.total,
             terminated,
             truncated,
             info,
         })
+    }
+
+    /// An error unless the episode is running.
+    fn check_running(&self) -> Result<(), HopperError> {
+        match &self.state.status {
+            Status::NotReset => Err(HopperError::NotReset),
+            Status::Terminated(r) => Err(HopperError::EpisodeOver { reason: r.clone() }),
+            Status::Truncated => Err(HopperError::EpisodeOver {
+                reason: "hop limit reached".into(),
+            }),
+            Status::Running => Ok(()),
+        }
+    }
+
+    /// The setting the leg receives: `setting` with the actuator noise, kept in the
+    /// action box.
+    fn actuate(&mut self, setting: f64) -> f64 {
+        let sd = self.scenario.noise.action;
+        if sd > 0.0 {
+            (setting + sd * gaussian(&mut self.state.rng))
+                .clamp(self.scenario.action_low, self.scenario.action_high)
+        } else {
+            setting
+        }
+    }
+
+    /// The observation at a failure is the state where it happened (the previous
+    /// hop's touch-down and lift-off entries stay).
+    fn observe_failure(&mut self) {
+        let s = &self.sim.st.s;
+        let o = &mut self.state.obs_true;
+        o.y_max = s[Y];
+        o.xdot = s[XD];
+        o.phi = s[PHI];
+        o.phidot = s[PHID];
+        o.theta = self.sim.theta();
     }
 
     /// Apex height that the leg setting `setting_m` (metres, unclipped) would reach on
@@ -479,15 +532,19 @@ impl HopperEnv {
 
     /// The whole mutable state (simulator, RNG, targets, counters).
     pub fn snapshot(&self) -> EnvState {
-        self.state.clone()
+        EnvState {
+            sim: self.sim.st.clone(),
+            episode: self.state.clone(),
+        }
     }
 
     /// Continues from a snapshot taken from an environment of the same scenario.
     pub fn restore(&mut self, state: &EnvState) -> Result<(), HopperError> {
-        if state.targets.len() != self.scenario.hops() as usize {
+        let ep = &state.episode;
+        if ep.targets.len() != self.scenario.hops() as usize {
             return Err(HopperError::BadSnapshot(format!(
                 "snapshot has {} hops, scenario '{}' has {}",
-                state.targets.len(),
+                ep.targets.len(),
                 self.scenario.name,
                 self.scenario.hops()
             )));
@@ -498,21 +555,21 @@ impl HopperEnv {
             ));
         }
         // step() indexes the targets with the hop counter.
-        if state.status == Status::Running && state.hop as usize >= state.targets.len() {
+        if ep.status == Status::Running && ep.hop as usize >= ep.targets.len() {
             return Err(HopperError::BadSnapshot(format!(
                 "hop {} of a running episode is past its {} targets",
-                state.hop,
-                state.targets.len()
+                ep.hop,
+                ep.targets.len()
             )));
         }
-        self.state = state.clone();
+        self.state = ep.clone();
         self.sim.st = state.sim.clone();
         Ok(())
     }
 
     /// Serialised snapshot + scenario + action mode (for pickling).
     pub fn to_json(&self) -> String {
-        serde_json::to_string(&(&self.scenario, self.action_mode, &self.state))
+        serde_json::to_string(&(&self.scenario, self.action_mode, &self.snapshot()))
             .expect("environment serialises")
     }
 
@@ -530,5 +587,18 @@ impl HopperEnv {
 
     pub fn state_from_json(text: &str) -> Result<EnvState, HopperError> {
         serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reward_is_the_tracking_error_or_the_fall_penalty() {
+        let r = reward(Some(-0.02), 1.0);
+        assert_eq!((r.total, r.tracking, r.fall), (-0.02, -0.02, 0.0));
+        let r = reward(None, 3.0);
+        assert_eq!((r.total, r.tracking, r.fall), (-3.0, 0.0, -3.0));
     }
 }

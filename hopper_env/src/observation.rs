@@ -24,6 +24,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::sim::HopRecord;
+
 pub const OBS_DIM: usize = 16;
 
 /// Names of the flat observation entries, in index order.
@@ -75,6 +77,29 @@ pub struct Observation {
 }
 
 impl Observation {
+    /// The observation at the apex that ended the hop recorded in `rec`, with the
+    /// coming hop's `target` (apex height m, forward speed m/s).
+    pub fn at_apex(rec: &HopRecord, target: (f64, f64)) -> Self {
+        Self {
+            y_max: rec.apex.y,
+            xdot: rec.apex.xdot,
+            phi: rec.apex.phi,
+            phidot: rec.apex.phidot,
+            y_d_next: target.0,
+            xdot_d_next: target.1,
+            l_td: rec.touchdown.l,
+            theta_td: rec.touchdown.theta,
+            theta_lo: rec.liftoff_minus.theta,
+            ydot_lo_minus: rec.liftoff_minus.ydot,
+            xdot_lo_minus: rec.liftoff_minus.xdot,
+            t_stance: rec.t_stance,
+            y_td: rec.touchdown.y,
+            ydot_td: rec.touchdown.ydot,
+            y_lo: rec.liftoff_minus.y,
+            theta: rec.apex.theta,
+        }
+    }
+
     pub fn to_array(&self) -> [f64; OBS_DIM] {
         [
             self.y_max,
