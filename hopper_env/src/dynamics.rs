@@ -10,15 +10,25 @@ use crate::params::{ControlGains, FootPlacement, PlantParams};
 /// `[x, y, phi, x_f, y_f, xdot, ydot, phidot, xdot_f, ydot_f]` (m, rad, m/s, rad/s).
 pub type State = SVector<f64, 10>;
 
+/// Index of the body c.m. x, m.
 pub const X: usize = 0;
+/// Index of the body c.m. height y, m.
 pub const Y: usize = 1;
+/// Index of the body pitch phi (ccw positive), rad.
 pub const PHI: usize = 2;
+/// Index of the foot x_f, m.
 pub const XF: usize = 3;
+/// Index of the foot height y_f, m.
 pub const YF: usize = 4;
+/// Index of the body forward speed xdot, m/s.
 pub const XD: usize = 5;
+/// Index of the body vertical speed ydot, m/s.
 pub const YD: usize = 6;
+/// Index of the pitch rate phidot, rad/s.
 pub const PHID: usize = 7;
+/// Index of the foot speed xdot_f, m/s.
 pub const XFD: usize = 8;
+/// Index of the foot vertical speed ydot_f, m/s.
 pub const YFD: usize = 9;
 
 #[inline]
@@ -31,6 +41,7 @@ fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
 pub struct Kinematics {
     /// Hip relative to the body c.m., h - c.
     pub hip_rel: Vector2<f64>,
+    /// Hip position, m.
     pub hip: Vector2<f64>,
     /// Leg length L = |h - f|, m.
     pub l: f64,
@@ -44,11 +55,14 @@ pub struct Kinematics {
     pub thetadot: f64,
     /// d(h - f)/dt.
     pub rdot: Vector2<f64>,
+    /// sin(phi) of the body pitch.
     pub sin_phi: f64,
+    /// cos(phi) of the body pitch.
     pub cos_phi: f64,
 }
 
 impl Kinematics {
+    /// Geometry of state `s` for the plant `p`.
     #[inline]
     pub fn of(p: &PlantParams, s: &State) -> Self {
         let (sin_phi, cos_phi) = s[PHI].sin_cos();
@@ -96,8 +110,11 @@ impl Kinematics {
 /// Mode of the hybrid system that selects the vector field.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
-    /// Body and foot free; `stop` is true while the leg stop holds L = L_max.
-    Flight { stop: bool },
+    /// Body and foot free.
+    Flight {
+        /// True while the leg stop holds L = L_max.
+        stop: bool,
+    },
     /// Foot pinned on the ground, actuator released.
     Stance,
 }
@@ -135,9 +152,13 @@ pub struct Forces {
 /// The vector field of one mode with its parameters.
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics<'a> {
+    /// Plant parameters.
     pub plant: &'a PlantParams,
+    /// Low-level loop gains.
     pub gains: &'a ControlGains,
+    /// Mode that selects the vector field.
     pub mode: Mode,
+    /// Inputs of the loops, fixed within the phase.
     pub inputs: LoopInputs,
 }
 

@@ -23,46 +23,81 @@ pub enum ActionMode {
     Normalized,
 }
 
+/// Where an episode stands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Status {
+    /// `reset` not called yet.
     NotReset,
+    /// Hops remain.
     Running,
+    /// Ended by a failure (its reason).
     Terminated(String),
+    /// Ended at the hop limit.
     Truncated,
 }
 
 /// Per-step information; every number is float64 (NaN where a phase did not happen).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepInfo {
+    /// Index k of the hop.
     pub hop: f64,
+    /// Simulated time at its end, s.
     pub time: f64,
+    /// Apex height reached, m (NaN after a failure).
     pub apex_height: f64,
+    /// Target apex height, m.
     pub target_height: f64,
+    /// Apex height minus target, m (NaN after a failure).
     pub error: f64,
+    /// Forward speed at the apex (or at the failure), m/s.
     pub speed: f64,
+    /// Target forward speed, m/s.
     pub target_speed: f64,
+    /// The action as given.
     pub action_raw: f64,
+    /// The leg setting applied (after clipping and actuator noise), m.
     pub action_applied: f64,
+    /// The action was outside its bounds.
     pub action_clipped: bool,
+    /// Touch-down body height, m.
     pub y_td: f64,
+    /// Touch-down vertical speed, m/s.
     pub ydot_td: f64,
+    /// Touch-down forward speed, m/s.
     pub xdot_td: f64,
+    /// Touch-down leg length, m.
     pub l_td: f64,
+    /// Touch-down leg angle, rad.
     pub theta_td: f64,
+    /// Lift-off body height, m.
     pub y_lo: f64,
+    /// Vertical speed just before the lift-off impact, m/s.
     pub ydot_lo_minus: f64,
+    /// Vertical speed just after it, m/s.
     pub ydot_lo_plus: f64,
+    /// Forward speed just before it, m/s.
     pub xdot_lo_minus: f64,
+    /// Lift-off leg angle, rad.
     pub theta_lo: f64,
+    /// Descent duration, s.
     pub t_descent: f64,
+    /// Stance duration, s.
     pub t_stance: f64,
+    /// Ascent duration, s.
     pub t_ascent: f64,
+    /// Foot kinetic energy lost at touch-down, J.
     pub touchdown_energy_loss: f64,
+    /// The stance ended by unloading.
     pub unloaded: bool,
+    /// Accepted + rejected integrator steps.
     pub integrator_steps: f64,
+    /// Tracking term of the reward.
     pub reward_tracking: f64,
+    /// Fall term of the reward.
     pub reward_fall: f64,
+    /// Failure reason, if the hop failed.
     pub failure: Option<String>,
+    /// Failure account, if the hop failed.
     pub failure_detail: Option<String>,
 }
 
@@ -134,12 +169,18 @@ impl StepInfo {
     }
 }
 
+/// What one hop returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepResult {
+    /// Observation at the new apex (with sensor noise).
     pub obs: Observation,
+    /// Reward of the hop.
     pub reward: f64,
+    /// The episode ended by a failure.
     pub terminated: bool,
+    /// The episode reached its hop limit.
     pub truncated: bool,
+    /// Per-hop information.
     pub info: StepInfo,
 }
 
@@ -250,6 +291,7 @@ fn drop_observation(p: &PlantParams, y0: f64, xdot0: f64, target: (f64, f64)) ->
 }
 
 impl HopperEnv {
+    /// An environment for `scenario` (validated); call `reset` before stepping.
     pub fn new(scenario: Scenario, action_mode: ActionMode) -> Result<Self, HopperError> {
         scenario.validate()?;
         let cfg = scenario.sim_config()?;
@@ -276,21 +318,27 @@ impl HopperEnv {
         })
     }
 
+    /// The scenario.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
+    /// The simulator configuration with the overrides applied.
     pub fn config(&self) -> &SimConfig {
         &self.cfg
     }
+    /// How actions are read.
     pub fn action_mode(&self) -> ActionMode {
         self.action_mode
     }
+    /// Where the episode stands.
     pub fn status(&self) -> &Status {
         &self.state.status
     }
+    /// Index of the coming hop.
     pub fn hop_index(&self) -> u32 {
         self.state.hop
     }
+    /// Hops of the episode.
     pub fn max_hops(&self) -> u32 {
         self.state.targets.len() as u32
     }
@@ -298,6 +346,7 @@ impl HopperEnv {
     pub fn targets(&self) -> &[(f64, f64)] {
         &self.state.targets
     }
+    /// The observation as returned (with noise).
     pub fn observation(&self) -> Observation {
         self.state.obs
     }
@@ -305,6 +354,7 @@ impl HopperEnv {
     pub fn true_observation(&self) -> Observation {
         self.state.obs_true
     }
+    /// The simulator (its state is the environment's).
     pub fn simulator(&self) -> &Simulator {
         &self.sim
     }
@@ -401,6 +451,7 @@ impl HopperEnv {
         })
     }
 
+    /// Applies `action` at the current apex and simulates one hop to the next.
     pub fn step(&mut self, action: f64) -> Result<StepResult, HopperError> {
         self.step_observed(action, &mut ())
     }
@@ -573,6 +624,7 @@ impl HopperEnv {
             .expect("environment serialises")
     }
 
+    /// An environment from [`HopperEnv::to_json`].
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
         let (scenario, mode, state): (Scenario, ActionMode, EnvState) =
             serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))?;
@@ -581,10 +633,12 @@ impl HopperEnv {
         Ok(env)
     }
 
+    /// A snapshot as JSON.
     pub fn state_to_json(state: &EnvState) -> String {
         serde_json::to_string(state).expect("state serialises")
     }
 
+    /// A snapshot from [`HopperEnv::state_to_json`].
     pub fn state_from_json(text: &str) -> Result<EnvState, HopperError> {
         serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))
     }

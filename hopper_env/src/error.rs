@@ -3,29 +3,67 @@
 
 use thiserror::Error;
 
+/// Every error of the core; the message names the field and, for numbers, the allowed
+/// range.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum HopperError {
+    /// A number outside its allowed range.
     #[error("{field} = {value} is out of range; allowed [{lo}, {hi}]")]
     OutOfRange {
+        /// Dotted name of the field, e.g. `plant.m_s`.
         field: String,
+        /// The value given.
         value: f64,
+        /// Lowest allowed value.
         lo: f64,
+        /// Highest allowed value.
         hi: f64,
     },
+    /// A number that must be finite is NaN or infinite.
     #[error("{field} must be finite, got {value}")]
-    NonFinite { field: String, value: f64 },
+    NonFinite {
+        /// Name of the field.
+        field: String,
+        /// The value given.
+        value: f64,
+    },
+    /// Any other bad input.
     #[error("{field}: {message}")]
-    Invalid { field: String, message: String },
+    Invalid {
+        /// Name of the field.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Scenario JSON that does not parse.
     #[error("invalid scenario JSON: {0}")]
     Json(String),
+    /// A scenario file that cannot be read.
     #[error("cannot read scenario file {path}: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// A scenario name that is not built in.
     #[error("unknown scenario '{name}'; known: {known}")]
-    UnknownScenario { name: String, known: String },
+    UnknownScenario {
+        /// The name given.
+        name: String,
+        /// The built-in names, comma-separated.
+        known: String,
+    },
+    /// `step` before `reset`.
     #[error("step() called before reset()")]
     NotReset,
+    /// `step` after the episode ended.
     #[error("the episode has ended ({reason}); call reset()")]
-    EpisodeOver { reason: String },
+    EpisodeOver {
+        /// The failure reason, or the hop limit.
+        reason: String,
+    },
+    /// A state snapshot that does not parse or does not fit the environment.
     #[error("invalid state snapshot: {0}")]
     BadSnapshot(String),
 }

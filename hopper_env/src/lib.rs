@@ -2,6 +2,7 @@
 //! ("Controlling Hopping Height of a Pneumatic Monopod", ICRA 2002) and a per-hop
 //! environment on top of it: one step is one hop, from apex to apex.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod dynamics;
 pub mod env;

@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::sim::HopRecord;
 
+/// Number of observation entries.
 pub const OBS_DIM: usize = 16;
 
 /// Names of the flat observation entries, in index order.
@@ -52,27 +53,45 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
 pub const OBS_LOW: [f64; OBS_DIM] = [
     0.0, -10.0, -3.2, -100.0, 0.0, -10.0, 0.0, 0.0, 0.0, -20.0, -10.0, 0.0, 0.0, -20.0, 0.0, -3.2,
 ];
+/// Upper bounds of each entry, in index order.
 pub const OBS_HIGH: [f64; OBS_DIM] = [
     10.0, 10.0, 3.2, 100.0, 10.0, 10.0, 1.0, 3.2, 3.2, 20.0, 10.0, 10.0, 10.0, 20.0, 10.0, 3.2,
 ];
 
+/// The apex observation; see the module table for the entries.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Observation {
+    /// Apex height of the body c.m., m.
     pub y_max: f64,
+    /// Forward speed at the apex, m/s.
     pub xdot: f64,
+    /// Body pitch at the apex, rad.
     pub phi: f64,
+    /// Pitch rate at the apex, rad/s.
     pub phidot: f64,
+    /// Target apex height of the coming hop, m.
     pub y_d_next: f64,
+    /// Target forward speed of the coming hop, m/s.
     pub xdot_d_next: f64,
+    /// Previous touch-down leg length, m.
     pub l_td: f64,
+    /// Previous touch-down leg angle, rad.
     pub theta_td: f64,
+    /// Previous lift-off leg angle, rad.
     pub theta_lo: f64,
+    /// Previous lift-off vertical speed (before the impact), m/s.
     pub ydot_lo_minus: f64,
+    /// Previous lift-off forward speed, m/s.
     pub xdot_lo_minus: f64,
+    /// Previous stance duration, s.
     pub t_stance: f64,
+    /// Previous touch-down body height, m.
     pub y_td: f64,
+    /// Previous touch-down vertical speed, m/s.
     pub ydot_td: f64,
+    /// Previous lift-off body height, m.
     pub y_lo: f64,
+    /// Leg angle at the apex, rad.
     pub theta: f64,
 }
 
@@ -100,6 +119,7 @@ impl Observation {
         }
     }
 
+    /// The entries in index order.
     pub fn to_array(&self) -> [f64; OBS_DIM] {
         [
             self.y_max,
@@ -121,6 +141,7 @@ impl Observation {
         ]
     }
 
+    /// From entries in index order; `None` unless `v` has [`OBS_DIM`] of them.
     pub fn from_slice(v: &[f64]) -> Option<Self> {
         if v.len() != OBS_DIM {
             return None;

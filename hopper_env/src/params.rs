@@ -142,6 +142,7 @@ impl PlantParams {
         self.m_s + self.m_u
     }
 
+    /// Checks every field against its allowed range (the error names it).
     pub fn validate(&self) -> Result<(), HopperError> {
         check_range("plant.g", self.g, 0.1, 100.0)?;
         check_range("plant.m_s", self.m_s, 1e-3, 1e4)?;
@@ -225,6 +226,7 @@ impl Default for ControlGains {
 }
 
 impl ControlGains {
+    /// Checks every field against its allowed range (the error names it).
     pub fn validate(&self) -> Result<(), HopperError> {
         check_range("control.k_p_leg", self.k_p_leg, 0.0, 1e5)?;
         check_range("control.k_v_leg", self.k_v_leg, 0.0, 1e4)?;
@@ -291,6 +293,7 @@ impl IntegratorOptions {
             .with_fast_components(&[XF, YF, PHID, XFD, YFD], self.atol_fast)
     }
 
+    /// Checks every field against its allowed range (the error names it).
     pub fn validate(&self) -> Result<(), HopperError> {
         check_range("integrator.rtol", self.rtol, 1e-15, 1e-2)?;
         check_range("integrator.atol", self.atol, 1e-16, 1e-2)?;
@@ -323,12 +326,16 @@ impl IntegratorOptions {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
+    /// Physical parameters.
     pub plant: PlantParams,
+    /// Low-level controller gains.
     pub control: ControlGains,
+    /// Integrator options and hang guards.
     pub integrator: IntegratorOptions,
 }
 
 impl SimConfig {
+    /// Validates the three parts.
     pub fn validate(&self) -> Result<(), HopperError> {
         self.plant.validate()?;
         self.control.validate()?;

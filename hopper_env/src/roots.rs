@@ -10,6 +10,7 @@ pub struct Root {
     pub b: f64,
     /// Iterate (or bracket end) with the smallest |f| seen.
     pub best: f64,
+    /// f at `best`.
     pub best_f: f64,
 }
 

@@ -37,14 +37,17 @@ impl Default for Initial {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Segment {
+    /// Number of hops in the segment.
     pub hops: u32,
     /// Target apex height, m.
     pub y_d: f64,
     /// Target forward speed, m/s.
     #[serde(default)]
     pub xdot_d: f64,
+    /// Target apex height at the segment's last hop (linear ramp from `y_d`), m; `None` holds `y_d`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y_d_end: Option<f64>,
+    /// Target speed at the segment's last hop (linear ramp from `xdot_d`), m/s; `None` holds `xdot_d`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub xdot_d_end: Option<f64>,
 }
@@ -55,9 +58,13 @@ pub struct Segment {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RandomTargets {
+    /// Lowest target apex height, m.
     pub y_min: f64,
+    /// Highest target apex height, m.
     pub y_max: f64,
+    /// Fewest hops a random level holds.
     pub hold_min: u32,
+    /// Most hops a random level holds.
     pub hold_max: u32,
 }
 
@@ -83,6 +90,7 @@ pub struct Noise {
 }
 
 impl Noise {
+    /// True when every standard deviation is zero (no draw is made).
     pub fn is_zero(&self) -> bool {
         [
             self.height,
@@ -102,27 +110,38 @@ impl Noise {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Overrides {
+    /// Plant parameters to replace (keys of [`crate::PlantParams`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plant: Option<serde_json::Map<String, serde_json::Value>>,
+    /// Gains to replace (keys of [`crate::ControlGains`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control: Option<serde_json::Map<String, serde_json::Value>>,
+    /// Integrator options to replace (keys of [`crate::IntegratorOptions`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<serde_json::Map<String, serde_json::Value>>,
 }
 
+/// An episode definition: the drop, the target profile, noise, parameter overrides and the action box (see docs/environment.md).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// Name (the built-in scenarios' key).
     pub name: String,
+    /// Free text.
     #[serde(default)]
     pub description: String,
+    /// The drop that starts the episode.
     #[serde(default)]
     pub initial: Initial,
+    /// Target segments, in order; their hops add up to the episode length.
     pub profile: Vec<Segment>,
+    /// Random target levels that replace the profile's heights at each reset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub random_targets: Option<RandomTargets>,
+    /// Sensor and actuator noise.
     #[serde(default)]
     pub noise: Noise,
+    /// Parameter overrides on the defaults.
     #[serde(default)]
     pub overrides: Overrides,
     /// The metrics ignore this many first hops (the transient after the drop).
@@ -134,6 +153,7 @@ pub struct Scenario {
     /// Action bounds of the leg setting, m.
     #[serde(default = "default_action_low")]
     pub action_low: f64,
+    /// Upper action bound of the leg setting, m.
     #[serde(default = "default_action_high")]
     pub action_high: f64,
 }
@@ -223,6 +243,7 @@ fn section<T: serde::de::DeserializeOwned + Serialize>(
 }
 
 impl Scenario {
+    /// Parses a scenario from JSON (unknown keys are errors).
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
         let sc: Scenario =
             serde_json::from_str(text).map_err(|e| HopperError::Json(e.to_string()))?;
@@ -230,6 +251,7 @@ impl Scenario {
         Ok(sc)
     }
 
+    /// Reads a scenario JSON file.
     pub fn from_file(path: &Path) -> Result<Self, HopperError> {
         let text = std::fs::read_to_string(path).map_err(|e| HopperError::Io {
             path: path.display().to_string(),
@@ -252,10 +274,12 @@ impl Scenario {
             })
     }
 
+    /// Names of the built-in scenarios.
     pub fn builtin_names() -> Vec<&'static str> {
         BUILTIN.iter().map(|(n, _)| *n).collect()
     }
 
+    /// The scenario as JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("scenario serialises")
     }
@@ -301,6 +325,7 @@ impl Scenario {
         out
     }
 
+    /// Checks the scenario and its configuration; the error names the field and its range.
     pub fn validate(&self) -> Result<(), HopperError> {
         let cfg = self.sim_config()?;
         let l_max = cfg.plant.l_max;

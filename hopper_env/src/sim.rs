@@ -15,8 +15,11 @@ use crate::roots::illinois;
 /// Flight is split at the apex: before it the setting is L_max, after it the action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
+    /// Flight from an apex or lift-off up to the apex (setting L_max).
     Ascent,
+    /// Flight from the apex down to touch-down (the hop's setting).
     Descent,
+    /// Foot on the ground.
     Stance,
 }
 
@@ -36,6 +39,7 @@ pub enum FailureReason {
 }
 
 impl FailureReason {
+    /// Name of the reason in the info dict (`fall`, `slip`, ...).
     pub fn as_str(&self) -> &'static str {
         match self {
             Self::Fall => "fall",
@@ -47,11 +51,14 @@ impl FailureReason {
     }
 }
 
+/// A failed hop: why, when and what.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Failure {
+    /// Why the hop failed.
     pub reason: FailureReason,
     /// Simulated time of the failure, s.
     pub t: f64,
+    /// A readable account with the numbers.
     pub detail: String,
 }
 
@@ -167,15 +174,25 @@ const EVENT_MAX_ITER: u32 = 200;
 /// State of the body at a transition, in the quantities of the paper's Table II.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
+    /// Time, s.
     pub t: f64,
+    /// Body c.m. x, m.
     pub x: f64,
+    /// Body c.m. height, m.
     pub y: f64,
+    /// Forward speed, m/s.
     pub xdot: f64,
+    /// Vertical speed, m/s.
     pub ydot: f64,
+    /// Pitch, rad.
     pub phi: f64,
+    /// Pitch rate, rad/s.
     pub phidot: f64,
+    /// Leg length L, m.
     pub l: f64,
+    /// Leg angle theta from the +x axis, rad.
     pub theta: f64,
+    /// Leg angular rate, rad/s.
     pub thetadot: f64,
 }
 
@@ -210,8 +227,11 @@ pub struct HopRecord {
     pub liftoff_plus: Snapshot,
     /// Apex at which the hop ended.
     pub apex: Snapshot,
+    /// Apex to touch-down, s.
     pub t_descent: f64,
+    /// Touch-down to lift-off, s.
     pub t_stance: f64,
+    /// Lift-off to apex, s.
     pub t_ascent: f64,
     /// Foot kinetic energy lost at touch-down, J.
     pub touchdown_energy_loss: f64,
@@ -219,23 +239,32 @@ pub struct HopRecord {
     pub stances: u32,
     /// The stance ended by unloading (foot left without a stop impact).
     pub unloaded: bool,
+    /// Accepted integrator steps.
     pub accepted_steps: u32,
+    /// Rejected integrator steps.
     pub rejected_steps: u32,
 }
 
 /// Simulator state that a snapshot must carry besides the configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimState {
+    /// Simulated time, s.
     pub t: f64,
+    /// State vector (see [`crate::dynamics::State`]).
     pub s: State,
+    /// Current phase.
     pub phase: Phase,
+    /// Whether the leg stop holds L = L_max (flight).
     pub stop_active: bool,
+    /// Inputs of the low-level loops.
     pub inputs: LoopInputs,
+    /// Step-size state of the integrator.
     pub integrator: Dopri5,
 }
 
 /// Observer of accepted steps (for plotting the path of a hop); `()` ignores them.
 pub trait StepObserver {
+    /// Called with the state after every accepted step and at every event.
     fn on_step(&mut self, _t: f64, _s: &State, _phase: Phase) {}
 }
 impl StepObserver for () {}
@@ -244,6 +273,7 @@ impl StepObserver for () {}
 /// is recorded before its reset map, with the phase that ends there).
 #[derive(Clone, Debug, Default)]
 pub struct PathRecorder {
+    /// `(t, state, phase)` in time order.
     pub points: Vec<(f64, State, Phase)>,
 }
 impl StepObserver for PathRecorder {
@@ -252,9 +282,12 @@ impl StepObserver for PathRecorder {
     }
 }
 
+/// The hybrid simulator: configuration and state.
 #[derive(Clone)]
 pub struct Simulator {
+    /// Parameters, gains and integrator options.
     pub cfg: SimConfig,
+    /// The mutable state (what a snapshot saves).
     pub st: SimState,
 }
 

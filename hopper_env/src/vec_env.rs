@@ -9,6 +9,7 @@ use crate::sim::PathRecorder;
 
 /// One sub-environment with the path of its last hop.
 pub struct Slot {
+    /// The environment.
     pub env: HopperEnv,
     /// Accepted integrator states of the last hop, from its starting apex (when
     /// recording).
@@ -20,15 +21,21 @@ pub struct Slot {
 /// What one sub-environment produced in a step.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SlotOutput {
+    /// Observation after the step (the reset one after an autoreset).
     pub obs: Observation,
+    /// Reward of the hop (0 after an autoreset).
     pub reward: f64,
+    /// The episode ended by a failure.
     pub terminated: bool,
+    /// The episode reached its hop limit.
     pub truncated: bool,
     /// Reset in this step (next-step autoreset); `info` is then the default.
     pub autoreset: bool,
+    /// Per-hop information.
     pub info: StepInfo,
 }
 
+/// Sub-environments of one scenario stepped together, in threads.
 pub struct VecHopperEnv {
     slots: Vec<Slot>,
     outs: Vec<SlotOutput>,
@@ -119,18 +126,23 @@ impl VecHopperEnv {
         })
     }
 
+    /// Number of sub-environments.
     pub fn len(&self) -> usize {
         self.slots.len()
     }
+    /// True when there are none.
     pub fn is_empty(&self) -> bool {
         self.slots.is_empty()
     }
+    /// Threads used to step.
     pub fn threads(&self) -> usize {
         self.threads
     }
+    /// Whether the hop paths are recorded.
     pub fn record_path(&self) -> bool {
         self.record_path
     }
+    /// The sub-environments.
     pub fn slots(&self) -> &[Slot] {
         &self.slots
     }
