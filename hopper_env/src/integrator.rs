@@ -517,4 +517,36 @@ mod tests {
         }
         assert!(failed && t < 1.0);
     }
+
+    fn exp_options(max_steps: u32) -> SpanOptions {
+        SpanOptions {
+            rtol: 1e-10,
+            atol: 1e-12,
+            first_step_rtol: 1e-10,
+            first_step_atol: 1e-12,
+            max_steps,
+        }
+    }
+
+    #[test]
+    fn span_driver_lands_on_the_end_and_reports_its_stops() {
+        let f = |_s: f64, y: &SVector<f64, 1>| *y;
+        let y0 = SVector::<f64, 1>::new(1.0);
+        let none = |_: f64, _: &SVector<f64, 1>| None::<&str>;
+        let y = integrate(&f, (0.0, 1.0), y0, &exp_options(10_000), none).unwrap();
+        assert!((y[0] - 1f64.exp()).abs() < 1e-8, "{}", y[0]);
+        assert_eq!(
+            integrate(&f, (1.0, 0.0), y0, &exp_options(10), none),
+            Err(SpanError::BadSpan)
+        );
+        match integrate(&f, (0.0, 50.0), y0, &exp_options(3), none) {
+            Err(SpanError::StepLimit { s, y }) => assert!(s < 50.0 && y[0] > 1.0),
+            other => panic!("expected the step limit, got {other:?}"),
+        }
+        let stop = |s: f64, _: &SVector<f64, 1>| (s > 0.5).then_some("past half");
+        assert_eq!(
+            integrate(&f, (0.0, 1.0), y0, &exp_options(10_000), stop),
+            Err(SpanError::Stopped("past half"))
+        );
+    }
 }

@@ -567,8 +567,6 @@ impl Simulator {
         self.st.inputs.l_set = l_set;
         self.settle_stop();
         let t_hop = self.st.t;
-        let mut t_td = t_hop;
-        let mut t_lo = t_hop;
         let mut transitions = 0u32;
         loop {
             transitions += 1;
@@ -583,46 +581,16 @@ impl Simulator {
             let (ev, te, ye) = self.run_phase(rec, obs)?;
             self.st.t = te;
             self.st.s = ye;
-            let p = &self.cfg.plant;
             match ev {
                 Event::Apex => {
                     rec.apex = Snapshot::of(&self.cfg, te, &ye);
-                    rec.t_ascent = te - t_lo;
+                    rec.t_ascent = te - rec.liftoff_minus.t;
                     return Ok(());
                 }
-                Event::TouchDown => {
-                    rec.touchdown = Snapshot::of(&self.cfg, te, &ye);
-                    rec.touchdown_energy_loss =
-                        0.5 * p.m_u * (ye[XFD] * ye[XFD] + ye[YFD] * ye[YFD]);
-                    rec.t_descent = te - t_hop;
-                    self.st.s = touchdown_map(&ye);
-                    self.st.phase = Phase::Stance;
-                    rec.stances += 1;
-                    t_td = te;
-                }
-                Event::LiftOff | Event::Unload => {
-                    rec.liftoff_minus = Snapshot::of(&self.cfg, te, &ye);
-                    rec.t_stance = te - t_td;
-                    self.st.inputs.t_stance_prev = rec.t_stance;
-                    if ev == Event::LiftOff {
-                        self.st.s = stop_impact(p, &ye);
-                    } else {
-                        rec.unloaded = true;
-                    }
-                    rec.liftoff_plus = Snapshot::of(&self.cfg, te, &self.st.s);
-                    t_lo = te;
-                    if ev == Event::LiftOff || ye[YD] > 0.0 {
-                        // Rising after stance: the setting returns to L_max until the apex.
-                        self.st.phase = Phase::Ascent;
-                        self.st.inputs.l_set = p.l_max;
-                    } else {
-                        // Unloaded while still falling: the hop's setting still holds.
-                        self.st.phase = Phase::Descent;
-                    }
-                    self.settle_stop();
-                }
+                Event::TouchDown => self.touch_down(rec, te - t_hop, &ye),
+                Event::LiftOff | Event::Unload => self.lift_off(rec, ev == Event::Unload, &ye),
                 Event::StopEngage => {
-                    self.st.s = stop_impact(p, &ye);
+                    self.st.s = stop_impact(&self.cfg.plant, &ye);
                     self.settle_stop();
                 }
                 Event::StopRelease => self.st.stop_active = false,
@@ -640,6 +608,43 @@ impl Simulator {
                 }
             }
         }
+    }
+
+    /// Touch-down at the current time with the pre-impact state `ye`, after a descent
+    /// of `t_descent` (s): the foot stops and stance begins.
+    fn touch_down(&mut self, rec: &mut HopRecord, t_descent: f64, ye: &State) {
+        let p = &self.cfg.plant;
+        rec.touchdown = Snapshot::of(&self.cfg, self.st.t, ye);
+        rec.touchdown_energy_loss = 0.5 * p.m_u * (ye[XFD] * ye[XFD] + ye[YFD] * ye[YFD]);
+        rec.t_descent = t_descent;
+        self.st.s = touchdown_map(ye);
+        self.st.phase = Phase::Stance;
+        rec.stances += 1;
+    }
+
+    /// End of stance at the current time with the state `ye`: a lift-off at L_max
+    /// (with the stop impact), or an unloading (`unloaded`, no impact).
+    fn lift_off(&mut self, rec: &mut HopRecord, unloaded: bool, ye: &State) {
+        let p = &self.cfg.plant;
+        let te = self.st.t;
+        rec.liftoff_minus = Snapshot::of(&self.cfg, te, ye);
+        rec.t_stance = te - rec.touchdown.t;
+        self.st.inputs.t_stance_prev = rec.t_stance;
+        if unloaded {
+            rec.unloaded = true;
+        } else {
+            self.st.s = stop_impact(p, ye);
+        }
+        rec.liftoff_plus = Snapshot::of(&self.cfg, te, &self.st.s);
+        if !unloaded || ye[YD] > 0.0 {
+            // Rising after stance: the setting returns to L_max until the apex.
+            self.st.phase = Phase::Ascent;
+            self.st.inputs.l_set = p.l_max;
+        } else {
+            // Unloaded while still falling: the hop's setting still holds.
+            self.st.phase = Phase::Descent;
+        }
+        self.settle_stop();
     }
 
     /// Leg angle of the current state (rad).
