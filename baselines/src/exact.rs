@@ -16,6 +16,8 @@ use crate::Policy;
 pub const FIXED_POINT_TOL: f64 = 1e-10;
 /// Most model evaluations of one fixed-point solve (after the two bracket ends).
 pub const FIXED_POINT_MAX_ITER: u32 = 50;
+/// The fixed-point bracket is closed when narrower than this, m.
+pub const FIXED_POINT_BRACKET_TOL: f64 = 1e-14;
 
 /// Solves `L = phi(L)` for the map clamped to `[lo, hi]`: returns `lo` if
 /// `phi(lo) <= lo`, `hi` if `phi(hi) >= hi`, else the root of `phi(L) - L` in between by
@@ -51,7 +53,7 @@ where
         resid,
         (lo, hi),
         (fa, fb),
-        1e-14,
+        FIXED_POINT_BRACKET_TOL,
         FIXED_POINT_TOL,
         FIXED_POINT_MAX_ITER,
     )?;
@@ -66,7 +68,7 @@ where
 /// * the touch-down height is `y_td = L_set + d_hip` with `L_set` the setting being
 ///   chosen (it is the touch-down leg length), not the previous hop's `L_td^k + d_hip`:
 ///   `L_set` is the fixed point of `L -> phi(L)` ([`ExactTd1d::map`]), solved to
-///   [`FIXED_POINT_TOL`] by [`solve_fixed_point`] within `[0.15, L_max]`;
+///   [`FIXED_POINT_TOL`] by [`solve_fixed_point`] within `[L_SET_MIN, L_max]`;
 /// * the integration runs at relative tolerance 1e-10 ([`Tolerance::TIGHT`]).
 ///
 /// Fallbacks as [`crate::Paper1d`] (`L_max` on a non-finite input or a failed model).

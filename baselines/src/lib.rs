@@ -17,7 +17,7 @@
 //! [`angles`]).
 //!
 //! No policy panics or returns NaN: unreachable or non-finite cases give the documented
-//! fallback (see each type), and model settings are clamped to `[0.15, L_max]`.
+//! fallback (see each type), and model settings are clamped to `[L_SET_MIN, L_max]`.
 #![forbid(unsafe_code)]
 
 pub mod angles;
@@ -42,7 +42,8 @@ pub trait Policy: Send {
     /// The registry name (one of [`NAMES`] for the built-in policies).
     fn name(&self) -> &str;
     /// The leg-length setting `L_set` in metres for the coming touch-down (the
-    /// environment clips it to its action box, `[0.15, 0.285]` by default). Never NaN.
+    /// environment clips it to its action box, `[L_SET_MIN, L_MAX_DEFAULT]` by default).
+    /// Never NaN.
     fn act(&mut self, obs: &Observation) -> f64;
     /// Called at the start of an episode; stateless policies ignore it.
     fn reset(&mut self) {}

@@ -9,6 +9,11 @@ use std::convert::Infallible;
 /// Registry name of the oracle (it acts on the environment, not on an observation).
 pub const ORACLE_NAME: &str = "oracle";
 
+/// The oracle's search stops when its setting bracket is narrower than this, m.
+pub const ORACLE_BRACKET_TOL: f64 = 1e-12;
+/// Most previews (whole simulated hops) of one oracle search.
+pub const ORACLE_MAX_PREVIEWS: u32 = 100;
+
 /// Setting (m) whose next apex is the target, to `tol` m in height, clipped to the
 /// action bounds when the target is out of reach in one hop.
 pub fn oracle_setting(env: &HopperEnv, tol: f64) -> f64 {
@@ -31,9 +36,9 @@ pub fn oracle_setting(env: &HopperEnv, tol: f64) -> f64 {
         |s| Ok::<f64, Infallible>(f(s)),
         (a, b),
         (fa, fb),
-        1e-12,
+        ORACLE_BRACKET_TOL,
         tol,
-        100,
+        ORACLE_MAX_PREVIEWS,
     ) {
         Ok(root) => root.best,
         Err(never) => match never {},
