@@ -184,9 +184,30 @@ pub struct StepResult {
     pub info: StepInfo,
 }
 
-/// What changes during an episode besides the simulator.
+/// What changes during an episode besides the simulator (held by the environment).
+#[derive(Clone, Debug, PartialEq)]
+struct EpisodeState {
+    /// Noise and random-target stream.
+    rng: ChaCha8Rng,
+    /// Targets (apex height m, forward speed m/s) of every hop.
+    targets: Vec<(f64, f64)>,
+    /// Index of the coming hop.
+    hop: u32,
+    /// Where the episode stands.
+    status: Status,
+    /// Noise-free observation at the current apex.
+    obs_true: Observation,
+    /// Observation as returned (with sensor noise).
+    obs: Observation,
+}
+
+/// Everything that changes during an episode: restoring it continues bit for bit. This
+/// is the snapshot's (serialised) form; the environment keeps the simulator state in
+/// its simulator only, and [`HopperEnv::snapshot`] copies it in here.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeState {
+pub struct EnvState {
+    /// The simulator's state (time, state vector, phase, loop inputs, step size).
+    pub sim: crate::sim::SimState,
     /// Noise and random-target stream.
     pub rng: ChaCha8Rng,
     /// Targets (apex height m, forward speed m/s) of every hop.
@@ -199,16 +220,6 @@ pub struct EpisodeState {
     pub obs_true: Observation,
     /// Observation as returned (with sensor noise).
     pub obs: Observation,
-}
-
-/// Everything that changes during an episode: restoring it continues bit for bit. The
-/// environment keeps the simulator state in its simulator only; a snapshot copies it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EnvState {
-    /// The simulator's state (time, state vector, phase, loop inputs, step size).
-    pub sim: crate::sim::SimState,
-    /// The rest of the episode.
-    pub episode: EpisodeState,
 }
 
 /// The per-hop environment: one [`HopperEnv::step`] is one hop from apex to apex.
@@ -583,19 +594,24 @@ impl HopperEnv {
 
     /// The whole mutable state (simulator, RNG, targets, counters).
     pub fn snapshot(&self) -> EnvState {
+        let ep = self.state.clone();
         EnvState {
             sim: self.sim.st.clone(),
-            episode: self.state.clone(),
+            rng: ep.rng,
+            targets: ep.targets,
+            hop: ep.hop,
+            status: ep.status,
+            obs_true: ep.obs_true,
+            obs: ep.obs,
         }
     }
 
     /// Continues from a snapshot taken from an environment of the same scenario.
     pub fn restore(&mut self, state: &EnvState) -> Result<(), HopperError> {
-        let ep = &state.episode;
-        if ep.targets.len() != self.scenario.hops() as usize {
+        if state.targets.len() != self.scenario.hops() as usize {
             return Err(HopperError::BadSnapshot(format!(
                 "snapshot has {} hops, scenario '{}' has {}",
-                ep.targets.len(),
+                state.targets.len(),
                 self.scenario.name,
                 self.scenario.hops()
             )));
@@ -606,15 +622,23 @@ impl HopperEnv {
             ));
         }
         // step() indexes the targets with the hop counter.
-        if ep.status == Status::Running && ep.hop as usize >= ep.targets.len() {
+        if state.status == Status::Running && state.hop as usize >= state.targets.len() {
             return Err(HopperError::BadSnapshot(format!(
                 "hop {} of a running episode is past its {} targets",
-                ep.hop,
-                ep.targets.len()
+                state.hop,
+                state.targets.len()
             )));
         }
-        self.state = ep.clone();
-        self.sim.st = state.sim.clone();
+        let state = state.clone();
+        self.sim.st = state.sim;
+        self.state = EpisodeState {
+            rng: state.rng,
+            targets: state.targets,
+            hop: state.hop,
+            status: state.status,
+            obs_true: state.obs_true,
+            obs: state.obs,
+        };
         Ok(())
     }
 

@@ -173,7 +173,7 @@ fn snapshot_restore_and_json_continue_bit_for_bit() {
     assert_eq!(other.snapshot(), keep);
     // A running snapshot whose hop counter is past the targets would index out of range.
     let mut past = keep.clone();
-    past.episode.hop = past.episode.targets.len() as u32;
+    past.hop = past.targets.len() as u32;
     let e = other.restore(&past).unwrap_err().to_string();
     assert!(e.contains("past its 20 targets"), "{e}");
     assert_eq!(other.snapshot(), keep);
