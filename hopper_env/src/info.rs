@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::sim::HopRecord;
+
 /// How an info entry is typed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InfoKind {
@@ -18,10 +20,13 @@ pub enum InfoKind {
 /// One info entry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InfoField {
+    /// The key in the info dict (and the field of [`StepInfo`]).
     pub name: &'static str,
+    /// How the entry is typed.
     pub kind: InfoKind,
     /// SI unit; "1" for counts and plain numbers, "-" for flags and text.
     pub unit: &'static str,
+    /// What the entry is, in words.
     pub meaning: &'static str,
 }
 
@@ -141,6 +146,40 @@ step_info_layout! {
     text {
         failure: "why the hop ended the episode (one of the failure reasons), or none";
         failure_detail: "what the failure was, in words, or none";
+    }
+}
+
+impl StepInfo {
+    /// The entries read off the record of hop `k`, ended at time `time` (s): the
+    /// touch-down and lift-off quantities (NaN for a phase that did not happen), the
+    /// phase durations, the foot's energy loss and the integrator steps. The apex, the
+    /// targets, the action, the reward and the failure are left to the caller.
+    pub fn from_record(k: usize, time: f64, rec: &HopRecord) -> Self {
+        let nan = f64::NAN;
+        let stance_done = rec.stances > 0 && rec.liftoff_minus.t > 0.0;
+        let td = |v: f64| if rec.stances > 0 { v } else { nan };
+        let lo = |v: f64| if stance_done { v } else { nan };
+        StepInfo {
+            hop: k as f64,
+            time,
+            y_td: td(rec.touchdown.y),
+            ydot_td: td(rec.touchdown.ydot),
+            xdot_td: td(rec.touchdown.xdot),
+            l_td: td(rec.touchdown.l),
+            theta_td: td(rec.touchdown.theta),
+            y_lo: lo(rec.liftoff_minus.y),
+            ydot_lo_minus: lo(rec.liftoff_minus.ydot),
+            ydot_lo_plus: lo(rec.liftoff_plus.ydot),
+            xdot_lo_minus: lo(rec.liftoff_minus.xdot),
+            theta_lo: lo(rec.liftoff_minus.theta),
+            t_descent: td(rec.t_descent),
+            t_stance: lo(rec.t_stance),
+            t_ascent: nan,
+            touchdown_energy_loss: rec.touchdown_energy_loss,
+            unloaded: rec.unloaded,
+            integrator_steps: (rec.accepted_steps + rec.rejected_steps) as f64,
+            ..Default::default()
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 //! ("Controlling Hopping Height of a Pneumatic Monopod", ICRA 2002) and a per-hop
 //! environment on top of it: one step is one hop, from apex to apex.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 /// Version of the plant's physics (equations of motion, events, low-level loops,
 /// parameter defaults): bumped whenever a change alters simulated trajectories.
@@ -23,6 +24,9 @@ pub mod vec_env;
 pub use env::{HopperEnv, StepInfo, StepResult};
 pub use error::HopperError;
 pub use observation::Observation;
-pub use params::{ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig};
+pub use params::{
+    ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT,
+    L_SET_MIN,
+};
 pub use scenario::Scenario;
 pub use sim::{FailureReason, HopRecord, Simulator};

@@ -9,16 +9,25 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::sim::HopRecord;
+
+/// Number of observation entries.
 pub const OBS_DIM: usize = 16;
 
 /// Which sensor noise of the scenario (`noise.*`, standard deviations) perturbs an entry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NoiseKind {
+    /// `noise.height`, m.
     Height,
+    /// `noise.speed`, m/s.
     Speed,
+    /// `noise.angle`, rad.
     Angle,
+    /// `noise.rate`, rad/s.
     Rate,
+    /// `noise.length`, m.
     Length,
+    /// `noise.time`, s.
     Time,
     /// Targets are given, not sensed: no noise.
     Exact,
@@ -31,10 +40,13 @@ pub struct ObsField {
     pub name: &'static str,
     /// SI unit.
     pub unit: &'static str,
+    /// What the entry is, in words.
     pub meaning: &'static str,
-    /// Bounds of the observation space.
+    /// Lower bound of the observation space.
     pub low: f64,
+    /// Upper bound of the observation space.
     pub high: f64,
+    /// The sensor noise that perturbs it.
     pub noise: NoiseKind,
 }
 
@@ -66,10 +78,12 @@ macro_rules! observation_layout {
         ];
 
         impl Observation {
+            /// The entries in index order.
             pub fn to_array(&self) -> [f64; OBS_DIM] {
                 [$(self.$field),*]
             }
 
+            /// From entries in index order.
             pub fn from_array(a: [f64; OBS_DIM]) -> Self {
                 let [$($field),*] = a;
                 Self { $($field),* }
@@ -119,11 +133,35 @@ macro_rules! obs_column {
 pub const OBS_NAMES: [&str; OBS_DIM] = obs_column!(name, &str, "");
 /// Units of the flat observation entries, in index order.
 pub const OBS_UNITS: [&str; OBS_DIM] = obs_column!(unit, &str, "");
-/// Lower and upper bounds of each entry (the observation space), in index order.
+/// Lower bounds of each entry (the observation space), in index order.
 pub const OBS_LOW: [f64; OBS_DIM] = obs_column!(low, f64, 0.0);
+/// Upper bounds of each entry (the observation space), in index order.
 pub const OBS_HIGH: [f64; OBS_DIM] = obs_column!(high, f64, 0.0);
 
 impl Observation {
+    /// The observation at the apex that ended the hop recorded in `rec`, with the
+    /// coming hop's `target` (apex height m, forward speed m/s).
+    pub fn at_apex(rec: &HopRecord, target: (f64, f64)) -> Self {
+        Self {
+            y_max: rec.apex.y,
+            xdot: rec.apex.xdot,
+            phi: rec.apex.phi,
+            phidot: rec.apex.phidot,
+            y_d_next: target.0,
+            xdot_d_next: target.1,
+            l_td: rec.touchdown.l,
+            theta_td: rec.touchdown.theta,
+            theta_lo: rec.liftoff_minus.theta,
+            ydot_lo_minus: rec.liftoff_minus.ydot,
+            xdot_lo_minus: rec.liftoff_minus.xdot,
+            t_stance: rec.t_stance,
+            y_td: rec.touchdown.y,
+            ydot_td: rec.touchdown.ydot,
+            y_lo: rec.liftoff_minus.y,
+            theta: rec.apex.theta,
+        }
+    }
+
     /// The array clipped to the observation bounds.
     pub fn to_clipped_array(&self) -> [f64; OBS_DIM] {
         let mut a = self.to_array();

@@ -39,7 +39,7 @@ impl Policy {
         let plant = hopper_env::PlantParams::default();
         let inner: Box<dyn baselines::Policy> = match (name, setting) {
             (baselines::Fixed::NAME, Some(s)) => {
-                Box::new(baselines::Fixed::checked(s, 0.15, plant.l_max)?)
+                Box::new(baselines::Fixed::checked(s, hopper_env::L_SET_MIN, plant.l_max)?)
             }
             (_, Some(_)) => {
                 return Err(BindError::Type(format!(
