@@ -1,38 +1,53 @@
-//! Hops per second of the core simulator on one thread (SPEC sec. 6 target: 100,000 on
-//! lateral hopping at the default tolerance). `cargo bench -p hopper_env`.
+//! Hops per second of the core simulator on one thread (target and recorded figures:
+//! docs/performance.md). `cargo bench -p hopper_env`; criterion reports the throughput
+//! in elements per second, an element being one hop.
+//!
+//! One iteration is one whole episode at a constant setting of 0.27 m, reset with the
+//! same seed, so every iteration integrates the same hops. Criterion rather than a
+//! hand-timed loop: on the shared 2-core machine its figures spread less between runs
+//! in two of three rounds of three runs each (lateral: 8 % and 14 % against 39 % and
+//! 60 %), and its confidence interval shows when a run was disturbed.
 
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hopper_env::env::ActionMode;
 use hopper_env::{HopperEnv, Scenario};
 use std::hint::black_box;
-use std::time::Instant;
+use std::time::Duration;
 
-fn run(name: &str, setting: f64, min_hops: u64) -> (f64, f64) {
-    let scenario = Scenario::builtin(name).expect("builtin scenario");
-    let mut env = HopperEnv::new(scenario, ActionMode::Metres).expect("valid scenario");
-    let mut hops = 0u64;
-    let mut steps = 0.0;
-    let start = Instant::now();
-    while hops < min_hops {
-        env.reset(Some(hops));
-        loop {
-            let r = env.step(black_box(setting)).expect("running episode");
-            hops += 1;
-            steps += r.info.integrator_steps;
-            if r.terminated || r.truncated {
-                break;
-            }
+const SETTING: f64 = 0.27;
+
+/// Runs one episode; returns its hops and integrator steps.
+fn episode(env: &mut HopperEnv) -> (u64, f64) {
+    env.reset(Some(0));
+    let (mut hops, mut steps) = (0, 0.0);
+    loop {
+        let r = env.step(black_box(SETTING)).expect("running episode");
+        hops += 1;
+        steps += r.info.integrator_steps;
+        if r.terminated || r.truncated {
+            return (hops, steps);
         }
     }
-    let secs = start.elapsed().as_secs_f64();
-    (hops as f64 / secs, steps / hops as f64)
 }
 
-fn main() {
-    // `cargo test --benches` passes --bench; keep that run short.
-    let quick = std::env::args().any(|a| a == "--quick") || std::env::var("CI").is_ok();
-    let n = if quick { 2_000 } else { 60_000 };
-    for (name, setting) in [("vertical", 0.27), ("lateral_050", 0.27)] {
-        let (rate, steps) = run(name, setting, n);
-        println!("{name:<12} {rate:>10.0} hops/s  ({steps:.1} integrator steps per hop)");
+fn hops(c: &mut Criterion) {
+    let mut group = c.benchmark_group("hops");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(5));
+    for name in ["vertical", "lateral_050"] {
+        let scenario = Scenario::builtin(name).expect("builtin scenario");
+        let mut env = HopperEnv::new(scenario, ActionMode::Metres).expect("valid scenario");
+        let (n, steps) = episode(&mut env);
+        println!(
+            "{name}: {n} hops per episode, {:.1} integrator steps per hop",
+            steps / n as f64
+        );
+        group.throughput(Throughput::Elements(n));
+        group.bench_function(name, |b| b.iter(|| episode(&mut env)));
     }
+    group.finish();
 }
+
+criterion_group!(benches, hops);
+criterion_main!(benches);
