@@ -1,4 +1,4 @@
-"""Physics against an independent implementation: the plant of SPEC sec. 1 written
+"""Physics against an independent implementation: the plant of docs/model.md written
 again from the specification with scipy's solve_ivp (python/benchmarks/
 scipy_reference.py) must give the same apex heights as the Rust core."""
 

@@ -1,4 +1,4 @@
-//! Times 100,000 decisions of `paper_1d` and `paper_2d` (SPEC sec. 6 target: at most
+//! Times 100,000 decisions of `paper_1d` and `paper_2d` (docs/performance.md target: at most
 //! 5 us each) and, for information, of the exact touch-down variants.
 //!
 //! Run with `cargo run --release -p baselines --example decision_time`.

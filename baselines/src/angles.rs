@@ -1,6 +1,6 @@
-//! Translation between SPEC sec. 1's leg angle and the paper's.
+//! Translation between the simulator's leg angle (docs/model.md, Bodies and geometry) and the paper's.
 //!
-//! # SPEC convention
+//! # Simulator convention
 //!
 //! The leg unit vector from foot to hip is `u = (cos theta, sin theta)` with x forward:
 //! theta is measured counter-clockwise from the ground *ahead* of the foot (+x axis),
@@ -49,7 +49,7 @@
 
 use std::f64::consts::PI;
 
-/// The paper's leg angle from SPEC sec. 1's: `theta_paper = pi - theta_spec` (measured
+/// The paper's leg angle from the simulator's: `theta_paper = pi - theta_spec` (measured
 /// from the ground behind the foot instead of ahead of it). Vertical maps to vertical
 /// exactly (`pi - pi/2 == pi/2` in floating point).
 #[inline]
@@ -80,7 +80,7 @@ mod tests {
 
     #[test]
     fn foot_ahead_of_hip_is_an_acute_paper_angle() {
-        // SPEC: theta_spec > pi/2 puts the foot ahead of the hip (hip behind the foot).
+        // Simulator: theta_spec > pi/2 puts the foot ahead of the hip (hip behind the foot).
         let theta_spec = FRAC_PI_2 + 0.25;
         let (hx, hy) = (theta_spec.cos(), theta_spec.sin()); // hip relative to foot
         assert!(hx < 0.0 && hy > 0.0, "foot ahead of the hip");

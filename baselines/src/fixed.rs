@@ -5,7 +5,7 @@ use hopper_env::Observation;
 use crate::Policy;
 
 /// Always returns the same setting, name `"fixed"`. The default is 0.27 m, the setting
-/// with which the SPEC's lateral check held its speed ramp.
+/// with which a lateral check held its speed ramp (docs/baselines.md, fixed).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fixed {
     setting: f64,

@@ -12,7 +12,7 @@
 //! | `exact_td_2d` | [`ExactTd2d`] | 2-D model, measured apex, exact touch-down fixed point |
 //! | `oracle`      | [`oracle_setting`] | root-finds the setting on a copy of the simulator |
 //!
-//! Angles: observations use SPEC sec. 1's convention; the 2-D models convert to the
+//! Angles: observations use the simulator's convention (docs/model.md, Bodies and geometry); the 2-D models convert to the
 //! paper's with [`paper_angle_from_spec`] (`theta_paper = pi - theta_spec`, reasoning in
 //! [`angles`]).
 //!

@@ -418,7 +418,7 @@ mod tests {
         p
     }
 
-    /// Frictionless energy balance over stance (SPEC: check to ~1e-6 relative):
+    /// Frictionless energy balance over stance (checked to ~1e-6 relative):
     /// 1/2 m_s (ydot_lo^2 - ydot_td^2) = K_s ln(L_max / L_td) - m_s g (L_max - L_td).
     fn energy_residual(p: &ModelParams, v_lo: f64, v_td: f64, l_td: f64) -> f64 {
         let lhs = 0.5 * p.m_s * (v_lo * v_lo - v_td * v_td);

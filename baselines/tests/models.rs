@@ -39,7 +39,7 @@ fn vertical_obs() -> Observation {
     }
 }
 
-/// A forward hop at 0.5 m/s: foot ahead at touch-down, behind at lift-off (SPEC angles).
+/// A forward hop at 0.5 m/s: foot ahead at touch-down, behind at lift-off (simulator angles).
 fn forward_obs() -> Observation {
     let theta_lo = FRAC_PI_2 - 0.13;
     let y_lo = (L_MAX + D_HIP) * theta_lo.sin();

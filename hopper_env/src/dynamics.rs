@@ -1,4 +1,4 @@
-//! Equations of motion of the planar hopper (SPEC sec. 1) in each mode, the low-level
+//! Equations of motion of the planar hopper (docs/model.md) in each mode, the low-level
 //! Raibert loops, and the impact maps.
 
 use nalgebra::{SVector, Vector2};
@@ -105,7 +105,7 @@ impl Kinematics {
         self.u.y.atan2(self.u.x)
     }
 
-    /// 1 / m_eff of the leg-stop impact along u (SPEC sec. 1), free foot.
+    /// 1 / m_eff of the leg-stop impact along u (docs/model.md, Lift-off), free foot.
     #[inline]
     pub fn inv_axial_mass(&self, p: &PlantParams) -> f64 {
         let c = cross(&self.hip_rel, &self.u);

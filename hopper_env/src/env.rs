@@ -1,4 +1,4 @@
-//! The per-hop environment (SPEC sec. 2): reset to the first apex, step one hop with a
+//! The per-hop environment (docs/environment.md): reset to the first apex, step one hop with a
 //! leg-length setting, observe at the next apex.
 
 use rand_chacha::rand_core::{Rng, SeedableRng};

@@ -5,7 +5,7 @@
 //! order, the names, units and bounds all come from the `observation_layout!` invocation
 //! below, so they cannot drift apart (see docs/environment.md, Observation).
 //!
-//! Angles follow SPEC sec. 1: theta from the +x axis, pi/2 vertical.
+//! Angles follow docs/model.md, Bodies and geometry: theta from the +x axis, pi/2 vertical.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,7 +1,7 @@
 //! Plant parameters, low-level controller gains and integrator options.
 //!
 //! Every struct deserialises with unknown keys rejected and missing keys taken from the
-//! defaults (SPEC sec. 1, the paper's Table III), and has a `validate()` whose error
+//! defaults (docs/model.md, Parameters: the paper's Table III), and has a `validate()` whose error
 //! names the field and its allowed range.
 
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Scenarios (SPEC sec. 3): initial condition, per-hop targets, noise, parameter
+//! Scenarios (docs/environment.md, Scenarios): initial condition, per-hop targets, noise, parameter
 //! overrides and which hops the metrics skip, loaded from JSON with unknown keys
 //! rejected.
 

@@ -317,7 +317,7 @@ fn failures_are_named() {
         }
     }
     assert_eq!(reason.as_deref(), Some("slip"));
-    // Fall: Raibert's plain rule at speed (SPEC sec. 1) loses the hopper.
+    // Fall: Raibert's plain rule at speed (docs/model.md, Foot placement) loses the hopper.
     let sc = scenario_with(
         "lateral_050",
         serde_json::json!({"control": {"placement": "raibert"}}),

@@ -1,9 +1,9 @@
 """An independent, plain ``scipy.integrate.solve_ivp`` implementation of the plant of
-SPEC sec. 1, written from the specification (not from the Rust code), used two ways:
+docs/model.md, written from the model description (not from the Rust code), used two ways:
 
 - as a physics cross-check (``tests/test_scipy_reference.py``): the apex heights of the
   Rust simulator and of this implementation agree;
-- as the speed reference of SPEC sec. 6 (``python python/benchmarks/scipy_reference.py``):
+- as the speed reference of docs/performance.md (``python python/benchmarks/scipy_reference.py``):
   hops per second of both, side by side in one run.
 
 Needs scipy (``pip install ".[test]"`` brings it).

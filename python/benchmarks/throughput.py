@@ -1,4 +1,4 @@
-"""Throughput of the Python package in hops per second (SPEC sec. 6).
+"""Throughput of the Python package in hops per second (docs/performance.md).
 
 - one environment through ``gymnasium.make`` (with gymnasium's default wrappers),
   stepped with a constant action (target: 30,000 hops/s);

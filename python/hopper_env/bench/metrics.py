@@ -1,4 +1,4 @@
-"""Scores of one episode from its per-hop rows (SPEC sec. 5)."""
+"""Scores of one episode from its per-hop rows (docs/harness.md, Metrics)."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ LOST_HOP_CAP_CM = 100.0
 
 
 def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) -> dict[str, Any]:
-    """SPEC sec. 5 metrics over the hops after the first `skip`, and the tracking score:
+    """The metrics of docs/harness.md over the hops after the first `skip`, and the tracking score:
     the mean absolute apex error in cm over all scheduled scored hops, each hop not
     flown (the fall's and those after it) charged `LOST_HOP_CAP_CM`."""
     fell = any(r["failure"] for r in rows)
