@@ -1,4 +1,4 @@
-"""``hopper-bench``: run, reproduce and score height controllers.
+"""``hopper-bench``: run, reproduce, score and tune height controllers.
 
 Exit codes: 0 success (or a passing score), 1 a failing score, 2 a usage or input
 error (printed as one line, never a traceback): a bad argument, scenario or policy, a
@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, policy_action_mode
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write, locked, summary_json, summary_record, write_results
@@ -47,21 +48,39 @@ def _parse_seeds(text: str) -> list[int]:
     return seeds
 
 
+def _warn_clipped(results: Sequence[Any]) -> None:
+    for r in results:
+        w = clipped_warning(
+            r.policy, r.scenario, r.seed, r.metrics["clipped_actions"], r.metrics["hops"], r.action_mode
+        )
+        if w:
+            print(w, file=sys.stderr)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     seeds = args.seeds
     resolve_scenario(args.scenario)
-    resolve_policy(args.policy)
+    policy_action_mode(resolve_policy(args.policy), args.policy, args.action_mode)
     jobs = [(args.scenario, args.policy, s) for s in seeds]
     out = Path(args.out)
     with locked(out):
-        results = run_many(jobs, workers=args.workers, progress=not args.quiet, timeout_s=args.timeout_s)
+        results = run_many(
+            jobs,
+            workers=args.workers,
+            progress=not args.quiet,
+            timeout_s=args.timeout_s,
+            action_mode=args.action_mode,
+        )
         write_results(results, out, extra={"table.md": metrics_table(results)})
     for r in results:
         m = r.metrics
         print(
-            f"{r.scenario} {r.policy} seed {r.seed}: mean abs {fmt(m['mean_abs_error_cm'])} cm, "
-            f"rel {fmt(m['mean_rel_error_pct'])} %, max {fmt(m['max_abs_error_cm'])} cm, falls {m['falls']}"
+            f"{r.scenario} {r.policy} seed {r.seed}: tracking score {fmt(m['tracking_score_cm'])} cm, "
+            f"mean abs {fmt(m['mean_abs_error_cm'])} cm, "
+            f"rel {fmt(m['mean_rel_error_pct'])} %, max {fmt(m['max_abs_error_cm'])} cm, falls {m['falls']}, "
+            f"clipped {m['clipped_actions']}"
         )
+    _warn_clipped(results)
     print(f"wrote {out}")
     return 0
 
@@ -99,7 +118,7 @@ def cmd_score(args: argparse.Namespace) -> int:
     if limit is not None and not (math.isfinite(limit) and limit > 0):
         raise HarnessError(f"--max-abs-error-cm must be a positive number, got {limit}")
     compare.check_settings(args.tol_abs_cm, args.tol_rel, args.alpha)
-    resolve_policy(args.policy)
+    policy_action_mode(resolve_policy(args.policy), args.policy, args.action_mode)
     if args.baseline is not None:
         base = compare.select_policy(compare.load_run(args.baseline), args.baseline_policy, "--baseline-policy")
         plan = compare.plan_score(base, args.scenario, args.seeds)
@@ -110,7 +129,10 @@ def cmd_score(args: argparse.Namespace) -> int:
     for sc in dict.fromkeys(sc for sc, _ in plan):
         resolve_scenario(sc)
     jobs = [(sc, args.policy, s) for sc, s in plan]
-    results = run_many(jobs, workers=args.workers, progress=False, timeout_s=args.timeout_s)
+    results = run_many(
+        jobs, workers=args.workers, progress=False, timeout_s=args.timeout_s, action_mode=args.action_mode
+    )
+    _warn_clipped(results)
     for r in results:
         if r.metrics["hops_scored"] == 0:
             raise HarnessError(
@@ -178,6 +200,33 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0 if comp.ok else 1
 
 
+def cmd_tune(args: argparse.Namespace) -> int:
+    from hopper_env.bench import tune
+
+    out = Path(args.out)
+    if out.suffix != ".json":
+        raise HarnessError(f"--out must name a .json file, got {out}")
+    result = tune.tune(
+        args.family,
+        args.scenario,
+        args.train_seeds,
+        args.generations,
+        args.popsize,
+        cma_seed=args.cma_seed,
+        sigma0=args.sigma0,
+        progress=not args.quiet,
+    )
+    written = tune.write_outputs(result, out)
+    doc = result.document
+    params = ", ".join(f"{k} = {v:.6g}" for k, v in doc["parameters"].items())
+    print(
+        f"{doc['family']}: mean tracking score {doc['best_score_cm']:.4f} cm on {', '.join(doc['scenarios'])} "
+        f"x train seeds {','.join(map(str, doc['train_seeds']))} in {doc['wall_time_s']:.1f} s; {params}"
+    )
+    print(f"wrote {', '.join(map(str, written))}")
+    return 0
+
+
 def _add_gate_flags(p: argparse.ArgumentParser) -> None:
     from hopper_env.bench import compare
 
@@ -206,6 +255,15 @@ def _add_gate_flags(p: argparse.ArgumentParser) -> None:
         "--github",
         action="store_true",
         help="print GitHub Actions annotations; append a job summary to $GITHUB_STEP_SUMMARY",
+    )
+
+
+def _add_action_mode_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--action-mode",
+        choices=ACTION_MODES,
+        default=None,
+        help="units of the policy's output, for a policy without an action_mode attribute (default: metres)",
     )
 
 
@@ -247,6 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--timeout-s", type=timeout, default=None, help="end an episode after this many seconds (default: off)"
     )
+    _add_action_mode_flag(r)
     r.set_defaults(func=cmd_run)
 
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
@@ -275,7 +334,30 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"end an episode after this many seconds, a usage error (default {SCORE_TIMEOUT_S:g})",
     )
     _add_gate_flags(s)
+    _add_action_mode_flag(s)
     s.set_defaults(func=cmd_score)
+
+    def integer(text: str) -> int:
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got '{text}'") from None
+
+    from hopper_env.tuned import FAMILIES, TRAIN_SEED_MIN
+
+    t = sub.add_parser("tune", help="CMA-ES over a controller family's parameters on training seeds")
+    t.add_argument("--family", required=True, choices=sorted(FAMILIES))
+    t.add_argument("--scenario", action="append", required=True, help="repeatable; the cost is the mean over all")
+    t.add_argument(
+        "--train-seeds", type=seeds, required=True, help=f"e.g. 100-103; each >= {TRAIN_SEED_MIN} (0-99 are scored)"
+    )
+    t.add_argument("--generations", type=integer, default=30)
+    t.add_argument("--popsize", type=integer, default=12)
+    t.add_argument("--cma-seed", type=integer, default=1, help="seed of CMA-ES's sampling (default 1)")
+    t.add_argument("--sigma0", type=float, default=1.0, help="initial step, in units of each parameter's scale")
+    t.add_argument("--out", required=True, help="parameter file PATH.json; PATH.csv and PATH.png beside it")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(func=cmd_tune)
 
     c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")
     c.add_argument("a", help="baseline: summary.json or results directory")

@@ -16,24 +16,29 @@ from hopper_env.bench.errors import HarnessError
 Job = tuple[str, str, int]
 
 
-def _job(args: Job, timeout_s: float | None = None) -> RunResult:
-    return run_episode(*args, timeout_s=timeout_s)
+def _job(args: Job, timeout_s: float | None = None, action_mode: str | None = None) -> RunResult:
+    return run_episode(*args, timeout_s=timeout_s, action_mode=action_mode)
 
 
 def run_many(
-    jobs: Sequence[Job], workers: int | None = None, progress: bool = True, timeout_s: float | None = None
+    jobs: Sequence[Job],
+    workers: int | None = None,
+    progress: bool = True,
+    timeout_s: float | None = None,
+    action_mode: str | None = None,
 ) -> list[RunResult]:
     """Runs the jobs across processes (one per core by default), in job order; each
-    episode ends with an error after `timeout_s` seconds (None: no limit)."""
+    episode ends with an error after `timeout_s` seconds (None: no limit); `action_mode`
+    is ``--action-mode`` (None: each policy's own, else metres)."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
     bar = _progress(len(jobs), progress)
     results: list[RunResult] = []
     if workers <= 1 or len(jobs) <= 1:
         for j in jobs:
-            results.append(_job(j, timeout_s))
+            results.append(_job(j, timeout_s, action_mode))
             bar(1)
     else:
-        results = _in_pool(jobs, workers, functools.partial(_job, timeout_s=timeout_s), bar)
+        results = _in_pool(jobs, workers, functools.partial(_job, timeout_s=timeout_s, action_mode=action_mode), bar)
     bar(0, close=True)
     return results
 

@@ -11,6 +11,7 @@ import threading
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
+from hopper_env.bench.action_mode import DEFAULT_ACTION_MODE, policy_action_mode
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
 from hopper_env.bench.policies import as_setting, describe, resolve_policy
@@ -47,6 +48,7 @@ class RunResult:
     rows: list[dict[str, Any]]
     skip_hops: int
     metrics: dict[str, Any]
+    action_mode: str = DEFAULT_ACTION_MODE
 
 
 def _hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
@@ -65,6 +67,8 @@ def _hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
         "theta_lo": info["theta_lo"],
         "t_stance": info["t_stance"],
         "failure": info.get("failure") or "",
+        # Counted into the metrics' clipped_actions; not a CSV column.
+        "action_clipped": bool(info.get("action_clipped", False)),
     }
 
 
@@ -117,9 +121,16 @@ def _ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: 
     return action
 
 
-def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: float | None = None) -> RunResult:
+def run_episode(
+    scenario_spec: str,
+    policy_spec: str,
+    seed: int,
+    timeout_s: float | None = None,
+    action_mode: str | None = None,
+) -> RunResult:
     """One episode of one policy on one scenario, ended with EpisodeTimeout after
-    `timeout_s` seconds (None: no limit)."""
+    `timeout_s` seconds (None: no limit), in the policy's action mode (`action_mode`:
+    the ``--action-mode`` flag, None for the policy's own or metres)."""
     hop = 0
 
     def late() -> str:
@@ -128,7 +139,9 @@ def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: floa
     with _deadline(timeout_s, late):
         name, text = resolve_scenario(scenario_spec)
         policy = resolve_policy(policy_spec)
-        env = _make_env(text)
+        mode = policy_action_mode(policy, policy_spec, action_mode)
+        check_not_trained_on(policy, policy_spec, seed)
+        env = _make_env(text, mode)
         obs, _ = env.reset(seed=seed)
         if hasattr(policy, "reset"):
             try:
@@ -149,10 +162,20 @@ def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: floa
     skip = int(json.loads(text).get("skip_hops", 0))
     metrics = compute_metrics(rows, skip, total_hops=len(env.targets))
     env.close()
-    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics)
+    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics, mode)
 
 
-def _make_env(text: str) -> PneumaticHopperEnv:
+def check_not_trained_on(policy: Any, policy_spec: str, seed: int) -> None:
+    """A policy that lists its training seeds (``train_seeds``, as tuned policies do) is
+    never scored on one of them (docs/harness.md, Tuned controllers)."""
+    if seed in getattr(policy, "train_seeds", ()):
+        raise HarnessError(
+            f"policy {policy_spec} was tuned on seed {seed}; seeds used for tuning are never scored "
+            "(score on seeds 0-99, tune on 100 and above)"
+        )
+
+
+def _make_env(text: str, action_mode: str = DEFAULT_ACTION_MODE) -> PneumaticHopperEnv:
     from hopper_env import PneumaticHopperEnv
 
-    return PneumaticHopperEnv(scenario=json.loads(text))
+    return PneumaticHopperEnv(scenario=json.loads(text), action_mode=action_mode)

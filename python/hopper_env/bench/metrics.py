@@ -67,6 +67,8 @@ def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) 
         "max_abs_error_cm": float(np.max(np.abs(err)) * 100) if err.size else None,
         "mean_abs_speed_error_mps": float(np.mean(np.abs(spd))) if spd.size else None,
         "settle_hops": _settle_hops(rows),
+        # Over every hop run: actions outside the bounds, clipped by the environment.
+        "clipped_actions": sum(1 for r in rows if r.get("action_clipped")),
     }
     if not err.size:
         m["not_scored"] = _why_not_scored(rows, skip)

@@ -80,6 +80,7 @@ def summary_record(res: RunResult) -> dict[str, Any]:
         "policy": res.policy,
         "seed": res.seed,
         "skip_hops": res.skip_hops,
+        "action_mode": res.action_mode,
         "metrics": res.metrics,
     }
 

@@ -23,18 +23,20 @@ def _falls(m: dict[str, Any]) -> str:
 
 def metrics_table(results: Sequence[RunResult]) -> str:
     head = (
-        "| scenario | policy | seed | mean abs (cm) | mean rel (%) | RMS (cm) | max (cm) "
-        "| speed err (m/s) | falls | settle hops |\n|---|---|---|---|---|---|---|---|---|---|\n"
+        "| scenario | policy | seed | tracking score (cm) | mean abs (cm) | mean rel (%) | RMS (cm) | max (cm) "
+        "| speed err (m/s) | falls | hops lost | clipped actions | settle hops |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
     for r in results:
         m = r.metrics
         settle = ",".join("–" if s is None else str(s) for s in m["settle_hops"]) or "–"
         lines.append(
-            f"| {r.scenario} | {r.policy} | {r.seed} | {fmt(m['mean_abs_error_cm'])} "
+            f"| {r.scenario} | {r.policy} | {r.seed} | {fmt(m.get('tracking_score_cm'))} "
+            f"| {fmt(m['mean_abs_error_cm'])} "
             f"| {fmt(m['mean_rel_error_pct'])} | {fmt(m['rms_error_cm'])} "
             f"| {fmt(m['max_abs_error_cm'])} | {fmt(m['mean_abs_speed_error_mps'])} "
-            f"| {_falls(m)} | {settle} |"
+            f"| {_falls(m)} | {m.get('hops_lost', '–')} | {m.get('clipped_actions', '–')} | {settle} |"
         )
     return head + "\n".join(lines) + "\n"
 
