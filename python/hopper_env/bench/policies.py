@@ -18,10 +18,12 @@ from hopper_env.bench.errors import HarnessError
 
 
 def resolve_policy(spec: str) -> Callable[..., float]:
-    """A baseline name, or ``module:attribute`` naming a callable (or a class to
-    instantiate with no arguments)."""
+    """A baseline name, ``tuned:PATH`` (a parameter file of ``hopper-bench tune``), or
+    ``module:attribute`` naming a callable (or a class to instantiate with no arguments)."""
     from hopper_env import baselines
 
+    if spec.startswith("tuned:"):
+        return _tuned(spec.removeprefix("tuned:"))
     if ":" not in spec:
         if spec not in baselines.NAMES:
             raise HarnessError(
@@ -50,6 +52,16 @@ def resolve_policy(spec: str) -> Callable[..., float]:
     if not callable(target):
         raise HarnessError(f"{spec} is not callable")
     return target  # type: ignore[no-any-return]
+
+
+def _tuned(path: str) -> Callable[..., float]:
+    """A tuned controller's parameter file (docs/harness.md, Tuned controllers)."""
+    from hopper_env import tuned
+
+    try:
+        return tuned.load(path)
+    except ValueError as e:
+        raise HarnessError(str(e)) from None
 
 
 def describe(e: BaseException) -> str:
