@@ -49,25 +49,39 @@ def test_the_tuned_file_runs_through_the_harness(tuned_file: Path, tmp_path: Pat
     assert all(r["metrics"]["clipped_actions"] == 0 and r["action_mode"] == "metres" for r in runs)
 
 
+def _single_env_score(policy: tuned.TunedPolicy, seed: int) -> float:
+    env = PneumaticHopperEnv(scenario="vertical_short")
+    obs, _ = env.reset(seed=seed)
+    policy.reset()
+    rows = []
+    while True:
+        obs, _, term, trunc, info = env.step(policy(obs))
+        rows.append({**info, "failure": info["failure"] or ""})
+        if term or trunc:
+            break
+    score: float = compute_metrics(rows, 3, total_hops=20)["tracking_score_cm"]
+    return score
+
+
 def test_the_tuned_score_is_the_harness_score_on_the_training_seeds(tuned_file: Path) -> None:
     # The vector rollout of tuning and one environment stepped by the loaded policy
     # give the same tracking score: the same law, the same bits.
     doc = json.loads(tuned_file.read_text())
     policy = tuned.load(tuned_file)
-    scores = []
-    for seed in doc["train_seeds"]:
-        env = PneumaticHopperEnv(scenario="vertical_short")
-        obs, _ = env.reset(seed=seed)
-        policy.reset()
-        rows = []
-        while True:
-            obs, _, term, trunc, info = env.step(policy(obs))
-            rows.append({**info, "failure": info["failure"] or ""})
-            if term or trunc:
-                break
-        scores.append(compute_metrics(rows, 3, total_hops=20)["tracking_score_cm"])
-        assert scores[-1] == doc["best_cells_cm"]["vertical_short"][str(seed)]
+    scores = [_single_env_score(policy, seed) for seed in doc["train_seeds"]]
+    assert scores == [doc["best_cells_cm"]["vertical_short"][str(s)] for s in doc["train_seeds"]]
     assert float(np.mean(scores)) == pytest.approx(doc["best_score_cm"], rel=1e-12)
+
+
+def test_model_correction_tunes_and_scores_the_same_bits(tmp_path: Path) -> None:
+    out = tmp_path / "mc.json"
+    argv = ["tune", "--family", "model_correction", "--scenario", "vertical_short", "--train-seeds", "100,102"]
+    assert main([*argv, "--generations", "1", "--popsize", "3", "--quiet", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["base"] == "exact_td_1d"
+    policy = tuned.load(out)
+    for seed in (100, 102):
+        assert _single_env_score(policy, seed) == doc["best_cells_cm"]["vertical_short"][str(seed)]
 
 
 def test_a_tuned_policy_is_never_scored_on_its_training_seeds(
@@ -139,3 +153,19 @@ def test_bad_tuned_files_are_one_line_errors(
     assert main(["run", "--scenario", "vertical_short", "--policy", f"tuned:{path}", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_tune_is_deterministic_for_a_cma_seed(tuned_file: Path, tmp_path: Path) -> None:
+    again = tmp_path / "again.json"
+    argv = ["tune", "--family", "apex_feedback", "--scenario", "vertical_short", "--train-seeds", "100-101"]
+    assert main([*argv, "--generations", "2", "--popsize", "4", "--quiet", "--out", str(again)]) == 0
+    a, b = json.loads(tuned_file.read_text()), json.loads(again.read_text())
+    assert a["parameters"] == b["parameters"] and a["best_per_generation_cm"] == b["best_per_generation_cm"]
+    assert tuned_file.with_suffix(".csv").read_text() == again.with_suffix(".csv").read_text()
+
+
+def test_tune_out_must_be_a_json_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["tune", "--family", "model_correction", "--scenario", "vertical_short", "--train-seeds", "100"]
+    assert main([*argv, "--generations", "1", "--popsize", "2", "--quiet", "--out", str(tmp_path / "p.txt")]) == 2
+    assert "--out must name a .json file" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
