@@ -119,11 +119,13 @@ def test_info_content_types() -> None:
     for key, value in info.items():
         if key in hopper_env.INFO_BOOL_KEYS:
             assert type(value) is bool, key
+        elif key in hopper_env.INFO_INT_KEYS:
+            assert type(value) is int, key
         elif key in ("failure", "failure_detail"):
             assert value is None
         else:
             assert type(value) is float, key
-    assert info["action_clipped"] is False
+    assert info["hop"] == 0 and info["action_clipped"] is False
     assert reward == -abs(info["apex_height"] - info["target_height"])
     assert info["reward_tracking"] == reward
 

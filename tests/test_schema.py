@@ -51,9 +51,11 @@ def test_info_table_matches_the_core() -> None:
     assert tuple(r[2] for r in rows) == _core.INFO_UNITS
     flags = tuple(_name(r[0]) for r in rows if r[1] == "bool")
     assert flags == _core.INFO_BOOL_KEYS
+    counts = tuple(_name(r[0]) for r in rows if r[1] == "int")
+    assert counts == _core.INFO_INT_KEYS == ("hop", "integrator_steps")
     texts = {_name(r[0]) for r in rows if r[1] == "str or None"}
     assert texts == {"failure", "failure_detail"}
-    assert all(r[1] in ("float", "bool", "str or None") for r in rows)
+    assert all(r[1] in ("float", "bool", "int", "str or None") for r in rows)
 
 
 def test_failure_reasons_in_the_docstring_are_the_cores() -> None:
@@ -69,6 +71,8 @@ def test_info_keys_and_kinds_match_a_step() -> None:
     for key in _core.INFO_KEYS:
         if key in _core.INFO_BOOL_KEYS:
             assert type(info[key]) is bool, key
+        elif key in _core.INFO_INT_KEYS:
+            assert type(info[key]) is int, key
         elif key in ("failure", "failure_detail"):
             assert info[key] is None, key
         else:

@@ -73,7 +73,7 @@ def test_native_returns_numpy_only_and_autoresets_next_step() -> None:
         assert isinstance(value, np.ndarray) and value.shape == (n,), key
         assert value.dtype != object, key
     assert info["failure"].dtype.kind == "U"
-    assert info["hop"].dtype == np.float64 and info["action_clipped"].dtype == np.bool_
+    assert info["hop"].dtype == np.int64 and info["action_clipped"].dtype == np.bool_
     assert venv.core.pending_reset().all()
     # Next step: every sub-environment is reset; its action is ignored.
     obs, rew, term, trunc, info = venv.step(np.full((n,), np.float32(0.2)))

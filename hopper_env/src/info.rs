@@ -13,6 +13,9 @@ pub enum InfoKind {
     Float,
     /// A flag; 0/1 in [`StepInfo::numeric`], a bool in Python.
     Flag,
+    /// A count, held as f64 (exact below 2^53) so that [`StepInfo::numeric`] stays one
+    /// array; an int in Python.
+    Count,
     /// A string or nothing (`Option<String>`); not among the numeric entries.
     Text,
 }
@@ -37,6 +40,9 @@ macro_rules! info_type {
     };
     (Flag) => {
         bool
+    };
+    (Count) => {
+        f64
     };
 }
 
@@ -114,7 +120,7 @@ macro_rules! step_info_layout {
 
 step_info_layout! {
     numeric {
-        hop: Float, "1", "index k of the hop, from 0";
+        hop: Count, "1", "index k of the hop, from 0";
         time: Float, "s", "simulated time at the end of the hop";
         apex_height: Float, "m", "apex height the hop reached, y_max^{k+1} (NaN after a failure)";
         target_height: Float, "m", "target apex height of the hop, y_d^{k+1}";
@@ -139,7 +145,7 @@ step_info_layout! {
         t_ascent: Float, "s", "duration of the ascent (lift-off to apex)";
         touchdown_energy_loss: Float, "J", "foot kinetic energy lost at touch-down";
         unloaded: Flag, "-", "the stance ended by unloading (the foot left without a stop impact)";
-        integrator_steps: Float, "1", "integrator steps of the hop, accepted and rejected";
+        integrator_steps: Count, "1", "integrator steps of the hop, accepted and rejected";
         reward_tracking: Float, "m", "tracking part of the reward, minus the absolute error (0 after a failure)";
         reward_fall: Float, "1", "failure part of the reward, -fall_penalty (0 without a failure)";
     }

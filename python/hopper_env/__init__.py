@@ -16,6 +16,7 @@ from __future__ import annotations
 from ._core import (
     FAILURE_REASONS,
     INFO_BOOL_KEYS,
+    INFO_INT_KEYS,
     INFO_KEYS,
     INFO_UNITS,
     OBS_DIM,
@@ -41,6 +42,7 @@ __all__ = [
     "ENV_ID",
     "FAILURE_REASONS",
     "INFO_BOOL_KEYS",
+    "INFO_INT_KEYS",
     "INFO_KEYS",
     "INFO_UNITS",
     "OBS_DIM",

@@ -31,6 +31,7 @@ __all__ = [
     "PHASE_NAMES",
     "INFO_KEYS",
     "INFO_BOOL_KEYS",
+    "INFO_INT_KEYS",
     "INFO_UNITS",
     "FAILURE_REASONS",
 ]
@@ -55,6 +56,8 @@ PHASE_NAMES: Final[tuple[str, ...]]
 #: "-": flag or text), INFO_BOOL_KEYS are the flags.
 INFO_KEYS: Final[tuple[str, ...]]
 INFO_BOOL_KEYS: Final[tuple[str, ...]]
+#: The counts (int in a step's info, int64 in the vector env's).
+INFO_INT_KEYS: Final[tuple[str, ...]]
 INFO_UNITS: Final[tuple[str, ...]]
 FAILURE_REASONS: Final[tuple[str, ...]]
 

@@ -184,12 +184,12 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Info
 
     Every step returns these keys, in this order (`hopper_env.INFO_KEYS`, units
-    `INFO_UNITS`, flags `INFO_BOOL_KEYS`); a float is NaN where its phase did not
+    `INFO_UNITS`, flags `INFO_BOOL_KEYS`, counts `INFO_INT_KEYS`); a float is NaN where its phase did not
     happen (a hop that failed before touch-down has no touch-down entries).
 
     | Key                     | Type        | Unit   | Meaning                                                                   |
     |-------------------------|-------------|--------|---------------------------------------------------------------------------|
-    | `hop`                   | float       | 1      | index k of the hop, from 0                                                |
+    | `hop`                   | int         | 1      | index k of the hop, from 0                                                |
     | `time`                  | float       | s      | simulated time at the end of the hop                                      |
     | `apex_height`           | float       | m      | apex height the hop reached, y_max^{k+1} (NaN after a failure)            |
     | `target_height`         | float       | m      | target apex height of the hop, y_d^{k+1}                                  |
@@ -214,7 +214,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | `t_ascent`              | float       | s      | duration of the ascent (lift-off to apex)                                 |
     | `touchdown_energy_loss` | float       | J      | foot kinetic energy lost at touch-down                                    |
     | `unloaded`              | bool        | -      | the stance ended by unloading (the foot left without a stop impact)       |
-    | `integrator_steps`      | float       | 1      | integrator steps of the hop, accepted and rejected                        |
+    | `integrator_steps`      | int         | 1      | integrator steps of the hop, accepted and rejected                        |
     | `reward_tracking`       | float       | m      | tracking part of the reward, minus the absolute error (0 after a failure) |
     | `reward_fall`           | float       | 1      | failure part of the reward, -fall_penalty (0 without a failure)           |
     | `failure`               | str or None | -      | why the hop ended the episode (one of the failure reasons), or none       |

@@ -160,14 +160,14 @@ pub fn obs_matrix<'py>(
         .into_pyarray(py)
 }
 
-/// The info dict of one step: floats, flags as bool, text as str or None.
+/// The info dict of one step: floats, flags as bool, counts as int, text as str or None.
 pub fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (field, (name, v)) in INFO_FIELDS.iter().zip(info.numeric()) {
-        if field.kind == InfoKind::Flag {
-            d.set_item(name, v != 0.0)?;
-        } else {
-            d.set_item(name, v)?;
+        match field.kind {
+            InfoKind::Flag => d.set_item(name, v != 0.0)?,
+            InfoKind::Count => d.set_item(name, v as u64)?,
+            _ => d.set_item(name, v)?,
         }
     }
     d.set_item("failure", info.failure.as_deref())?;
@@ -194,6 +194,10 @@ pub fn info_arrays<'py>(
             InfoKind::Float => d.set_item(
                 field.name,
                 PyArray1::from_iter(py, numeric.iter().map(|v| v[k].1)),
+            )?,
+            InfoKind::Count => d.set_item(
+                field.name,
+                PyArray1::from_iter(py, numeric.iter().map(|v| v[k].1 as i64)),
             )?,
             // Only `failure` is exported, below; `failure_detail` is too long for a
             // fixed-width array.

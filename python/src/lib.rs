@@ -47,6 +47,12 @@ fn add_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|f| f.name)
         .collect();
     m.add("INFO_BOOL_KEYS", PyTuple::new(py, flags)?)?;
+    let counts: Vec<&str> = INFO_FIELDS
+        .iter()
+        .filter(|f| f.kind == InfoKind::Count)
+        .map(|f| f.name)
+        .collect();
+    m.add("INFO_INT_KEYS", PyTuple::new(py, counts)?)?;
     m.add("INFO_UNITS", PyTuple::new(py, INFO_FIELDS.map(|f| f.unit))?)?;
     m.add(
         "FAILURE_REASONS",
