@@ -134,6 +134,11 @@ pub struct LoopInputs {
     pub xdot_d: f64,
     /// Duration of the previous stance T_s, s.
     pub t_stance_prev: f64,
+    /// Integral state of the foot placement: the sum of the forward-speed errors
+    /// `xdot - xdot_d` at the apexes of the hops so far, m/s (see docs/model.md, Foot placement).
+    /// Absent in snapshots of plant version 1, where it reads as 0.
+    #[serde(default)]
+    pub xdot_err_sum: f64,
 }
 
 /// Forces and accelerations at one state.
@@ -180,6 +185,7 @@ impl<'a> Dynamics<'a> {
                     + g.k_xdot * (xdot - self.inputs.xdot_d)
                     + g.k_phi * s[PHI]
                     + g.k_phidot * s[PHID]
+                    + g.k_i_xdot * self.inputs.xdot_err_sum
             }
             FootPlacement::Raibert => {
                 xdot * self.inputs.t_stance_prev * 0.5 + g.k_xdot * (xdot - self.inputs.xdot_d)

@@ -6,8 +6,9 @@
 
 /// Version of the plant's physics (equations of motion, events, low-level loops,
 /// parameter defaults): bumped whenever a change alters simulated trajectories.
-/// Results from different plant versions are not comparable.
-pub const PLANT_VERSION: u32 = 1;
+/// Results from different plant versions are not comparable. Version 2: the foot
+/// placement's integral speed term and c_N = 0.80 (see docs/model.md, Foot placement).
+pub const PLANT_VERSION: u32 = 2;
 
 pub mod dynamics;
 pub mod env;

@@ -18,6 +18,10 @@ pub const L_SET_MIN: f64 = 0.15;
 /// the action box (see docs/model.md, Parameters).
 pub const L_MAX_DEFAULT: f64 = 0.285;
 
+/// Default integral gain of the foot placement k_i_xdot, s (see docs/model.md, Foot
+/// placement, for the search that chose it).
+pub const K_I_XDOT_DEFAULT: f64 = 0.0075;
+
 /// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
 pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
     if value.is_finite() && value >= lo && value <= hi {
@@ -173,7 +177,8 @@ impl PlantParams {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FootPlacement {
-    /// x_f = c_N xdot T_s / 2 + k_xdot (xdot - xdot_d) + k_phi phi + k_phidot phidot.
+    /// x_f = c_N xdot T_s / 2 + k_xdot (xdot - xdot_d) + k_phi phi + k_phidot phidot
+    /// + k_i_xdot sum_j (xdot_apex,j - xdot_d,j), the sum over the hops so far.
     Tuned,
     /// Raibert's plain rule: x_f = xdot T_s / 2 + k_xdot (xdot - xdot_d).
     Raibert,
@@ -197,6 +202,11 @@ pub struct ControlGains {
     pub k_phi: f64,
     /// Pitch-rate gain k_phidot, m s/rad (used by `tuned`).
     pub k_phidot: f64,
+    /// Integral gain k_i_xdot on the sum of the per-hop apex speed errors, s (used by
+    /// `tuned`; 0 gives plant version 1's rule).
+    pub k_i_xdot: f64,
+    /// Bound on the integral term's foot offset |k_i_xdot * sum|, m (anti-windup).
+    pub x_f_i_clip: f64,
     /// Foot offset clip: |x_f| <= x_f_clip * L.
     pub x_f_clip: f64,
     /// Stance attitude servo stiffness k_p,att, N m/rad.
@@ -213,10 +223,12 @@ impl Default for ControlGains {
             k_p_leg: 60.0,
             k_v_leg: 4.0,
             placement: FootPlacement::Tuned,
-            c_n: 0.85,
+            c_n: 0.80,
             k_xdot: 0.024,
             k_phi: -0.27,
             k_phidot: -0.14,
+            k_i_xdot: K_I_XDOT_DEFAULT,
+            x_f_i_clip: 0.05,
             x_f_clip: 0.8,
             k_p_att: 100.0,
             k_v_att: 10.0,
@@ -234,6 +246,8 @@ impl ControlGains {
         check_range("control.k_xdot", self.k_xdot, -1.0, 1.0)?;
         check_range("control.k_phi", self.k_phi, -10.0, 10.0)?;
         check_range("control.k_phidot", self.k_phidot, -10.0, 10.0)?;
+        check_range("control.k_i_xdot", self.k_i_xdot, 0.0, 0.5)?;
+        check_range("control.x_f_i_clip", self.x_f_i_clip, 0.0, 0.5)?;
         check_range("control.x_f_clip", self.x_f_clip, 0.0, 0.99)?;
         check_range("control.k_p_att", self.k_p_att, 0.0, 1e5)?;
         check_range("control.k_v_att", self.k_v_att, 0.0, 1e4)?;
@@ -356,6 +370,25 @@ mod tests {
         let msg = o.validate().unwrap_err().to_string();
         assert!(
             msg.contains("integrator.max_transitions") && msg.contains("[10, 1000000]"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn integral_gains_are_validated_with_their_ranges() {
+        let mut g = ControlGains::default();
+        assert!(g.validate().is_ok());
+        g.k_i_xdot = -0.01;
+        let msg = g.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("control.k_i_xdot") && msg.contains("[0, 0.5]"),
+            "{msg}"
+        );
+        g.k_i_xdot = 0.01;
+        g.x_f_i_clip = f64::NAN;
+        let msg = g.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("control.x_f_i_clip") && msg.contains("[0, 0.5]"),
             "{msg}"
         );
     }

@@ -169,7 +169,7 @@ fn default_action_high() -> f64 {
 }
 
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
-pub const BUILTIN: [(&str, &str); 7] = [
+pub const BUILTIN: [(&str, &str); 17] = [
     ("vertical", include_str!("../../configs/vertical.json")),
     (
         "lateral_050",
@@ -194,6 +194,46 @@ pub const BUILTIN: [(&str, &str); 7] = [
     (
         "vertical_mismatch",
         include_str!("../../configs/vertical_mismatch.json"),
+    ),
+    (
+        "lateral_050_gauge",
+        include_str!("../../configs/lateral_050_gauge.json"),
+    ),
+    (
+        "lateral_050_adiabatic",
+        include_str!("../../configs/lateral_050_adiabatic.json"),
+    ),
+    (
+        "lateral_050_i_s_02",
+        include_str!("../../configs/lateral_050_i_s_02.json"),
+    ),
+    (
+        "lateral_050_i_s_06",
+        include_str!("../../configs/lateral_050_i_s_06.json"),
+    ),
+    (
+        "lateral_050_ramp150",
+        include_str!("../../configs/lateral_050_ramp150.json"),
+    ),
+    (
+        "lateral_045_gauge",
+        include_str!("../../configs/lateral_045_gauge.json"),
+    ),
+    (
+        "lateral_045_adiabatic",
+        include_str!("../../configs/lateral_045_adiabatic.json"),
+    ),
+    (
+        "lateral_045_i_s_02",
+        include_str!("../../configs/lateral_045_i_s_02.json"),
+    ),
+    (
+        "lateral_045_i_s_06",
+        include_str!("../../configs/lateral_045_i_s_06.json"),
+    ),
+    (
+        "lateral_045_ramp150",
+        include_str!("../../configs/lateral_045_ramp150.json"),
     ),
 ];
 

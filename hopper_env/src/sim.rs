@@ -371,6 +371,7 @@ impl Simulator {
                 l_set: p.l_max,
                 xdot_d: 0.0,
                 t_stance_prev,
+                xdot_err_sum: 0.0,
             },
             integrator: integ,
         };
@@ -646,6 +647,7 @@ impl Simulator {
                 Event::Apex => {
                     rec.apex = Snapshot::of(&self.cfg, te, &ye);
                     rec.t_ascent = te - rec.liftoff_minus.t;
+                    self.integrate_speed_error();
                     return Ok(());
                 }
                 Event::TouchDown => self.touch_down(rec, te - t_hop, &ye),
@@ -706,6 +708,18 @@ impl Simulator {
             self.st.phase = Phase::Descent;
         }
         self.settle_stop();
+    }
+
+    /// Adds the hop's speed error at its apex to the foot placement's integral state,
+    /// clamped so that its offset k_i_xdot * sum stays within `x_f_i_clip` (anti-windup;
+    /// see docs/model.md, Foot placement). With k_i_xdot = 0 the state stays 0.
+    fn integrate_speed_error(&mut self) {
+        let g = &self.cfg.control;
+        if g.k_i_xdot > 0.0 {
+            let lim = g.x_f_i_clip / g.k_i_xdot;
+            let inp = &mut self.st.inputs;
+            inp.xdot_err_sum = (inp.xdot_err_sum + self.st.s[XD] - inp.xdot_d).clamp(-lim, lim);
+        }
     }
 
     /// Leg angle of the current state (rad).

@@ -266,29 +266,131 @@ fn tighter_tolerances_move_apex_heights_by_less_than_a_micrometre() {
     }
 }
 
-#[test]
-fn lateral_scenarios_hold_the_speed_ramp_with_a_constant_setting() {
-    for name in ["lateral_050", "lateral_045"] {
-        let mut env = env_of(Scenario::builtin(name).unwrap());
-        let ramp_hops = env.scenario().profile[0].hops as usize;
-        let mut worst: f64 = 0.0;
-        let mut hops = 0;
-        loop {
-            let r = env.step(0.27).unwrap();
-            assert!(!r.terminated, "{name}: {:?}", r.info.failure_detail);
-            hops += 1;
-            if hops > ramp_hops {
-                worst = worst.max((r.info.speed - r.info.target_speed).abs());
-            }
-            if r.truncated {
-                break;
-            }
+/// Apex speeds and targets of an episode of `sc` at a constant setting of 0.27 m.
+fn speeds(sc: Scenario) -> Vec<(f64, f64)> {
+    let mut env = env_of(sc);
+    let mut out = Vec::new();
+    loop {
+        let r = env.step(0.27).unwrap();
+        assert!(!r.terminated, "{:?}", r.info.failure_detail);
+        out.push((r.info.speed, r.info.target_speed));
+        if r.truncated {
+            return out;
         }
-        assert_eq!(hops, 150);
+    }
+}
+
+#[test]
+fn lateral_scenarios_track_the_speed_ramp_and_hold() {
+    // The figures of docs/model.md, Foot placement: held mean within 0.02 m/s, mean
+    // absolute error along the ramp within 0.03 m/s (these runs: 0.0007 and 0.0067, worst held hop 0.008).
+    for name in ["lateral_050", "lateral_045"] {
+        let sc = Scenario::builtin(name).unwrap();
+        let ramp = sc.profile[0].hops as usize;
+        let skip = sc.skip_hops as usize;
+        let v = speeds(sc);
+        assert_eq!(v.len(), 150);
+        let held: Vec<f64> = v[ramp..].iter().map(|(x, d)| x - d).collect();
+        let held_mean = held.iter().sum::<f64>() / held.len() as f64;
+        let held_worst = held.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let ramp_mean = v[skip..ramp]
+            .iter()
+            .map(|(x, d)| (x - d).abs())
+            .sum::<f64>()
+            / (ramp - skip) as f64;
         assert!(
-            worst < 0.1,
-            "{name}: speed error {worst} m/s over the held part"
+            held_mean.abs() < 0.002,
+            "{name}: held mean error {held_mean} m/s"
         );
+        assert!(
+            held_worst < 0.01,
+            "{name}: held worst error {held_worst} m/s"
+        );
+        assert!(
+            ramp_mean < 0.01,
+            "{name}: ramp mean abs error {ramp_mean} m/s"
+        );
+    }
+}
+
+#[test]
+fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
+    let text = include_str!("data/plant_v1_lateral.json");
+    let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
+    let bits = |v: &serde_json::Value| -> Vec<u64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|h| u64::from_str_radix(h.as_str().unwrap(), 16).unwrap())
+            .collect()
+    };
+    for run in fixture["runs"].as_array().unwrap() {
+        let name = run["scenario"].as_str().unwrap();
+        let sc = scenario_with(
+            name,
+            serde_json::json!({"control": {"c_n": 0.85, "k_i_xdot": 0.0}}),
+        );
+        let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+        env.reset(Some(0));
+        let (mut ys, mut vs) = (Vec::new(), Vec::new());
+        for _ in 0..150 {
+            let r = env.step(0.27).unwrap();
+            ys.push(r.info.apex_height.to_bits());
+            vs.push(r.info.speed.to_bits());
+        }
+        assert_eq!(ys, bits(&run["apex_height"]), "{name}: apex heights");
+        assert_eq!(vs, bits(&run["speed"]), "{name}: apex speeds");
+        assert_eq!(env.simulator().st.inputs.xdot_err_sum, 0.0);
+    }
+    // The default rule does differ.
+    let v = speeds(Scenario::builtin("lateral_050").unwrap());
+    assert_ne!(v[149].0.to_bits(), bits(&fixture["runs"][0]["speed"])[149]);
+}
+
+#[test]
+fn speed_integral_sums_apex_errors_is_snapshotted_and_reset() {
+    let sc = Scenario::builtin("lateral_050").unwrap();
+    let clip = 0.05;
+    let k_i = hopper_env::ControlGains::default().k_i_xdot;
+    let mut env = env_of(sc.clone());
+    let mut sum = 0.0;
+    for _ in 0..60 {
+        let r = env.step(0.27).unwrap();
+        sum = (sum + r.info.speed - r.info.target_speed).clamp(-clip / k_i, clip / k_i);
+        assert_eq!(
+            env.simulator().st.inputs.xdot_err_sum.to_bits(),
+            sum.to_bits()
+        );
+    }
+    assert!(
+        sum.abs() > 0.1,
+        "the integral holds the neutral-point bias: {sum}"
+    );
+    let snap = env.snapshot();
+    let text = serde_json::to_string(&snap).unwrap();
+    assert!(text.contains("xdot_err_sum"));
+    let mut other = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+    other.reset(Some(7));
+    other
+        .restore(&serde_json::from_str(&text).unwrap())
+        .unwrap();
+    for _ in 0..10 {
+        let (a, b) = (env.step(0.27).unwrap(), other.step(0.27).unwrap());
+        assert_eq!(a.info.speed.to_bits(), b.info.speed.to_bits());
+        assert_eq!(a.info.apex_height.to_bits(), b.info.apex_height.to_bits());
+    }
+    env.reset(Some(7));
+    assert_eq!(env.simulator().st.inputs.xdot_err_sum, 0.0);
+    // The clip bounds the integral's offset.
+    let tight = scenario_with(
+        "lateral_050",
+        serde_json::json!({"control": {"x_f_i_clip": 0.001}}),
+    );
+    let mut env = env_of(tight);
+    for _ in 0..60 {
+        env.step(0.27).unwrap();
+        let s = env.simulator().st.inputs.xdot_err_sum;
+        assert!((k_i * s).abs() <= 0.001 + 1e-15, "{s}");
     }
 }
 

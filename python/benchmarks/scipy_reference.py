@@ -31,6 +31,7 @@ class Model:
     l_set: float = 0.285
     xdot_d: float = 0.0
     t_stance_prev: float = 0.15
+    xdot_err_sum: float = 0.0
     p: dict[str, float] = field(init=False)
     c: dict[str, Any] = field(init=False)
 
@@ -65,6 +66,7 @@ class Model:
                 + c["k_xdot"] * (xd - self.xdot_d)
                 + c["k_phi"] * phi
                 + c["k_phidot"] * phid
+                + c["k_i_xdot"] * self.xdot_err_sum
             )
         else:
             x_f = xd * self.t_stance_prev / 2 + c["k_xdot"] * (xd - self.xdot_d)
@@ -183,7 +185,7 @@ class ScipyHopper:
 
     def hop(self, l_set: float, xdot_d: float) -> float:
         """Applies `l_set` at the current apex; returns the next apex height."""
-        m, p = self.m, self.m.p
+        m, p, c = self.m, self.m.p, self.m.c
         m.l_set, m.xdot_d = l_set, xdot_d
         phase = "descent"
         self._settle_stop()
@@ -227,6 +229,9 @@ class ScipyHopper:
                     self._settle_stop()
             else:
                 self.s = s
+                if c["k_i_xdot"] > 0:
+                    lim = c["x_f_i_clip"] / c["k_i_xdot"]
+                    m.xdot_err_sum = min(max(m.xdot_err_sum + s[5] - xdot_d, -lim), lim)
                 return float(s[1])
         raise RuntimeError("too many transitions")
 

@@ -9,7 +9,12 @@ the target the hop's ``info["target_speed"]``, m/s):
 - ``ramp``: mean absolute speed error along the ramp (hops ``skip_hops + 1`` to the
   segment's end, 6-120), against the target lagged by L hops, minimised over
   L = 0..``RAMP_MAX_LAG``: ``min_L mean_k |xdot_k - xdot_d,k-L|`` (hops before the
-  first are given the first target). ``lag`` is the minimising L.
+  first are given the first target). ``lag`` is the minimising L;
+- ``ramp2``: the same with the apex speed averaged over each hop and the one before
+  (``(xdot_k + xdot_k-1) / 2`` against the mean of their lagged targets): the speed the
+  hopper travels at over a stride of two hops. It differs from ``ramp`` only for a
+  height controller whose apex alternates hop to hop (the literal ``paper_1d``, whose
+  period-2 apex makes the stance time and with it the speed alternate).
 
 A controller that fails before the end of the ramp (hop 120) gets no figures; one that
 fails in the held part gets ``held`` over the hops it survived (reported with the hop
@@ -20,8 +25,8 @@ it fell at).
     python python/benchmarks/speed_loop.py --search      # the grid that chose the defaults
 
 The search runs the ``fixed`` (0.27 m) and ``oracle`` controllers, which bracket what
-the height controllers do to the apex, on both lateral scenarios over a grid of
-(``c_n``, ``k_i_xdot``) and ranks by the worst figure over both.
+the height controllers do to the apex, over a grid of (``c_n``, ``k_i_xdot``) on both
+lateral scenarios and their adiabatic variants (see ``search``).
 """
 
 from __future__ import annotations
@@ -80,7 +85,7 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
 def figures(r: dict[str, Any]) -> dict[str, Any]:
     """The ``held`` and ``ramp`` figures of one run (see the module docstring)."""
     v, d, n_ramp, skip = r["speeds"], r["targets"], r["ramp_hops"], r["skip"]
-    out: dict[str, Any] = {"failure": r["failure"], "held": math.nan, "ramp": math.nan, "lag": -1}
+    out: dict[str, Any] = {"failure": r["failure"], "held": math.nan, "ramp": math.nan, "lag": -1, "ramp2": math.nan}
     if len(v) < n_ramp:
         return out
     held = [a - b for a, b in zip(v[n_ramp:], d[n_ramp:])]
@@ -91,6 +96,13 @@ def figures(r: dict[str, Any]) -> dict[str, Any]:
         errs = [abs(v[k] - d[max(k - lag, 0)]) for k in range(skip, n_ramp)]
         best = min(best, (float(np.mean(errs)), lag))
     out["ramp"], out["lag"] = best
+    best2 = math.inf
+    for lag in range(RAMP_MAX_LAG + 1):
+        errs = [
+            abs(v[k] + v[k - 1] - d[max(k - lag, 0)] - d[max(k - 1 - lag, 0)]) / 2 for k in range(max(skip, 1), n_ramp)
+        ]
+        best2 = min(best2, float(np.mean(errs)))
+    out["ramp2"] = best2
     return out
 
 
@@ -99,11 +111,11 @@ def measure(control: dict[str, Any], controllers: tuple[str, ...]) -> dict[str, 
 
 
 def show(res: dict[str, dict[str, Any]]) -> None:
-    print(f"{'scenario/controller':32s} {'held':>9s} {'ramp':>8s} lag  end")
+    print(f"{'scenario/controller':32s} {'held':>9s} {'ramp':>8s} lag {'ramp2':>8s}  end")
     for key, f in res.items():
         ok = abs(f["held"]) <= HELD_TOL and f["ramp"] <= RAMP_TOL
         mark = "" if math.isnan(f["held"]) else ("ok" if ok else "MISS")
-        print(f"{key:32s} {f['held']:+9.4f} {f['ramp']:8.4f} {f['lag']:3d}  {f['failure'] or '-'} {mark}")
+        print(f"{key:32s} {f['held']:+9.4f} {f['ramp']:8.4f} {f['lag']:3d} {f['ramp2']:8.4f}  {f['failure'] or '-'} {mark}")
 
 
 def parse_control(items: list[str]) -> dict[str, Any]:
@@ -117,23 +129,43 @@ def parse_control(items: list[str]) -> dict[str, Any]:
     return out
 
 
+#: The search grid and the plants it must hold on (the adiabatic spring is the stiffest
+#: plant reading and the first to lose the integral loop's stability).
+GRID_C_N = (0.75, 0.8, 0.825, 0.85, 0.875)
+GRID_K_I = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.02, 0.03)
+SEARCH_SCENARIOS = SCENARIOS + ("configs/lateral_050_adiabatic.json", "configs/lateral_045_adiabatic.json")
+
+
 def search(base: dict[str, Any]) -> None:
-    """Grid over (c_n, k_i_xdot), ranked by the worst figure relative to its tolerance."""
-    rows = []
-    for c_n, k_i in itertools.product((0.85, 0.875, 0.9), (0.0, 0.005, 0.01, 0.02, 0.04, 0.08)):
+    """Grid over (c_n, k_i_xdot) with ``fixed`` and ``oracle``. A point is admissible when
+    both controllers survive every search scenario at k_i_xdot and at twice it (a gain
+    margin of 2 on the integral loop, whose instability is a slow speed oscillation
+    growing over 10-20 hops); the default is the admissible point with the smallest
+    worst figure relative to its tolerance on the two lateral scenarios."""
+    survived: dict[tuple[float, float], bool] = {}
+    score: dict[tuple[float, float], float] = {}
+    for c_n, k_i in itertools.product(GRID_C_N, GRID_K_I):
         ctl = dict(base, c_n=c_n, k_i_xdot=k_i)
-        res = measure(ctl, ("fixed", "oracle"))
-        worst = max(
-            max(abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL) if not math.isnan(f["held"]) else math.inf
-            for f in res.values()
-        )
-        rows.append((worst, c_n, k_i, res))
-        print(f"c_n={c_n:.3f} k_i_xdot={k_i:.3f} worst/tol={worst:.3f}", flush=True)
-    rows.sort(key=lambda r: r[0])
-    print("\nbest:")
-    for worst, c_n, k_i, res in rows[:3]:
-        print(f"\nc_n={c_n} k_i_xdot={k_i} worst/tol={worst:.3f}")
-        show(res)
+        worst, alive = 0.0, True
+        for sc in SEARCH_SCENARIOS:
+            for c in ("fixed", "oracle"):
+                f = figures(run(sc, c, ctl))
+                alive &= not f["failure"]
+                if sc in SCENARIOS and not f["failure"]:
+                    worst = max(worst, abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL)
+        survived[(c_n, k_i)] = alive
+        score[(c_n, k_i)] = worst if alive else math.inf
+        print(f"c_n={c_n:.3f} k_i_xdot={k_i:.4f} survives={alive!s:5s} worst/tol={score[(c_n, k_i)]:.3f}", flush=True)
+    ok = []
+    for (c_n, k_i), worst in score.items():
+        doubled = [k for k in GRID_K_I if k >= 2 * k_i - 1e-12]
+        margin = bool(doubled) and survived.get((c_n, doubled[0]), False) if k_i > 0 else False
+        if worst < math.inf and margin:
+            ok.append((worst, c_n, k_i))
+    ok.sort()
+    print("\nadmissible (worst/tol, c_n, k_i_xdot), best first:")
+    for row in ok[:8]:
+        print(f"  {row[0]:.3f}  c_n={row[1]}  k_i_xdot={row[2]}")
 
 
 def main() -> None:
