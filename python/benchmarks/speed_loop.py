@@ -57,13 +57,15 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
     overrides = {"control": control} if control else None
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
     policy = baselines.make(controller)
+    policy.reset()
     obs, _ = env.reset(seed=0)
     speeds: list[float] = []
     targets: list[float] = []
     failure = ""
     while True:
         action = policy(obs, env=env) if policy.needs_env else policy(obs)
-        obs, _, terminated, truncated, info = env.step(np.array([action], dtype=np.float32))
+        # A float, as the harness passes it (python/hopper_env/bench/episode.py).
+        obs, _, terminated, truncated, info = env.step(float(action))
         if terminated:
             failure = f"{info['failure']} at hop {len(speeds) + 1}"
             break

@@ -171,7 +171,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     - `scenario`: one of `hopper_env.builtin_scenarios()` (`vertical`, `lateral_050`,
       `lateral_045`, `vertical_short`, `vertical_noisy`, `vertical_mismatch`,
-      `random_targets`), a path to a
+      `random_targets`, and the Table IV readings `lateral_050_gauge` etc.), a path to a
       scenario JSON file, or a dict in the same format.
     - `overrides`: `{"plant": {...}, "control": {...}, "integrator": {...}}`,
       merged parameter by parameter into the scenario's `overrides`. Unknown sections
