@@ -117,7 +117,8 @@ def show(res: dict[str, dict[str, Any]]) -> None:
     for key, f in res.items():
         ok = abs(f["held"]) <= HELD_TOL and f["ramp"] <= RAMP_TOL
         mark = "" if math.isnan(f["held"]) else ("ok" if ok else "MISS")
-        print(f"{key:32s} {f['held']:+9.4f} {f['ramp']:8.4f} {f['lag']:3d} {f['ramp2']:8.4f}  {f['failure'] or '-'} {mark}")
+        end = f["failure"] or "-"
+        print(f"{key:32s} {f['held']:+9.4f} {f['ramp']:8.4f} {f['lag']:3d} {f['ramp2']:8.4f}  {end} {mark}")
 
 
 def parse_control(items: list[str]) -> dict[str, Any]:
