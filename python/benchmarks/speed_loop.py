@@ -1,0 +1,193 @@
+"""Forward-speed tracking of the plant's foot-placement loop, and the gain search that
+chose its defaults (see docs/model.md, Foot placement).
+
+Two figures per controller and scenario (the speed is the apex speed ``info["speed"]``,
+the target the hop's ``info["target_speed"]``, m/s):
+
+- ``held``: mean signed speed error over the held part of the profile (the hops after
+  the first segment, 121-150 of lateral_050 / lateral_045);
+- ``ramp``: mean absolute speed error along the ramp (hops ``skip_hops + 1`` to the
+  segment's end, 6-120), against the target lagged by L hops, minimised over
+  L = 0..``RAMP_MAX_LAG``: ``min_L mean_k |xdot_k - xdot_d,k-L|`` (hops before the
+  first are given the first target). ``lag`` is the minimising L;
+- ``ramp2``: the same with the apex speed averaged over each hop and the one before
+  (``(xdot_k + xdot_k-1) / 2`` against the mean of their lagged targets): the speed the
+  hopper travels at over a stride of two hops. It differs from ``ramp`` only for a
+  height controller whose apex alternates hop to hop (the literal ``paper_1d``, whose
+  period-2 apex makes the stance time and with it the speed alternate).
+
+A controller that fails before the end of the ramp (hop 120) gets no figures; one that
+fails in the held part gets ``held`` over the hops it survived (reported with the hop
+it fell at).
+
+    python python/benchmarks/speed_loop.py                # the defaults, every controller
+    python python/benchmarks/speed_loop.py --control c_n=0.85 --control k_i_xdot=0
+    python python/benchmarks/speed_loop.py --search      # the grid that chose the defaults
+
+The search runs the ``fixed`` (0.27 m) and ``oracle`` controllers, which bracket what
+the height controllers do to the apex, over a grid of (``c_n``, ``k_i_xdot``) on both
+lateral scenarios and their adiabatic variants (see ``search``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import hopper_env
+from hopper_env import baselines
+
+SCENARIOS = ("lateral_050", "lateral_045")
+CONTROLLERS = ("oracle", "paper_1d", "exact_td_1d", "exact_td_2d", "fixed", "paper_2d")
+#: Largest lag (hops) allowed between the ramp's target and the speed that follows it.
+RAMP_MAX_LAG = 3
+#: Acceptance figures of issue 9 (m/s): held mean error and lagged ramp error.
+HELD_TOL = 0.02
+RAMP_TOL = 0.03
+
+
+def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, Any]:
+    """One episode; returns the per-hop speeds and targets and where it ended."""
+    overrides = {"control": control} if control else None
+    env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
+    policy = baselines.make(controller)
+    policy.reset()
+    obs, _ = env.reset(seed=0)
+    speeds: list[float] = []
+    targets: list[float] = []
+    failure = ""
+    while True:
+        action = policy(obs, env=env) if policy.needs_env else policy(obs)
+        # A float, as the harness passes it (python/hopper_env/bench/episode.py).
+        obs, _, terminated, truncated, info = env.step(float(action))
+        if terminated:
+            failure = f"{info['failure']} at hop {len(speeds) + 1}"
+            break
+        speeds.append(float(info["speed"]))
+        targets.append(float(info["target_speed"]))
+        if truncated:
+            break
+    sc = hopper_env.load_scenario(scenario)
+    env.close()
+    return {
+        "speeds": speeds,
+        "targets": targets,
+        "failure": failure,
+        "ramp_hops": int(sc["profile"][0]["hops"]),
+        "skip": int(sc.get("skip_hops", 0)),
+    }
+
+
+def figures(r: dict[str, Any]) -> dict[str, Any]:
+    """The ``held`` and ``ramp`` figures of one run (see the module docstring)."""
+    v, d, n_ramp, skip = r["speeds"], r["targets"], r["ramp_hops"], r["skip"]
+    out: dict[str, Any] = {"failure": r["failure"], "held": math.nan, "ramp": math.nan, "lag": -1, "ramp2": math.nan}
+    if len(v) < n_ramp:
+        return out
+    held = [a - b for a, b in zip(v[n_ramp:], d[n_ramp:])]
+    if held:
+        out["held"] = float(np.mean(held))
+    best = (math.inf, -1)
+    for lag in range(RAMP_MAX_LAG + 1):
+        errs = [abs(v[k] - d[max(k - lag, 0)]) for k in range(skip, n_ramp)]
+        best = min(best, (float(np.mean(errs)), lag))
+    out["ramp"], out["lag"] = best
+    best2 = math.inf
+    for lag in range(RAMP_MAX_LAG + 1):
+        errs = [
+            abs(v[k] + v[k - 1] - d[max(k - lag, 0)] - d[max(k - 1 - lag, 0)]) / 2 for k in range(max(skip, 1), n_ramp)
+        ]
+        best2 = min(best2, float(np.mean(errs)))
+    out["ramp2"] = best2
+    return out
+
+
+def measure(control: dict[str, Any], controllers: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+    return {f"{s}/{c}": figures(run(s, c, control)) for s in SCENARIOS for c in controllers}
+
+
+def show(res: dict[str, dict[str, Any]]) -> None:
+    print(f"{'scenario/controller':32s} {'held':>9s} {'ramp':>8s} lag {'ramp2':>8s}  end")
+    for key, f in res.items():
+        ok = abs(f["held"]) <= HELD_TOL and f["ramp"] <= RAMP_TOL
+        mark = "" if math.isnan(f["held"]) else ("ok" if ok else "MISS")
+        end = f["failure"] or "-"
+        print(f"{key:32s} {f['held']:+9.4f} {f['ramp']:8.4f} {f['lag']:3d} {f['ramp2']:8.4f}  {end} {mark}")
+
+
+def parse_control(items: list[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key] = value
+    return out
+
+
+#: The search grid and the plants it must hold on (the adiabatic spring is the stiffest
+#: plant reading and the first to lose the integral loop's stability).
+GRID_C_N = (0.75, 0.8, 0.825, 0.85, 0.875)
+GRID_K_I = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.02, 0.03)
+SEARCH_SCENARIOS = SCENARIOS + ("configs/lateral_050_adiabatic.json", "configs/lateral_045_adiabatic.json")
+
+
+def search(base: dict[str, Any]) -> None:
+    """Grid over (c_n, k_i_xdot) with ``fixed`` and ``oracle``. A point is admissible when
+    both controllers survive every search scenario at k_i_xdot and at twice it (a gain
+    margin of 2 on the integral loop, whose instability is a slow speed oscillation
+    growing over 10-20 hops); the default is the admissible point with the smallest
+    worst figure relative to its tolerance on the two lateral scenarios."""
+    survived: dict[tuple[float, float], bool] = {}
+    score: dict[tuple[float, float], float] = {}
+    for c_n, k_i in itertools.product(GRID_C_N, GRID_K_I):
+        ctl = dict(base, c_n=c_n, k_i_xdot=k_i)
+        worst, alive = 0.0, True
+        for sc in SEARCH_SCENARIOS:
+            for c in ("fixed", "oracle"):
+                f = figures(run(sc, c, ctl))
+                alive &= not f["failure"]
+                if sc in SCENARIOS and not f["failure"]:
+                    worst = max(worst, abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL)
+        survived[(c_n, k_i)] = alive
+        score[(c_n, k_i)] = worst if alive else math.inf
+        print(f"c_n={c_n:.3f} k_i_xdot={k_i:.4f} survives={alive!s:5s} worst/tol={score[(c_n, k_i)]:.3f}", flush=True)
+    ok = []
+    for (c_n, k_i), worst in score.items():
+        doubled = [k for k in GRID_K_I if k >= 2 * k_i - 1e-12]
+        margin = bool(doubled) and survived.get((c_n, doubled[0]), False) if k_i > 0 else False
+        if worst < math.inf and margin:
+            ok.append((worst, c_n, k_i))
+    ok.sort()
+    print("\nadmissible (worst/tol, c_n, k_i_xdot), best first:")
+    for row in ok[:8]:
+        print(f"  {row[0]:.3f}  c_n={row[1]}  k_i_xdot={row[2]}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--control", action="append", default=[], help="a control override key=value (repeatable)")
+    ap.add_argument("--controller", action="append", default=[], help="controllers to run (default: all six)")
+    ap.add_argument("--search", action="store_true", help="run the gain grid instead")
+    ap.add_argument("--json", help="write the figures to this file")
+    a = ap.parse_args()
+    control = parse_control(a.control)
+    if a.search:
+        search(control)
+        return
+    res = measure(control, tuple(a.controller) or CONTROLLERS)
+    show(res)
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(res, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
