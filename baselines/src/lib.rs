@@ -11,6 +11,7 @@
 //! | `exact_td_1d` | [`ExactTd1d`] | 1-D model, measured apex, exact touch-down fixed point |
 //! | `exact_td_2d` | [`ExactTd2d`] | 2-D model, measured apex, exact touch-down fixed point |
 //! | `oracle`      | [`oracle_setting`] | root-finds the setting on a copy of the simulator |
+//! | `paper_1d_*`, `paper_2d_*` | [`PaperReading`] | the paper's models under another reading, [`READINGS`] |
 //!
 //! Angles: observations use SPEC sec. 1's convention; the 2-D models convert to the
 //! paper's with [`paper_angle_from_spec`] (`theta_paper = pi - theta_spec`, reasoning in
@@ -26,6 +27,7 @@ pub mod fixed;
 pub mod model;
 pub mod oracle;
 pub mod paper;
+pub mod readings;
 
 pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
 pub use exact::{ExactTd1d, ExactTd2d};
@@ -34,6 +36,7 @@ pub use hopper_env::Observation;
 pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
 pub use oracle::{oracle_setting, ORACLE_NAME};
 pub use paper::{Paper1d, Paper2d};
+pub use readings::{PaperReading, Reading, READINGS};
 
 use hopper_env::PlantParams;
 
@@ -49,14 +52,34 @@ pub trait Policy: Send {
     fn reset(&mut self) {}
 }
 
-/// Names accepted by [`make`].
-pub const NAMES: &[&str] = &[
-    Paper1d::NAME,
-    Paper2d::NAME,
-    Fixed::NAME,
-    ExactTd1d::NAME,
-    ExactTd2d::NAME,
-];
+/// Names accepted by [`make`]: the literal models, `fixed`, the exact touch-down
+/// variants, then the other readings in [`READINGS`] order.
+pub const NAMES: &[&str] = &{
+    const BASE: [&str; 5] = [
+        Paper1d::NAME,
+        Paper2d::NAME,
+        Fixed::NAME,
+        ExactTd1d::NAME,
+        ExactTd2d::NAME,
+    ];
+    let mut out = [""; BASE.len() + READINGS.len()];
+    let mut i = 0;
+    while i < BASE.len() {
+        out[i] = BASE[i];
+        i += 1;
+    }
+    while i < out.len() {
+        out[i] = READINGS[i - BASE.len()].name;
+        i += 1;
+    }
+    out
+};
+
+/// Whether `name` is a baseline built on one of the paper's models (it reads the plant
+/// parameters it is given; `fixed` and the oracle do not).
+pub fn is_model_baseline(name: &str) -> bool {
+    NAMES.contains(&name) && name != Fixed::NAME
+}
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BaselineError {
@@ -76,10 +99,13 @@ pub fn make(name: &str, plant: &PlantParams) -> Result<Box<dyn Policy>, Baseline
         ExactTd1d::NAME => Ok(Box::new(ExactTd1d::new(plant))),
         ExactTd2d::NAME => Ok(Box::new(ExactTd2d::new(plant))),
         // The oracle needs the simulator, not the observation: see [`oracle_setting`].
-        _ => Err(BaselineError::UnknownPolicy {
-            name: name.to_string(),
-            known: NAMES.iter().map(|s| s.to_string()).collect(),
-        }),
+        _ => match PaperReading::by_name(name, plant) {
+            Some(p) => Ok(Box::new(p)),
+            None => Err(BaselineError::UnknownPolicy {
+                name: name.to_string(),
+                known: NAMES.iter().map(|s| s.to_string()).collect(),
+            }),
+        },
     }
 }
 
