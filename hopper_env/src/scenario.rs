@@ -242,6 +242,17 @@ fn section<T: serde::de::DeserializeOwned + Serialize>(
     })
 }
 
+/// The default plant with `over` applied (keys of [`PlantParams`]), validated as a
+/// scenario's `overrides.plant`: an unknown key or a bad value is an error naming
+/// `overrides.plant.<key>` or the field and its allowed range.
+pub fn plant_with_overrides(
+    over: &serde_json::Map<String, serde_json::Value>,
+) -> Result<PlantParams, HopperError> {
+    let plant: PlantParams = section("plant", &PlantParams::default(), &Some(over.clone()))?;
+    plant.validate()?;
+    Ok(plant)
+}
+
 impl Scenario {
     /// Parses a scenario from JSON (unknown keys are errors).
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
@@ -393,5 +404,21 @@ impl Scenario {
             h = h.wrapping_mul(0x100000001b3);
         }
         format!("{h:016x}")
+    }
+}
+
+#[cfg(test)]
+mod plant_override_tests {
+    use super::*;
+
+    #[test]
+    fn plant_overrides_apply_and_are_validated() {
+        let over = |v: serde_json::Value| v.as_object().unwrap().clone();
+        let p = plant_with_overrides(&over(serde_json::json!({"m_s": 9.2, "p_0": 5e5}))).unwrap();
+        assert_eq!((p.m_s, p.p_0, p.m_u), (9.2, 5e5, PlantParams::default().m_u));
+        let e = plant_with_overrides(&over(serde_json::json!({"mass": 1.0}))).unwrap_err();
+        assert!(e.to_string().contains("overrides.plant.mass"), "{e}");
+        let e = plant_with_overrides(&over(serde_json::json!({"m_s": -1.0}))).unwrap_err();
+        assert!(e.to_string().contains("plant.m_s"), "{e}");
     }
 }

@@ -16,22 +16,37 @@ sequence of ``OBS_DIM`` numbers) and returns the leg setting in metres::
 | ``exact_td_1d`` | 1-D model, measured apex, touch-down height solved as a fixed point |
 | ``exact_td_2d`` | 2-D model, measured apex, touch-down height solved as a fixed point |
 | ``oracle``    | root-finds the setting on a copy of the true simulator (needs the env) |
+| ``paper_1d_*``, ``paper_2d_*`` | the paper's models under other readings (see docs/baselines.md, Readings) |
 
-The models use the nominal plant (the paper's Table III); a scenario with model
-mismatch changes the simulated plant, not the controllers' model.
+The readings beside the literal ``paper_1d`` / ``paper_2d``, each named by what it
+changes: ``fixed_point`` (touch-down height from the setting being chosen, a fixed
+point), ``measured_apex`` (the measured apex instead of the one rebuilt from the
+previous lift-off), ``kinematic`` (the kinematic lift-off rate of the leg angle instead
+of the printed one), ``symmetric_lo`` (theta_lo^{k+1} = pi - theta_td^k instead of
+theta_lo^k); ``MODEL_NAMES`` lists the baselines built on a model.
+
+The models use the nominal plant (the paper's Table III) unless told another:
+``make(name, params={"m_s": 9.2, "n_poly": 1.4})`` gives the model those plant
+parameters (keys and ranges of a scenario's ``overrides.plant``). A scenario with
+model mismatch changes the simulated plant, not the controllers' model, unless the
+controller is made with the same ``params``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import json
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from . import _core
+from .scenarios import _json_default
 
 #: Every baseline name accepted by :func:`make`.
 NAMES: tuple[str, ...] = tuple(_core.baseline_names())
+#: The baselines built on the paper's models: the ones that take ``params``.
+MODEL_NAMES: tuple[str, ...] = tuple(_core.model_baseline_names())
 
 
 class BaselinePolicy:
@@ -39,9 +54,12 @@ class BaselinePolicy:
 
     needs_env = False
 
-    def __init__(self, name: str, setting: float | None = None) -> None:
-        self._policy = _core.Policy(name, setting)
+    def __init__(self, name: str, setting: float | None = None, params: Mapping[str, Any] | None = None) -> None:
+        plant_json = None if params is None else plant_overrides_json(params)
+        self._policy = _core.Policy(name, setting, plant_json)
         self.name = name
+        #: The plant overrides the model was told (None: the nominal plant).
+        self.params = None if params is None else dict(params)
 
     def __call__(self, obs: Sequence[float] | np.ndarray, env: Any = None) -> float:
         return self._policy.act(np.asarray(obs, dtype=np.float64).reshape(-1))
@@ -50,7 +68,9 @@ class BaselinePolicy:
         self._policy.reset()
 
     def __repr__(self) -> str:
-        return f"BaselinePolicy({self.name!r})"
+        if self.params is None:
+            return f"BaselinePolicy({self.name!r})"
+        return f"BaselinePolicy({self.name!r}, params={self.params!r})"
 
 
 class OraclePolicy:
@@ -78,15 +98,31 @@ class OraclePolicy:
         return "OraclePolicy()"
 
 
+def plant_overrides_json(params: Mapping[str, Any]) -> str:
+    """Plant overrides (``{"m_s": 9.2}``) as JSON for the core, which validates them
+    like a scenario's ``overrides.plant``."""
+    if not isinstance(params, Mapping):
+        raise TypeError(f"params must be a dict of plant parameters like {{'m_s': 9.2}}, got {type(params).__name__}")
+    try:
+        return json.dumps(dict(params), allow_nan=False, default=_json_default)
+    except ValueError as e:
+        raise ValueError(f"params values must be finite numbers: {e}") from None
+
+
 def make(name: str, **kwargs: Any) -> BaselinePolicy | OraclePolicy:
-    """A baseline by name; ``fixed`` takes ``setting`` (m), ``oracle`` takes ``tol``."""
+    """A baseline by name; ``fixed`` takes ``setting`` (m), ``oracle`` takes ``tol``,
+    the model baselines (``MODEL_NAMES``) take ``params``: plant overrides their model
+    is told (default: the nominal plant)."""
     if name == "oracle":
         return OraclePolicy(**kwargs)
     if name not in NAMES:
         raise ValueError(f"unknown policy '{name}'; known: {', '.join(NAMES)}")
     setting = kwargs.pop("setting", None)
+    params = kwargs.pop("params", None)
     if kwargs:
         raise TypeError(f"unexpected arguments for {name}: {', '.join(kwargs)}")
     if setting is not None and name != "fixed":
         raise TypeError(f"only 'fixed' takes a setting, not '{name}'")
-    return BaselinePolicy(name, setting)
+    if params is not None and name not in MODEL_NAMES:
+        raise TypeError(f"only the model baselines take params, not '{name}'")
+    return BaselinePolicy(name, setting, params)

@@ -64,6 +64,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vec_env::VecEnv>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(policy::baseline_names, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::model_baseline_names, m)?)?;
     m.add_function(wrap_pyfunction!(policy::oracle_setting, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_scenario_names, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_scenario, m)?)?;

@@ -29,14 +29,31 @@ impl Policy {
 
 #[pymethods]
 impl Policy {
+    /// `plant_json`: plant parameter overrides the model is told (a JSON object with
+    /// keys of the scenario's `overrides.plant`); the nominal plant without it.
     #[new]
-    #[pyo3(signature = (name, setting = None))]
-    fn new(name: &str, setting: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
+    #[pyo3(signature = (name, setting = None, plant_json = None))]
+    fn new(
+        name: &str,
+        setting: Option<&Bound<'_, PyAny>>,
+        plant_json: Option<&str>,
+    ) -> BindResult<Self> {
         let setting = match setting {
             Some(s) if !s.is_none() => Some(extract_float(s, "setting")?),
             _ => None,
         };
-        let plant = hopper_env::PlantParams::default();
+        if plant_json.is_some()
+            && baselines::NAMES.contains(&name)
+            && !baselines::is_model_baseline(name)
+        {
+            return Err(BindError::Type(format!(
+                "only the model baselines take plant parameters, not '{name}'"
+            )));
+        }
+        let plant = match plant_json {
+            Some(text) => plant_from_json(text)?,
+            None => hopper_env::PlantParams::default(),
+        };
         let inner: Box<dyn baselines::Policy> = match (name, setting) {
             (baselines::Fixed::NAME, Some(s)) => Box::new(baselines::Fixed::checked(
                 s,
@@ -83,12 +100,29 @@ impl Policy {
     }
 }
 
+/// The plant of a JSON object of plant overrides, validated by the core.
+pub fn plant_from_json(text: &str) -> BindResult<hopper_env::PlantParams> {
+    let over: serde_json::Map<String, serde_json::Value> = serde_json::from_str(text)
+        .map_err(|e| BindError::Value(format!("plant overrides must be a JSON object: {e}")))?;
+    Ok(hopper_env::scenario::plant_with_overrides(&over)?)
+}
+
 /// Names of the baselines: the observation policies, then "oracle".
 #[pyfunction]
 pub fn baseline_names() -> Vec<&'static str> {
     let mut v = baselines::NAMES.to_vec();
     v.push(baselines::ORACLE_NAME);
     v
+}
+
+/// Names of the baselines built on the paper's models (they take plant overrides).
+#[pyfunction]
+pub fn model_baseline_names() -> Vec<&'static str> {
+    baselines::NAMES
+        .iter()
+        .copied()
+        .filter(|n| baselines::is_model_baseline(n))
+        .collect()
 }
 
 /// The oracle's setting (m) for the environment's coming hop, to `tol` m in height.

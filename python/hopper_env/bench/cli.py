@@ -18,7 +18,7 @@ from typing import Any
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write, locked, summary_json, summary_record, write_results
-from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_SCENARIOS
+from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_POLICIES, REPRODUCE_SCENARIOS
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.report import fmt, metrics_table, table_iv
 from hopper_env.bench.scenario import resolve_scenario
@@ -54,7 +54,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     jobs = [(args.scenario, args.policy, s) for s in seeds]
     out = Path(args.out)
     with locked(out):
-        results = run_many(jobs, workers=args.workers, progress=not args.quiet, timeout_s=args.timeout_s)
+        results = run_many(
+            jobs,
+            workers=args.workers,
+            progress=not args.quiet,
+            timeout_s=args.timeout_s,
+            model_knows_plant=args.model_knows_plant,
+        )
         write_results(results, out, extra={"table.md": metrics_table(results)})
     for r in results:
         m = r.metrics
@@ -67,7 +73,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from hopper_env import baselines
     from hopper_env.bench import plots
 
     try:
@@ -75,7 +80,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except ImportError:
         raise HarnessError("reproduce draws PNG plots and needs matplotlib: pip install 'hopper_env[plot]'") from None
     out = Path(args.out)
-    policies = list(baselines.NAMES)
+    policies = list(REPRODUCE_POLICIES)
     jobs = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
     with locked(out):
         results = run_many(jobs, workers=args.workers, progress=not args.quiet)
@@ -110,7 +115,13 @@ def cmd_score(args: argparse.Namespace) -> int:
     for sc in dict.fromkeys(sc for sc, _ in plan):
         resolve_scenario(sc)
     jobs = [(sc, args.policy, s) for sc, s in plan]
-    results = run_many(jobs, workers=args.workers, progress=False, timeout_s=args.timeout_s)
+    results = run_many(
+        jobs,
+        workers=args.workers,
+        progress=False,
+        timeout_s=args.timeout_s,
+        model_knows_plant=args.model_knows_plant,
+    )
     for r in results:
         if r.metrics["hops_scored"] == 0:
             raise HarnessError(
@@ -176,6 +187,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
             ) from None
         print(f"wrote {out}: comparison.md, comparison.json, comparison.png")
     return 0 if comp.ok else 1
+
+
+def _add_model_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--model-knows-plant",
+        action="store_true",
+        help="tell the model baselines the scenario's plant overrides (default: they model the nominal plant)",
+    )
 
 
 def _add_gate_flags(p: argparse.ArgumentParser) -> None:
@@ -247,6 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--timeout-s", type=timeout, default=None, help="end an episode after this many seconds (default: off)"
     )
+    _add_model_flag(r)
     r.set_defaults(func=cmd_run)
 
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
@@ -274,6 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=SCORE_TIMEOUT_S,
         help=f"end an episode after this many seconds, a usage error (default {SCORE_TIMEOUT_S:g})",
     )
+    _add_model_flag(s)
     _add_gate_flags(s)
     s.set_defaults(func=cmd_score)
 

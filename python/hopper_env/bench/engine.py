@@ -16,24 +16,29 @@ from hopper_env.bench.errors import HarnessError
 Job = tuple[str, str, int]
 
 
-def _job(args: Job, timeout_s: float | None = None) -> RunResult:
-    return run_episode(*args, timeout_s=timeout_s)
+def _job(args: Job, timeout_s: float | None = None, model_knows_plant: bool = False) -> RunResult:
+    return run_episode(*args, timeout_s=timeout_s, model_knows_plant=model_knows_plant)
 
 
 def run_many(
-    jobs: Sequence[Job], workers: int | None = None, progress: bool = True, timeout_s: float | None = None
+    jobs: Sequence[Job],
+    workers: int | None = None,
+    progress: bool = True,
+    timeout_s: float | None = None,
+    model_knows_plant: bool = False,
 ) -> list[RunResult]:
     """Runs the jobs across processes (one per core by default), in job order; each
-    episode ends with an error after `timeout_s` seconds (None: no limit)."""
+    episode ends with an error after `timeout_s` seconds (None: no limit). With
+    `model_knows_plant` the model baselines are told each scenario's plant overrides."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
     bar = _progress(len(jobs), progress)
     results: list[RunResult] = []
     if workers <= 1 or len(jobs) <= 1:
         for j in jobs:
-            results.append(_job(j, timeout_s))
+            results.append(_job(j, timeout_s, model_knows_plant))
             bar(1)
     else:
-        results = _in_pool(jobs, workers, functools.partial(_job, timeout_s=timeout_s), bar)
+        results = _in_pool(jobs, workers, functools.partial(_job, timeout_s=timeout_s, model_knows_plant=model_knows_plant), bar)
     bar(0, close=True)
     return results
 

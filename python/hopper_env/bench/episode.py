@@ -47,6 +47,9 @@ class RunResult:
     rows: list[dict[str, Any]]
     skip_hops: int
     metrics: dict[str, Any]
+    #: Plant overrides a model baseline was told (``--model-knows-plant``); None: the
+    #: nominal plant (or not a model baseline).
+    model_plant: dict[str, Any] | None = None
 
 
 def _hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
@@ -117,9 +120,16 @@ def _ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: 
     return action
 
 
-def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: float | None = None) -> RunResult:
+def run_episode(
+    scenario_spec: str,
+    policy_spec: str,
+    seed: int,
+    timeout_s: float | None = None,
+    model_knows_plant: bool = False,
+) -> RunResult:
     """One episode of one policy on one scenario, ended with EpisodeTimeout after
-    `timeout_s` seconds (None: no limit)."""
+    `timeout_s` seconds (None: no limit). With `model_knows_plant` a model baseline is
+    told the scenario's plant overrides; by default it models the nominal plant."""
     hop = 0
 
     def late() -> str:
@@ -127,7 +137,8 @@ def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: floa
 
     with _deadline(timeout_s, late):
         name, text = resolve_scenario(scenario_spec)
-        policy = resolve_policy(policy_spec)
+        model_plant = _model_plant(text, policy_spec) if model_knows_plant else None
+        policy = resolve_policy(policy_spec, model_plant)
         env = _make_env(text)
         obs, _ = env.reset(seed=seed)
         if hasattr(policy, "reset"):
@@ -149,7 +160,18 @@ def run_episode(scenario_spec: str, policy_spec: str, seed: int, timeout_s: floa
     skip = int(json.loads(text).get("skip_hops", 0))
     metrics = compute_metrics(rows, skip, total_hops=len(env.targets))
     env.close()
-    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics)
+    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics, model_plant)
+
+
+def _model_plant(text: str, policy_spec: str) -> dict[str, Any] | None:
+    """The scenario's plant overrides ({} when it has none), for a model baseline;
+    None for any other policy."""
+    from hopper_env import baselines
+
+    if policy_spec not in baselines.MODEL_NAMES:
+        return None
+    plant = (json.loads(text).get("overrides") or {}).get("plant") or {}
+    return dict(plant)
 
 
 def _make_env(text: str) -> PneumaticHopperEnv:

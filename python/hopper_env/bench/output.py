@@ -71,7 +71,7 @@ def rows_to_csv(rows: Iterable[dict[str, Any]]) -> str:
 
 
 def summary_record(res: RunResult) -> dict[str, Any]:
-    return {
+    rec = {
         "package_version": package_version(),
         "plant_version": _core.PLANT_VERSION,
         "git_commit": git_commit(),
@@ -82,6 +82,10 @@ def summary_record(res: RunResult) -> dict[str, Any]:
         "skip_hops": res.skip_hops,
         "metrics": res.metrics,
     }
+    if res.model_plant is not None:
+        # Only with --model-knows-plant: the plant overrides the model was told.
+        rec["model_plant"] = res.model_plant
+    return rec
 
 
 def path_part(name: str) -> str:

@@ -19,6 +19,11 @@ TABLE_IV_CONTROLLERS = {"paper_2d": "2D model (paper_2d)", "paper_1d": "1D model
 #: The scenarios of the paper's figures, in the order they are run and plotted.
 REPRODUCE_SCENARIOS = ("vertical", "lateral_050", "lateral_045")
 
+#: The policies ``reproduce`` runs, in order: the literal models, the fixed setting,
+#: the exact touch-down variants and the oracle (the other readings in
+#: ``baselines.NAMES`` are not part of this table).
+REPRODUCE_POLICIES = ("paper_1d", "paper_2d", "fixed", "exact_td_1d", "exact_td_2d", "oracle")
+
 #: The title of each scenario's plot.
 PLOT_TITLES = {
     "vertical": "Vertical hopping (paper Fig. 3): dropped from 0.75 m; paper_2d equals paper_1d here",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 import numbers
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -17,9 +17,11 @@ import numpy as np
 from hopper_env.bench.errors import HarnessError
 
 
-def resolve_policy(spec: str) -> Callable[..., float]:
+def resolve_policy(spec: str, model_plant: Mapping[str, Any] | None = None) -> Callable[..., float]:
     """A baseline name, or ``module:attribute`` naming a callable (or a class to
-    instantiate with no arguments)."""
+    instantiate with no arguments). A model baseline (``baselines.MODEL_NAMES``) is
+    told the plant overrides ``model_plant`` when given (``--model-knows-plant``); other
+    policies ignore them."""
     from hopper_env import baselines
 
     if ":" not in spec:
@@ -27,6 +29,8 @@ def resolve_policy(spec: str) -> Callable[..., float]:
             raise HarnessError(
                 f"unknown policy '{spec}'; baselines: {', '.join(baselines.NAMES)}, or give module:callable"
             )
+        if model_plant is not None and spec in baselines.MODEL_NAMES:
+            return baselines.make(spec, params=model_plant)
         return baselines.make(spec)
     module_name, _, attr = spec.partition(":")
     try:
