@@ -28,6 +28,7 @@ pub mod model;
 pub mod oracle;
 pub mod paper;
 pub mod readings;
+pub mod stability;
 
 pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
 pub use exact::{ExactTd1d, ExactTd2d};

@@ -415,7 +415,10 @@ mod plant_override_tests {
     fn plant_overrides_apply_and_are_validated() {
         let over = |v: serde_json::Value| v.as_object().unwrap().clone();
         let p = plant_with_overrides(&over(serde_json::json!({"m_s": 9.2, "p_0": 5e5}))).unwrap();
-        assert_eq!((p.m_s, p.p_0, p.m_u), (9.2, 5e5, PlantParams::default().m_u));
+        assert_eq!(
+            (p.m_s, p.p_0, p.m_u),
+            (9.2, 5e5, PlantParams::default().m_u)
+        );
         let e = plant_with_overrides(&over(serde_json::json!({"mass": 1.0}))).unwrap_err();
         assert!(e.to_string().contains("overrides.plant.mass"), "{e}");
         let e = plant_with_overrides(&over(serde_json::json!({"m_s": -1.0}))).unwrap_err();
