@@ -20,6 +20,7 @@ __all__ = [
     "baseline_names",
     "model_baseline_names",
     "oracle_setting",
+    "return_map",
     "PLANT_VERSION",
     "OBS_DIM",
     "OBS_NAMES",
@@ -171,3 +172,13 @@ class Policy:
 def baseline_names() -> list[str]: ...
 def model_baseline_names() -> list[str]: ...
 def oracle_setting(env: Env, tol: float) -> float: ...
+def return_map(
+    policy: str,
+    target: float,
+    scenario_json: str,
+    plant_json: str | None = None,
+    step: float | None = None,
+    settle_hops: int | None = None,
+) -> tuple[
+    list[str], tuple[float, float], float, list[list[float]], list[tuple[float, float]], float, int
+]: ...

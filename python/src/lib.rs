@@ -14,6 +14,7 @@ mod env;
 mod error;
 mod policy;
 mod scenario;
+mod stability;
 mod vec_env;
 
 use pyo3::prelude::*;
@@ -66,6 +67,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(policy::baseline_names, m)?)?;
     m.add_function(wrap_pyfunction!(policy::model_baseline_names, m)?)?;
     m.add_function(wrap_pyfunction!(policy::oracle_setting, m)?)?;
+    m.add_function(wrap_pyfunction!(stability::return_map, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_scenario_names, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::scenario_from_file, m)?)?;
