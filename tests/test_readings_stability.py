@@ -27,9 +27,7 @@ def test_every_reading_is_registered_and_named_by_its_changes() -> None:
 
 
 def test_make_takes_plant_params_validated_like_scenario_overrides() -> None:
-    obs = np.array(
-        [0.5, 0, 0, 0, 0.55, 0, 0.262, np.pi / 2, np.pi / 2, 1.85, 0, 0.15, 0.31, -1.8, 0.335, np.pi / 2]
-    )
+    obs = np.array([0.5, 0, 0, 0, 0.55, 0, 0.262, np.pi / 2, np.pi / 2, 1.85, 0, 0.15, 0.31, -1.8, 0.335, np.pi / 2])
     nominal = baselines.make("paper_1d")(obs)
     heavy = baselines.make("paper_1d", params={"m_s": 9.2})
     assert heavy.params == {"m_s": 9.2}
@@ -65,7 +63,18 @@ def test_model_knows_plant_changes_only_model_baselines_on_a_mismatch_scenario(t
     recs = rec if isinstance(rec, list) else rec.get("runs", rec.get("records"))
     assert recs[0]["model_plant"]["n_poly"] == 1.4
     assert (
-        main(["score", "--scenario", "vertical_mismatch", "--policy", "paper_1d", "--model-knows-plant", "--max-abs-error-cm", "50"])
+        main(
+            [
+                "score",
+                "--scenario",
+                "vertical_mismatch",
+                "--policy",
+                "paper_1d",
+                "--model-knows-plant",
+                "--max-abs-error-cm",
+                "50",
+            ]
+        )
         == 0
     )
 

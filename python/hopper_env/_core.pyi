@@ -179,6 +179,4 @@ def return_map(
     plant_json: str | None = None,
     step: float | None = None,
     settle_hops: int | None = None,
-) -> tuple[
-    list[str], tuple[float, float], float, list[list[float]], list[tuple[float, float]], float, int
-]: ...
+) -> tuple[list[str], tuple[float, float], float, list[list[float]], list[tuple[float, float]], float, int]: ...

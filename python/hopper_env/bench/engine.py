@@ -38,7 +38,9 @@ def run_many(
             results.append(_job(j, timeout_s, model_knows_plant))
             bar(1)
     else:
-        results = _in_pool(jobs, workers, functools.partial(_job, timeout_s=timeout_s, model_knows_plant=model_knows_plant), bar)
+        results = _in_pool(
+            jobs, workers, functools.partial(_job, timeout_s=timeout_s, model_knows_plant=model_knows_plant), bar
+        )
     bar(0, close=True)
     return results
 

@@ -48,7 +48,6 @@ class Sweep:
         return np.array(out)
 
 
-
 def sweep(policy: str, target: float = 0.50, p_0: Sequence[float] = P0_GRID) -> Sweep:
     """Return maps of `policy` at `target` m, vertical hopping, for each P_0 (Pa)."""
     maps = []
@@ -143,7 +142,9 @@ def summary_lines(sweeps: Sequence[Sweep]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hopper_env.bench.stability_figure", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m hopper_env.bench.stability_figure", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--out", default="results/paper/stability.png", help="PNG to write")
     ap.add_argument("--target", type=float, default=0.50, help="apex height, m (default 0.50)")
     args = ap.parse_args(argv)
