@@ -71,6 +71,9 @@ where
 ///   [`FIXED_POINT_TOL`] by [`solve_fixed_point`] within `[L_SET_MIN, L_max]`;
 /// * the integration runs at relative tolerance 1e-10 ([`Tolerance::TIGHT`]).
 ///
+/// As a reading of the paper ([`crate::readings`]): the 1-D fixed point with the
+/// measured apex (at the tight tolerance; docs/baselines.md, Readings).
+///
 /// Fallbacks as [`crate::Paper1d`] (`L_max` on a non-finite input or a failed model).
 #[derive(Clone, Debug)]
 pub struct ExactTd1d {
@@ -129,6 +132,9 @@ impl Policy for ExactTd1d {
 ///   fixed point of [`ExactTd2d::map`] (the touch-down angle is still the previous
 ///   hop's);
 /// * relative tolerance 1e-10 per component.
+///
+/// As a reading of the paper ([`crate::readings`]): the 2-D fixed point with the
+/// measured apex and the printed rate (at the tight tolerance).
 #[derive(Clone, Debug)]
 pub struct ExactTd2d {
     pub model: ModelParams,
