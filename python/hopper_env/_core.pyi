@@ -18,7 +18,9 @@ __all__ = [
     "scenario_hash",
     "Policy",
     "baseline_names",
+    "model_baseline_names",
     "oracle_setting",
+    "return_map",
     "PLANT_VERSION",
     "OBS_DIM",
     "OBS_NAMES",
@@ -164,11 +166,20 @@ class VecEnv:
 class Policy:
     """A baseline height controller acting on the observation."""
 
-    def __new__(cls, name: str, setting: float | None = None) -> Policy: ...
+    def __new__(cls, name: str, setting: float | None = None, plant_json: str | None = None) -> Policy: ...
     def act(self, obs: NDArray[np.float64]) -> float: ...
     def reset(self) -> None: ...
     @property
     def name(self) -> str: ...
 
 def baseline_names() -> list[str]: ...
+def model_baseline_names() -> list[str]: ...
 def oracle_setting(env: Env, tol: float) -> float: ...
+def return_map(
+    policy: str,
+    target: float,
+    scenario_json: str,
+    plant_json: str | None = None,
+    step: float | None = None,
+    settle_hops: int | None = None,
+) -> tuple[list[str], tuple[float, float], float, list[list[float]], list[tuple[float, float]], float, int]: ...

@@ -19,7 +19,7 @@ from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, policy_a
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write, locked, summary_json, summary_record, write_results
-from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_SCENARIOS
+from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_POLICIES, REPRODUCE_SCENARIOS
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.report import fmt, metrics_table, table_iv
 from hopper_env.bench.scenario import resolve_scenario
@@ -70,6 +70,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             progress=not args.quiet,
             timeout_s=args.timeout_s,
             action_mode=args.action_mode,
+            model_knows_plant=args.model_knows_plant,
         )
         write_results(results, out, extra={"table.md": metrics_table(results)})
     for r in results:
@@ -86,7 +87,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from hopper_env import baselines
     from hopper_env.bench import plots
 
     try:
@@ -94,7 +94,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except ImportError:
         raise HarnessError("reproduce draws PNG plots and needs matplotlib: pip install 'hopper_env[plot]'") from None
     out = Path(args.out)
-    policies = list(baselines.NAMES)
+    policies = list(REPRODUCE_POLICIES)
     jobs = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
     with locked(out):
         results = run_many(jobs, workers=args.workers, progress=not args.quiet)
@@ -130,7 +130,12 @@ def cmd_score(args: argparse.Namespace) -> int:
         resolve_scenario(sc)
     jobs = [(sc, args.policy, s) for sc, s in plan]
     results = run_many(
-        jobs, workers=args.workers, progress=False, timeout_s=args.timeout_s, action_mode=args.action_mode
+        jobs,
+        workers=args.workers,
+        progress=False,
+        timeout_s=args.timeout_s,
+        action_mode=args.action_mode,
+        model_knows_plant=args.model_knows_plant,
     )
     _warn_clipped(results)
     for r in results:
@@ -227,6 +232,14 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_model_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--model-knows-plant",
+        action="store_true",
+        help="tell the model baselines the scenario's plant overrides (default: they model the nominal plant)",
+    )
+
+
 def _add_gate_flags(p: argparse.ArgumentParser) -> None:
     from hopper_env.bench import compare
 
@@ -306,6 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--timeout-s", type=timeout, default=None, help="end an episode after this many seconds (default: off)"
     )
     _add_action_mode_flag(r)
+    _add_model_flag(r)
     r.set_defaults(func=cmd_run)
 
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
@@ -333,6 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=SCORE_TIMEOUT_S,
         help=f"end an episode after this many seconds, a usage error (default {SCORE_TIMEOUT_S:g})",
     )
+    _add_model_flag(s)
     _add_gate_flags(s)
     _add_action_mode_flag(s)
     s.set_defaults(func=cmd_score)

@@ -49,6 +49,9 @@ class RunResult:
     skip_hops: int
     metrics: dict[str, Any]
     action_mode: str = DEFAULT_ACTION_MODE
+    #: Plant overrides a model baseline was told (``--model-knows-plant``); None: the
+    #: nominal plant (or not a model baseline).
+    model_plant: dict[str, Any] | None = None
 
 
 def _hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
@@ -127,10 +130,13 @@ def run_episode(
     seed: int,
     timeout_s: float | None = None,
     action_mode: str | None = None,
+    model_knows_plant: bool = False,
 ) -> RunResult:
     """One episode of one policy on one scenario, ended with EpisodeTimeout after
     `timeout_s` seconds (None: no limit), in the policy's action mode (`action_mode`:
-    the ``--action-mode`` flag, None for the policy's own or metres)."""
+    the ``--action-mode`` flag, None for the policy's own or metres). With
+    `model_knows_plant` a model baseline is told the scenario's plant overrides; by
+    default it models the nominal plant."""
     hop = 0
 
     def late() -> str:
@@ -138,7 +144,8 @@ def run_episode(
 
     with _deadline(timeout_s, late):
         name, text = resolve_scenario(scenario_spec)
-        policy = resolve_policy(policy_spec)
+        model_plant = _model_plant(text, policy_spec) if model_knows_plant else None
+        policy = resolve_policy(policy_spec, model_plant)
         mode = policy_action_mode(policy, policy_spec, action_mode)
         check_not_trained_on(policy, policy_spec, seed)
         env = _make_env(text, mode)
@@ -162,7 +169,18 @@ def run_episode(
     skip = int(json.loads(text).get("skip_hops", 0))
     metrics = compute_metrics(rows, skip, total_hops=len(env.targets))
     env.close()
-    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics, mode)
+    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics, mode, model_plant)
+
+
+def _model_plant(text: str, policy_spec: str) -> dict[str, Any] | None:
+    """The scenario's plant overrides ({} when it has none), for a model baseline;
+    None for any other policy."""
+    from hopper_env import baselines
+
+    if policy_spec not in baselines.MODEL_NAMES:
+        return None
+    plant = (json.loads(text).get("overrides") or {}).get("plant") or {}
+    return dict(plant)
 
 
 def check_not_trained_on(policy: Any, policy_spec: str, seed: int) -> None:
