@@ -63,6 +63,16 @@ pub enum HopperError {
         /// The failure reason, or the hop limit.
         reason: String,
     },
+    /// A scenario whose profile adds up to more hops than an episode may hold.
+    #[error(
+        "profile: the segments add up to {total} hops; allowed at most {max} (MAX_TOTAL_HOPS)"
+    )]
+    TooManyHops {
+        /// The hops the profile adds up to.
+        total: u64,
+        /// [`crate::scenario::MAX_TOTAL_HOPS`].
+        max: u32,
+    },
     /// A state snapshot that does not parse or does not fit the environment.
     #[error("invalid state snapshot: {0}")]
     BadSnapshot(String),

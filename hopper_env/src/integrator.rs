@@ -58,6 +58,11 @@ pub enum StepError {
     },
 }
 
+/// Absolute floor of the step size, s: below it a step is an underflow whatever
+/// `h_min` says, so the retry loop ends even for a NaN error norm or `h_min = 0` (see
+/// docs/integrator.md, Limits).
+pub const H_FLOOR: f64 = 1e-300;
+
 /// First step proposal when the options give none (capped by `h_max`).
 pub const DEFAULT_FIRST_STEP: f64 = 1e-4;
 
@@ -221,7 +226,8 @@ impl Dopri5 {
         let mut rejected = 0u32;
         let mut h = self.h.min(self.h_max);
         loop {
-            if h < self.h_min {
+            // Written so that a NaN step size also stops here.
+            if !(h >= self.h_min.max(H_FLOOR)) {
                 return Err(StepError::Underflow { t, h });
             }
             let k1 = *f0;
@@ -516,6 +522,30 @@ mod tests {
             }
         }
         assert!(failed && t < 1.0);
+    }
+
+    #[test]
+    fn the_retry_loop_ends_for_a_nan_error_norm_and_no_step_floor() {
+        // Every trial state gives a NaN derivative; the start is finite, so the loop
+        // shrinks the step: it must stop at H_FLOOR even with h_min = 0 and atol = 0.
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let f = |t: f64, y: &Vector2<f64>| {
+                if t > 0.0 {
+                    Vector2::new(f64::NAN, f64::NAN)
+                } else {
+                    Vector2::new(y[1], -y[0])
+                }
+            };
+            let opts = Dopri5Options::new(1e-7, 0.0, 0.1, 0.0).with_fast_components(&[1], 0.0);
+            let mut dp = Dopri5::new(&opts);
+            let y = Vector2::new(1.0, 0.0);
+            let _ = tx.send(dp.step(&f, 0.0, &y, &f(0.0, &y)));
+        });
+        match rx.recv_timeout(std::time::Duration::from_secs(10)) {
+            Ok(Err(StepError::Underflow { h, .. })) => assert!(h < H_FLOOR, "{h}"),
+            other => panic!("expected an underflow within 10 s, got {other:?}"),
+        }
     }
 
     fn exp_options(max_steps: u32) -> SpanOptions {

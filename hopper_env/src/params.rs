@@ -267,7 +267,18 @@ pub struct IntegratorOptions {
     /// A hop with more transitions (events) than this is an integrator failure: the
     /// guards are chattering.
     pub max_transitions: u32,
+    /// The work budget of one hop: accepted + rejected steps + transitions, over all
+    /// its phases. A hop that needs more is an integrator failure; the range's top,
+    /// [`MAX_HOP_STEPS_LIMIT`], keeps any hop well under 0.1 s (see docs/integrator.md,
+    /// Limits).
+    pub max_hop_steps: u32,
 }
+
+/// Default of [`IntegratorOptions::max_hop_steps`]: about 100 times the work of the
+/// costliest hop of the shipped scenarios.
+pub const MAX_HOP_STEPS_DEFAULT: u32 = 20_000;
+/// Highest allowed [`IntegratorOptions::max_hop_steps`].
+pub const MAX_HOP_STEPS_LIMIT: u32 = 50_000;
 
 impl Default for IntegratorOptions {
     fn default() -> Self {
@@ -281,6 +292,7 @@ impl Default for IntegratorOptions {
             max_phase_time: 5.0,
             max_phase_steps: 100_000,
             max_transitions: 10_000,
+            max_hop_steps: MAX_HOP_STEPS_DEFAULT,
         }
     }
 }
@@ -318,6 +330,12 @@ impl IntegratorOptions {
             self.max_transitions,
             10,
             1_000_000,
+        )?;
+        check_count(
+            "integrator.max_hop_steps",
+            self.max_hop_steps,
+            10,
+            MAX_HOP_STEPS_LIMIT,
         )
     }
 }

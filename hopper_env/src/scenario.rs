@@ -168,6 +168,10 @@ fn default_action_high() -> f64 {
     L_MAX_DEFAULT
 }
 
+/// Most hops of one episode (all profile segments together): the per-hop targets are
+/// held in memory, 16 bytes a hop (see docs/environment.md, Episode end).
+pub const MAX_TOTAL_HOPS: u32 = 1_000_000;
+
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
 pub const BUILTIN: [(&str, &str); 7] = [
     ("vertical", include_str!("../../configs/vertical.json")),
@@ -284,9 +288,15 @@ impl Scenario {
         serde_json::to_string_pretty(self).expect("scenario serialises")
     }
 
-    /// Number of hops of an episode.
+    /// Number of hops of an episode (saturating; [`Scenario::validate`] caps it at
+    /// [`MAX_TOTAL_HOPS`]).
     pub fn hops(&self) -> u32 {
-        self.profile.iter().map(|s| s.hops).sum()
+        u32::try_from(self.total_hops()).unwrap_or(u32::MAX)
+    }
+
+    /// The profile's hops summed without overflow.
+    fn total_hops(&self) -> u64 {
+        self.profile.iter().map(|s| u64::from(s.hops)).sum()
     }
 
     /// The simulator configuration: defaults with the overrides applied, validated.
@@ -356,6 +366,13 @@ impl Scenario {
             if let Some(v) = seg.xdot_d_end {
                 check_range(&format!("profile[{i}].xdot_d_end"), v, -5.0, 5.0)?;
             }
+        }
+        let total = self.total_hops();
+        if total > u64::from(MAX_TOTAL_HOPS) {
+            return Err(HopperError::TooManyHops {
+                total,
+                max: MAX_TOTAL_HOPS,
+            });
         }
         if let Some(r) = &self.random_targets {
             check_range("random_targets.y_min", r.y_min, floor, 5.0)?;

@@ -469,6 +469,7 @@ impl Simulator {
     fn run_phase<O: StepObserver>(
         &mut self,
         rec: &mut HopRecord,
+        transitions: u32,
         obs: &mut O,
     ) -> Result<(Event, f64, State), Failure> {
         let events = self.events();
@@ -521,6 +522,7 @@ impl Simulator {
             }
             obs.on_step(t, &y, self.st.phase);
             self.check_phase_limits(t, t - t_start, steps)?;
+            self.check_hop_budget(t, rec, transitions)?;
         }
     }
 
@@ -612,6 +614,26 @@ impl Simulator {
         Ok(())
     }
 
+    /// The work budget of a hop: accepted + rejected steps and `transitions` beyond
+    /// `max_hop_steps` are a failure at `t` (see docs/integrator.md, Limits).
+    fn check_hop_budget(&self, t: f64, rec: &HopRecord, transitions: u32) -> Result<(), Failure> {
+        let max = self.cfg.integrator.max_hop_steps;
+        let work =
+            u64::from(rec.accepted_steps) + u64::from(rec.rejected_steps) + u64::from(transitions);
+        if work > u64::from(max) {
+            return Err(Failure {
+                reason: FailureReason::Integrator,
+                t,
+                detail: format!(
+                    "hop exceeded its work budget: {} accepted + {} rejected steps + {transitions} \
+                     transitions > max_hop_steps = {max} (phase {:?})",
+                    rec.accepted_steps, rec.rejected_steps, self.st.phase
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Applies the setting `l_set` at the current apex and integrates to the next apex.
     /// `rec` is filled as the hop goes, so it describes the partial hop on failure.
     pub fn hop<O: StepObserver>(
@@ -639,7 +661,8 @@ impl Simulator {
                     detail: format!("more than {max} transitions in one hop (chattering)"),
                 });
             }
-            let (ev, te, ye) = self.run_phase(rec, obs)?;
+            self.check_hop_budget(self.st.t, rec, transitions)?;
+            let (ev, te, ye) = self.run_phase(rec, transitions, obs)?;
             self.st.t = te;
             self.st.s = ye;
             match ev {
