@@ -127,6 +127,7 @@ pub enum Mode {
 
 /// Inputs of the low-level loops that stay fixed within a phase.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LoopInputs {
     /// Flight leg-length setting, m.
     pub l_set: f64,

@@ -11,7 +11,8 @@ use crate::error::HopperError;
 use crate::observation::{NoiseKind, Observation, OBS_FIELDS};
 use crate::params::{PlantParams, SimConfig};
 use crate::scenario::Scenario;
-use crate::sim::{HopRecord, Phase, Simulator, StepObserver, NOMINAL_STANCE_TIME};
+use crate::sim::{HopRecord, Simulator, StepObserver, NOMINAL_STANCE_TIME};
+use crate::strict_json::from_str_named;
 
 /// How the action is read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,26 +71,7 @@ struct EpisodeState {
     obs: Observation,
 }
 
-/// Everything that changes during an episode: restoring it continues bit for bit. This
-/// is the snapshot's (serialised) form; the environment keeps the simulator state in
-/// its simulator only, and [`HopperEnv::snapshot`] copies it in here.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EnvState {
-    /// The simulator's state (time, state vector, phase, loop inputs, step size).
-    pub sim: crate::sim::SimState,
-    /// Noise and random-target stream.
-    pub rng: ChaCha8Rng,
-    /// Targets (apex height m, forward speed m/s) of every hop.
-    pub targets: Vec<(f64, f64)>,
-    /// Index of the coming hop.
-    pub hop: u32,
-    /// Where the episode stands.
-    pub status: Status,
-    /// Noise-free observation at the current apex.
-    pub obs_true: Observation,
-    /// Observation as returned (with sensor noise).
-    pub obs: Observation,
-}
+pub use crate::snapshot::EnvState;
 
 /// The per-hop environment: one [`HopperEnv::step`] is one hop from apex to apex.
 #[derive(Clone)]
@@ -461,6 +443,7 @@ impl HopperEnv {
     pub fn snapshot(&self) -> EnvState {
         let ep = self.state.clone();
         EnvState {
+            scenario_hash: self.scenario.hash(),
             sim: self.sim.st.clone(),
             rng: ep.rng,
             targets: ep.targets,
@@ -471,29 +454,10 @@ impl HopperEnv {
         }
     }
 
-    /// Continues from a snapshot taken from an environment of the same scenario.
+    /// Continues from a snapshot taken from an environment of the same scenario, in
+    /// any phase (see docs/environment.md, Snapshots); a bad snapshot changes nothing.
     pub fn restore(&mut self, state: &EnvState) -> Result<(), HopperError> {
-        if state.targets.len() != self.scenario.hops() as usize {
-            return Err(HopperError::BadSnapshot(format!(
-                "snapshot has {} hops, scenario '{}' has {}",
-                state.targets.len(),
-                self.scenario.name,
-                self.scenario.hops()
-            )));
-        }
-        if !state.sim.s.iter().all(|v| v.is_finite()) || state.sim.phase == Phase::Stance {
-            return Err(HopperError::BadSnapshot(
-                "the state must be a finite apex state".into(),
-            ));
-        }
-        // step() indexes the targets with the hop counter.
-        if state.status == Status::Running && state.hop as usize >= state.targets.len() {
-            return Err(HopperError::BadSnapshot(format!(
-                "hop {} of a running episode is past its {} targets",
-                state.hop,
-                state.targets.len()
-            )));
-        }
+        state.validate(&self.scenario, &self.cfg)?;
         let state = state.clone();
         self.sim.st = state.sim;
         self.state = EpisodeState {
@@ -516,7 +480,7 @@ impl HopperEnv {
     /// An environment from [`HopperEnv::to_json`].
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
         let (scenario, mode, state): (Scenario, ActionMode, EnvState) =
-            serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))?;
+            from_str_named(text).map_err(HopperError::BadSnapshot)?;
         let mut env = Self::new(scenario, mode)?;
         env.restore(&state)?;
         Ok(env)
@@ -529,7 +493,7 @@ impl HopperEnv {
 
     /// A snapshot from [`HopperEnv::state_to_json`].
     pub fn state_from_json(text: &str) -> Result<EnvState, HopperError> {
-        serde_json::from_str(text).map_err(|e| HopperError::BadSnapshot(e.to_string()))
+        from_str_named(text).map_err(HopperError::BadSnapshot)
     }
 }
 

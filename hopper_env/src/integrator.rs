@@ -118,6 +118,7 @@ impl Dopri5Options {
 /// proposal carries over from step to step). Built from [`Dopri5Options`]; the fields
 /// are private so that only [`Dopri5::step`] and [`integrate`] move the step size.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Dopri5 {
     rtol: f64,
     atol: f64,
@@ -130,8 +131,9 @@ pub struct Dopri5 {
     err_old: f64,
 }
 
-/// Error norm remembered before the first step (dopri5.f's `facold`).
-const ERR_OLD_INITIAL: f64 = 1e-4;
+/// Error norm remembered before the first step (dopri5.f's `facold`); also the
+/// floor of the remembered norm.
+pub const ERR_OLD_INITIAL: f64 = 1e-4;
 /// Safety factor on the step-size proposals.
 const SAFETY: f64 = 0.9;
 /// PI controller exponents (Hairer's beta = 0.04; 0.17 = 1/5 - 0.75 beta).
@@ -207,6 +209,24 @@ impl Dopri5 {
     /// Size of the next step attempt (the last proposal).
     pub fn proposed_step(&self) -> f64 {
         self.h
+    }
+
+    /// The error norm the PI controller remembers, in [`ERR_OLD_INITIAL`, 1].
+    pub fn remembered_error(&self) -> f64 {
+        self.err_old
+    }
+
+    /// The tolerances and step bounds (what [`Dopri5::new`] took, first step aside).
+    pub fn options(&self) -> Dopri5Options {
+        Dopri5Options {
+            rtol: self.rtol,
+            atol: self.atol,
+            h_max: self.h_max,
+            h_min: self.h_min,
+            fast_mask: self.fast_mask,
+            atol_fast: self.atol_fast,
+            first_step: None,
+        }
     }
 
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with

@@ -19,6 +19,8 @@ pub mod params;
 pub mod roots;
 pub mod scenario;
 pub mod sim;
+pub mod snapshot;
+pub mod strict_json;
 pub mod vec_env;
 
 pub use env::{HopperEnv, StepInfo, StepResult};

@@ -56,6 +56,7 @@ macro_rules! observation_layout {
     ($( $field:ident: $unit:literal, [$low:expr, $high:expr], $noise:ident, $meaning:literal; )*) => {
         /// The observation at an apex; field order is the flat array's index order.
         #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
         pub struct Observation {
             $(
                 #[doc = concat!($meaning, ", ", $unit, ".")]

@@ -9,6 +9,7 @@ use crate::error::HopperError;
 use crate::params::{
     check_range, ControlGains, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT, L_SET_MIN,
 };
+use crate::strict_json::from_str_named;
 
 /// Drop state of the first apex: body at rest (vertically) at `y0`, level, leg at L_max.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -249,8 +250,7 @@ fn section<T: serde::de::DeserializeOwned + Serialize>(
 impl Scenario {
     /// Parses a scenario from JSON (unknown keys are errors).
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
-        let sc: Scenario =
-            serde_json::from_str(text).map_err(|e| HopperError::Json(e.to_string()))?;
+        let sc: Scenario = from_str_named(text).map_err(HopperError::Json)?;
         sc.validate()?;
         Ok(sc)
     }

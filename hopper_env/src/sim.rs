@@ -279,6 +279,7 @@ pub struct HopRecord {
 
 /// Simulator state that a snapshot must carry besides the configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SimState {
     /// Simulated time, s.
     pub t: f64,

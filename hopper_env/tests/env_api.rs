@@ -175,7 +175,10 @@ fn snapshot_restore_and_json_continue_bit_for_bit() {
     let mut past = keep.clone();
     past.hop = past.targets.len() as u32;
     let e = other.restore(&past).unwrap_err().to_string();
-    assert!(e.contains("past its 20 targets"), "{e}");
+    assert!(
+        e.contains("hop = 20") && e.contains("allowed [0, 19]"),
+        "{e}"
+    );
     assert_eq!(other.snapshot(), keep);
 }
 
