@@ -246,8 +246,8 @@ impl Dopri5 {
         let mut rejected = 0u32;
         let mut h = self.h.min(self.h_max);
         loop {
-            // Written so that a NaN step size also stops here.
-            if !(h >= self.h_min.max(H_FLOOR)) {
+            // A NaN step size also stops here.
+            if h.is_nan() || h < self.h_min.max(H_FLOOR) {
                 return Err(StepError::Underflow { t, h });
             }
             let k1 = *f0;
