@@ -32,7 +32,7 @@ pub use exact::{ExactTd1d, ExactTd2d};
 pub use fixed::Fixed;
 pub use hopper_env::Observation;
 pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
-pub use oracle::{oracle_setting, ORACLE_NAME};
+pub use oracle::{oracle_setting, try_oracle_setting, ORACLE_NAME};
 pub use paper::{Paper1d, Paper2d};
 
 use hopper_env::PlantParams;
@@ -64,6 +64,8 @@ pub enum BaselineError {
     UnknownPolicy { name: String, known: Vec<String> },
     #[error("fixed setting = {setting} m is out of range; allowed [{lo}, {hi}]")]
     BadSetting { setting: f64, lo: f64, hi: f64 },
+    #[error("the oracle needs a running episode, and this one {state}; call reset() first")]
+    NotRunning { state: String },
 }
 
 /// Builds a policy by name for the plant `plant` (the models read its masses, geometry,

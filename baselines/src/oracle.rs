@@ -2,8 +2,11 @@
 //! environment's preview, i.e. snapshot and restore) so that the next apex hits the
 //! target. Not a controller one could build: an upper bound on what any policy can do.
 
+use hopper_env::env::Status;
 use hopper_env::roots::illinois;
 use hopper_env::HopperEnv;
+
+use crate::BaselineError;
 use std::convert::Infallible;
 
 /// Registry name of the oracle (it acts on the environment, not on an observation).
@@ -13,6 +16,18 @@ pub const ORACLE_NAME: &str = "oracle";
 pub const ORACLE_BRACKET_TOL: f64 = 1e-12;
 /// Most previews (whole simulated hops) of one oracle search.
 pub const ORACLE_MAX_PREVIEWS: u32 = 100;
+
+/// [`oracle_setting`] on a running episode only: an environment never reset, or whose
+/// episode has ended, has no coming hop to search for.
+pub fn try_oracle_setting(env: &HopperEnv, tol: f64) -> Result<f64, BaselineError> {
+    let state = match env.status() {
+        Status::Running => return Ok(oracle_setting(env, tol)),
+        Status::NotReset => "was never reset".to_string(),
+        Status::Terminated(reason) => format!("has ended ({reason})"),
+        Status::Truncated => "has ended (hop limit reached)".to_string(),
+    };
+    Err(BaselineError::NotRunning { state })
+}
 
 /// Setting (m) whose next apex is the target, to `tol` m in height, clipped to the
 /// action bounds when the target is out of reach in one hop.
@@ -72,6 +87,22 @@ mod tests {
             }
         }
         assert!(hit > 10, "only {hit} hops had a reachable target");
+    }
+
+    #[test]
+    fn the_checked_oracle_refuses_an_episode_not_running() {
+        let mut env =
+            HopperEnv::new(Scenario::builtin("vertical").unwrap(), ActionMode::Metres).unwrap();
+        let e = try_oracle_setting(&env, 1e-7).unwrap_err().to_string();
+        assert!(e.contains("never reset"), "{e}");
+        env.reset(Some(0));
+        assert_eq!(
+            try_oracle_setting(&env, 1e-7),
+            Ok(oracle_setting(&env, 1e-7))
+        );
+        env.step(0.15).unwrap();
+        let e = try_oracle_setting(&env, 1e-7).unwrap_err().to_string();
+        assert!(e.contains("has ended (bottom_out)"), "{e}");
     }
 
     #[test]

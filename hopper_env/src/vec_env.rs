@@ -2,10 +2,14 @@
 //! autoreset: a sub-environment whose episode ended in one step is reset in the next,
 //! which returns its first observation with reward 0 and no flags.
 
-use crate::env::{HopperEnv, Status, StepInfo, StepResult};
+use serde::{Deserialize, Serialize};
+
+use crate::env::{ActionMode, EnvState, HopperEnv, Status, StepInfo, StepResult};
 use crate::error::HopperError;
 use crate::observation::Observation;
+use crate::scenario::Scenario;
 use crate::sim::PathRecorder;
+use crate::strict_json::from_str_named;
 
 /// One sub-environment with the path of its last hop.
 pub struct Slot {
@@ -91,6 +95,21 @@ fn step_slot(slot: &mut Slot, action: f64, record: bool, out: &mut SlotOutput) {
 
 /// Most sub-environments a vector environment holds.
 pub const MAX_ENVS: usize = 1_000_000;
+/// Most per-hop targets all sub-environments hold together (`num_envs` x hops), 16
+/// bytes each: the vector environment's memory stays under about 1 GB.
+pub const MAX_VEC_TARGETS: u64 = 50_000_000;
+
+/// The serialised vector environment (for pickling): one scenario, each slot's state.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VecJson {
+    scenario: Scenario,
+    action_mode: ActionMode,
+    threads: usize,
+    record_path: bool,
+    states: Vec<EnvState>,
+    pending_reset: Vec<bool>,
+}
 
 impl VecHopperEnv {
     /// `num_envs` copies of `proto`; `threads = 0` uses every core.
@@ -106,6 +125,17 @@ impl VecHopperEnv {
                 value: num_envs as f64,
                 lo: 1.0,
                 hi: MAX_ENVS as f64,
+            });
+        }
+        let targets = num_envs as u64 * u64::from(proto.max_hops());
+        if targets > MAX_VEC_TARGETS {
+            return Err(HopperError::Invalid {
+                field: "num_envs".into(),
+                message: format!(
+                    "{num_envs} environments x {} hops = {targets} targets; allowed at most \
+                     {MAX_VEC_TARGETS} (MAX_VEC_TARGETS)",
+                    proto.max_hops()
+                ),
             });
         }
         let threads = if threads == 0 {
@@ -195,6 +225,45 @@ impl VecHopperEnv {
         slot.path.points.clear();
         slot.pending_reset = matches!(slot.env.status(), Status::Terminated(_) | Status::Truncated);
         Ok(())
+    }
+
+    /// The whole vector environment as JSON (scenario, action mode, each slot's state
+    /// and pending reset; not the recorded paths).
+    pub fn to_json(&self) -> String {
+        let first = self.first();
+        serde_json::to_string(&VecJson {
+            scenario: first.scenario().clone(),
+            action_mode: first.action_mode(),
+            threads: self.threads,
+            record_path: self.record_path,
+            states: self.slots.iter().map(|s| s.env.snapshot()).collect(),
+            pending_reset: self.slots.iter().map(|s| s.pending_reset).collect(),
+        })
+        .expect("vector environment serialises")
+    }
+
+    /// A vector environment from [`VecHopperEnv::to_json`]; every state is validated.
+    pub fn from_json(text: &str) -> Result<Self, HopperError> {
+        let v: VecJson = from_str_named(text).map_err(HopperError::BadSnapshot)?;
+        if v.pending_reset.len() != v.states.len() {
+            return Err(HopperError::BadSnapshot(format!(
+                "{} states but {} pending_reset flags",
+                v.states.len(),
+                v.pending_reset.len()
+            )));
+        }
+        let proto = HopperEnv::new(v.scenario, v.action_mode)?;
+        let mut out = Self::new(&proto, v.states.len(), v.threads, v.record_path)?;
+        for (i, (state, pending)) in v.states.iter().zip(&v.pending_reset).enumerate() {
+            out.restore(i, state)?;
+            let ended = matches!(
+                out.slots[i].env.status(),
+                Status::Terminated(_) | Status::Truncated
+            );
+            // Only an ended episode can wait for its autoreset.
+            out.slots[i].pending_reset = *pending && ended;
+        }
+        Ok(out)
     }
 
     /// Steps every sub-environment with its action. Everything is validated before
@@ -312,6 +381,27 @@ mod tests {
             }
         }
         assert_eq!(resets, 5, "every env ended its 100-hop episode once");
+    }
+
+    #[test]
+    fn the_json_form_continues_bit_for_bit_and_sizes_are_capped() {
+        let mut v = VecHopperEnv::new(&proto(), 3, 2, false).unwrap();
+        v.reset(&[Some(1), Some(2), Some(3)], &[true; 3]).unwrap();
+        for _ in 0..5 {
+            v.step(&[0.26, 0.27, 0.15]).unwrap();
+        }
+        let mut copy = VecHopperEnv::from_json(&v.to_json()).unwrap();
+        assert_eq!(copy.to_json(), v.to_json());
+        for _ in 0..5 {
+            let a = v.step(&[0.27; 3]).unwrap().to_vec();
+            let b = copy.step(&[0.27; 3]).unwrap().to_vec();
+            assert_eq!(a, b);
+        }
+        let e = VecHopperEnv::new(&proto(), MAX_ENVS, 1, false)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("MAX_VEC_TARGETS"), "{e}");
     }
 
     #[test]

@@ -53,7 +53,8 @@ def merge_overrides(scenario: dict[str, Any], overrides: Mapping[str, Any] | Non
         return out
     if not isinstance(overrides, Mapping):
         raise TypeError(f"overrides must be a dict like {{'plant': {{'m_s': 9.0}}}}, got {type(overrides).__name__}")
-    merged = out.get("overrides") or {}
+    # Only a missing key means "none"; `[]` or `null` are rejected, as by the core.
+    merged = out.get("overrides", {})
     if not isinstance(merged, dict):
         raise TypeError(f"the scenario's overrides must be a dict, got {type(merged).__name__}")
     merged = dict(merged)
@@ -62,7 +63,9 @@ def merge_overrides(scenario: dict[str, Any], overrides: Mapping[str, Any] | Non
             raise ValueError(f"overrides.{section}: unknown section; known: {', '.join(OVERRIDE_SECTIONS)}")
         if not isinstance(values, Mapping):
             raise TypeError(f"overrides.{section} must be a dict of parameter values, got {type(values).__name__}")
-        base = merged.get(section) or {}
+        base = merged.get(section, {})
+        if not isinstance(base, dict):
+            raise TypeError(f"the scenario's overrides.{section} must be a dict, got {type(base).__name__}")
         merged[section] = {**base, **dict(values)}
     out["overrides"] = merged
     return out

@@ -109,7 +109,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
     def reset(
         self,
         *,
-        seed: int | Sequence[int | None] | None = None,
+        seed: int | Sequence[int | None] | NDArray[np.integer[Any]] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Resets all sub-environments (or those in `options["reset_mask"]`)."""
@@ -119,6 +119,15 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
             super().reset(seed=int(seed))
+        elif isinstance(seed, np.ndarray):
+            # As gymnasium's vector envs: an integer array gives one seed each.
+            if seed.dtype.kind not in "iu" or seed.ndim != 1:
+                raise TypeError(f"a seed array must be 1-D of integers, got dtype {seed.dtype}, shape {seed.shape}")
+            seeds = [int(s) for s in seed]
+            if len(seeds) != n:
+                raise ValueError(
+                    f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
+                )
         elif isinstance(seed, Sequence) and not isinstance(seed, str):
             seeds = list(seed)
             if len(seeds) != n:
@@ -126,7 +135,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
                     f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
                 )
         else:
-            raise TypeError(f"seed must be None, an int or a list of ints, got {type(seed).__name__}")
+            raise TypeError(f"seed must be None, an int, a list of ints or an integer array, got {type(seed).__name__}")
         mask = None
         if options is not None and "reset_mask" in options:
             mask = options["reset_mask"]
@@ -214,3 +223,16 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
         autoreset on the next step."""
         self._core.set_state(index, state)
         self._seeded[index] = True
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Every sub-environment's state, RNG and pending autoreset travel in the JSON;
+        # recorded paths do not (the next step records a new one).
+        state = self.__dict__.copy()
+        state["_core"] = self._core.to_json()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        core_json = state.pop("_core")
+        self.__dict__.update(state)
+        self._core = _core.VecEnv.from_json(core_json)

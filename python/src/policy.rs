@@ -106,5 +106,5 @@ pub fn oracle_setting(
     }
     let cell = env.get().lock()?;
     let inner = &cell.inner;
-    Ok(py.detach(|| baselines::oracle_setting(inner, tol)))
+    Ok(py.detach(|| baselines::try_oracle_setting(inner, tol))?)
 }

@@ -247,6 +247,24 @@ impl VecEnv {
         Ok(inner.restore(i, &state)?)
     }
 
+    /// The whole vector environment (scenario, action mode, every sub-environment's
+    /// state and pending autoreset) as JSON, bit exact; recorded paths are not kept.
+    fn to_json(&self) -> BindResult<String> {
+        Ok(self.lock()?.to_json())
+    }
+
+    #[staticmethod]
+    fn from_json(text: &str) -> BindResult<Self> {
+        Ok(Self {
+            cell: Mutex::new(VecHopperEnv::from_json(text)?),
+        })
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> BindResult<(Bound<'py, PyAny>, (String,))> {
+        let ctor = py.get_type::<VecEnv>().getattr("from_json")?;
+        Ok((ctor, (self.lock()?.to_json(),)))
+    }
+
     fn __repr__(&self) -> BindResult<String> {
         let inner = self.lock()?;
         Ok(format!(
