@@ -274,11 +274,12 @@ pub struct IntegratorOptions {
     pub max_hop_steps: u32,
 }
 
-/// Default of [`IntegratorOptions::max_hop_steps`]: about 100 times the work of the
-/// costliest hop of the shipped scenarios.
-pub const MAX_HOP_STEPS_DEFAULT: u32 = 20_000;
-/// Highest allowed [`IntegratorOptions::max_hop_steps`].
-pub const MAX_HOP_STEPS_LIMIT: u32 = 50_000;
+/// Default of [`IntegratorOptions::max_hop_steps`]: about 40 times the work of the
+/// costliest hop of the shipped scenarios (255 steps).
+pub const MAX_HOP_STEPS_DEFAULT: u32 = 10_000;
+/// Highest allowed [`IntegratorOptions::max_hop_steps`]: at the costliest steps seen
+/// in fuzzing (about 6 us each, events located in most), about 0.1 s a hop.
+pub const MAX_HOP_STEPS_LIMIT: u32 = 20_000;
 
 impl Default for IntegratorOptions {
     fn default() -> Self {

@@ -28,7 +28,7 @@ fn a_stiff_valid_plant_fails_its_hop_on_the_budget_quickly() {
     assert!(r.terminated);
     assert_eq!(r.info.failure.as_deref(), Some("integrator"));
     let detail = r.info.failure_detail.unwrap();
-    assert!(detail.contains("max_hop_steps = 20000"), "{detail}");
+    assert!(detail.contains("max_hop_steps = 10000"), "{detail}");
     assert!(
         r.info.integrator_steps <= MAX_HOP_STEPS_DEFAULT as f64,
         "{detail}"
@@ -41,16 +41,16 @@ fn a_stiff_valid_plant_fails_its_hop_on_the_budget_quickly() {
 fn the_budget_is_validated_with_its_range() {
     let e = Scenario::from_json(
         r#"{"name": "x", "profile": [{"hops": 1, "y_d": 0.5}],
-            "overrides": {"integrator": {"max_hop_steps": 50001}}}"#,
+            "overrides": {"integrator": {"max_hop_steps": 20001}}}"#,
     )
     .unwrap_err()
     .to_string();
     assert!(
-        e.contains("integrator.max_hop_steps") && e.contains("[10, 50000]"),
+        e.contains("integrator.max_hop_steps") && e.contains("[10, 20000]"),
         "{e}"
     );
     // The largest allowed budget still bounds the stiff hop.
-    let mut env = HopperEnv::new(stiff_scenario(Some(50_000)), ActionMode::Metres).unwrap();
+    let mut env = HopperEnv::new(stiff_scenario(Some(20_000)), ActionMode::Metres).unwrap();
     env.reset(Some(0));
     let t0 = Instant::now();
     let r = env.step(0.27).unwrap();
