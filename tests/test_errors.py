@@ -133,13 +133,13 @@ def test_bad_states() -> None:
         env.unwrapped.set_state(5)  # type: ignore[arg-type]
     other = make(scenario="vertical")
     other.reset(seed=0)
-    with pytest.raises(ValueError, match="snapshot has 100 hops, scenario 'vertical_short' has 20"):
+    with pytest.raises(ValueError, match="snapshot of scenario hash .* but this environment's scenario 'vertical_short'"):
         env.unwrapped.set_state(other.unwrapped.get_state())
     # A hand-edited snapshot whose hop counter is past the targets would index out of
     # bounds in the core; it is rejected instead of panicking.
     state = json.loads(good)
     state["hop"] = 1000
-    with pytest.raises(ValueError, match="hop 1000 of a running episode is past its 20 targets"):
+    with pytest.raises(ValueError, match=r"hop = 1000 is out of range for status Running; allowed \[0, 19\]"):
         env.unwrapped.set_state(json.dumps(state))
     state = json.loads(good)
     state["sim"]["s"][1] = None
