@@ -133,7 +133,7 @@ def test_bad_states() -> None:
         env.unwrapped.set_state(5)  # type: ignore[arg-type]
     other = make(scenario="vertical")
     other.reset(seed=0)
-    with pytest.raises(ValueError, match="snapshot of scenario hash .* but this environment's scenario 'vertical_short'"):
+    with pytest.raises(ValueError, match="snapshot of scenario hash .* scenario 'vertical_short'"):
         env.unwrapped.set_state(other.unwrapped.get_state())
     # A hand-edited snapshot whose hop counter is past the targets would index out of
     # bounds in the core; it is rejected instead of panicking.

@@ -25,7 +25,8 @@ PROFILE = settings(
 
 
 def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.floats(0.0, 1.0).map(lambda u: float(min(hi, max(lo, np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo)))))))
+    a, b = np.log(lo), np.log(hi)
+    return st.floats(0.0, 1.0).map(lambda u: float(min(hi, max(lo, np.exp(a + u * (b - a))))))
 
 
 PLANT = st.fixed_dictionaries(
