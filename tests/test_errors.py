@@ -173,7 +173,7 @@ def test_vector_bad_inputs() -> None:
         venv.step(np.array(["a"] * n))
     with pytest.raises(ValueError, match="length must match num_envs=3"):
         venv.reset(seed=[1, 2])
-    with pytest.raises(TypeError, match="seed must be None, an int or a list"):
+    with pytest.raises(TypeError, match="seed must be None, an int, a list of ints or an integer array"):
         venv.reset(seed="1")  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="reset_mask"):
         venv.reset(options={"reset_mask": [True, False, True]})
