@@ -278,7 +278,7 @@ pub struct IntegratorOptions {
 /// costliest hop of the shipped scenarios (255 steps).
 pub const MAX_HOP_STEPS_DEFAULT: u32 = 10_000;
 /// Highest allowed [`IntegratorOptions::max_hop_steps`]: at the costliest steps seen
-/// in fuzzing (about 6 us each, events located in most), about 0.1 s a hop.
+/// in fuzzing (about 6 us each on a loaded machine), about 0.1 s a hop.
 pub const MAX_HOP_STEPS_LIMIT: u32 = 20_000;
 
 impl Default for IntegratorOptions {
