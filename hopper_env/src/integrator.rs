@@ -58,6 +58,11 @@ pub enum StepError {
     },
 }
 
+/// Absolute floor of the step size, s: below it a step is an underflow whatever
+/// `h_min` says, so the retry loop ends even for a NaN error norm or `h_min = 0` (see
+/// docs/integrator.md, Limits).
+pub const H_FLOOR: f64 = 1e-300;
+
 /// First step proposal when the options give none (capped by `h_max`).
 pub const DEFAULT_FIRST_STEP: f64 = 1e-4;
 
@@ -113,6 +118,7 @@ impl Dopri5Options {
 /// proposal carries over from step to step). Built from [`Dopri5Options`]; the fields
 /// are private so that only [`Dopri5::step`] and [`integrate`] move the step size.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Dopri5 {
     rtol: f64,
     atol: f64,
@@ -125,8 +131,9 @@ pub struct Dopri5 {
     err_old: f64,
 }
 
-/// Error norm remembered before the first step (dopri5.f's `facold`).
-const ERR_OLD_INITIAL: f64 = 1e-4;
+/// Error norm remembered before the first step (dopri5.f's `facold`); also the
+/// floor of the remembered norm.
+pub const ERR_OLD_INITIAL: f64 = 1e-4;
 /// Safety factor on the step-size proposals.
 const SAFETY: f64 = 0.9;
 /// PI controller exponents (Hairer's beta = 0.04; 0.17 = 1/5 - 0.75 beta).
@@ -204,6 +211,24 @@ impl Dopri5 {
         self.h
     }
 
+    /// The error norm the PI controller remembers, in [`ERR_OLD_INITIAL`, 1].
+    pub fn remembered_error(&self) -> f64 {
+        self.err_old
+    }
+
+    /// The tolerances and step bounds (what [`Dopri5::new`] took, first step aside).
+    pub fn options(&self) -> Dopri5Options {
+        Dopri5Options {
+            rtol: self.rtol,
+            atol: self.atol,
+            h_max: self.h_max,
+            h_min: self.h_min,
+            fast_mask: self.fast_mask,
+            atol_fast: self.atol_fast,
+            first_step: None,
+        }
+    }
+
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
     /// smaller steps until the local error is within tolerance.
     /// Returns the step and the number of rejected attempts.
@@ -221,7 +246,8 @@ impl Dopri5 {
         let mut rejected = 0u32;
         let mut h = self.h.min(self.h_max);
         loop {
-            if h < self.h_min {
+            // A NaN step size also stops here.
+            if h.is_nan() || h < self.h_min.max(H_FLOOR) {
                 return Err(StepError::Underflow { t, h });
             }
             let k1 = *f0;
@@ -516,6 +542,30 @@ mod tests {
             }
         }
         assert!(failed && t < 1.0);
+    }
+
+    #[test]
+    fn the_retry_loop_ends_for_a_nan_error_norm_and_no_step_floor() {
+        // Every trial state gives a NaN derivative; the start is finite, so the loop
+        // shrinks the step: it must stop at H_FLOOR even with h_min = 0 and atol = 0.
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let f = |t: f64, y: &Vector2<f64>| {
+                if t > 0.0 {
+                    Vector2::new(f64::NAN, f64::NAN)
+                } else {
+                    Vector2::new(y[1], -y[0])
+                }
+            };
+            let opts = Dopri5Options::new(1e-7, 0.0, 0.1, 0.0).with_fast_components(&[1], 0.0);
+            let mut dp = Dopri5::new(&opts);
+            let y = Vector2::new(1.0, 0.0);
+            let _ = tx.send(dp.step(&f, 0.0, &y, &f(0.0, &y)));
+        });
+        match rx.recv_timeout(std::time::Duration::from_secs(10)) {
+            Ok(Err(StepError::Underflow { h, .. })) => assert!(h < H_FLOOR, "{h}"),
+            other => panic!("expected an underflow within 10 s, got {other:?}"),
+        }
     }
 
     fn exp_options(max_steps: u32) -> SpanOptions {
