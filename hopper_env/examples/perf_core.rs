@@ -1,0 +1,105 @@
+//! Core figures for `python/benchmarks/perf.py` (docs/performance.md), printed as one
+//! JSON object: hops/s and integrator steps per hop on one thread (constant setting
+//! 0.27 m, best of several timed rounds), and the tolerance sweep of docs/integrator.md,
+//! Accuracy: the largest apex-height deviation of a 150-hop `lateral_050` run from the
+//! same run at rtol 1e-11.
+//!
+//! `cargo run --release -p hopper_env --example perf_core [-- SECONDS_PER_ROUND]`
+use hopper_env::env::ActionMode;
+use hopper_env::{HopperEnv, Scenario};
+use std::hint::black_box;
+use std::time::Instant;
+
+const SETTING: f64 = 0.27;
+const ROUNDS: usize = 5;
+const ACCURACY_HOPS: usize = 150;
+
+fn scenario(name: &str, integrator: serde_json::Value) -> Scenario {
+    let mut sc = Scenario::builtin(name).expect("builtin scenario");
+    if !integrator.is_null() {
+        sc.overrides = serde_json::from_value(serde_json::json!({ "integrator": integrator }))
+            .expect("integrator overrides");
+        sc.validate().expect("valid overrides");
+    }
+    sc
+}
+
+/// One episode from seed 0: hops, integrator steps, apex heights.
+fn episode(env: &mut HopperEnv, max_hops: usize) -> (u64, f64, Vec<f64>) {
+    env.reset(Some(0));
+    let (mut hops, mut steps, mut apex) = (0u64, 0.0, Vec::new());
+    loop {
+        let r = env.step(black_box(SETTING)).expect("running episode");
+        hops += 1;
+        steps += r.info.integrator_steps;
+        apex.push(r.info.apex_height);
+        if r.terminated || r.truncated || apex.len() >= max_hops {
+            return (hops, steps, apex);
+        }
+    }
+}
+
+/// Best hops/s over [`ROUNDS`] rounds of about `seconds` each, and steps per hop.
+fn rate(sc: Scenario, seconds: f64) -> (f64, f64) {
+    let mut env = HopperEnv::new(sc, ActionMode::Metres).expect("valid scenario");
+    let (n, steps, _) = episode(&mut env, usize::MAX);
+    let mut best = 0.0f64;
+    for _ in 0..ROUNDS {
+        let start = Instant::now();
+        let mut hops = 0u64;
+        while start.elapsed().as_secs_f64() < seconds {
+            hops += episode(&mut env, usize::MAX).0;
+        }
+        best = best.max(hops as f64 / start.elapsed().as_secs_f64());
+    }
+    (best, steps / n as f64)
+}
+
+fn main() {
+    let seconds: f64 = std::env::args()
+        .nth(1)
+        .map(|s| s.parse().expect("seconds per round"))
+        .unwrap_or(0.5);
+    let mut core = serde_json::Map::new();
+    for name in ["vertical", "lateral_050"] {
+        let (hops_s, steps) = rate(scenario(name, serde_json::Value::Null), seconds);
+        core.insert(
+            name.into(),
+            serde_json::json!({"hops_per_s": hops_s, "us_per_hop": 1e6 / hops_s, "steps_per_hop": steps}),
+        );
+    }
+    let reference = {
+        let sc = scenario(
+            "lateral_050",
+            serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}),
+        );
+        let mut env = HopperEnv::new(sc, ActionMode::Metres).expect("valid scenario");
+        episode(&mut env, ACCURACY_HOPS).2
+    };
+    let mut sweep = Vec::new();
+    for rtol in [1e-3f64, 1e-5, 1e-6, 1e-7, 3e-8, 1e-8] {
+        // The default ratios: atol = rtol / 10, atol_fast = 10 rtol.
+        let tols = serde_json::json!({"rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * 10.0).min(1e-2)});
+        let sc = scenario("lateral_050", tols.clone());
+        let mut env = HopperEnv::new(sc.clone(), ActionMode::Metres).expect("valid scenario");
+        let (n, steps, apex) = episode(&mut env, ACCURACY_HOPS);
+        let dev = apex
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let (hops_s, _) = rate(sc, seconds / 2.0);
+        sweep.push(serde_json::json!({
+            "method": "dopri5", "integrator": tols, "hops": n,
+            "steps_per_hop": steps / n as f64, "us_per_hop": 1e6 / hops_s,
+            "max_apex_deviation_m": dev,
+        }));
+    }
+    let out = serde_json::json!({
+        "setting_m": SETTING,
+        "core": core,
+        "accuracy_reference": {"scenario": "lateral_050", "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},
+        "tolerance_sweep": sweep,
+    });
+    println!("{out}");
+}
