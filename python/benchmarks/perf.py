@@ -1,0 +1,353 @@
+"""All performance figures of docs/performance.md in one run, written to
+``results/perf/perf.json``, ``results/perf/perf.md`` and ``results/perf/vector_scaling.png``.
+
+Run from the repository root after building the release extension into a venv
+(``pip install ".[test]"``); cargo must be on the PATH for the core figures:
+
+    python python/benchmarks/perf.py [--seconds 1.0] [--out results/perf]
+
+What it measures (constant setting 0.27 m throughout, every figure the best of a few
+timed rounds, so a disturbance by other load shows as a lower figure, never a higher one):
+
+- core: ``cargo run --release --example perf_core`` (hops/s and integrator steps per
+  hop of ``vertical`` and ``lateral_050`` on one thread, and the tolerance sweep of the
+  largest apex deviation of a 150-hop ``lateral_050`` run from the same run at rtol 1e-11);
+- the Rust env through the binding (``env.unwrapped.core.step``) and one env through
+  ``gymnasium.make`` (with gymnasium's default wrappers);
+- the Python-side cost of a step, by difference: the time per hop through the binding or
+  through ``gymnasium.make`` minus the time per hop of the core measured in Rust on the
+  same scenario (the core's work is identical in both; what remains is argument parsing,
+  the observation array, the info dict and, for ``gymnasium.make``, the wrappers);
+- the native vector env against ``num_envs`` 1, 8, 64, 512, 4096 and threads 1 and 2,
+  with the resident memory per sub-environment (RSS growth from building and resetting
+  the vector env, divided by ``num_envs``) and the size of one serialised snapshot;
+- the independent ``scipy.integrate.solve_ivp`` reference (``scipy_reference.py``)
+  side by side with the core through the binding, at the same tolerances, each with its
+  largest apex deviation from a core run at rtol 1e-11 (so the accuracy of both is shown,
+  not assumed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import hopper_env
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import scipy_reference  # noqa: E402
+
+SETTING = 0.27
+ROUNDS = 3
+NUM_ENVS = (1, 8, 64, 512, 4096)
+THREADS = (1, 2)
+DEFAULT_TOLS = {"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}
+TIGHT_TOLS = {"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
+
+
+def sh(*cmd: str) -> str:
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def machine() -> dict[str, Any]:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "load_average_at_start": list(os.getloadavg()),
+        "platform": platform.platform(),
+        "rustc": sh("rustc", "--version"),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "gymnasium": gym.__version__,
+        "hopper_env": hopper_env.__version__,
+        "git_commit": sh("git", "rev-parse", "HEAD"),
+        "git_dirty": sh("git", "status", "--porcelain", "--untracked-files=no") not in ("", "unknown"),
+    }
+
+
+def rss_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def best_rate(run: Any, seconds: float) -> float:
+    """Best hops/s over ROUNDS rounds of `seconds`; `run()` does some hops and returns how many."""
+    best = 0.0
+    for _ in range(ROUNDS):
+        hops = 0
+        start = time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            hops += run()
+        best = max(best, hops / (time.perf_counter() - start))
+    return best
+
+
+def gym_make_rate(scenario: str, seconds: float) -> float:
+    env = gym.make(hopper_env.ENV_ID, scenario=scenario)
+    action = np.array([SETTING], dtype=np.float32)
+    env.reset(seed=0)
+
+    def run() -> int:
+        for _ in range(100):
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        return 100
+
+    rate = best_rate(run, seconds)
+    env.close()
+    return rate
+
+
+def binding_rate(scenario: str, seconds: float) -> float:
+    core = gym.make(hopper_env.ENV_ID, scenario=scenario).unwrapped.core  # type: ignore[attr-defined]
+    core.reset(0)
+
+    def run() -> int:
+        for _ in range(100):
+            _, _, terminated, truncated, _ = core.step(SETTING)
+            if terminated or truncated:
+                core.reset(None)
+        return 100
+
+    return best_rate(run, seconds)
+
+
+def vector_point(scenario: str, num_envs: int, threads: int, seconds: float) -> dict[str, Any]:
+    before = rss_bytes()
+    envs = gym.make_vec(
+        hopper_env.ENV_ID,
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        scenario=scenario,
+        num_threads=threads,
+    )
+    envs.reset(seed=0)
+    grown = rss_bytes() - before
+    actions = np.full((num_envs, 1), SETTING, dtype=np.float32)
+    reps = max(1, 512 // num_envs)
+
+    def run() -> int:
+        hops = 0
+        for _ in range(reps):
+            _, _, _, _, info = envs.step(actions)
+            hops += int(info["_hop"].sum())  # autoreset steps are not hops
+        return hops
+
+    rate = best_rate(run, seconds)
+    snapshot = len(envs.unwrapped.core.get_state(0))  # type: ignore[attr-defined]
+    envs.close()
+    return {
+        "num_envs": num_envs,
+        "threads": threads,
+        "hops_per_s": rate,
+        "rss_growth_per_env_bytes": grown / num_envs,
+        "snapshot_json_bytes": snapshot,
+    }
+
+
+def scipy_side_by_side(scenario: str, hops: int) -> dict[str, Any]:
+    t = DEFAULT_TOLS
+    ys_s, t_s = scipy_reference.run_scipy(scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"])
+    t_r = min(
+        scipy_reference.run_rust(scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"])[1] for _ in range(20)
+    )
+    ys_r = scipy_reference.run_rust(scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"])[0]
+    ys_ref = scipy_reference.run_rust(
+        scenario, SETTING, hops, TIGHT_TOLS["rtol"], TIGHT_TOLS["atol"], TIGHT_TOLS["atol_fast"]
+    )[0]
+    return {
+        "scenario": scenario,
+        "hops": hops,
+        "tolerances": t,
+        "scipy_method": "RK45",
+        "scipy_hops_per_s": hops / t_s,
+        "core_hops_per_s": hops / t_r,
+        "speedup_per_hop": t_s / t_r,
+        "scipy_max_apex_deviation_m": max(abs(a - b) for a, b in zip(ys_s, ys_ref)),
+        "core_max_apex_deviation_m": max(abs(a - b) for a, b in zip(ys_r, ys_ref)),
+    }
+
+
+def core_figures(seconds: float) -> dict[str, Any]:
+    out = subprocess.run(
+        ["cargo", "run", "--quiet", "--release", "-p", "hopper_env", "--example", "perf_core", "--", str(seconds)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    result: dict[str, Any] = json.loads(out.strip().splitlines()[-1])
+    return result
+
+
+def plot(points: list[dict[str, Any]], path: Path, scenario: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for th in THREADS:
+        pts = [p for p in points if p["threads"] == th]
+        ax.plot([p["num_envs"] for p in pts], [p["hops_per_s"] for p in pts], "o-", label=f"{th} thread(s)")
+    ax.axhline(150_000, color="grey", ls="--", lw=1, label="target, 2 threads")
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("num_envs")
+    ax.set_ylabel("hops/s")
+    ax.set_title(f"native vector env, {scenario}, constant setting {SETTING} m")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def markdown(r: dict[str, Any]) -> str:
+    m = r["machine"]
+    core = r["core"]["core"]
+    lines = [
+        "# Performance figures",
+        "",
+        "Written by `python python/benchmarks/perf.py`; targets and methods in docs/performance.md.",
+        "",
+        f"Measured {m['date_utc']} on {m['cpu']}, {m['cores']} cores, {m['platform']}; {m['rustc']}, "
+        f"Python {m['python']}, numpy {m['numpy']}, gymnasium {m['gymnasium']}; hopper_env {m['hopper_env']} "
+        f"at commit `{m['git_commit'][:12]}`{' (with uncommitted changes)' if m['git_dirty'] else ''}. "
+        f"Load average at the start {', '.join(f'{v:.1f}' for v in m['load_average_at_start'])}: "
+        "the machine was shared with other builds, so every figure is the best of a few rounds "
+        "and is a lower bound of what an idle machine gives.",
+        "",
+        f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol 1e-7, atol 1e-8, atol_fast 1e-6).",
+        "",
+        "## Single environment",
+        "",
+        "| what | vertical | lateral_050 | target |",
+        "|---|---|---|---|",
+        f"| core (Rust, one thread), hops/s | {core['vertical']['hops_per_s']:,.0f} | "
+        f"{core['lateral_050']['hops_per_s']:,.0f} | 100,000 (lateral_050) |",
+        f"| core, µs per hop | {core['vertical']['us_per_hop']:.1f} | {core['lateral_050']['us_per_hop']:.1f} | 10 |",
+        f"| integrator steps per hop | {core['vertical']['steps_per_hop']:.1f} | "
+        f"{core['lateral_050']['steps_per_hop']:.1f} | |",
+        f"| Rust env through the binding (`core.step`), hops/s | {r['binding']['vertical']:,.0f} | "
+        f"{r['binding']['lateral_050']:,.0f} | |",
+        f"| `gymnasium.make`, hops/s | {r['gym_make']['vertical']:,.0f} | "
+        f"{r['gym_make']['lateral_050']:,.0f} | 30,000 |",
+        f"| Python cost of a binding step (µs, by difference) | {r['python_overhead_us']['binding']['vertical']:.1f} | "
+        f"{r['python_overhead_us']['binding']['lateral_050']:.1f} | |",
+        f"| Python cost of a `gymnasium.make` step (µs, by difference) | "
+        f"{r['python_overhead_us']['gym_make']['vertical']:.1f} | "
+        f"{r['python_overhead_us']['gym_make']['lateral_050']:.1f} | 2 |",
+        "",
+        "The Python cost is the time per hop through the binding (or `gymnasium.make`) minus "
+        "the core's time per hop measured in Rust: both run the same hops, so the difference "
+        "is the conversion and wrapper work of one step (with the timing noise of both).",
+        "",
+        f"## Native vector env ({r['vector_scenario']})",
+        "",
+        "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 | RSS per env, kB |",
+        "|---|---|---|---|---|",
+    ]
+    for n in NUM_ENVS:
+        one = next(p for p in r["vector"] if p["num_envs"] == n and p["threads"] == 1)
+        two = next(p for p in r["vector"] if p["num_envs"] == n and p["threads"] == 2)
+        lines.append(
+            f"| {n} | {one['hops_per_s']:,.0f} | {two['hops_per_s']:,.0f} | "
+            f"{two['hops_per_s'] / one['hops_per_s']:.2f} | {one['rss_growth_per_env_bytes'] / 1024:.1f} |"
+        )
+    snap = r["vector"][0]["snapshot_json_bytes"]
+    lines += [
+        "",
+        f"Target: 150,000 hops/s with 64 envs on 2 threads, 2 / 1 at least 1.9. RSS per env is the "
+        f"resident-memory growth from building and resetting the vector env over num_envs (small "
+        f"counts are dominated by allocator granularity); one serialised snapshot is {snap:,} bytes "
+        "of JSON. Plot: `vector_scaling.png`.",
+        "",
+        "## Against the scipy reference",
+        "",
+        "| scenario | hops | scipy RK45, hops/s | core (binding), hops/s | speed-up per hop | "
+        "scipy apex dev. from rtol 1e-11 | core apex dev. | target |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in r["scipy"]:
+        lines.append(
+            f"| {s['scenario']} | {s['hops']} | {s['scipy_hops_per_s']:,.1f} | {s['core_hops_per_s']:,.0f} | "
+            f"{s['speedup_per_hop']:,.0f}x | {s['scipy_max_apex_deviation_m']:.1e} m | "
+            f"{s['core_max_apex_deviation_m']:.1e} m | 1,000x |"
+        )
+    lines += [
+        "",
+        "Both at the core's default tolerances (scipy with the same per-component absolute "
+        "tolerances). The deviations show the accuracy of each against a core run at rtol 1e-11.",
+        "",
+        "## Accuracy against cost (core, lateral_050, 150 hops)",
+        "",
+        "Largest apex-height deviation from the same run at rtol 1e-11 (atol 1e-12, atol_fast "
+        "1e-12); the constraint of issue 13 is 1e-7 m.",
+        "",
+        "| method | rtol | atol | atol_fast | steps per hop | µs per hop | max apex deviation |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for s in r["core"]["tolerance_sweep"]:
+        i = s["integrator"]
+        lines.append(
+            f"| {s['method']} | {i['rtol']:.0e} | {i['atol']:.0e} | {i['atol_fast']:.0e} | "
+            f"{s['steps_per_hop']:.1f} | {s['us_per_hop']:.1f} | {s['max_apex_deviation_m']:.1e} m |"
+        )
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seconds", type=float, default=1.0, help="length of one timed round")
+    p.add_argument("--out", type=Path, default=Path("results/perf"))
+    p.add_argument("--vector-scenario", default="lateral_050")
+    p.add_argument("--scipy-hops", type=int, default=30)
+    args = p.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    r: dict[str, Any] = {"machine": machine(), "setting_m": SETTING}
+    print("core (cargo run --release --example perf_core) ...", flush=True)
+    r["core"] = core_figures(args.seconds / 2)
+    scenarios = ("vertical", "lateral_050")
+    print("binding and gymnasium.make ...", flush=True)
+    r["binding"] = {s: binding_rate(s, args.seconds) for s in scenarios}
+    r["gym_make"] = {s: gym_make_rate(s, args.seconds) for s in scenarios}
+    core_us = {s: r["core"]["core"][s]["us_per_hop"] for s in scenarios}
+    r["python_overhead_us"] = {k: {s: 1e6 / r[k][s] - core_us[s] for s in scenarios} for k in ("binding", "gym_make")}
+    print("vector env ...", flush=True)
+    r["vector_scenario"] = args.vector_scenario
+    r["vector"] = [vector_point(args.vector_scenario, n, th, args.seconds) for n in NUM_ENVS for th in THREADS]
+    print("scipy reference ...", flush=True)
+    r["scipy"] = [scipy_side_by_side(s, args.scipy_hops) for s in ("lateral_050", "vertical")]
+    r["machine"]["load_average_at_end"] = list(os.getloadavg())
+    (args.out / "perf.json").write_text(json.dumps(r, indent=2) + "\n")
+    (args.out / "perf.md").write_text(markdown(r))
+    plot(r["vector"], args.out / "vector_scaling.png", args.vector_scenario)
+    print((args.out / "perf.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
