@@ -413,8 +413,29 @@ impl Simulator {
         self.st.stop_active = forces.lddot_free >= 0.0;
     }
 
+    /// Event function at `s`, with only as much of the model evaluated as the event
+    /// needs: the root finder calls this several times an event (docs/integrator.md,
+    /// Root finding), and only three events need the forces. The values equal those of
+    /// [`Self::event_from`] on a full evaluation bit for bit, since `eval` takes `l` and
+    /// `hip_y` from the same [`Kinematics::of`].
     fn event_value(&self, dynm: &Dynamics<'_>, ev: Event, s: &State) -> f64 {
-        Self::event_from(&self.cfg.plant, ev, s, &dynm.eval(s).1)
+        let p = &self.cfg.plant;
+        match ev {
+            Event::Apex => s[YD],
+            Event::TouchDown => s[YF],
+            Event::FallPitch => p.fall_pitch - s[PHI].abs(),
+            Event::StopEngage | Event::LiftOff | Event::BottomOut | Event::FallHip => {
+                let k = Kinematics::of(p, s);
+                match ev {
+                    Event::BottomOut => k.l - p.l_bottom,
+                    Event::FallHip => k.hip.y - p.fall_hip_height,
+                    _ => p.l_max - k.l,
+                }
+            }
+            Event::StopRelease | Event::Unload | Event::Slip => {
+                Self::event_from(p, ev, s, &dynm.eval(s).1)
+            }
+        }
     }
 
     /// Event function from a state and the forces already evaluated there.

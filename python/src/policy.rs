@@ -38,9 +38,11 @@ impl Policy {
         };
         let plant = hopper_env::PlantParams::default();
         let inner: Box<dyn baselines::Policy> = match (name, setting) {
-            (baselines::Fixed::NAME, Some(s)) => {
-                Box::new(baselines::Fixed::checked(s, hopper_env::L_SET_MIN, plant.l_max)?)
-            }
+            (baselines::Fixed::NAME, Some(s)) => Box::new(baselines::Fixed::checked(
+                s,
+                hopper_env::L_SET_MIN,
+                plant.l_max,
+            )?),
             (_, Some(_)) => {
                 return Err(BindError::Type(format!(
                     "only 'fixed' takes a setting, not '{name}'"
