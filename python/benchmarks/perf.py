@@ -136,6 +136,40 @@ def binding_rate(scenario: str, seconds: float) -> float:
     return best_rate(run, seconds)
 
 
+class ZeroWorkCore:
+    """Stands in for the binding's core: `step` returns a recorded result at once, so a
+    `gymnasium.make` step on it costs only the Python layer (wrappers, the env's
+    `step`, action parsing), without the binding's conversion."""
+
+    def __init__(self, core: Any) -> None:
+        self._result = core.step(SETTING)
+        self._obs = core.observation32()
+
+    def step(self, _action: float) -> Any:
+        return self._result
+
+    def observation32(self) -> Any:
+        return self._obs
+
+
+def zero_work_step_us(scenario: str) -> float:
+    """µs of one `gymnasium.make` step whose core does no work (best of rounds)."""
+    env = gym.make(hopper_env.ENV_ID, scenario=scenario)
+    env.reset(seed=0)
+    action = np.array([SETTING], dtype=np.float32)
+    env.step(action)  # gymnasium's passive checker looks at the first step only
+    inner = env.unwrapped
+    inner._core = ZeroWorkCore(inner._core)  # type: ignore[attr-defined]
+    n = 20_000
+    best = float("inf")
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(n):
+            env.step(action)
+        best = min(best, (time.perf_counter() - start) / n)
+    return best * 1e6
+
+
 def vector_point(scenario: str, num_envs: int, threads: int, seconds: float) -> dict[str, Any]:
     before = rss_bytes()
     envs = gym.make_vec(
@@ -263,7 +297,14 @@ def markdown(r: dict[str, Any]) -> str:
         "",
         "The Python cost is the time per hop through the binding (or `gymnasium.make`) minus "
         "the core's time per hop measured in Rust: both run the same hops, so the difference "
-        "is the conversion and wrapper work of one step (with the timing noise of both).",
+        "is the conversion and wrapper work of one step, with the timing noise of both (on a "
+        "loaded machine that noise is larger than the cost itself).",
+        "",
+        f"A `gymnasium.make` step on a zero-work core (the env's core replaced by a stand-in "
+        f"that returns a recorded result, so only gymnasium's wrappers, the env's `step` and "
+        f"the action parsing run): {r['zero_work_gym_make_step_us']:.2f} µs (target for the "
+        "whole Python side: 2 µs). The binding's own conversion (observation array, info dict) "
+        "is the rest of the by-difference figure.",
         "",
         f"## Native vector env ({r['vector_scenario']})",
         "",

@@ -31,6 +31,11 @@ def action_to_float(action: Any) -> float:
     non-finite values are rejected by the core (``HopperEnvError``, a ``ValueError``).
     """
     if type(action) is np.ndarray:
+        # The common case, a float array of shape (1,) from the action space, in a few
+        # attribute reads: this parsing was most of a step's Python cost
+        # (results/perf/perf.md).
+        if action.shape == (1,) and action.dtype.kind == "f":
+            return float(action[0])
         arr = action
     elif isinstance(action, (float, int, np.floating, np.integer)) and not isinstance(action, (bool, np.bool_)):
         try:
