@@ -6,6 +6,7 @@
 //!
 //! `cargo run --release -p hopper_env --example perf_core [-- SECONDS_PER_ROUND]`
 use hopper_env::env::ActionMode;
+use hopper_env::sim::{PathRecorder, Phase};
 use hopper_env::{HopperEnv, Scenario};
 use std::hint::black_box;
 use std::time::Instant;
@@ -55,6 +56,35 @@ fn rate(sc: Scenario, seconds: f64) -> (f64, f64) {
     (best, steps / n as f64)
 }
 
+/// Recorded points (accepted steps and events) per hop in each phase, and simulated
+/// seconds per hop in each, over a 150-hop run of `sc`.
+fn by_phase(sc: Scenario) -> serde_json::Value {
+    let mut env = HopperEnv::new(sc, ActionMode::Metres).expect("valid scenario");
+    env.reset(Some(0));
+    let mut points = [0usize; 3];
+    let mut seconds = [0.0f64; 3];
+    for _ in 0..ACCURACY_HOPS {
+        let mut rec = PathRecorder::default();
+        env.step_observed(SETTING, &mut rec)
+            .expect("running episode");
+        for w in rec.points.windows(2) {
+            let i = w[1].2.code() as usize;
+            points[i] += 1;
+            seconds[i] += w[1].0 - w[0].0;
+        }
+    }
+    let n = ACCURACY_HOPS as f64;
+    let mut out = serde_json::Map::new();
+    for ph in Phase::ALL {
+        let i = ph.code() as usize;
+        out.insert(
+            ph.name().into(),
+            serde_json::json!({"points_per_hop": points[i] as f64 / n, "seconds_per_hop": seconds[i] / n}),
+        );
+    }
+    out.into()
+}
+
 fn main() {
     let seconds: f64 = std::env::args()
         .nth(1)
@@ -95,8 +125,13 @@ fn main() {
             "max_apex_deviation_m": dev,
         }));
     }
+    let phases = serde_json::json!({
+        "default": by_phase(scenario("lateral_050", serde_json::Value::Null)),
+        "rtol_3e-8": by_phase(scenario("lateral_050", serde_json::json!({"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}))),
+    });
     let out = serde_json::json!({
         "setting_m": SETTING,
+        "lateral_050_by_phase": phases,
         "core": core,
         "accuracy_reference": {"scenario": "lateral_050", "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},
         "tolerance_sweep": sweep,
