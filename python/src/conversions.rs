@@ -5,7 +5,8 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyFixedUnicode};
 use pyo3::exceptions::PyOverflowError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyInt};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyInt, PyString};
 
 use hopper_env::dynamics::State;
 use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo};
@@ -160,18 +161,45 @@ pub fn obs_matrix<'py>(
         .into_pyarray(py)
 }
 
+/// Keys of the info dict as Python strings, the numeric keys in the order of
+/// `StepInfo::numeric` then `failure` and `failure_detail`, and a dict with every key
+/// (values None). Made once: a step copies the dict, which comes presized with the keys'
+/// hashes, and overwrites the values, instead of building a string a key and growing
+/// the dict (about half of the binding's own cost of a step; results/perf/perf.md).
+static INFO_TEMPLATE: PyOnceLock<(Vec<Py<PyString>>, Py<PyDict>)> = PyOnceLock::new();
+
+fn info_template(py: Python<'_>) -> PyResult<&(Vec<Py<PyString>>, Py<PyDict>)> {
+    INFO_TEMPLATE.get_or_try_init(py, || {
+        let keys: Vec<Py<PyString>> = StepInfo::default()
+            .numeric()
+            .iter()
+            .map(|(name, _)| *name)
+            .chain(["failure", "failure_detail"])
+            .map(|name| PyString::intern(py, name).unbind())
+            .collect();
+        let d = PyDict::new(py);
+        for k in &keys {
+            d.set_item(k.bind(py), py.None())?;
+        }
+        Ok((keys, d.unbind()))
+    })
+}
+
 /// The info dict of one step: floats, flags as bool, text as str or None.
 pub fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (field, (name, v)) in INFO_FIELDS.iter().zip(info.numeric()) {
+    let (keys, template) = info_template(py)?;
+    let d = template.bind(py).copy()?;
+    let numeric = info.numeric();
+    for ((field, (_, v)), key) in INFO_FIELDS.iter().zip(numeric).zip(keys) {
         if field.kind == InfoKind::Flag {
-            d.set_item(name, v != 0.0)?;
+            d.set_item(key.bind(py), v != 0.0)?;
         } else {
-            d.set_item(name, v)?;
+            d.set_item(key.bind(py), v)?;
         }
     }
-    d.set_item("failure", info.failure.as_deref())?;
-    d.set_item("failure_detail", info.failure_detail.as_deref())?;
+    let n = numeric.len();
+    d.set_item(keys[n].bind(py), info.failure.as_deref())?;
+    d.set_item(keys[n + 1].bind(py), info.failure_detail.as_deref())?;
     Ok(d)
 }
 
