@@ -357,6 +357,26 @@ def markdown(r: dict[str, Any]) -> str:
             f"| {s['method']} | {i['rtol']:.0e} | {i['atol']:.0e} | {i['atol_fast']:.0e} | "
             f"{s['steps_per_hop']:.1f} | {s['us_per_hop']:.1f} | {s['max_apex_deviation_m']:.1e} m |"
         )
+    methods = r.get("methods")
+    if methods:
+        lines += [
+            "",
+            f"## Other methods (scipy, same plant, first {methods['hops']} hops of {methods['scenario']})",
+            "",
+            "From `python python/benchmarks/methods.py` (`methods.json`): work per hop and the largest apex "
+            "deviation from the core at rtol 1e-11; runs where scipy's stop handling chattered are left out. "
+            "Discussion: docs/integrator.md, Alternatives measured.",
+            "",
+            "| method | rtol | steps | f evaluations | Jacobians | LU | max apex deviation |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for m in methods["runs"]:
+            if "failed" in m:
+                continue
+            lines.append(
+                f"| {m['method']} | {m['rtol']:.0e} | {m['steps_per_hop']:.1f} | {m['nfev_per_hop']:.0f} | "
+                f"{m['njev_per_hop']:.1f} | {m['nlu_per_hop']:.0f} | {m['max_apex_deviation_m']:.1e} m |"
+            )
     lines.append("")
     return "\n".join(lines)
 
@@ -367,8 +387,18 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("results/perf"))
     p.add_argument("--vector-scenario", default="lateral_050")
     p.add_argument("--scipy-hops", type=int, default=30)
+    p.add_argument(
+        "--markdown-only", action="store_true", help="rewrite perf.md from the existing perf.json, measure nothing"
+    )
     args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    methods_path = args.out / "methods.json"
+    methods = json.loads(methods_path.read_text()) if methods_path.exists() else None
+    if args.markdown_only:
+        r0: dict[str, Any] = json.loads((args.out / "perf.json").read_text())
+        r0["methods"] = methods
+        (args.out / "perf.md").write_text(markdown(r0))
+        return
     r: dict[str, Any] = {"machine": machine(), "setting_m": SETTING}
     print("core (cargo run --release --example perf_core) ...", flush=True)
     r["core"] = core_figures(args.seconds / 2)
@@ -378,6 +408,7 @@ def main() -> None:
     r["gym_make"] = {s: gym_make_rate(s, args.seconds) for s in scenarios}
     core_us = {s: r["core"]["core"][s]["us_per_hop"] for s in scenarios}
     r["python_overhead_us"] = {k: {s: 1e6 / r[k][s] - core_us[s] for s in scenarios} for k in ("binding", "gym_make")}
+    r["zero_work_gym_make_step_us"] = zero_work_step_us("lateral_050")
     print("vector env ...", flush=True)
     r["vector_scenario"] = args.vector_scenario
     r["vector"] = [vector_point(args.vector_scenario, n, th, args.seconds) for n in NUM_ENVS for th in THREADS]
@@ -385,6 +416,7 @@ def main() -> None:
     r["scipy"] = [scipy_side_by_side(s, args.scipy_hops) for s in ("lateral_050", "vertical")]
     r["machine"]["load_average_at_end"] = list(os.getloadavg())
     (args.out / "perf.json").write_text(json.dumps(r, indent=2) + "\n")
+    r["methods"] = methods
     (args.out / "perf.md").write_text(markdown(r))
     plot(r["vector"], args.out / "vector_scaling.png", args.vector_scenario)
     print((args.out / "perf.md").read_text())
