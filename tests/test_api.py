@@ -128,6 +128,23 @@ def test_info_content_types() -> None:
     assert info["reward_tracking"] == reward
 
 
+def test_info_dicts_are_fresh_and_ordered() -> None:
+    # The binding copies a template dict for each step: a caller's change to one info
+    # must not reach the next, and the keys keep the order of INFO_KEYS.
+    env = make()
+    env.reset(seed=0)
+    action = np.array([0.24], dtype=np.float32)
+    first = env.step(action)[4]
+    hop = first["hop"]
+    first["hop"] = "changed"
+    first["extra"] = 1
+    second = env.step(action)[4]
+    assert second is not first
+    assert tuple(second) == tuple(hopper_env.INFO_KEYS)
+    assert second["hop"] == hop + 1
+    assert "extra" not in second
+
+
 def test_out_of_range_action_is_clipped_and_reported() -> None:
     env = make()
     env.reset(seed=0)

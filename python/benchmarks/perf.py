@@ -274,7 +274,9 @@ def markdown(r: dict[str, Any]) -> str:
         "the machine was shared with other builds, so every figure is the best of a few rounds "
         "and is a lower bound of what an idle machine gives.",
         "",
-        f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol 1e-7, atol 1e-8, atol_fast 1e-6).",
+        f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol 1e-7, atol 1e-8, atol_fast 1e-6). "
+        "DOPRI5 is also the previous integrator: no other method was added (docs/integrator.md, Alternatives "
+        "measured), so the comparison with the previous integrator is the tolerance sweep below.",
         "",
         "## Single environment",
         "",
