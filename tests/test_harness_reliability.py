@@ -328,9 +328,27 @@ def test_git_commit_is_only_this_projects(tmp_path: Path, monkeypatch: pytest.Mo
     nowhere = tmp_path / "nowhere"
     nowhere.mkdir()
     monkeypatch.setenv("GIT_CEILING_DIRECTORIES", str(tmp_path))
-    assert provenance.git_commit(package_dir=other, cwd=other) is None
-    assert provenance.git_commit(package_dir=nowhere, cwd=nowhere) is None
+    # Without a build commit: only a repository that is this project counts.
+    assert provenance.git_commit(package_dir=other, cwd=other, build_commit=None) is None
+    assert provenance.git_commit(package_dir=nowhere, cwd=nowhere, build_commit=None) is None
+    # A build commit wins over any working directory.
+    assert provenance.git_commit(package_dir=other, cwd=other, build_commit="a" * 40) == "a" * 40
     if (ROOT / ".git").exists():
         head = git(ROOT, "rev-parse", "HEAD")
-        assert provenance.git_commit(package_dir=other, cwd=ROOT) == head
-        assert provenance.git_commit(package_dir=ROOT / "python" / "hopper_env", cwd=other) == head
+        assert provenance.git_commit(package_dir=other, cwd=ROOT, build_commit=None) == head
+        assert provenance.git_commit(package_dir=ROOT / "python" / "hopper_env", cwd=other, build_commit=None) == head
+
+
+def test_the_build_records_its_commit() -> None:
+    """The extension built from this checkout knows its commit (python/build.rs): HEAD
+    or an ancestor of it (a commit made since the last build)."""
+    from hopper_env import _core
+
+    if not (ROOT / ".git").exists():
+        assert _core.BUILD_COMMIT is None or len(_core.BUILD_COMMIT) == 40
+        return
+    commit = _core.BUILD_COMMIT
+    assert commit is not None and len(commit) == 40 and int(commit, 16) >= 0
+    ok = subprocess.run(["git", "merge-base", "--is-ancestor", commit, "HEAD"], cwd=ROOT).returncode == 0
+    assert ok, f"BUILD_COMMIT {commit} is not in this checkout's history"
+    assert provenance.git_commit() == commit

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "__version__",
+    "BUILD_COMMIT",
     "HopperEnvError",
     "Env",
     "VecEnv",
@@ -39,6 +40,9 @@ __all__ = [
 ]
 
 __version__: Final[str]
+#: The git commit the extension was built from; None when built outside a checkout of
+#: this project.
+BUILD_COMMIT: Final[str | None]
 
 #: Version of the plant's physics; results of different plant versions are not comparable.
 PLANT_VERSION: Final[int]

@@ -66,6 +66,9 @@ fn add_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The commit this build was made from (build.rs), None outside a checkout.
+    let commit = env!("HOPPER_BUILD_COMMIT");
+    m.add("BUILD_COMMIT", (!commit.is_empty()).then_some(commit))?;
     m.add("HopperEnvError", py.get_type::<error::HopperEnvError>())?;
     m.add_class::<env::Env>()?;
     m.add_class::<vec_env::VecEnv>()?;

@@ -20,15 +20,21 @@ def scenario_hash(text: str) -> str:
     return _core.scenario_hash(text)
 
 
-def git_commit(package_dir: Path | None = None, cwd: Path | None = None) -> str | None:
-    """The HEAD commit of this project's repository, or None.
+def git_commit(package_dir: Path | None = None, cwd: Path | None = None, build_commit: str | None = "") -> str | None:
+    """The commit of this project that the results come from, or None.
 
-    Taken from the repository holding the running package (an editable install from a
-    clone) or else from the working directory's, and only when that repository is this
+    The commit the extension was built from (``_core.BUILD_COMMIT``, recorded by
+    python/build.rs) when the build knew it; else the HEAD of the repository holding the
+    running package or of the working directory, and only when that repository is this
     project: a wheel installed under some other repository records None, not that
-    repository's commit. (A commit fixed at build time would also cover wheels; the
-    build does not record one yet.)
+    repository's commit. `build_commit` replaces ``_core.BUILD_COMMIT`` in tests.
     """
+    if build_commit == "":
+        from hopper_env import _core
+
+        build_commit = _core.BUILD_COMMIT
+    if build_commit:
+        return build_commit
     for d in (package_dir or Path(__file__).resolve().parent, cwd or Path.cwd()):
         top = _git(d, "rev-parse", "--show-toplevel")
         if top is not None and _is_this_project(Path(top)):
