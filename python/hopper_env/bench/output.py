@@ -25,12 +25,20 @@ from typing import Any
 from hopper_env import _core
 from hopper_env.bench.episode import CSV_COLUMNS, RunResult
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.paper import REPRODUCE_SCENARIOS
+from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
 from hopper_env.bench.provenance import git_commit, package_version
 
 #: What the harness writes into ``--out``; anything else there is the user's and makes
 #: the harness refuse the directory rather than replace it.
-MANAGED_FILES = frozenset({"summary.json", "table.md", "table_iv.md", *(f"{s}.png" for s in REPRODUCE_SCENARIOS)})
+MANAGED_FILES = frozenset(
+    {
+        "summary.json",
+        "table.md",
+        "table_iv.md",
+        *(f"{s}.png" for s in REPRODUCE_SCENARIOS),
+        *READINGS_FILES,
+    }
+)
 MANAGED_DIR = "csv"
 
 
@@ -109,6 +117,11 @@ def _strict(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [_strict(v) for v in value]
     return value
+
+
+def strict_json(value: Any) -> Any:
+    """`value` with every non-finite float as None, for strict JSON."""
+    return _strict(value)
 
 
 def result_files(results: Sequence[RunResult]) -> tuple[dict[str, str | bytes], dict[str, Any]]:

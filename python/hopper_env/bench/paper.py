@@ -30,3 +30,45 @@ PLOT_TITLES = {
     "lateral_050": "Lateral hopping, target 0.50 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
     "lateral_045": "Lateral hopping, target 0.45 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
 }
+
+#: Rows of the readings table (``readings.md``), in order: the literal models, each
+#: reading alone, then the combinations (see docs/baselines.md, Readings), with what
+#: each changes from the paper's Section III.
+READING_ROWS = {
+    "paper_1d": "literal Eq. 4",
+    "paper_1d_fixed_point": "fixed point",
+    "paper_1d_measured_apex": "measured apex",
+    "exact_td_1d": "fixed point + measured apex",
+    "paper_2d": "literal Eqs. 2-3",
+    "paper_2d_kinematic": "kinematic lift-off rate",
+    "paper_2d_symmetric_lo": "symmetric lift-off angle",
+    "paper_2d_fixed_point": "fixed point",
+    "paper_2d_kinematic_fixed_point": "kinematic rate + fixed point",
+    "paper_2d_kinematic_symmetric_lo": "kinematic rate + symmetric angle",
+    "paper_2d_symmetric_lo_fixed_point": "symmetric angle + fixed point",
+    "paper_2d_kinematic_symmetric_lo_fixed_point": "kinematic rate + symmetric angle + fixed point",
+    "exact_td_2d": "fixed point + measured apex",
+}
+
+#: Columns of the readings table: the scenarios with their desired apex (m); vertical
+#: changes the target, so it has none.
+READING_SCENARIOS = (("lateral_050", 0.50), ("lateral_045", 0.45), ("vertical", None))
+
+#: Rows of the plant-readings table, run with the models told the plant.
+PLANT_READING_POLICIES = ("paper_1d", "paper_1d_fixed_point", "paper_2d_kinematic_symmetric_lo_fixed_point", "exact_td_1d")
+
+#: The plant and profile readings (``configs/<lateral scenario>_<reading>.json``), in
+#: table order, with what each changes.
+PLANT_READINGS = {
+    "gauge": "P_0 read as gauge: p_0 = 501 kPa absolute",
+    "adiabatic": "adiabatic air spring: n_poly = 1.4",
+    "i_s_02": "body inertia I_s = 0.2 kg m^2",
+    "i_s_06": "body inertia I_s = 0.6 kg m^2",
+    "ramp150": "speed ramped over all 150 hops, no hold (nominal plant)",
+}
+
+#: The lateral scenarios each plant reading is applied to.
+PLANT_READING_BASES = ("lateral_050", "lateral_045")
+
+#: The files ``reproduce`` writes beside table_iv.md, the plots, summary.json and csv/.
+READINGS_FILES = ("readings.md", "readings.json", "readings.csv", "stability.png", "stability.md")

@@ -1,0 +1,189 @@
+"""The readings tables of ``hopper-bench reproduce``: ``readings.md``, ``.json``, ``.csv``.
+
+Table 1 puts the literal paper models beside each reading of their approximations and
+the combinations (docs/baselines.md, Readings) on the paper's scenarios; table 2 puts a
+few of them on the plant and profile readings of Table IV (``configs/lateral_0*_*.json``)
+with the models told the plant. Every number is a metric of a run passed in.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+from hopper_env.bench.engine import Job
+from hopper_env.bench.episode import RunResult
+from hopper_env.bench.paper import (
+    PAPER_TABLE_IV,
+    PLANT_READING_BASES,
+    PLANT_READING_POLICIES,
+    PLANT_READINGS,
+    READING_ROWS,
+    READING_SCENARIOS,
+)
+from hopper_env.bench.report import fmt
+
+#: The columns of ``readings.csv``, one line per (table, policy, scenario).
+CSV_FIELDS = (
+    "table",
+    "policy",
+    "changes",
+    "scenario",
+    "plant_reading",
+    "model_knows_plant",
+    "mean_abs_error_cm",
+    "mean_rel_error_pct",
+    "falls",
+    "failure",
+    "failure_hop",
+    "hops_scored",
+    "paper_abs_cm",
+    "paper_rel_pct",
+)
+
+#: The plant-reading scenario of a lateral scenario and a reading; "nominal" is the base.
+NOMINAL = "nominal"
+
+
+def plant_scenario(base: str, reading: str) -> str:
+    return base if reading == NOMINAL else f"{base}_{reading}"
+
+
+def reading_jobs(
+    policies: Sequence[str] = tuple(READING_ROWS), scenarios: Sequence[str] = tuple(s for s, _ in READING_SCENARIOS)
+) -> list[Job]:
+    """Table 1's episodes (seed 0), models nominal."""
+    return [(sc, pol, 0) for sc in scenarios for pol in policies]
+
+
+def plant_jobs(
+    policies: Sequence[str] = PLANT_READING_POLICIES,
+    readings: Sequence[str] = tuple(PLANT_READINGS),
+    bases: Sequence[str] = PLANT_READING_BASES,
+) -> list[Job]:
+    """Table 2's episodes (seed 0), to be run with the models told the plant; the
+    nominal column comes from table 1's runs (its plant is the nominal one)."""
+    return [(plant_scenario(b, rd), pol, 0) for rd in readings for b in bases for pol in policies]
+
+
+def _record(table: str, r: RunResult, plant_reading: str | None, knows: bool) -> dict[str, Any]:
+    m = r.metrics
+    paper = PAPER_TABLE_IV.get((r.policy, r.scenario)) if table == "readings" else None
+    return {
+        "table": table,
+        "policy": r.policy,
+        "changes": READING_ROWS.get(r.policy, ""),
+        "scenario": r.scenario,
+        "plant_reading": plant_reading,
+        "model_knows_plant": knows,
+        "mean_abs_error_cm": m["mean_abs_error_cm"],
+        "mean_rel_error_pct": m["mean_rel_error_pct"],
+        "falls": m["falls"],
+        "failure": m["failure"],
+        # The failure is on the episode's last hop.
+        "failure_hop": m["hops"] if m["falls"] else None,
+        "hops_scored": m["hops_scored"],
+        "paper_abs_cm": paper[0] if paper else None,
+        "paper_rel_pct": paper[1] if paper else None,
+    }
+
+
+def build(
+    nominal: Sequence[RunResult],
+    plant: Sequence[RunResult],
+    rows: Sequence[str] = tuple(READING_ROWS),
+    scenarios: Sequence[str] = tuple(s for s, _ in READING_SCENARIOS),
+    plant_policies: Sequence[str] = PLANT_READING_POLICIES,
+    readings: Sequence[str] = tuple(PLANT_READINGS),
+    bases: Sequence[str] = PLANT_READING_BASES,
+) -> dict[str, list[dict[str, Any]]]:
+    """The two tables' records from the runs: `nominal` holds table 1's (models nominal),
+    `plant` table 2's (models told the plant). A run a table needs and `nominal` /
+    `plant` lacks is a KeyError naming it."""
+    by_nom = {(r.policy, r.scenario): r for r in nominal}
+    by_plant = {(r.policy, r.scenario): r for r in plant}
+
+    def get(by: dict[tuple[str, str], RunResult], pol: str, sc: str) -> RunResult:
+        try:
+            return by[(pol, sc)]
+        except KeyError:
+            raise KeyError(f"readings table needs the run of {pol} on {sc}") from None
+
+    t1 = [_record("readings", get(by_nom, pol, sc), None, False) for pol in rows for sc in scenarios]
+    t2 = []
+    for rd in (NOMINAL, *readings):
+        for pol in plant_policies:
+            for b in bases:
+                sc = plant_scenario(b, rd)
+                if rd == NOMINAL:
+                    r = get(by_nom, pol, sc)
+                    if r.model_plant:
+                        raise ValueError(f"{sc} overrides the plant; it cannot be the nominal column")
+                    t2.append(_record("plant_readings", r, rd, True))
+                else:
+                    t2.append(_record("plant_readings", get(by_plant, pol, sc), rd, True))
+    return {"readings": t1, "plant_readings": t2}
+
+
+def _cell(rec: dict[str, Any]) -> str:
+    fell = f"{rec['failure']} at hop {rec['failure_hop']}" if rec["falls"] else "0"
+    return f"{fmt(rec['mean_abs_error_cm'], 2)} | {fmt(rec['mean_rel_error_pct'], 2)} | {fell}"
+
+
+def readings_md(tables: dict[str, list[dict[str, Any]]]) -> str:
+    t1, t2 = tables["readings"], tables["plant_readings"]
+    scen = list(dict.fromkeys(r["scenario"] for r in t1))
+    out = [
+        "# The paper's controllers under each reading",
+        "",
+        "Generated by `hopper-bench reproduce` (seed 0); every number is a metric of that",
+        "run (`readings.json`, `readings.csv`, per-hop rows under `csv/`). Mean absolute",
+        "apex error (cm) and mean relative error (%) over the scored hops (hops 6-150 on",
+        "the lateral scenarios), and falls with the hop of the failure; a run that fell",
+        "is scored over the hops before the fall. The paper's Table IV figure is beside",
+        "where it has one. The readings are described in docs/baselines.md, Readings.",
+        "",
+        "## 1. Readings of the models' approximations (nominal plant, models nominal)",
+        "",
+        "| policy | changes | " + " | ".join(f"{s} abs (cm) | rel (%) | falls" for s in scen) + " | paper 050 / 045 (cm) |",
+        "|---|---|" + "---|---|---|" * len(scen) + "---|",
+    ]
+    for pol in dict.fromkeys(r["policy"] for r in t1):
+        recs = {r["scenario"]: r for r in t1 if r["policy"] == pol}
+        papers = [recs[s]["paper_abs_cm"] for s in scen if s in recs and recs[s]["paper_abs_cm"] is not None]
+        paper = " / ".join(f"{p:.2f}" for p in papers) if papers else "–"
+        cells = " | ".join(_cell(recs[s]) for s in scen)
+        out.append(f"| `{pol}` | {recs[scen[0]]['changes']} | {cells} | {paper} |")
+    bases = list(dict.fromkeys(r["scenario"] for r in t2 if r["plant_reading"] == NOMINAL))
+    out += [
+        "",
+        "## 2. Plant and profile readings (models told the plant)",
+        "",
+        "Each reading is a scenario file `configs/<scenario>_<reading>.json`; the models are",
+        "told its plant (`--model-knows-plant`). The nominal rows are table 1's runs.",
+        "",
+        "| reading | policy | " + " | ".join(f"{b} abs (cm) | rel (%) | falls" for b in bases) + " |",
+        "|---|---|" + "---|---|---|" * len(bases) + "",
+    ]
+    for rd in dict.fromkeys(r["plant_reading"] for r in t2):
+        label = "nominal plant" if rd == NOMINAL else f"{rd}: {PLANT_READINGS.get(rd, rd)}"
+        for pol in dict.fromkeys(r["policy"] for r in t2 if r["plant_reading"] == rd):
+            recs = [r for r in t2 if r["plant_reading"] == rd and r["policy"] == pol]
+            out.append(f"| {label} | `{pol}` | " + " | ".join(_cell(r) for r in recs) + " |")
+    return "\n".join(out) + "\n"
+
+
+def readings_json(tables: dict[str, list[dict[str, Any]]], provenance: dict[str, Any]) -> str:
+    return json.dumps({**provenance, **tables}, indent=2, allow_nan=False) + "\n"
+
+
+def readings_csv(tables: dict[str, list[dict[str, Any]]]) -> str:
+    lines = [",".join(CSV_FIELDS)]
+    for rec in tables["readings"] + tables["plant_readings"]:
+        cells = []
+        for f in CSV_FIELDS:
+            v = rec[f]
+            cells.append("" if v is None else repr(v) if isinstance(v, float) else str(v))
+        lines.append(",".join(f'"{c}"' if "," in c else c for c in cells))
+    return "\n".join(lines) + "\n"
