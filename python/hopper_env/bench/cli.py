@@ -15,10 +15,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from hopper_env import _core
 from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, policy_action_mode
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
-from hopper_env import _core
 from hopper_env.bench.output import (
     MANAGED_DIR,
     MANAGED_FILES,

@@ -55,7 +55,12 @@ READING_ROWS = {
 READING_SCENARIOS = (("lateral_050", 0.50), ("lateral_045", 0.45), ("vertical", None))
 
 #: Rows of the plant-readings table, run with the models told the plant.
-PLANT_READING_POLICIES = ("paper_1d", "paper_1d_fixed_point", "paper_2d_kinematic_symmetric_lo_fixed_point", "exact_td_1d")
+PLANT_READING_POLICIES = (
+    "paper_1d",
+    "paper_1d_fixed_point",
+    "paper_2d_kinematic_symmetric_lo_fixed_point",
+    "exact_td_1d",
+)
 
 #: The plant and profile readings (``configs/<lateral scenario>_<reading>.json``), in
 #: table order, with what each changes.

@@ -42,6 +42,9 @@ CSV_FIELDS = (
     "paper_rel_pct",
 )
 
+#: Table 1's scenarios, in column order.
+SCENARIOS = tuple(name for name, _ in READING_SCENARIOS)
+
 #: The plant-reading scenario of a lateral scenario and a reading; "nominal" is the base.
 NOMINAL = "nominal"
 
@@ -50,9 +53,7 @@ def plant_scenario(base: str, reading: str) -> str:
     return base if reading == NOMINAL else f"{base}_{reading}"
 
 
-def reading_jobs(
-    policies: Sequence[str] = tuple(READING_ROWS), scenarios: Sequence[str] = tuple(s for s, _ in READING_SCENARIOS)
-) -> list[Job]:
+def reading_jobs(policies: Sequence[str] = tuple(READING_ROWS), scenarios: Sequence[str] = SCENARIOS) -> list[Job]:
     """Table 1's episodes (seed 0), models nominal."""
     return [(sc, pol, 0) for sc in scenarios for pol in policies]
 
@@ -93,7 +94,7 @@ def build(
     nominal: Sequence[RunResult],
     plant: Sequence[RunResult],
     rows: Sequence[str] = tuple(READING_ROWS),
-    scenarios: Sequence[str] = tuple(s for s, _ in READING_SCENARIOS),
+    scenarios: Sequence[str] = SCENARIOS,
     plant_policies: Sequence[str] = PLANT_READING_POLICIES,
     readings: Sequence[str] = tuple(PLANT_READINGS),
     bases: Sequence[str] = PLANT_READING_BASES,
@@ -146,7 +147,9 @@ def readings_md(tables: dict[str, list[dict[str, Any]]]) -> str:
         "",
         "## 1. Readings of the models' approximations (nominal plant, models nominal)",
         "",
-        "| policy | changes | " + " | ".join(f"{s} abs (cm) | rel (%) | falls" for s in scen) + " | paper 050 / 045 (cm) |",
+        "| policy | changes | "
+        + " | ".join(f"{s} abs (cm) | rel (%) | falls" for s in scen)
+        + " | paper 050 / 045 (cm) |",
         "|---|---|" + "---|---|---|" * len(scen) + "---|",
     ]
     for pol in dict.fromkeys(r["policy"] for r in t1):
@@ -169,8 +172,8 @@ def readings_md(tables: dict[str, list[dict[str, Any]]]) -> str:
     for rd in dict.fromkeys(r["plant_reading"] for r in t2):
         label = "nominal plant" if rd == NOMINAL else f"{rd}: {PLANT_READINGS.get(rd, rd)}"
         for pol in dict.fromkeys(r["policy"] for r in t2 if r["plant_reading"] == rd):
-            recs = [r for r in t2 if r["plant_reading"] == rd and r["policy"] == pol]
-            out.append(f"| {label} | `{pol}` | " + " | ".join(_cell(r) for r in recs) + " |")
+            row = [_cell(r) for r in t2 if r["plant_reading"] == rd and r["policy"] == pol]
+            out.append(f"| {label} | `{pol}` | " + " | ".join(row) + " |")
     return "\n".join(out) + "\n"
 
 
