@@ -170,7 +170,7 @@ def readings_md(tables: dict[str, list[dict[str, Any]]]) -> str:
         "|---|---|" + "---|---|---|" * len(bases) + "",
     ]
     for rd in dict.fromkeys(r["plant_reading"] for r in t2):
-        label = "nominal plant" if rd == NOMINAL else f"{rd}: {PLANT_READINGS.get(rd, rd)}"
+        label = "nominal plant" if rd == NOMINAL else f"`{rd}`: {PLANT_READINGS.get(rd, rd)}"
         for pol in dict.fromkeys(r["policy"] for r in t2 if r["plant_reading"] == rd):
             row = [_cell(r) for r in t2 if r["plant_reading"] == rd and r["policy"] == pol]
             out.append(f"| {label} | `{pol}` | " + " | ".join(row) + " |")
