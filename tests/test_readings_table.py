@@ -104,5 +104,7 @@ def test_reproduce_writes_and_manages_the_new_files(tmp_path: Path) -> None:
     assert len(gauge) == 1 and gauge[0]["model_knows_plant"] is True
     assert (out / "csv" / "lateral_050_gauge__paper_1d__seed0.csv").is_file()
     assert "paper_1d: eigenvalues at 400 kPa" in (out / "stability.md").read_text()
+    why = (out / "table_iv.md").read_text().split("## Why our Table IV differs")[1]
+    assert f"`paper_1d` scores {rec['mean_abs_error_cm']:.2f} / " in why
     # A second run replaces the output: the new files count as the harness's own.
     assert main(["reproduce", "--out", str(out), "--quiet"]) == 0

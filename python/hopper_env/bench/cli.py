@@ -119,7 +119,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         tables = readings.build(results, plant_results)
         sweeps = [stability_figure.sweep(p) for p in stability_figure.POLICIES]
         extra: dict[str, str | bytes] = {
-            "table_iv.md": table_iv(main),
+            "table_iv.md": table_iv(main) + "\n" + readings.why_table_iv(tables, stability_maps(sweeps)),
             "readings.md": readings.readings_md(tables),
             "readings.json": readings.readings_json(
                 strict_json(tables), {"package_version": package_version(), "plant_version": _core.PLANT_VERSION}
@@ -139,6 +139,23 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         write_results(main, out, extra=extra)
     print(f"wrote {out}: " + ", ".join(sorted(n for n in MANAGED_FILES if (out / n).exists())) + ", csv/")
     return 0
+
+
+def stability_maps(sweeps: Sequence[Any]) -> dict[str, Any]:
+    """Each sweep's return map at Table III's P_0 (400 kPa) and the two crossings, for
+    the "Why our Table IV differs" section."""
+    import numpy as np
+
+    from hopper_env.bench import stability_figure as sf
+
+    out: dict[str, Any] = {s.policy: dict(zip((round(p) for p in s.p_0), s.maps))[400000] for s in sweeps}
+    lit = next(s for s in sweeps if s.policy == "paper_1d")
+    p = np.array(lit.p_0)
+    cross = sf.crossing(p, lit.dominant(), -1.0)
+    crit = sf.crossing(p, sf.touchdown_force_ratio(lit), sf.CRITERION)
+    out["crossing_kpa"] = None if cross is None else cross / 1e3
+    out["criterion_kpa"] = None if crit is None else crit / 1e3
+    return out
 
 
 def stability_md(lines: list[str]) -> str:

@@ -190,3 +190,91 @@ def readings_csv(tables: dict[str, list[dict[str, Any]]]) -> str:
             cells.append("" if v is None else repr(v) if isinstance(v, float) else str(v))
         lines.append(",".join(f'"{c}"' if "," in c else c for c in cells))
     return "\n".join(lines) + "\n"
+
+
+def _find(recs: Sequence[dict[str, Any]], policy: str, scenario: str) -> dict[str, Any]:
+    return next(r for r in recs if r["policy"] == policy and r["scenario"] == scenario)
+
+
+def _pair(recs: Sequence[dict[str, Any]], policy: str, suffix: str = "") -> str:
+    """`policy`'s mean abs errors on lateral_050 / lateral_045 (cm), with any failure."""
+    parts = []
+    for b in PLANT_READING_BASES:
+        r = _find(recs, policy, b + suffix)
+        fell = f" ({r['failure']} at hop {r['failure_hop']})" if r["falls"] else ""
+        parts.append(f"{fmt(r['mean_abs_error_cm'], 2)}{fell}")
+    return " / ".join(parts) + " cm"
+
+
+def why_table_iv(tables: dict[str, list[dict[str, Any]]], maps: dict[str, Any]) -> str:
+    """The section "Why our Table IV differs" of table_iv.md, every number from `tables`
+    (``build``) and `maps`: policy -> its return map at 0.50 m and Table III's P_0,
+    plus "crossing_kpa" (P_0 where the literal loop's dominant eigenvalue crosses -1)
+    and "criterion_kpa" (P_0 of the analytic criterion), each None if not in range."""
+    t1, t2 = tables["readings"], tables["plant_readings"]
+    lit = maps["paper_1d"].eigenvalues
+    fp = maps["paper_1d_fixed_point"].eigenvalues
+    unstable = bool(min(e.real for e in lit) < -1)
+    ev = ", ".join(f"{e.real:.3f}" for e in lit)
+    cross, crit = maps.get("crossing_kpa"), maps.get("criterion_kpa")
+    where = (
+        f"; it becomes stable only above P_0 = {cross:.0f} kPa (the analytic criterion, a touch-down "
+        f"spring force of 3.7 m_s g, gives {crit:.0f} kPa)"
+        if cross is not None and crit is not None
+        else ""
+    )
+    i_s = [r for r in t2 if r["plant_reading"] == "i_s_02"]
+    i_s_worst = max((r["failure_hop"] for r in i_s if r["falls"]), default=None)
+    i_s_text = (
+        f"with I_s = 0.2 kg m² every one of them fails (the last at hop {i_s_worst})"
+        if i_s and all(r["falls"] for r in i_s) and i_s_worst is not None
+        else "I_s = 0.2 kg m² is in table 2"
+    )
+    one_d = ("paper_1d", "paper_1d_fixed_point", "paper_1d_measured_apex", "exact_td_1d")
+    flown = [r for r in t1 + t2 if r["scenario"].startswith("lateral_050") and not r["falls"]]
+    best = min((r for r in flown if r["policy"] in one_d), key=lambda r: r["mean_abs_error_cm"])
+    best_lit = min((r for r in flown if r["policy"] == "paper_1d"), key=lambda r: r["mean_abs_error_cm"])
+    paper_1d_050 = PAPER_TABLE_IV[("paper_1d", "lateral_050")][0]
+
+    def plant_of(r: dict[str, Any]) -> str:
+        return "the nominal plant" if r["plant_reading"] in (None, NOMINAL) else f"the {r['plant_reading']} reading"
+
+    reach = "reaches" if best_lit["mean_abs_error_cm"] <= paper_1d_050 else "does not reach"
+    lines = [
+        "## Why our Table IV differs",
+        "",
+        "Every figure below is from this run (`readings.md`, `stability.md`; seed 0). Check it:",
+        "`hopper-bench reproduce`, then read `results/paper/readings.md`.",
+        "",
+        f"1. **The literal 1-D loop is {'period-2 unstable' if unstable else 'stable'} in this plant.** "
+        f"Its apex-to-apex return map (vertical hopping at 0.50 m, Table III's P_0 = 400 kPa) has "
+        f"eigenvalues {ev}"
+        + (", one below -1: the apex alternates instead of settling (`vertical.png`)" if unstable else "")
+        + f"{where}. `paper_1d` scores {_pair(t1, 'paper_1d')} against the paper's 0.21 / 0.13 cm.",
+        f"2. **Reading the touch-down height as a fixed point** (`paper_1d_fixed_point`, the previous "
+        f"touch-down no longer fed back) gives eigenvalues {', '.join(f'{e.real:.3f}' for e in fp)} and "
+        f"{_pair(t1, 'paper_1d_fixed_point')}; with the measured apex as well (`exact_td_1d`) "
+        f"{_pair(t1, 'exact_td_1d')}; the measured apex alone (`paper_1d_measured_apex`) "
+        f"{_pair(t1, 'paper_1d_measured_apex')}.",
+        f"3. **The printed lift-off rate of the 2-D model has the sign of its vertical-speed term "
+        f"flipped** under either angle convention (docs/baselines.md, Angle convention): `paper_2d` "
+        f"{_pair(t1, 'paper_2d')} against the paper's 0.62 / 0.40 cm; the kinematic rate alone "
+        f"(`paper_2d_kinematic`) {_pair(t1, 'paper_2d_kinematic')}; with the fixed point "
+        f"{_pair(t1, 'paper_2d_kinematic_fixed_point')}; with the fixed point and the symmetric "
+        f"lift-off angle (`paper_2d_kinematic_symmetric_lo_fixed_point`) "
+        f"{_pair(t1, 'paper_2d_kinematic_symmetric_lo_fixed_point')}.",
+        f"4. **The plant the paper leaves open moves the rest** (models told the plant): P_0 read as "
+        f"gauge (501 kPa) gives `paper_1d` {_pair(t2, 'paper_1d', '_gauge')}, `paper_1d_fixed_point` "
+        f"{_pair(t2, 'paper_1d_fixed_point', '_gauge')}, `exact_td_1d` {_pair(t2, 'exact_td_1d', '_gauge')}; "
+        f"an adiabatic spring gives `paper_1d` {_pair(t2, 'paper_1d', '_adiabatic')}; {i_s_text}.",
+        "",
+        f"**Conclusion.** On lateral_050 the literal `paper_1d` {reach} the paper's {paper_1d_050:.2f} cm "
+        f"under any reading measured here: its best is {fmt(best_lit['mean_abs_error_cm'], 2)} cm "
+        f"({plant_of(best_lit)}); its loop is {'unstable' if unstable else 'stable'} at the printed pressure. "
+        f"The best 1-D figure is {fmt(best['mean_abs_error_cm'], 2)} cm (`{best['policy']}` on "
+        f"{plant_of(best)}), with the paper's approximation read another way. The paper's figures "
+        "need a plant in which its printed loop is stable, or a controller other than the printed "
+        "one; the paper does not say which.",
+        "",
+    ]
+    return "\n".join(lines)
