@@ -4,6 +4,7 @@ scenario to keep the whole run short."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -14,6 +15,18 @@ import hopper_env
 
 ENV_ID = hopper_env.ENV_ID
 SHORT = "vertical_short"
+
+
+@pytest.fixture(scope="session")
+def paper_1d_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The output directory of one `hopper-bench run` of paper_1d on vertical_short,
+    seeds 0-2: a baseline for the comparison and report tests."""
+    from hopper_env.bench.cli import main
+
+    out = tmp_path_factory.mktemp("paper_1d_run")
+    argv = "run --scenario vertical_short --policy paper_1d --seeds 0-2 --quiet --workers 1 --out".split()
+    assert main([*argv, str(out)]) == 0
+    return out
 
 
 def make(**kwargs: Any) -> gym.Env:

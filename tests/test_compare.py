@@ -23,28 +23,8 @@ EQUAL = "from hopper_env import baselines\npolicy = baselines.make('paper_1d')\n
 
 
 @pytest.fixture(scope="module")
-def baseline(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("baseline")
-    assert (
-        main(
-            [
-                "run",
-                "--scenario",
-                "vertical_short",
-                "--policy",
-                "paper_1d",
-                "--seeds",
-                "0-2",
-                "--out",
-                str(out),
-                "--quiet",
-                "--workers",
-                "1",
-            ]
-        )
-        == 0
-    )
-    return out
+def baseline(paper_1d_run: Path) -> Path:
+    return paper_1d_run
 
 
 @pytest.fixture()

@@ -21,28 +21,8 @@ WORSE = (
 
 
 @pytest.fixture(scope="module")
-def baseline(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("baseline")
-    assert (
-        main(
-            [
-                "run",
-                "--scenario",
-                "vertical_short",
-                "--policy",
-                "paper_1d",
-                "--seeds",
-                "0-2",
-                "--out",
-                str(out),
-                "--quiet",
-                "--workers",
-                "1",
-            ]
-        )
-        == 0
-    )
-    return out / "summary.json"
+def baseline(paper_1d_run: Path) -> Path:
+    return paper_1d_run / "summary.json"
 
 
 @pytest.fixture()
