@@ -38,12 +38,12 @@ fn apex_heights_against_rtol_1e_11() {
     let reference = apex_heights(serde_json::json!({
         "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12
     }));
-    // The default tolerances (rtol 1e-7) miss 1e-7 m: 2.5e-7 m when measured
+    // The default tolerances (rtol 1e-7) miss 1e-7 m: 1.5e-7 m when measured
     // (results/perf/perf.md); this bound catches a regression of the default.
     let default = max_deviation(&apex_heights(serde_json::Value::Null), &reference);
     assert!(default < 5e-7, "default tolerances: {default:e} m");
     // rtol 3e-8 with the default ratios is the loosest of the measured sweep that holds
-    // the 1e-7 m constraint (7.2e-8 m).
+    // the 1e-7 m constraint (7.9e-8 m).
     let tight = max_deviation(
         &apex_heights(serde_json::json!({
             "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7

@@ -270,9 +270,9 @@ def markdown(r: dict[str, Any]) -> str:
         f"Measured {m['date_utc']} on {m['cpu']}, {m['cores']} cores, {m['platform']}; {m['rustc']}, "
         f"Python {m['python']}, numpy {m['numpy']}, gymnasium {m['gymnasium']}; hopper_env {m['hopper_env']} "
         f"at commit `{m['git_commit'][:12]}`{' (with uncommitted changes)' if m['git_dirty'] else ''}. "
-        f"Load average at the start {', '.join(f'{v:.1f}' for v in m['load_average_at_start'])}: "
-        "the machine was shared with other builds, so every figure is the best of a few rounds "
-        "and is a lower bound of what an idle machine gives.",
+        f"Load average at the start {', '.join(f'{v:.1f}' for v in m['load_average_at_start'])} "
+        f"on {m['cores']} cores; every figure is the best of a few rounds, so other load shows as a lower "
+        "figure, never a higher one.",
         "",
         f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol 1e-7, atol 1e-8, atol_fast 1e-6). "
         "DOPRI5 is also the previous integrator: no other method was added (docs/integrator.md, Alternatives "
