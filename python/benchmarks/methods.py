@@ -18,12 +18,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 import hopper_env
 
@@ -43,27 +41,10 @@ class CountingHopper(scipy_reference.ScipyHopper):
         self.method = method
         self.counts = {"steps": 0, "nfev": 0, "njev": 0, "nlu": 0}
 
-    def _solve(
-        self, rhs: Callable[[float, np.ndarray], np.ndarray], events: list[Any]
-    ) -> tuple[int, float, np.ndarray]:
-        sol = solve_ivp(
-            rhs,
-            (self.t, self.t + 5.0),
-            self.s,
-            method=self.method,
-            rtol=self.rtol,
-            atol=self.atol,
-            events=events,
-            max_step=0.02,
-        )
-        if sol.status != 1:
-            raise RuntimeError(f"no event within 5 s: {sol.message}")
+    def _record(self, sol: Any) -> None:
         self.counts["steps"] += len(sol.t) - 1
         for k in ("nfev", "njev", "nlu"):
             self.counts[k] += int(getattr(sol, k))
-        hits = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
-        t_hit, i = min(hits)
-        return i, float(t_hit), np.array(sol.y_events[i][0], dtype=float)
 
 
 def run(method: str, scenario: str, hops: int, rtol: float, reference: list[float]) -> dict[str, Any]:

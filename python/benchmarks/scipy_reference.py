@@ -164,6 +164,12 @@ class ScipyHopper:
         else:
             self.stop = self.m.flight(self.s, False)[1] >= 0.0
 
+    #: The solve_ivp method; benchmarks/methods.py measures others on the same plant.
+    method = "RK45"
+
+    def _record(self, sol: Any) -> None:
+        """Sees each phase's solve_ivp result (a hook for work counters)."""
+
     def _solve(
         self, rhs: Callable[[float, np.ndarray], np.ndarray], events: list[Any]
     ) -> tuple[int, float, np.ndarray]:
@@ -171,7 +177,7 @@ class ScipyHopper:
             rhs,
             (self.t, self.t + 5.0),
             self.s,
-            method="RK45",
+            method=self.method,
             rtol=self.rtol,
             atol=self.atol,
             events=events,
@@ -179,6 +185,7 @@ class ScipyHopper:
         )
         if sol.status != 1:
             raise RuntimeError(f"no event within 5 s: {sol.message}")
+        self._record(sol)
         hits = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
         t_hit, i = min(hits)
         return i, float(t_hit), np.array(sol.y_events[i][0], dtype=float)
