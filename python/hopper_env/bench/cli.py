@@ -25,6 +25,8 @@ from hopper_env.bench.output import (
     atomic_write,
     csv_name,
     locked,
+    publish,
+    result_files,
     rows_to_csv,
     strict_json,
     summary_json,
@@ -265,6 +267,65 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0 if comp.ok else 1
 
 
+def cmd_leaderboard(args: argparse.Namespace) -> int:
+    """Every shipped policy (and any --policy) x the scenarios x held-out seeds into
+    --out (docs/harness.md, Leaderboard)."""
+    from hopper_env.bench import leaderboard as lb
+    from hopper_env.bench.provenance import git_commit, scenario_hash
+
+    try:
+        import matplotlib  # noqa: F401
+        import scipy  # type: ignore[import-untyped,unused-ignore]  # noqa: F401
+    except ImportError:
+        raise HarnessError("leaderboard needs scipy and matplotlib: pip install 'hopper_env[ci]'") from None
+    specs = ([] if args.no_shipped else lb.shipped_policies(Path("."))) + list(args.policy or [])
+    specs = list(dict.fromkeys(specs))
+    if not specs:
+        raise HarnessError("leaderboard has no policy: give --policy, or drop --no-shipped")
+    scenarios = list(dict.fromkeys(args.scenario or lb.SCENARIOS))
+    texts = {sc: resolve_scenario(sc)[1] for sc in scenarios}
+    policies = [resolve_policy(s) for s in specs]
+    for pol, spec in zip(policies, specs):
+        policy_action_mode(pol, spec)
+    lb.check_seeds(args.seeds, policies, specs)
+    jobs = [(sc, spec, seed) for spec in specs for sc in scenarios for seed in args.seeds]
+    out = Path(args.out)
+    with locked(out):
+        results = run_many(jobs, workers=args.workers, progress=not args.quiet, timeout_s=args.timeout_s)
+        table = lb.cells(results)
+        ranks = lb.ranking(table, scenarios)
+        meta = {
+            "package_version": package_version(),
+            "plant_version": _core.PLANT_VERSION,
+            "git_commit": git_commit(),
+            "versions": lb.versions(),
+            "seeds": list(args.seeds),
+            "scenarios": {sc: scenario_hash(texts[sc]) for sc in scenarios},
+            "policies": specs,
+            "bootstrap": {
+                "confidence": lb.CONFIDENCE,
+                "n_resamples": lb.N_RESAMPLES,
+                "method": "percentile",
+                "seed": lb.BOOTSTRAP_SEED,
+            },
+        }
+        files, _ = result_files(results, per_hop=False)
+        files.update(
+            {
+                "leaderboard.md": lb.markdown(table, ranks, scenarios, meta),
+                "leaderboard.json": lb.leaderboard_json(table, ranks, meta),
+                "leaderboard.png": lb.figure(table, ranks, scenarios),
+            }
+        )
+        publish(out, files)
+    _warn_clipped(results)
+    for r in ranks[:5]:
+        print(f"{r['rank']}. {r['policy']}: {fmt(r['overall_score_cm'])} cm, falls {r['falls']}")
+    grid = f"{len(specs)} policies x {len(scenarios)} scenarios x {len(args.seeds)} seeds"
+    print(f"wrote {out}: {', '.join(lb.FILES)}, summary.json ({grid})")
+    return 0
+
+
 def cmd_tune(args: argparse.Namespace) -> int:
     from hopper_env.bench import tune
 
@@ -433,6 +494,26 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="parameter file PATH.json; PATH.csv and PATH.png beside it")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=cmd_tune)
+
+    from hopper_env.bench import leaderboard as lb
+
+    lbp = sub.add_parser("leaderboard", help="every shipped policy x scenarios x held-out seeds, ranked")
+    lbp.add_argument(
+        "--policy", action="append", help="repeatable; scored after the shipped policies (baselines, results/*/)"
+    )
+    lbp.add_argument("--no-shipped", action="store_true", help="score only the --policy ones")
+    lbp.add_argument("--scenario", action="append", help=f"repeatable (default: {', '.join(lb.SCENARIOS)})")
+    lbp.add_argument(
+        "--seeds",
+        type=seeds,
+        default=list(lb.DEFAULT_SEEDS),
+        help=f"held-out seeds, at least {lb.MIN_SEEDS} (default 0-9)",
+    )
+    lbp.add_argument("--out", default="results/leaderboard")
+    lbp.add_argument("--workers", type=int, default=None)
+    lbp.add_argument("--quiet", action="store_true")
+    lbp.add_argument("--timeout-s", type=timeout, default=SCORE_TIMEOUT_S, help="per episode (default %(default)g)")
+    lbp.set_defaults(func=cmd_leaderboard)
 
     c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")
     c.add_argument("a", help="baseline: summary.json or results directory")

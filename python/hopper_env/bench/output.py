@@ -28,6 +28,9 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
 from hopper_env.bench.provenance import git_commit, package_version
 
+#: What ``hopper-bench leaderboard`` writes beside ``summary.json`` (bench/leaderboard.py).
+LEADERBOARD_FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
+
 #: What the harness writes into ``--out``; anything else there is the user's and makes
 #: the harness refuse the directory rather than replace it.
 MANAGED_FILES = frozenset(
@@ -37,6 +40,7 @@ MANAGED_FILES = frozenset(
         "table_iv.md",
         *(f"{s}.png" for s in REPRODUCE_SCENARIOS),
         *READINGS_FILES,
+        *LEADERBOARD_FILES,
     }
 )
 MANAGED_DIR = "csv"
@@ -124,12 +128,14 @@ def strict_json(value: Any) -> Any:
     return _strict(value)
 
 
-def result_files(results: Sequence[RunResult]) -> tuple[dict[str, str | bytes], dict[str, Any]]:
-    """The per-hop CSVs and ``summary.json`` of `results` by relative path, and the summary."""
+def result_files(results: Sequence[RunResult], per_hop: bool = True) -> tuple[dict[str, str | bytes], dict[str, Any]]:
+    """The per-hop CSVs (unless not `per_hop`) and ``summary.json`` of `results` by
+    relative path, and the summary."""
     files: dict[str, str | bytes] = {}
     records = []
     for r in results:
-        files[f"{MANAGED_DIR}/{csv_name(r)}"] = rows_to_csv(r.rows)
+        if per_hop:
+            files[f"{MANAGED_DIR}/{csv_name(r)}"] = rows_to_csv(r.rows)
         records.append(summary_record(r))
     summary = _strict({"runs": records})
     files["summary.json"] = summary_json(records)

@@ -1,0 +1,101 @@
+"""``hopper-bench leaderboard`` on a small grid (docs/harness.md, Leaderboard)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hopper_env.bench import leaderboard as lb
+from hopper_env.bench.cli import main
+
+SEEDS = "0-4"
+GRID = ["--scenario", "vertical_short", "--scenario", "vertical_noisy"]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def board(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """fixed, exact_td_1d and a policy that bottoms out on its first hop."""
+    mod = tmp_path_factory.mktemp("mod")
+    (mod / "lb_faller.py").write_text("def policy(obs):\n    return 0.15\n")
+    sys.path.insert(0, str(mod))
+    out = tmp_path_factory.mktemp("lb") / "board"
+    policies = ["--policy", "fixed", "--policy", "exact_td_1d", "--policy", "lb_faller:policy"]
+    try:
+        argv = ["leaderboard", "--no-shipped", *policies, *GRID, "--seeds", SEEDS, "--workers", "1", "--quiet"]
+        assert main([*argv, "--out", str(out)]) == 0
+    finally:
+        sys.path.remove(str(mod))
+    return out
+
+
+def test_the_board_has_every_cell_with_its_seeds_and_files(board: Path) -> None:
+    assert sorted(p.name for p in board.iterdir()) == sorted([*lb.FILES, "summary.json"])
+    doc = json.loads((board / "leaderboard.json").read_text())
+    cells = {(c["policy"], c["scenario"]): c for c in doc["cells"]}
+    assert len(cells) == 6 and doc["seeds"] == [0, 1, 2, 3, 4]
+    assert set(doc["scenarios"]) == {"vertical_short", "vertical_noisy"}
+    runs = json.loads((board / "summary.json").read_text())["runs"]
+    assert len(runs) == 30
+    for c in cells.values():
+        assert c["seeds"] == [0, 1, 2, 3, 4]
+        mine = [
+            r["metrics"]["tracking_score_cm"]
+            for r in runs
+            if (r["policy"], r["scenario"]) == (c["policy"], c["scenario"])
+        ]
+        assert c["tracking_score_cm"] == mine
+        assert c["score_cm"] == pytest.approx(np.mean(mine), rel=1e-12)
+        lo, hi = c["ci95_cm"]
+        assert lo <= c["score_cm"] <= hi
+    # Noise makes the seeds differ, so the interval has width; without it they agree.
+    noisy = cells[("exact_td_1d", "vertical_noisy")]
+    assert noisy["ci95_cm"][0] < noisy["ci95_cm"][1]
+    plain = cells[("exact_td_1d", "vertical_short")]
+    assert plain["ci95_cm"][0] == plain["ci95_cm"][1] == plain["score_cm"]
+    assert (board / "leaderboard.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_fall_ranks_last_whatever_its_raw_error(board: Path) -> None:
+    doc = json.loads((board / "leaderboard.json").read_text())
+    ranks = doc["ranking"]
+    assert [r["rank"] for r in ranks] == [1, 2, 3]
+    assert [r["overall_score_cm"] for r in ranks] == sorted(r["overall_score_cm"] for r in ranks)
+    assert ranks[0]["policy"] == "exact_td_1d" and ranks[-1]["policy"] == "lb_faller:policy"
+    faller = [c for c in doc["cells"] if c["policy"] == "lb_faller:policy"]
+    assert all(c["falls"] == 5 and c["hops_lost"] > 0 for c in faller)
+    md = (board / "leaderboard.md").read_text()
+    assert "| 1 | `exact_td_1d` |" in md and "(5 falls)" in md
+
+
+def test_the_bootstrap_is_seeded_and_brackets_the_mean() -> None:
+    x = np.random.default_rng(3).normal(1.0, 0.2, size=10)
+    a = lb.bootstrap_interval(x)
+    assert a == lb.bootstrap_interval(x)
+    assert a[0] < float(np.mean(x)) < a[1]
+    assert lb.bootstrap_interval([0.5] * 5) == (0.5, 0.5)
+
+
+def test_the_shipped_set_holds_the_baselines_and_the_result_files() -> None:
+    from hopper_env import baselines
+
+    specs = lb.shipped_policies(ROOT)
+    assert specs[: len(baselines.NAMES)] == list(baselines.NAMES)
+    assert f"tuned:{(ROOT / 'results/tuned/apex_feedback.json').as_posix()}" in specs
+
+
+def test_training_seeds_and_too_few_seeds_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tuned = ROOT / "results/tuned/apex_feedback.json"
+    train = json.loads(tuned.read_text())["train_seeds"]
+    seeds = f"{train[0]}-{train[0] + 4}"
+    argv = ["leaderboard", "--no-shipped", "--policy", f"tuned:{tuned}", *GRID, "--quiet", "--out", str(tmp_path / "x")]
+    assert main([*argv, "--seeds", seeds]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "held-out seeds only" in err[0] and str(train[0]) in err[0]
+    assert main([*argv, "--seeds", "0-3"]) == 2
+    assert "at least 5 distinct seeds" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
