@@ -7,6 +7,7 @@
 //! `cargo run --release -p hopper_env --example perf_core [-- SECONDS_PER_ROUND]`
 use hopper_env::env::ActionMode;
 use hopper_env::sim::{PathRecorder, Phase};
+use hopper_env::vec_env::VecHopperEnv;
 use hopper_env::{HopperEnv, Scenario};
 use std::hint::black_box;
 use std::time::Instant;
@@ -54,6 +55,50 @@ fn rate(sc: Scenario, seconds: f64) -> (f64, f64) {
         best = best.max(hops as f64 / start.elapsed().as_secs_f64());
     }
     (best, steps / n as f64)
+}
+
+/// What two cores give this workload: the best hops/s of one thread alone, and the sum
+/// over two threads each running its own environment at the same time (no sharing, no
+/// synchronisation), so their ratio is the machine's ceiling for any 2-thread speed-up.
+fn two_thread_ceiling(seconds: f64) -> serde_json::Value {
+    let solo = rate(scenario("lateral_050", serde_json::Value::Null), seconds).0;
+    let pair: Vec<f64> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|_| s.spawn(|| rate(scenario("lateral_050", serde_json::Value::Null), seconds).0))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("worker"))
+            .collect()
+    });
+    let total: f64 = pair.iter().sum();
+    serde_json::json!({"solo_hops_per_s": solo, "pair_hops_per_s": pair, "ratio": total / solo})
+}
+
+/// The Rust vector env alone (no Python): best hops/s of `num_envs` lateral_050 envs
+/// stepped together on `threads` threads.
+fn vector_rate(num_envs: usize, threads: usize, seconds: f64) -> f64 {
+    let proto = HopperEnv::new(
+        scenario("lateral_050", serde_json::Value::Null),
+        ActionMode::Metres,
+    )
+    .expect("valid scenario");
+    let mut v = VecHopperEnv::new(&proto, num_envs, threads, false).expect("vector env");
+    let seeds: Vec<Option<u64>> = (0..num_envs as u64).map(Some).collect();
+    v.reset(&seeds, &vec![true; num_envs]).expect("reset");
+    let actions = vec![SETTING; num_envs];
+    let mut best = 0.0f64;
+    for _ in 0..ROUNDS {
+        let start = Instant::now();
+        let mut hops = 0usize;
+        while start.elapsed().as_secs_f64() < seconds {
+            let outs = v.step(black_box(&actions)).expect("step");
+            // Autoreset steps are not hops.
+            hops += outs.iter().filter(|o| !o.autoreset).count();
+        }
+        best = best.max(hops as f64 / start.elapsed().as_secs_f64());
+    }
+    best
 }
 
 /// Recorded points (accepted steps and events) per hop in each phase, and simulated
@@ -129,8 +174,15 @@ fn main() {
         "default": by_phase(scenario("lateral_050", serde_json::Value::Null)),
         "rtol_3e-8": by_phase(scenario("lateral_050", serde_json::json!({"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}))),
     });
+    let vector: Vec<_> = [1usize, 8, 64, 512]
+        .iter()
+        .flat_map(|&n| [1usize, 2].map(|t| (n, t)))
+        .map(|(n, t)| serde_json::json!({"num_envs": n, "threads": t, "hops_per_s": vector_rate(n, t, seconds)}))
+        .collect();
     let out = serde_json::json!({
         "setting_m": SETTING,
+        "two_thread_ceiling": two_thread_ceiling(seconds),
+        "rust_vector": vector,
         "lateral_050_by_phase": phases,
         "core": core,
         "accuracy_reference": {"scenario": "lateral_050", "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},

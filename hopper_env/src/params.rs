@@ -298,9 +298,11 @@ pub const MAX_HOP_STEPS_LIMIT: u32 = 20_000;
 impl Default for IntegratorOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-7,
-            atol: 1e-8,
-            atol_fast: 1e-6,
+            // The loosest tolerances of the measured sweep that hold the accuracy
+            // constraint (docs/integrator.md, Accuracy).
+            rtol: 3e-8,
+            atol: 3e-9,
+            atol_fast: 3e-7,
             h_max: 0.02,
             h_min: 1e-13,
             event_tol: 1e-12,

@@ -1,5 +1,6 @@
-//! The accuracy constraint of docs/integrator.md, Accuracy: apex heights of a 150-hop
-//! `lateral_050` run (constant setting 0.27 m) against the same run at rtol 1e-11.
+//! The accuracy constraint of docs/integrator.md, Accuracy: apex heights of runs of up to
+//! 150 hops (the whole of `vertical`, 150-hop `lateral_050` and `lateral_045`) at a
+//! constant setting of 0.27 m against the same runs at rtol 1e-11.
 
 use hopper_env::env::ActionMode;
 use hopper_env::{HopperEnv, Scenario};
@@ -7,8 +8,8 @@ use hopper_env::{HopperEnv, Scenario};
 const HOPS: usize = 150;
 const SETTING: f64 = 0.27;
 
-fn apex_heights(integrator: serde_json::Value) -> Vec<f64> {
-    let mut sc = Scenario::builtin("lateral_050").unwrap();
+fn apex_heights(name: &str, integrator: serde_json::Value) -> Vec<f64> {
+    let mut sc = Scenario::builtin(name).unwrap();
     if !integrator.is_null() {
         sc.overrides =
             serde_json::from_value(serde_json::json!({ "integrator": integrator })).unwrap();
@@ -16,13 +17,16 @@ fn apex_heights(integrator: serde_json::Value) -> Vec<f64> {
     }
     let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
     env.reset(Some(0));
-    (0..HOPS)
-        .map(|_| {
-            let r = env.step(SETTING).unwrap();
-            assert!(!r.terminated, "{:?}", r.info.failure);
-            r.info.apex_height
-        })
-        .collect()
+    let mut apexes = Vec::new();
+    while apexes.len() < HOPS {
+        let r = env.step(SETTING).unwrap();
+        assert!(!r.terminated, "{name}: {:?}", r.info.failure);
+        apexes.push(r.info.apex_height);
+        if r.truncated {
+            break;
+        }
+    }
+    apexes
 }
 
 fn max_deviation(a: &[f64], b: &[f64]) -> f64 {
@@ -34,21 +38,23 @@ fn max_deviation(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[test]
-fn apex_heights_against_rtol_1e_11() {
-    let reference = apex_heights(serde_json::json!({
-        "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12
-    }));
-    // The default tolerances (rtol 1e-7) miss 1e-7 m: 1.5e-7 m when measured
-    // (results/perf/perf.md); this bound catches a regression of the default.
-    let default = max_deviation(&apex_heights(serde_json::Value::Null), &reference);
-    assert!(default < 5e-7, "default tolerances: {default:e} m");
-    // rtol 3e-8 with the default ratios is the loosest of the measured sweep that holds
-    // the 1e-7 m constraint (7.9e-8 m).
-    let tight = max_deviation(
-        &apex_heights(serde_json::json!({
-            "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7
-        })),
-        &reference,
-    );
-    assert!(tight < 1e-7, "rtol 3e-8: {tight:e} m");
+fn default_tolerances_hold_apex_heights_within_1e_7_m_of_rtol_1e_11() {
+    for name in ["vertical", "lateral_050", "lateral_045"] {
+        let reference = apex_heights(
+            name,
+            serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}),
+        );
+        // Measured: 4.1e-8, 7.9e-8, 7.9e-8 m (docs/integrator.md, Accuracy).
+        let default = max_deviation(&apex_heights(name, serde_json::Value::Null), &reference);
+        assert!(default < 1e-7, "{name}, default tolerances: {default:e} m");
+        // The earlier default misses it, so the test can tell the two apart.
+        let loose = max_deviation(
+            &apex_heights(
+                name,
+                serde_json::json!({"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}),
+            ),
+            &reference,
+        );
+        assert!(loose > 1e-7, "{name}, rtol 1e-7: {loose:e} m");
+    }
 }

@@ -52,7 +52,7 @@ SETTING = 0.27
 ROUNDS = 3
 NUM_ENVS = (1, 8, 64, 512, 4096)
 THREADS = (1, 2)
-DEFAULT_TOLS = {"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}
+DEFAULT_TOLS = {"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}
 TIGHT_TOLS = {"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
 
 
@@ -321,6 +321,31 @@ def markdown(r: dict[str, Any]) -> str:
             f"{two['hops_per_s'] / one['hops_per_s']:.2f} | {one['rss_growth_per_env_bytes'] / 1024:.1f} |"
         )
     snap = r["vector"][0]["snapshot_json_bytes"]
+    ceiling = r["core"].get("two_thread_ceiling")
+    rust_vec = r["core"].get("rust_vector")
+    if ceiling and rust_vec:
+        lines += [
+            "",
+            "The same vector env in Rust alone (`perf_core`, no Python), and the machine's own ceiling:",
+            "",
+            "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 |",
+            "|---|---|---|---|",
+        ]
+        for n in sorted({p["num_envs"] for p in rust_vec}):
+            one = next(p for p in rust_vec if p["num_envs"] == n and p["threads"] == 1)
+            two = next(p for p in rust_vec if p["num_envs"] == n and p["threads"] == 2)
+            lines.append(
+                f"| {n} | {one['hops_per_s']:,.0f} | {two['hops_per_s']:,.0f} | "
+                f"{two['hops_per_s'] / one['hops_per_s']:.2f} |"
+            )
+        pair = " + ".join(f"{x:,.0f}" for x in ceiling["pair_hops_per_s"])
+        lines += [
+            "",
+            f"Two threads each running an independent single environment at once (no sharing, no "
+            f"synchronisation) give {pair} hops/s against {ceiling['solo_hops_per_s']:,.0f} for one "
+            f"thread alone: **{ceiling['ratio']:.2f}x**, the most any 2-thread speed-up can reach on "
+            "this machine for this workload.",
+        ]
     lines += [
         "",
         f"Target: 150,000 hops/s with 64 envs on 2 threads, 2 / 1 at least 1.9. RSS per env is the "

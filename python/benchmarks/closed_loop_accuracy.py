@@ -1,0 +1,147 @@
+"""Apex heights in closed loop against a run at rtol 1e-11, for every baseline on the
+paper's three scenarios (see docs/performance.md, Accuracy in closed loop).
+
+For each (scenario, baseline, integrator setting) the script runs seed 0 and reports
+the largest apex-height deviation from the same run at rtol 1e-11 (atol 1e-12,
+atol_fast 1e-12) over the hops both runs flew, the first hop where the deviation
+exceeds 1e-7 m, and whether the two runs flew the same number of hops. A controller
+whose closed loop amplifies a small apex difference (an unstable or marginal
+return map, a setting on a clip boundary, a branch of the event sequence) turns the
+integrator's 1e-8 m into millimetres within a few hops, whatever the tolerance; the
+open-loop `fixed` setting shows the integrator's own error.
+
+    python python/benchmarks/closed_loop_accuracy.py [--out results/perf]
+
+Writes ``closed_loop_accuracy.json`` and ``closed_loop_accuracy.md`` into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import hopper_env
+from hopper_env import baselines
+
+SCENARIOS = ("vertical", "lateral_050", "lateral_045")
+REFERENCE = {"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
+#: The default, and the loosest tolerance of the open-loop sweep that holds 1e-7 m.
+SETTINGS: dict[str, dict[str, float] | None] = {
+    "default (rtol 1e-7)": None,
+    "rtol 3e-8": {"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7},
+    "rtol 1e-9": {"rtol": 1e-9, "atol": 1e-10, "atol_fast": 1e-8},
+}
+BOUND = 1e-7
+
+
+def apexes(scenario: str, policy_name: str, integrator: dict[str, float] | None) -> np.ndarray:
+    overrides = {"integrator": integrator} if integrator else None
+    env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
+    policy = baselines.make(policy_name)
+    policy.reset()
+    kwargs = {"env": env.unwrapped} if getattr(policy, "needs_env", False) else {}
+    obs, _ = env.reset(seed=0)
+    out = []
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy(obs, **kwargs))
+        if info["failure"]:
+            break
+        out.append(info["apex_height"])
+        if terminated or truncated:
+            break
+    env.close()
+    return np.array(out)
+
+
+def compare(run: np.ndarray, ref: np.ndarray) -> dict[str, Any]:
+    n = min(len(run), len(ref))
+    dev = np.abs(run[:n] - ref[:n])
+    over = np.nonzero(dev > BOUND)[0]
+    return {
+        "max_dev_m": float(dev.max()) if n else None,
+        "first_hop_over_bound": int(over[0]) + 1 if over.size else None,
+        "hops": len(run),
+        "reference_hops": len(ref),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results/perf")
+    args = ap.parse_args()
+    rows = []
+    for sc in SCENARIOS:
+        for pol in baselines.NAMES:
+            ref = apexes(sc, pol, REFERENCE)
+            row: dict[str, Any] = {"scenario": sc, "policy": pol}
+            for label, setting in SETTINGS.items():
+                row[label] = compare(apexes(sc, pol, setting), ref)
+            rows.append(row)
+            print(sc, pol, " ".join(f"{k}: {v['max_dev_m']:.1e}" for k, v in row.items() if isinstance(v, dict)))
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip() or None
+    except OSError:
+        commit = None
+    meta = {
+        "measured": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "hopper_env": hopper_env.__version__,
+        "plant_version": hopper_env.PLANT_VERSION,
+        "git_commit": commit,
+        "python": platform.python_version(),
+        "reference": REFERENCE,
+        "settings": SETTINGS,
+        "bound_m": BOUND,
+        "seed": 0,
+    }
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "closed_loop_accuracy.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
+    (out / "closed_loop_accuracy.md").write_text(markdown(rows, meta))
+    print(f"wrote {out}/closed_loop_accuracy.md and .json")
+
+
+def _cell(c: dict[str, Any]) -> str:
+    text = f"{c['max_dev_m']:.1e}" if c["max_dev_m"] is not None else "-"
+    if c["first_hop_over_bound"] is not None:
+        text += f" (hop {c['first_hop_over_bound']})"
+    if c["hops"] != c["reference_hops"]:
+        text += f", {c['hops']} vs {c['reference_hops']} hops"
+    return text
+
+
+def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
+    labels = list(SETTINGS)
+    lines = [
+        "# Apex heights in closed loop against rtol 1e-11",
+        "",
+        "Written by `python python/benchmarks/closed_loop_accuracy.py` (docs/performance.md,",
+        f"Accuracy in closed loop) on {meta['measured']}, hopper_env {meta['hopper_env']}, plant version",
+        f"{meta['plant_version']}, commit `{(meta['git_commit'] or 'unknown')[:12]}`. Seed 0; each cell is the",
+        "largest apex-height deviation (m) from the same controller's run at rtol 1e-11",
+        "(atol 1e-12, atol_fast 1e-12) over the hops both flew, with the first hop whose",
+        "deviation exceeds 1e-7 m, and the hop counts when a run fell at another hop than",
+        "the reference.",
+        "",
+        "| scenario | policy | " + " | ".join(labels) + " |",
+        "|---|---|" + "---|" * len(labels),
+    ]
+    for r in rows:
+        lines.append(f"| {r['scenario']} | `{r['policy']}` | " + " | ".join(_cell(r[k]) for k in labels) + " |")
+    n_ok = {k: sum(1 for r in rows if r[k]["first_hop_over_bound"] is None) for k in labels}
+    lines += [
+        "",
+        "Runs within 1e-7 m on every hop: " + ", ".join(f"{k} {v} of {len(rows)}" for k, v in n_ok.items()) + ".",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    main()
