@@ -28,6 +28,7 @@ pub mod model;
 pub mod oracle;
 pub mod paper;
 pub mod readings;
+pub mod residual;
 pub mod stability;
 
 pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
@@ -38,11 +39,12 @@ pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
 pub use oracle::{oracle_setting, try_oracle_setting, ORACLE_NAME};
 pub use paper::{Paper1d, Paper2d};
 pub use readings::{PaperReading, Reading, READINGS};
+pub use residual::{env_from_json, residual_base, vec_env_from_json, ResidualBase};
 
 use hopper_env::PlantParams;
 
 /// A height controller: called once per hop at the apex.
-pub trait Policy: Send {
+pub trait Policy: Send + Sync {
     /// The registry name (one of [`NAMES`] for the built-in policies).
     fn name(&self) -> &str;
     /// The leg-length setting `L_set` in metres for the coming touch-down (the
@@ -90,6 +92,12 @@ pub enum BaselineError {
     BadSetting { setting: f64, lo: f64, hi: f64 },
     #[error("the oracle needs a running episode, and this one {state}; call reset() first")]
     NotRunning { state: String },
+    #[error("residual_base '{name}' is not allowed ({why}); allowed: {}", known.join(", "))]
+    BadResidualBase {
+        name: String,
+        why: String,
+        known: Vec<String>,
+    },
 }
 
 /// Builds a policy by name for the plant `plant` (the models read its masses, geometry,

@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
+use crate::action::{map_action, BaseFactory};
 use crate::dynamics::{PHI, PHID, XD, Y};
 use crate::error::HopperError;
 use crate::observation::{NoiseKind, Observation, OBS_FIELDS};
@@ -14,15 +15,9 @@ use crate::scenario::Scenario;
 use crate::sim::{HopRecord, Simulator, StepObserver, NOMINAL_STANCE_TIME};
 use crate::strict_json::from_str_named;
 
-/// How the action is read.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ActionMode {
-    /// The leg setting in metres, within [action_low, action_high].
-    Metres,
-    /// [-1, 1] mapped linearly onto [action_low, action_high].
-    Normalized,
-}
+pub use crate::action::{ActionMode, BasePolicy, EnvVersion};
+pub use crate::options::EnvOptions;
+pub use crate::reward::{reward, Reward};
 
 /// Where an episode stands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -69,6 +64,9 @@ struct EpisodeState {
     obs_true: Observation,
     /// Observation as returned (with sensor noise).
     obs: Observation,
+    /// The base policy's setting for `obs`, m (residual mode, running episode; NaN
+    /// otherwise). Derived from `obs`, so snapshots recompute it.
+    base_action: f64,
 }
 
 pub use crate::snapshot::EnvState;
@@ -78,37 +76,21 @@ pub use crate::snapshot::EnvState;
 pub struct HopperEnv {
     scenario: Scenario,
     cfg: SimConfig,
-    action_mode: ActionMode,
+    options: EnvOptions,
+    /// The residual mode's base policy (None in the other modes).
+    base: Option<Box<dyn BasePolicy>>,
     sim: Simulator,
     state: EpisodeState,
 }
 
-/// The three reward terms of one hop (see docs/environment.md, Reward).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Reward {
-    /// What `step` returns.
-    pub total: f64,
-    /// Minus the absolute apex error, m (0 after a failure).
-    pub tracking: f64,
-    /// Minus the fall penalty after a failure (0 otherwise).
-    pub fall: f64,
-}
-
-/// Reward of a hop whose apex missed its target by `apex_error` (m), or that failed
-/// (`None`) and costs `fall_penalty`.
-pub fn reward(apex_error: Option<f64>, fall_penalty: f64) -> Reward {
-    match apex_error {
-        Some(err) => Reward {
-            total: -err.abs(),
-            tracking: -err.abs(),
-            fall: 0.0,
-        },
-        None => Reward {
-            total: -fall_penalty,
-            tracking: 0.0,
-            fall: -fall_penalty,
-        },
-    }
+/// What [`HopperEnv::to_json`] writes.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvJson {
+    scenario: Scenario,
+    options: EnvOptions,
+    residual_base: Option<String>,
+    state: EnvState,
 }
 
 /// A jittered drop height stays at least this far above the lift-off height, m.
@@ -153,8 +135,29 @@ fn drop_observation(p: &PlantParams, y0: f64, xdot0: f64, target: (f64, f64)) ->
 }
 
 impl HopperEnv {
-    /// An environment for `scenario` (validated); call `reset` before stepping.
+    /// A v0 environment for `scenario` (validated); call `reset` before stepping.
     pub fn new(scenario: Scenario, action_mode: ActionMode) -> Result<Self, HopperError> {
+        Self::with_options(scenario, EnvOptions::new(EnvVersion::V0, action_mode), None)
+    }
+
+    /// An environment with `options`; the residual mode needs its `base` policy, the
+    /// other modes ignore it.
+    pub fn with_options(
+        scenario: Scenario,
+        options: EnvOptions,
+        base: Option<Box<dyn BasePolicy>>,
+    ) -> Result<Self, HopperError> {
+        options.validate()?;
+        let base = match (options.action_mode, base) {
+            (ActionMode::Residual, None) => {
+                return Err(HopperError::Invalid {
+                    field: "residual_base".into(),
+                    message: "the residual action mode needs a base policy".into(),
+                })
+            }
+            (ActionMode::Residual, b) => b,
+            _ => None,
+        };
         scenario.validate()?;
         let cfg = scenario.sim_config()?;
         let sim = Simulator::new(
@@ -170,11 +173,13 @@ impl HopperEnv {
             status: Status::NotReset,
             obs_true: Observation::default(),
             obs: Observation::default(),
+            base_action: f64::NAN,
         };
         Ok(Self {
             scenario,
             cfg,
-            action_mode,
+            options,
+            base,
             sim,
             state,
         })
@@ -190,7 +195,20 @@ impl HopperEnv {
     }
     /// How actions are read.
     pub fn action_mode(&self) -> ActionMode {
-        self.action_mode
+        self.options.action_mode
+    }
+    /// Version, action mode, reward and residual settings.
+    pub fn options(&self) -> &EnvOptions {
+        &self.options
+    }
+    /// Name of the residual mode's base policy (None in the other modes).
+    pub fn residual_base(&self) -> Option<&str> {
+        self.base.as_deref().map(|b| b.name())
+    }
+    /// The base policy's setting at the current apex, m (NaN unless the residual mode
+    /// and a running episode).
+    pub fn base_action(&self) -> f64 {
+        self.state.base_action
     }
     /// Where the episode stands.
     pub fn status(&self) -> &Status {
@@ -223,9 +241,9 @@ impl HopperEnv {
 
     /// Action bounds in the current action mode.
     pub fn action_bounds(&self) -> (f64, f64) {
-        match self.action_mode {
+        match self.options.action_mode {
             ActionMode::Metres => (self.scenario.action_low, self.scenario.action_high),
-            ActionMode::Normalized => (-1.0, 1.0),
+            ActionMode::Normalized | ActionMode::Residual => (-1.0, 1.0),
         }
     }
 
@@ -262,7 +280,16 @@ impl HopperEnv {
         self.state.hop = 0;
         self.state.status = Status::Running;
         self.state.obs = self.sense();
+        self.update_base();
         self.state.obs
+    }
+
+    /// The base policy's setting for the observation just made.
+    fn update_base(&mut self) {
+        self.state.base_action = match (&mut self.base, &self.state.status) {
+            (Some(b), Status::Running) => b.setting(&self.state.obs.as_agent_sees()),
+            _ => f64::NAN,
+        };
     }
 
     /// Sensor noise on the true observation (targets are exact), drawn in index order
@@ -291,22 +318,18 @@ impl HopperEnv {
         Observation::from_array(a)
     }
 
-    /// Maps an action to the leg setting, clipped to the bounds.
+    /// Maps an action to the leg setting at the current apex, clipped to the bounds,
+    /// and whether anything was clipped (see docs/environment.md, Action).
     pub fn action_to_setting(&self, action: f64) -> Result<(f64, bool), HopperError> {
-        if !action.is_finite() {
-            return Err(HopperError::NonFinite {
-                field: "action".into(),
-                value: action,
-            });
-        }
-        let (lo, hi) = (self.scenario.action_low, self.scenario.action_high);
-        Ok(match self.action_mode {
-            ActionMode::Metres => (action.clamp(lo, hi), !(lo..=hi).contains(&action)),
-            ActionMode::Normalized => {
-                let a = action.clamp(-1.0, 1.0);
-                (lo + (a + 1.0) * 0.5 * (hi - lo), a != action)
-            }
-        })
+        let o = &self.options;
+        map_action(
+            o.action_mode,
+            o.version,
+            action,
+            self.setting_bounds(),
+            self.state.base_action,
+            o.residual_scale,
+        )
     }
 
     /// Applies `action` at the current apex and simulates one hop to the next.
@@ -328,6 +351,9 @@ impl HopperEnv {
         self.sim.st.inputs.xdot_d = xdot_d;
         let mut rec = HopRecord::default();
         let outcome = self.sim.hop(applied, &mut rec, observer);
+        let n_hops = self.max_hops();
+        let (fall_penalty, lost_hop_cost) =
+            (self.scenario.fall_penalty, self.options.lost_hop_cost);
         self.state.hop += 1;
         let mut info = StepInfo {
             target_height: y_d,
@@ -335,6 +361,8 @@ impl HopperEnv {
             action_raw: action,
             action_applied: applied,
             action_clipped: clipped,
+            setting,
+            base_action: self.state.base_action,
             ..StepInfo::from_record(k, self.sim.st.t, &rec)
         };
         let r = match outcome {
@@ -346,7 +374,7 @@ impl HopperEnv {
                 info.error = err;
                 info.speed = rec.apex.xdot;
                 info.t_ascent = rec.t_ascent;
-                reward(Some(err), self.scenario.fall_penalty)
+                reward(Some(err), k as u32, n_hops, fall_penalty, lost_hop_cost)
             }
             Err(fail) => {
                 self.observe_failure();
@@ -356,17 +384,19 @@ impl HopperEnv {
                 info.failure = Some(fail.reason.as_str().to_string());
                 info.failure_detail = Some(fail.detail);
                 self.state.status = Status::Terminated(fail.reason.as_str().to_string());
-                reward(None, self.scenario.fall_penalty)
+                reward(None, k as u32, n_hops, fall_penalty, lost_hop_cost)
             }
         };
         info.reward_tracking = r.tracking;
         info.reward_fall = r.fall;
+        info.reward_lost_hops = r.lost_hops;
         let terminated = matches!(self.state.status, Status::Terminated(_));
         let truncated = !terminated && self.state.hop as usize >= self.state.targets.len();
         if truncated {
             self.state.status = Status::Truncated;
         }
         self.state.obs = self.sense();
+        self.update_base();
         Ok(StepResult {
             obs: self.state.obs,
             reward: r.total,
@@ -467,22 +497,40 @@ impl HopperEnv {
             status: state.status,
             obs_true: state.obs_true,
             obs: state.obs,
+            base_action: f64::NAN,
         };
+        self.update_base();
         Ok(())
     }
 
-    /// Serialised snapshot + scenario + action mode (for pickling).
+    /// Serialised scenario, options, base policy name and snapshot (for pickling).
     pub fn to_json(&self) -> String {
-        serde_json::to_string(&(&self.scenario, self.action_mode, &self.snapshot()))
-            .expect("environment serialises")
+        serde_json::to_string(&EnvJson {
+            scenario: self.scenario.clone(),
+            options: self.options,
+            residual_base: self.residual_base().map(str::to_string),
+            state: self.snapshot(),
+        })
+        .expect("environment serialises")
     }
 
-    /// An environment from [`HopperEnv::to_json`].
+    /// An environment from [`HopperEnv::to_json`] (not the residual mode, whose base
+    /// the core cannot build: see [`HopperEnv::from_json_with`]).
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
-        let (scenario, mode, state): (Scenario, ActionMode, EnvState) =
-            from_str_named(text).map_err(HopperError::BadSnapshot)?;
-        let mut env = Self::new(scenario, mode)?;
-        env.restore(&state)?;
+        Self::from_json_with(text, &|name: &str| {
+            Err(HopperError::Invalid {
+                field: "residual_base".into(),
+                message: format!("cannot build base policy '{name}' here"),
+            })
+        })
+    }
+
+    /// An environment from [`HopperEnv::to_json`], its base policy built by `make_base`.
+    pub fn from_json_with(text: &str, make_base: BaseFactory<'_>) -> Result<Self, HopperError> {
+        let v: EnvJson = from_str_named(text).map_err(HopperError::BadSnapshot)?;
+        let base = v.residual_base.as_deref().map(make_base).transpose()?;
+        let mut env = Self::with_options(v.scenario, v.options, base)?;
+        env.restore(&v.state)?;
         Ok(env)
     }
 
@@ -501,11 +549,72 @@ impl HopperEnv {
 mod tests {
     use super::*;
 
+    /// A base that holds a constant setting (the core cannot build the baselines).
+    #[derive(Clone)]
+    struct Constant(f64);
+    impl BasePolicy for Constant {
+        fn name(&self) -> &str {
+            "constant"
+        }
+        fn setting(&mut self, _obs: &Observation) -> f64 {
+            self.0
+        }
+        fn clone_box(&self) -> Box<dyn BasePolicy> {
+            Box::new(self.clone())
+        }
+    }
+
+    fn env(options: EnvOptions, base: Option<f64>) -> HopperEnv {
+        let b = base.map(|s| Box::new(Constant(s)) as Box<dyn BasePolicy>);
+        HopperEnv::with_options(Scenario::builtin("vertical_short").unwrap(), options, b).unwrap()
+    }
+
     #[test]
-    fn reward_is_the_tracking_error_or_the_fall_penalty() {
-        let r = reward(Some(-0.02), 1.0);
-        assert_eq!((r.total, r.tracking, r.fall), (-0.02, -0.02, 0.0));
-        let r = reward(None, 3.0);
-        assert_eq!((r.total, r.tracking, r.fall), (-3.0, 0.0, -3.0));
+    fn residual_zero_is_the_base_and_survives_a_round_trip() {
+        let mut opts = EnvOptions::new(EnvVersion::V1, ActionMode::Residual);
+        opts.residual_scale = 0.005;
+        let mut res = env(opts, Some(0.27));
+        let mut met = env(EnvOptions::new(EnvVersion::V1, ActionMode::Metres), None);
+        res.reset(Some(3));
+        met.reset(Some(3));
+        assert_eq!(res.base_action(), 0.27);
+        for _ in 0..4 {
+            let a = res.step(0.0).unwrap();
+            let b = met.step(0.27).unwrap();
+            assert_eq!(a.obs, b.obs);
+            assert_eq!(a.reward.to_bits(), b.reward.to_bits());
+            assert_eq!((a.info.base_action, a.info.setting), (0.27, 0.27));
+        }
+        let r = res.step(-1.0).unwrap();
+        assert_eq!(r.info.setting, 0.265);
+        let factory = |name: &str| -> Result<Box<dyn BasePolicy>, HopperError> {
+            assert_eq!(name, "constant");
+            Ok(Box::new(Constant(0.27)))
+        };
+        let mut copy = HopperEnv::from_json_with(&res.to_json(), &factory).unwrap();
+        assert_eq!(copy.to_json(), res.to_json());
+        assert_eq!(copy.step(0.5).unwrap(), res.step(0.5).unwrap());
+        assert!(HopperEnv::from_json(&res.to_json()).is_err());
+        let no_base = HopperEnv::with_options(Scenario::builtin("vertical").unwrap(), opts, None);
+        assert!(no_base.err().unwrap().to_string().contains("residual_base"));
+    }
+
+    #[test]
+    fn a_v1_failure_costs_the_penalty_and_every_hop_not_flown() {
+        let mut e = env(EnvOptions::new(EnvVersion::V1, ActionMode::Metres), None);
+        e.reset(Some(0));
+        let r = loop {
+            let r = e.step(0.15).unwrap();
+            if r.terminated || r.truncated {
+                break r;
+            }
+            assert!(r.reward >= -0.1, "a hop's cost is capped at lost_hop_cost");
+        };
+        assert!(r.terminated, "0.15 m ends in a failure");
+        // vertical_short has 20 hops: hop k fails and 20 - k are lost at 0.1 m.
+        let lost = 20.0 - r.info.hop;
+        assert_eq!(r.info.reward_fall, -1.0);
+        assert!((r.info.reward_lost_hops + 0.1 * lost).abs() < 1e-12);
+        assert_eq!(r.reward, r.info.reward_fall + r.info.reward_lost_hops);
     }
 }

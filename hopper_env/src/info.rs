@@ -127,9 +127,11 @@ step_info_layout! {
         error: Float, "m", "apex_height - target_height";
         speed: Float, "m/s", "forward speed at the apex (at the failure after one)";
         target_speed: Float, "m/s", "target forward speed of the hop";
-        action_raw: Float, "m or 1", "the action as given (metres, or [-1, 1] normalized)";
+        action_raw: Float, "m or 1", "the action as given (metres, or [-1, 1] normalized or residual)";
         action_applied: Float, "m", "leg setting L_set applied, after clipping and actuator noise";
-        action_clipped: Flag, "-", "the action was outside its bounds and clipped";
+        action_clipped: Flag, "-", "the action, or the setting it maps to, was outside its bounds and clipped";
+        setting: Float, "m", "leg setting the action maps to, within the action bounds, before actuator noise";
+        base_action: Float, "m", "setting of the base policy in the residual mode (NaN in the other modes)";
         y_td: Float, "m", "body height at touch-down, y_td";
         ydot_td: Float, "m/s", "vertical speed at touch-down, ydot_td";
         xdot_td: Float, "m/s", "forward speed at touch-down";
@@ -146,8 +148,9 @@ step_info_layout! {
         touchdown_energy_loss: Float, "J", "foot kinetic energy lost at touch-down";
         unloaded: Flag, "-", "the stance ended by unloading (the foot left without a stop impact)";
         integrator_steps: Count, "1", "integrator steps of the hop, accepted and rejected";
-        reward_tracking: Float, "m", "tracking part of the reward, minus the absolute error (0 after a failure)";
+        reward_tracking: Float, "m", "tracking part of the reward, minus the absolute error, capped at lost_hop_cost when positive (0 after a failure)";
         reward_fall: Float, "1", "failure part of the reward, -fall_penalty (0 without a failure)";
+        reward_lost_hops: Float, "m", "-lost_hop_cost for the failing hop and each hop not flown (0 without a failure)";
     }
     text {
         failure: "why the hop ended the episode (one of the failure reasons), or none";
@@ -202,14 +205,15 @@ mod tests {
             ..Default::default()
         };
         let numeric = info.numeric();
-        assert_eq!(INFO_NUMERIC_DIM, 28);
+        assert_eq!(INFO_NUMERIC_DIM, 31);
         for (i, (name, _)) in numeric.iter().enumerate() {
             assert_eq!(*name, INFO_FIELDS[i].name);
             assert_ne!(INFO_FIELDS[i].kind, InfoKind::Text);
         }
         assert_eq!(numeric[0], ("hop", 3.0));
         assert_eq!(numeric[9], ("action_clipped", 1.0));
-        assert_eq!(numeric[27], ("reward_fall", -1.0));
+        assert_eq!(numeric[29], ("reward_fall", -1.0));
+        assert_eq!(numeric[30].0, "reward_lost_hops");
         let flags: Vec<&str> = INFO_FIELDS
             .iter()
             .filter(|f| f.kind == InfoKind::Flag)

@@ -10,13 +10,16 @@
 /// placement's integral speed term and c_N = 0.80 (see docs/model.md, Foot placement).
 pub const PLANT_VERSION: u32 = 2;
 
+pub mod action;
 pub mod dynamics;
 pub mod env;
 pub mod error;
 pub mod info;
 pub mod integrator;
 pub mod observation;
+pub mod options;
 pub mod params;
+pub mod reward;
 pub mod roots;
 pub mod scenario;
 pub mod sim;
@@ -24,9 +27,11 @@ pub mod snapshot;
 pub mod strict_json;
 pub mod vec_env;
 
+pub use action::{ActionMode, BasePolicy, EnvVersion};
 pub use env::{HopperEnv, StepInfo, StepResult};
 pub use error::HopperError;
 pub use observation::Observation;
+pub use options::EnvOptions;
 pub use params::{
     ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT,
     L_SET_MIN,

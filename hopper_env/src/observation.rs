@@ -163,6 +163,28 @@ impl Observation {
         }
     }
 
+    /// The observation as the agent receives it: clipped to the bounds, float32; a NaN
+    /// entry (only possible in the state where a `non_finite` failure happened)
+    /// becomes 0, which every bound admits.
+    pub fn to_f32(&self) -> [f32; OBS_DIM] {
+        let mut out = [0.0f32; OBS_DIM];
+        for (i, v) in self.to_array().iter().enumerate() {
+            let v = if v.is_nan() { 0.0 } else { *v };
+            out[i] = v.clamp(OBS_LOW[i], OBS_HIGH[i]) as f32;
+        }
+        out
+    }
+
+    /// [`Observation::to_f32`] widened back to f64: what a policy given the agent's
+    /// observation computes on.
+    pub fn as_agent_sees(&self) -> Observation {
+        let mut a = [0.0; OBS_DIM];
+        for (v, x) in a.iter_mut().zip(self.to_f32()) {
+            *v = f64::from(x);
+        }
+        Observation::from_array(a)
+    }
+
     /// The array clipped to the observation bounds.
     pub fn to_clipped_array(&self) -> [f64; OBS_DIM] {
         let mut a = self.to_array();

@@ -4,7 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::{ActionMode, EnvState, HopperEnv, Status, StepInfo, StepResult};
+use crate::action::BaseFactory;
+use crate::env::{EnvOptions, EnvState, HopperEnv, Status, StepInfo, StepResult};
 use crate::error::HopperError;
 use crate::observation::Observation;
 use crate::scenario::Scenario;
@@ -104,7 +105,8 @@ pub const MAX_VEC_TARGETS: u64 = 50_000_000;
 #[serde(deny_unknown_fields)]
 struct VecJson {
     scenario: Scenario,
-    action_mode: ActionMode,
+    options: EnvOptions,
+    residual_base: Option<String>,
     threads: usize,
     record_path: bool,
     states: Vec<EnvState>,
@@ -227,13 +229,14 @@ impl VecHopperEnv {
         Ok(())
     }
 
-    /// The whole vector environment as JSON (scenario, action mode, each slot's state
-    /// and pending reset; not the recorded paths).
+    /// The whole vector environment as JSON (scenario, options, base policy name, each
+    /// slot's state and pending reset; not the recorded paths).
     pub fn to_json(&self) -> String {
         let first = self.first();
         serde_json::to_string(&VecJson {
             scenario: first.scenario().clone(),
-            action_mode: first.action_mode(),
+            options: *first.options(),
+            residual_base: first.residual_base().map(str::to_string),
             threads: self.threads,
             record_path: self.record_path,
             states: self.slots.iter().map(|s| s.env.snapshot()).collect(),
@@ -243,7 +246,18 @@ impl VecHopperEnv {
     }
 
     /// A vector environment from [`VecHopperEnv::to_json`]; every state is validated.
+    /// Not the residual mode: see [`VecHopperEnv::from_json_with`].
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
+        Self::from_json_with(text, &|name: &str| {
+            Err(HopperError::Invalid {
+                field: "residual_base".into(),
+                message: format!("cannot build base policy '{name}' here"),
+            })
+        })
+    }
+
+    /// [`VecHopperEnv::from_json`], the base policy built by `make_base`.
+    pub fn from_json_with(text: &str, make_base: BaseFactory<'_>) -> Result<Self, HopperError> {
         let v: VecJson = from_str_named(text).map_err(HopperError::BadSnapshot)?;
         if v.pending_reset.len() != v.states.len() {
             return Err(HopperError::BadSnapshot(format!(
@@ -252,7 +266,8 @@ impl VecHopperEnv {
                 v.pending_reset.len()
             )));
         }
-        let proto = HopperEnv::new(v.scenario, v.action_mode)?;
+        let base = v.residual_base.as_deref().map(make_base).transpose()?;
+        let proto = HopperEnv::with_options(v.scenario, v.options, base)?;
         let mut out = Self::new(&proto, v.states.len(), v.threads, v.record_path)?;
         for (i, (state, pending)) in v.states.iter().zip(&v.pending_reset).enumerate() {
             out.restore(i, state)?;
@@ -393,8 +408,9 @@ mod tests {
         let mut copy = VecHopperEnv::from_json(&v.to_json()).unwrap();
         assert_eq!(copy.to_json(), v.to_json());
         for _ in 0..5 {
-            let a = v.step(&[0.27; 3]).unwrap().to_vec();
-            let b = copy.step(&[0.27; 3]).unwrap().to_vec();
+            // Debug text, as NaN entries (base_action) compare unequal.
+            let a = format!("{:?}", v.step(&[0.27; 3]).unwrap());
+            let b = format!("{:?}", copy.step(&[0.27; 3]).unwrap());
             assert_eq!(a, b);
         }
         let e = VecHopperEnv::new(&proto(), MAX_ENVS, 1, false)

@@ -1,14 +1,19 @@
 """Pneumatic one-legged hopper benchmark: a Gymnasium environment for hopping-height
 control (Harbick & Sukhatme, ICRA 2002), simulated exactly in Rust.
 
-Importing the package registers ``hopper_env/PneumaticHopper-v0``::
+Importing the package registers ``hopper_env/PneumaticHopper-v0`` and ``-v1`` (v1:
+failures charged the hops lost, normalized actions centred, see the environment's
+Version History)::
 
     import gymnasium as gym
     import hopper_env
 
-    env = gym.make("hopper_env/PneumaticHopper-v0", scenario="vertical")
-    envs = gym.make_vec("hopper_env/PneumaticHopper-v0", num_envs=64,
+    env = gym.make("hopper_env/PneumaticHopper-v1", scenario="vertical")
+    envs = gym.make_vec("hopper_env/PneumaticHopper-v1", num_envs=64,
                         vectorization_mode="vector_entry_point")
+
+In a process that has not imported the package (a subprocess worker), name the module
+in the id: ``gym.make("hopper_env:hopper_env/PneumaticHopper-v1")``.
 """
 
 from __future__ import annotations
@@ -33,13 +38,15 @@ from ._core import (
     __version__,
 )
 from .env import PneumaticHopperEnv
-from .registration import ENV_ID, register_envs
+from .registration import ENV_ID, ENV_ID_V0, ENV_ID_V1, register_envs
 from .render import render_frame
 from .scenarios import builtin_scenarios, load_scenario, scenario_json
 from .vector import VectorPneumaticHopperEnv
 
 __all__ = [
     "ENV_ID",
+    "ENV_ID_V0",
+    "ENV_ID_V1",
     "FAILURE_REASONS",
     "INFO_BOOL_KEYS",
     "INFO_INT_KEYS",

@@ -23,6 +23,18 @@ OBS_HIGH = np.array(_core.OBS_HIGH, dtype=np.float32)
 RENDER_FPS = 2
 DEFAULT_RENDER_SIZE = (480, 640)
 
+#: The environment versions (``hopper_env/PneumaticHopper-v0``, ``-v1``).
+ENV_VERSIONS: tuple[int, ...] = (0, 1)
+#: v1: the setting (m) that normalized action 0 means, and metres per unit action
+#: (docs/environment.md, Action).
+NORMALIZED_CENTRE_V1: float = _core.NORMALIZED_CENTRE_V1
+NORMALIZED_SCALE_V1: float = _core.NORMALIZED_SCALE_V1
+#: The residual mode's defaults: base policy, metres per unit action.
+DEFAULT_RESIDUAL_BASE: str = _core.DEFAULT_RESIDUAL_BASE
+DEFAULT_RESIDUAL_SCALE: float = _core.DEFAULT_RESIDUAL_SCALE
+#: v1's default cost of a hop lost to a failure, m (v0: 0).
+DEFAULT_LOST_HOP_COST_V1: float = _core.DEFAULT_LOST_HOP_COST_V1
+
 
 def action_to_float(action: Any) -> float:
     """A scalar action from a float, an int, or an array of shape () or (1,).
@@ -80,6 +92,18 @@ def check_modes(render_mode: Any, action_mode: Any, render_modes: Sequence[str])
         raise TypeError(f"action_mode must be a str, got {type(action_mode).__name__}")
 
 
+def check_version_args(env_version: Any, residual_base: Any) -> int:
+    """`env_version` one of `ENV_VERSIONS`, `residual_base` a str (its name and the
+    numbers are checked by the core)."""
+    if isinstance(env_version, bool) or not isinstance(env_version, (int, np.integer)):
+        raise TypeError(f"env_version must be an int, one of {list(ENV_VERSIONS)}, got {type(env_version).__name__}")
+    if int(env_version) not in ENV_VERSIONS:
+        raise ValueError(f"env_version must be one of {list(ENV_VERSIONS)}, got {env_version}")
+    if not isinstance(residual_base, str):
+        raise TypeError(f"residual_base must be a baseline name (a str), got {type(residual_base).__name__}")
+    return int(env_version)
+
+
 def rust_seed(generator: np.random.Generator) -> int:
     """The seed of the Rust RNG (ChaCha8), drawn from the environment's np_random."""
     return int(generator.integers(2**63))
@@ -103,10 +127,21 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Action Space
 
     `Box(0.15, 0.285, (1,), float32)`: the leg-length setting L_set in metres (the
-    default `action_mode="metres"`), or `Box(-1, 1, (1,), float32)` mapped linearly
-    onto [0.15, 0.285] m with `action_mode="normalized"`. Out-of-range values are
-    clipped (`info["action_clipped"]` says so); NaN, inf and wrong shapes raise
-    `ValueError`. The bounds come from the scenario (`action_low`, `action_high`).
+    default `action_mode="metres"`); the bounds come from the scenario (`action_low`,
+    `action_high`). The other modes take `Box(-1, 1, (1,), float32)`:
+
+    - `action_mode="normalized"`: in v1, L_set = 0.2675 + 0.0175 a m
+      (`NORMALIZED_CENTRE_V1`, `NORMALIZED_SCALE_V1`: a = 0 is a setting that survives
+      every shipped scenario, and [-1, 1] covers every setting `exact_td_1d` uses);
+      in v0, mapped onto the whole box, L_set = low + (a + 1) / 2 (high - low).
+    - `action_mode="residual"`: L_set = base(obs) + `residual_scale` a, a correction to
+      the setting of the base policy `residual_base` (default `"exact_td_1d"`, 0.01 m
+      per unit), which sees the same observation as the agent; a = 0 flies the base
+      policy's episode. `info["base_action"]` is the base's setting.
+
+    Out-of-range actions are clipped, and so is the setting, to the scenario's bounds
+    (`info["action_clipped"]` says so; `info["setting"]` is the result); NaN, inf and
+    wrong shapes raise `ValueError`.
 
     ## Observation Space
 
@@ -140,9 +175,17 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ## Rewards
 
-    `-|y_max^{k+1} - y_d^{k+1}|` in metres: minus the distance between the apex
-    height reached by the hop and its target. A failed hop (fall, slip, leg bottom-out,
-    integrator failure) gives `-fall_penalty` (scenario, default 1.0).
+    A hop that survives: minus the distance between the apex height it reached and its
+    target, in metres, capped at `lost_hop_cost`: `-min(|y_max^{k+1} - y_d^{k+1}|, c)`.
+    Hop k (from 0) of N that fails (fall, slip, leg bottom-out, integrator failure):
+    `-(fall_penalty + c (N - k))`, the scenario's `fall_penalty` (default 1.0) plus c
+    for the failing hop and each hop not flown. With c > 0 (v1: c = 0.1 m), for every
+    discount gamma in (0, 1], failing at hop k returns at least
+    `fall_penalty` gamma^k less than any continuation that survives from k to the
+    end, and putting a failure off never lowers the return. c = 0 (v0) is the first
+    version's reward: the error uncapped and a flat `-fall_penalty`, so that falling
+    early can pay. The terms are in the info (`reward_tracking`, `reward_fall`,
+    `reward_lost_hops`).
 
     ## Starting State
 
@@ -166,13 +209,20 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     import hopper_env  # registers the environment
 
     env = gym.make(
-        "hopper_env/PneumaticHopper-v0",
+        "hopper_env/PneumaticHopper-v1",   # or -v0
         scenario="vertical",          # built-in name, path to a JSON file, or a dict
         overrides={"plant": {"n_poly": 1.4}},  # merged into the scenario's overrides
-        action_mode="metres",         # or "normalized"
+        action_mode="metres",         # or "normalized", "residual"
         render_mode=None,             # or "rgb_array"
+        lost_hop_cost=None,           # None: the version's default (v1 0.1 m, v0 0)
+        residual_base="exact_td_1d",  # residual mode: the base policy
+        residual_scale=0.01,          # residual mode: metres per unit action
     )
     ```
+
+    A process that has not imported `hopper_env` (a subprocess worker of
+    `AsyncVectorEnv`, a spawned scorer) does not know the ids: import it there, or
+    give the module with the id, `gym.make("hopper_env:hopper_env/PneumaticHopper-v1")`.
 
     - `scenario`: one of `hopper_env.builtin_scenarios()` (`vertical`, `lateral_050`,
       `lateral_045`, `vertical_short`, `vertical_noisy`, `vertical_mismatch`,
@@ -181,7 +231,14 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     - `overrides`: `{"plant": {...}, "control": {...}, "integrator": {...}}`,
       merged parameter by parameter into the scenario's `overrides`. Unknown sections
       or parameters and out-of-range values raise `ValueError` naming them.
-    - `action_mode`: `"metres"` (default) or `"normalized"`.
+    - `action_mode`: `"metres"` (default), `"normalized"` or `"residual"`.
+    - `env_version`: 0 or 1 (default 0); the registered ids set it, `-v1` gives 1.
+    - `lost_hop_cost`: m per hop lost to a failure, also the cap of a hop's tracking
+      cost, finite in [0, 1000]; None gives the version's default (v0: 0, v1: 0.1).
+    - `residual_base`: the residual mode's base policy, any name of
+      `hopper_env.baselines.NAMES` (not the oracle, which needs the simulator); checked
+      in every mode.
+    - `residual_scale`: metres per unit of residual action, in (0, 1] (default 0.01).
     - `render_mode`: `None` or `"rgb_array"` (a `(480, 640, 3)` uint8 frame at the
       current apex with the path of the last hop and the target height).
     - `render_size`: `(height, width)` of the frame in pixels.
@@ -201,9 +258,11 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | `error`                 | float       | m      | apex_height - target_height                                               |
     | `speed`                 | float       | m/s    | forward speed at the apex (at the failure after one)                      |
     | `target_speed`          | float       | m/s    | target forward speed of the hop                                           |
-    | `action_raw`            | float       | m or 1 | the action as given (metres, or [-1, 1] normalized)                       |
+    | `action_raw`            | float       | m or 1 | the action as given (metres, or [-1, 1] normalized or residual)           |
     | `action_applied`        | float       | m      | leg setting L_set applied, after clipping and actuator noise              |
-    | `action_clipped`        | bool        | -      | the action was outside its bounds and clipped                             |
+    | `action_clipped`        | bool        | -      | the action, or the setting it maps to, was outside its bounds and clipped |
+    | `setting`               | float       | m      | leg setting the action maps to, within the action bounds, before actuator noise |
+    | `base_action`           | float       | m      | setting of the base policy in the residual mode (NaN in the other modes)  |
     | `y_td`                  | float       | m      | body height at touch-down, y_td                                           |
     | `ydot_td`               | float       | m/s    | vertical speed at touch-down, ydot_td                                     |
     | `xdot_td`               | float       | m/s    | forward speed at touch-down                                               |
@@ -220,8 +279,9 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | `touchdown_energy_loss` | float       | J      | foot kinetic energy lost at touch-down                                    |
     | `unloaded`              | bool        | -      | the stance ended by unloading (the foot left without a stop impact)       |
     | `integrator_steps`      | int         | 1      | integrator steps of the hop, accepted and rejected                        |
-    | `reward_tracking`       | float       | m      | tracking part of the reward, minus the absolute error (0 after a failure) |
+    | `reward_tracking`       | float       | m      | tracking part of the reward, minus the absolute error, capped at lost_hop_cost when positive (0 after a failure) |
     | `reward_fall`           | float       | 1      | failure part of the reward, -fall_penalty (0 without a failure)           |
+    | `reward_lost_hops`      | float       | m      | -lost_hop_cost for the failing hop and each hop not flown (0 without a failure) |
     | `failure`               | str or None | -      | why the hop ended the episode (one of the failure reasons), or none       |
     | `failure_detail`        | str or None | -      | what the failure was, in words, or none                                   |
 
@@ -231,11 +291,18 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     and actuator noise, random targets, drop jitter) with an integer drawn from it;
     `reset()` without a seed continues the Rust RNG stream. Runs are reproducible bit
     for bit. `get_state()` / `set_state()` snapshot and restore the whole simulation
-    (for search and MPC); pickling goes through the same serialisation.
+    (for search and MPC); pickling goes through the same serialisation (with the
+    version, action mode, reward settings and the base policy's name).
 
     ## Version History
 
-    - v0: initial version.
+    - v1: a failure never scores better than surviving: hop errors capped at
+      `lost_hop_cost` (default 0.1 m) and a failure charged `lost_hop_cost` for itself
+      and each hop not flown, on top of `fall_penalty`; normalized action 0 is the
+      survivable 0.2675 m with 0.0175 m per unit (v0: 0.2175 m, which bottoms out);
+      the residual action mode (also available in v0); info `setting`, `base_action`,
+      `reward_lost_hops`.
+    - v0: initial version (flat fall penalty, normalized actions spanning the box).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
@@ -247,12 +314,25 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         action_mode: str = "metres",
         render_mode: str | None = None,
         render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
+        env_version: int = 0,
+        lost_hop_cost: float | None = None,
+        residual_base: str = DEFAULT_RESIDUAL_BASE,
+        residual_scale: float = DEFAULT_RESIDUAL_SCALE,
     ) -> None:
         check_modes(render_mode, action_mode, self.metadata["render_modes"])
+        version = check_version_args(env_version, residual_base)
         self.render_mode = render_mode
         self.render_size = check_render_size(render_size)
         self._scenario_json = scenario_json(scenario, overrides)
-        self._core = _core.Env(self._scenario_json, action_mode, record_path=render_mode is not None)
+        self._core = _core.Env(
+            self._scenario_json,
+            action_mode,
+            record_path=render_mode is not None,
+            env_version=version,
+            lost_hop_cost=lost_hop_cost,
+            residual_base=residual_base,
+            residual_scale=residual_scale,
+        )
         self._rust_seeded = False
         lo, hi = self._core.action_bounds()
         self.action_space = spaces.Box(low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32)
@@ -335,6 +415,37 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def max_hops(self) -> int:
         """Hops of an episode (the truncation limit)."""
         return self._core.max_hops
+
+    @property
+    def env_version(self) -> int:
+        """0 or 1: the version of `hopper_env/PneumaticHopper-v0` / `-v1`."""
+        return self._core.env_version
+
+    @property
+    def action_mode(self) -> str:
+        """`"metres"`, `"normalized"` or `"residual"`."""
+        return self._core.action_mode
+
+    @property
+    def lost_hop_cost(self) -> float:
+        """Cost of each hop lost to a failure and cap of a hop's tracking cost, m."""
+        return self._core.lost_hop_cost
+
+    @property
+    def residual_base(self) -> str | None:
+        """The residual mode's base policy (None in the other modes)."""
+        return self._core.residual_base
+
+    @property
+    def residual_scale(self) -> float:
+        """Metres per unit of a residual action."""
+        return self._core.residual_scale
+
+    @property
+    def base_action(self) -> float:
+        """The base policy's setting at the current apex, m (NaN outside the residual
+        mode or a running episode)."""
+        return self._core.base_action
 
     @property
     def scenario(self) -> dict[str, Any]:

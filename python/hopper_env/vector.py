@@ -16,11 +16,14 @@ from numpy.typing import NDArray
 from . import _core
 from .env import (
     DEFAULT_RENDER_SIZE,
+    DEFAULT_RESIDUAL_BASE,
+    DEFAULT_RESIDUAL_SCALE,
     OBS_HIGH,
     OBS_LOW,
     RENDER_FPS,
     check_modes,
     check_render_size,
+    check_version_args,
     rust_seed,
 )
 from .render import render_frame
@@ -54,7 +57,10 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
     like `PneumaticHopperEnv` reset with the same seed and given the same actions.
 
     Arguments: `num_envs`, and `scenario`, `overrides`, `action_mode`, `render_mode`,
-    `render_size` as for the single environment; `num_threads` (None: one per core).
+    `render_size`, `env_version`, `lost_hop_cost`, `residual_base`, `residual_scale` as
+    for the single environment; `num_threads` (None: one per core). In the residual
+    mode every sub-environment calls its base policy in Rust, in its own thread.
+    `gym.make_vec("hopper_env/PneumaticHopper-v1", ...)` passes `env_version=1`.
     """
 
     metadata: dict[str, Any] = {
@@ -72,12 +78,17 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
         render_mode: str | None = None,
         render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
         num_threads: int | None = None,
+        env_version: int = 0,
+        lost_hop_cost: float | None = None,
+        residual_base: str = DEFAULT_RESIDUAL_BASE,
+        residual_scale: float = DEFAULT_RESIDUAL_SCALE,
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
             raise TypeError(f"num_envs must be an int, got {type(num_envs).__name__}")
         if num_threads is not None and (not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
             raise ValueError(f"num_threads must be None or a positive int, got {num_threads!r}")
         check_modes(render_mode, action_mode, self.metadata["render_modes"])
+        version = check_version_args(env_version, residual_base)
         self.render_mode = render_mode
         self.render_size = check_render_size(render_size)
         self._scenario_json = scenario_json(scenario, overrides)
@@ -87,6 +98,10 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
             action_mode,
             num_threads=int(num_threads or 0),
             record_path=render_mode is not None,
+            env_version=version,
+            lost_hop_cost=lost_hop_cost,
+            residual_base=residual_base,
+            residual_scale=residual_scale,
         )
         self.num_envs = int(num_envs)
         lo, hi = self._core.action_bounds()
@@ -208,6 +223,36 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
                 )
             )
         return tuple(frames)
+
+    @property
+    def env_version(self) -> int:
+        """0 or 1: the version of `hopper_env/PneumaticHopper-v0` / `-v1`."""
+        return self._core.env_version
+
+    @property
+    def action_mode(self) -> str:
+        """`"metres"`, `"normalized"` or `"residual"`."""
+        return self._core.action_mode
+
+    @property
+    def lost_hop_cost(self) -> float:
+        """Cost of each hop lost to a failure and cap of a hop's tracking cost, m."""
+        return self._core.lost_hop_cost
+
+    @property
+    def residual_base(self) -> str | None:
+        """The residual mode's base policy (None in the other modes)."""
+        return self._core.residual_base
+
+    @property
+    def residual_scale(self) -> float:
+        """Metres per unit of a residual action."""
+        return self._core.residual_scale
+
+    def base_action(self, index: int) -> float:
+        """The base policy's setting at sub-environment `index`'s apex, m (NaN outside
+        the residual mode or a running episode)."""
+        return self._core.base_action(index)
 
     @property
     def core(self) -> _core.VecEnv:

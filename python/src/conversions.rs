@@ -11,7 +11,7 @@ use pyo3::types::{PyDict, PyInt, PyString};
 use hopper_env::dynamics::State;
 use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo};
 use hopper_env::info::{InfoKind, INFO_FIELDS};
-use hopper_env::observation::{Observation, OBS_DIM, OBS_HIGH, OBS_LOW};
+use hopper_env::observation::{Observation, OBS_DIM};
 use hopper_env::sim::{PathRecorder, PATH_DIM};
 
 use crate::error::{BindError, BindResult};
@@ -32,8 +32,9 @@ pub fn parse_mode(mode: &str) -> BindResult<ActionMode> {
     match mode {
         "metres" | "meters" => Ok(ActionMode::Metres),
         "normalized" | "normalised" => Ok(ActionMode::Normalized),
+        "residual" => Ok(ActionMode::Residual),
         _ => Err(BindError::Value(format!(
-            "action_mode must be 'metres' or 'normalized', got {mode:?}"
+            "action_mode must be 'metres', 'normalized' or 'residual', got {mode:?}"
         ))),
     }
 }
@@ -42,6 +43,7 @@ pub fn mode_name(mode: ActionMode) -> &'static str {
     match mode {
         ActionMode::Metres => "metres",
         ActionMode::Normalized => "normalized",
+        ActionMode::Residual => "residual",
     }
 }
 
@@ -129,16 +131,9 @@ pub fn extract_index(v: &Bound<'_, PyAny>, len: usize) -> BindResult<usize> {
     }
 }
 
-/// The observation as the observation space holds it: clipped to the bounds, float32;
-/// a NaN entry (only possible in the state where a `non_finite` failure happened)
-/// becomes 0, which every bound admits.
+/// The observation as the observation space holds it (see `Observation::to_f32`).
 pub fn obs_f32(o: &Observation) -> [f32; OBS_DIM] {
-    let mut out = [0.0f32; OBS_DIM];
-    for (i, v) in o.to_array().iter().enumerate() {
-        let v = if v.is_nan() { 0.0 } else { *v };
-        out[i] = v.clamp(OBS_LOW[i], OBS_HIGH[i]) as f32;
-    }
-    out
+    o.to_f32()
 }
 
 pub fn obs_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f64>> {

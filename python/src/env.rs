@@ -11,9 +11,10 @@ use hopper_env::sim::PathRecorder;
 use hopper_env::vec_env::step_recording;
 
 use crate::conversions::{
-    extract_float, extract_seed, info_dict, mode_name, obs32_array, obs_array, parse_mode,
-    path_array, state_array, status_name, targets_array,
+    extract_float, extract_seed, info_dict, mode_name, obs32_array, obs_array, path_array,
+    state_array, status_name, targets_array,
 };
+use crate::options::{self, version_number};
 use crate::error::{exclusive, BindResult};
 use crate::scenario::parse_scenario;
 
@@ -52,11 +53,25 @@ impl Env {
 #[pymethods]
 impl Env {
     #[new]
-    #[pyo3(signature = (scenario_json, action_mode = "metres", record_path = false))]
-    fn new(scenario_json: &str, action_mode: &str, record_path: bool) -> BindResult<Self> {
-        let mode = parse_mode(action_mode)?;
+    #[pyo3(signature = (scenario_json, action_mode = "metres", record_path = false, env_version = 0, lost_hop_cost = None, residual_base = None, residual_scale = None))]
+    fn new(
+        scenario_json: &str,
+        action_mode: &str,
+        record_path: bool,
+        env_version: u32,
+        lost_hop_cost: Option<&Bound<'_, PyAny>>,
+        residual_base: Option<&str>,
+        residual_scale: Option<&Bound<'_, PyAny>>,
+    ) -> BindResult<Self> {
+        let (opts, base) = options::build(
+            action_mode,
+            env_version,
+            lost_hop_cost,
+            residual_base,
+            residual_scale,
+        )?;
         let scenario = parse_scenario(scenario_json)?;
-        let inner = HopperEnv::new(scenario, mode)?;
+        let inner = HopperEnv::with_options(scenario, opts, base)?;
         Ok(Self::from_cell(EnvCell {
             inner,
             record_path,
@@ -190,6 +205,37 @@ impl Env {
         Ok(mode_name(self.lock()?.inner.action_mode()))
     }
 
+    /// 0 or 1 (`hopper_env/PneumaticHopper-v0`, `-v1`).
+    #[getter]
+    fn env_version(&self) -> BindResult<u32> {
+        Ok(version_number(self.lock()?.inner.options().version))
+    }
+
+    /// Cost of each hop lost to a failure and cap of a hop's tracking cost, m.
+    #[getter]
+    fn lost_hop_cost(&self) -> BindResult<f64> {
+        Ok(self.lock()?.inner.options().lost_hop_cost)
+    }
+
+    /// Metres per unit of a residual action.
+    #[getter]
+    fn residual_scale(&self) -> BindResult<f64> {
+        Ok(self.lock()?.inner.options().residual_scale)
+    }
+
+    /// The residual mode's base policy (None in the other modes).
+    #[getter]
+    fn residual_base(&self) -> BindResult<Option<String>> {
+        Ok(self.lock()?.inner.residual_base().map(str::to_string))
+    }
+
+    /// The base policy's setting at the current apex, m (NaN outside the residual mode
+    /// or a running episode).
+    #[getter]
+    fn base_action(&self) -> BindResult<f64> {
+        Ok(self.lock()?.inner.base_action())
+    }
+
     #[getter]
     fn scenario_name(&self) -> BindResult<String> {
         Ok(self.lock()?.inner.scenario().name.clone())
@@ -227,7 +273,7 @@ impl Env {
     #[staticmethod]
     #[pyo3(signature = (text, record_path = false))]
     fn from_json(text: &str, record_path: bool) -> BindResult<Self> {
-        let inner = HopperEnv::from_json(text)?;
+        let inner = baselines::env_from_json(text)?;
         Ok(Self::from_cell(EnvCell {
             inner,
             record_path,

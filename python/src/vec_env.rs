@@ -11,8 +11,9 @@ use hopper_env::vec_env::{Slot, VecHopperEnv, MAX_ENVS};
 
 use crate::conversions::{
     extract_count, extract_index, extract_seed, info_arrays, mode_name, obs_array, obs_matrix,
-    parse_mode, path_array, state_array, targets_array,
+    path_array, state_array, targets_array,
 };
+use crate::options::{self, version_number};
 use crate::error::{exclusive, BindResult};
 use crate::scenario::parse_scenario;
 
@@ -43,22 +44,33 @@ fn slot<'a>(inner: &'a VecHopperEnv, index: &Bound<'_, PyAny>) -> BindResult<&'a
 #[pymethods]
 impl VecEnv {
     #[new]
-    #[pyo3(signature = (scenario_json, num_envs, action_mode = "metres", num_threads = None, record_path = false))]
+    #[pyo3(signature = (scenario_json, num_envs, action_mode = "metres", num_threads = None, record_path = false, env_version = 0, lost_hop_cost = None, residual_base = None, residual_scale = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         scenario_json: &str,
         num_envs: &Bound<'_, PyAny>,
         action_mode: &str,
         num_threads: Option<&Bound<'_, PyAny>>,
         record_path: bool,
+        env_version: u32,
+        lost_hop_cost: Option<&Bound<'_, PyAny>>,
+        residual_base: Option<&str>,
+        residual_scale: Option<&Bound<'_, PyAny>>,
     ) -> BindResult<Self> {
         let num_envs = extract_count(num_envs, "num_envs", 1, MAX_ENVS)?;
         let num_threads = match num_threads {
             Some(t) if !t.is_none() => extract_count(t, "num_threads", 0, usize::MAX)?,
             _ => 0,
         };
-        let mode = parse_mode(action_mode)?;
+        let (opts, base) = options::build(
+            action_mode,
+            env_version,
+            lost_hop_cost,
+            residual_base,
+            residual_scale,
+        )?;
         let scenario = parse_scenario(scenario_json)?;
-        let proto = HopperEnv::new(scenario, mode)?;
+        let proto = HopperEnv::with_options(scenario, opts, base)?;
         let inner = VecHopperEnv::new(&proto, num_envs, num_threads, record_path)?;
         Ok(Self {
             cell: Mutex::new(inner),
@@ -223,6 +235,33 @@ impl VecEnv {
         Ok(mode_name(self.lock()?.first().action_mode()))
     }
 
+    #[getter]
+    fn env_version(&self) -> BindResult<u32> {
+        Ok(version_number(self.lock()?.first().options().version))
+    }
+
+    #[getter]
+    fn lost_hop_cost(&self) -> BindResult<f64> {
+        Ok(self.lock()?.first().options().lost_hop_cost)
+    }
+
+    #[getter]
+    fn residual_scale(&self) -> BindResult<f64> {
+        Ok(self.lock()?.first().options().residual_scale)
+    }
+
+    #[getter]
+    fn residual_base(&self) -> BindResult<Option<String>> {
+        Ok(self.lock()?.first().residual_base().map(str::to_string))
+    }
+
+    /// The base policy's setting at sub-environment `index`'s apex, m (NaN outside the
+    /// residual mode or a running episode).
+    fn base_action(&self, index: &Bound<'_, PyAny>) -> BindResult<f64> {
+        let inner = self.lock()?;
+        Ok(slot(&inner, index)?.env.base_action())
+    }
+
     fn scenario_json(&self) -> BindResult<String> {
         Ok(self.lock()?.first().scenario().to_json())
     }
@@ -256,7 +295,7 @@ impl VecEnv {
     #[staticmethod]
     fn from_json(text: &str) -> BindResult<Self> {
         Ok(Self {
-            cell: Mutex::new(VecHopperEnv::from_json(text)?),
+            cell: Mutex::new(baselines::vec_env_from_json(text)?),
         })
     }
 
