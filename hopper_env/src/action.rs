@@ -13,8 +13,8 @@ use crate::observation::Observation;
 pub enum ActionMode {
     /// The leg setting in metres, within [action_low, action_high].
     Metres,
-    /// [-1, 1] mapped linearly onto the settings (v0: onto [action_low, action_high];
-    /// v1: centred on [`NORMALIZED_CENTRE_V1`]).
+    /// [-1, 1] mapped onto the settings (v0: linearly onto [action_low, action_high];
+    /// v1: 0 at [`NORMALIZED_CENTRE_V1`]).
     Normalized,
     /// [-1, 1], a correction of `residual_scale` metres per unit added to a base
     /// policy's setting.
@@ -33,11 +33,17 @@ pub enum EnvVersion {
     V1,
 }
 
-/// v1 normalized action 0, m: inside the range of settings exact_td_1d uses on every
-/// shipped scenario (docs/environment.md, Action; measured there).
-pub const NORMALIZED_CENTRE_V1: f64 = 0.2675;
-/// v1 normalized metres per unit action: covers that range with margin.
-pub const NORMALIZED_SCALE_V1: f64 = 0.0175;
+/// v1 normalized action 0, m: the middle of [0.281, 0.2835] m, the constant settings
+/// that survive every shipped scenario, inside the range exact_td_1d uses there,
+/// [0.198, 0.285] m (docs/environment.md, Action, where both are measured).
+pub const NORMALIZED_CENTRE_V1: f64 = 0.282;
+/// v1 normalized metres per unit action below 0: a = -1 is 0.192 m, 6 mm under the
+/// lowest setting exact_td_1d uses.
+pub const NORMALIZED_SCALE_BELOW_V1: f64 = 0.09;
+/// v1 normalized metres per unit action above 0: a = +1 is 0.285 m = L_max, the
+/// highest setting there is. One scale for both sides would leave most of [0, 1] at
+/// the bound, where the lateral scenarios fall.
+pub const NORMALIZED_SCALE_ABOVE_V1: f64 = 0.003;
 /// Default metres per unit of a residual action.
 pub const DEFAULT_RESIDUAL_SCALE: f64 = 0.01;
 /// Largest residual scale, m: the whole default action box is 0.135 m wide.
@@ -104,7 +110,12 @@ pub fn map_action(
             return Ok((lo + (unit + 1.0) * 0.5 * (hi - lo), unit != action))
         }
         (ActionMode::Normalized, EnvVersion::V1) => {
-            NORMALIZED_CENTRE_V1 + NORMALIZED_SCALE_V1 * unit
+            let scale = if unit < 0.0 {
+                NORMALIZED_SCALE_BELOW_V1
+            } else {
+                NORMALIZED_SCALE_ABOVE_V1
+            };
+            NORMALIZED_CENTRE_V1 + scale * unit
         }
         (ActionMode::Residual, _) => base + residual_scale * unit,
     };
@@ -125,8 +136,11 @@ mod tests {
         assert_eq!(m(EnvVersion::V0, 1.0), (0.285, false));
         assert!((m(EnvVersion::V0, 0.0).0 - 0.2175).abs() < 1e-15);
         assert_eq!(m(EnvVersion::V1, 0.0), (NORMALIZED_CENTRE_V1, false));
+        assert!((m(EnvVersion::V1, -1.0).0 - 0.192).abs() < 1e-15);
+        assert!((m(EnvVersion::V1, 1.0).0 - 0.285).abs() < 1e-15);
+        assert!((m(EnvVersion::V1, -0.5).0 - 0.237).abs() < 1e-15);
         let (s, clipped) = m(EnvVersion::V1, 2.0);
-        assert!(clipped && s == (NORMALIZED_CENTRE_V1 + NORMALIZED_SCALE_V1).min(BOX.1));
+        assert!(clipped && (s - 0.285).abs() < 1e-15);
         // A box narrower than the mapping clips the setting and says so.
         let (s, clipped) =
             map_action(ActionMode::Normalized, EnvVersion::V1, 1.0, (0.2, 0.27), 0.0, 0.0)

@@ -64,8 +64,9 @@ struct EpisodeState {
     obs_true: Observation,
     /// Observation as returned (with sensor noise).
     obs: Observation,
-    /// The base policy's setting for `obs`, m (residual mode, running episode; NaN
-    /// otherwise). Derived from `obs`, so snapshots recompute it.
+    /// The base policy's setting for `obs`, m (residual mode, running episode; 0
+    /// otherwise: a finite number keeps infos comparable). Derived from `obs`, so
+    /// snapshots recompute it.
     base_action: f64,
 }
 
@@ -173,7 +174,7 @@ impl HopperEnv {
             status: Status::NotReset,
             obs_true: Observation::default(),
             obs: Observation::default(),
-            base_action: f64::NAN,
+            base_action: 0.0,
         };
         Ok(Self {
             scenario,
@@ -205,8 +206,8 @@ impl HopperEnv {
     pub fn residual_base(&self) -> Option<&str> {
         self.base.as_deref().map(|b| b.name())
     }
-    /// The base policy's setting at the current apex, m (NaN unless the residual mode
-    /// and a running episode).
+    /// The base policy's setting at the current apex, m (0 unless the residual mode and
+    /// a running episode).
     pub fn base_action(&self) -> f64 {
         self.state.base_action
     }
@@ -288,7 +289,7 @@ impl HopperEnv {
     fn update_base(&mut self) {
         self.state.base_action = match (&mut self.base, &self.state.status) {
             (Some(b), Status::Running) => b.setting(&self.state.obs.as_agent_sees()),
-            _ => f64::NAN,
+            _ => 0.0,
         };
     }
 
@@ -497,7 +498,7 @@ impl HopperEnv {
             status: state.status,
             obs_true: state.obs_true,
             obs: state.obs,
-            base_action: f64::NAN,
+            base_action: 0.0,
         };
         self.update_base();
         Ok(())

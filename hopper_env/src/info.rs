@@ -131,7 +131,7 @@ step_info_layout! {
         action_applied: Float, "m", "leg setting L_set applied, after clipping and actuator noise";
         action_clipped: Flag, "-", "the action, or the setting it maps to, was outside its bounds and clipped";
         setting: Float, "m", "leg setting the action maps to, within the action bounds, before actuator noise";
-        base_action: Float, "m", "setting of the base policy in the residual mode (NaN in the other modes)";
+        base_action: Float, "m", "setting of the base policy in the residual mode (0 in the other modes)";
         y_td: Float, "m", "body height at touch-down, y_td";
         ydot_td: Float, "m/s", "vertical speed at touch-down, ydot_td";
         xdot_td: Float, "m/s", "forward speed at touch-down";

@@ -408,9 +408,8 @@ mod tests {
         let mut copy = VecHopperEnv::from_json(&v.to_json()).unwrap();
         assert_eq!(copy.to_json(), v.to_json());
         for _ in 0..5 {
-            // Debug text, as NaN entries (base_action) compare unequal.
-            let a = format!("{:?}", v.step(&[0.27; 3]).unwrap());
-            let b = format!("{:?}", copy.step(&[0.27; 3]).unwrap());
+            let a = v.step(&[0.27; 3]).unwrap().to_vec();
+            let b = copy.step(&[0.27; 3]).unwrap().to_vec();
             assert_eq!(a, b);
         }
         let e = VecHopperEnv::new(&proto(), MAX_ENVS, 1, false)

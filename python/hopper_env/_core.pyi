@@ -23,6 +23,12 @@ __all__ = [
     "oracle_setting",
     "return_map",
     "PLANT_VERSION",
+    "NORMALIZED_CENTRE_V1",
+    "NORMALIZED_SCALE_BELOW_V1",
+    "NORMALIZED_SCALE_ABOVE_V1",
+    "DEFAULT_RESIDUAL_SCALE",
+    "DEFAULT_RESIDUAL_BASE",
+    "DEFAULT_LOST_HOP_COST_V1",
     "OBS_DIM",
     "OBS_NAMES",
     "OBS_UNITS",
@@ -46,6 +52,15 @@ BUILD_COMMIT: Final[str | None]
 
 #: Version of the plant's physics; results of different plant versions are not comparable.
 PLANT_VERSION: Final[int]
+#: v1 normalized action: the setting of a = 0 (m), metres per unit below and above 0.
+NORMALIZED_CENTRE_V1: Final[float]
+NORMALIZED_SCALE_BELOW_V1: Final[float]
+NORMALIZED_SCALE_ABOVE_V1: Final[float]
+#: Residual mode defaults: metres per unit action, base policy.
+DEFAULT_RESIDUAL_SCALE: Final[float]
+DEFAULT_RESIDUAL_BASE: Final[str]
+#: v1's default cost of a hop lost to a failure, m.
+DEFAULT_LOST_HOP_COST_V1: Final[float]
 OBS_DIM: Final[int]
 #: Observation entries in index order: names, SI units, bounds.
 OBS_NAMES: Final[tuple[str, ...]]
@@ -80,7 +95,16 @@ def scenario_hash(scenario_json: str) -> str: ...
 class Env:
     """A single hopper environment (one step = one hop, apex to apex)."""
 
-    def __new__(cls, scenario_json: str, action_mode: str = "metres", record_path: bool = False) -> Env: ...
+    def __new__(
+        cls,
+        scenario_json: str,
+        action_mode: str = "metres",
+        record_path: bool = False,
+        env_version: int = 0,
+        lost_hop_cost: float | None = None,
+        residual_base: str | None = None,
+        residual_scale: float | None = None,
+    ) -> Env: ...
     def reset(self, seed: int | None = None) -> NDArray[np.float64]: ...
     def step(self, action: float) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]: ...
     def observation(self) -> NDArray[np.float64]: ...
@@ -105,6 +129,16 @@ class Env:
     @property
     def action_mode(self) -> str: ...
     @property
+    def env_version(self) -> int: ...
+    @property
+    def lost_hop_cost(self) -> float: ...
+    @property
+    def residual_scale(self) -> float: ...
+    @property
+    def residual_base(self) -> str | None: ...
+    @property
+    def base_action(self) -> float: ...
+    @property
     def scenario_name(self) -> str: ...
     def scenario_json(self) -> str: ...
     def config_json(self) -> str: ...
@@ -127,6 +161,10 @@ class VecEnv:
         action_mode: str = "metres",
         num_threads: int | None = None,
         record_path: bool = False,
+        env_version: int = 0,
+        lost_hop_cost: float | None = None,
+        residual_base: str | None = None,
+        residual_scale: float | None = None,
     ) -> VecEnv: ...
     @property
     def num_envs(self) -> int: ...
@@ -161,6 +199,15 @@ class VecEnv:
     def max_hops(self) -> int: ...
     @property
     def action_mode(self) -> str: ...
+    @property
+    def env_version(self) -> int: ...
+    @property
+    def lost_hop_cost(self) -> float: ...
+    @property
+    def residual_scale(self) -> float: ...
+    @property
+    def residual_base(self) -> str | None: ...
+    def base_action(self, index: int) -> float: ...
     def scenario_json(self) -> str: ...
     def config_json(self) -> str: ...
     def get_state(self, index: int) -> str: ...

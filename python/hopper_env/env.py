@@ -26,9 +26,10 @@ DEFAULT_RENDER_SIZE = (480, 640)
 #: The environment versions (``hopper_env/PneumaticHopper-v0``, ``-v1``).
 ENV_VERSIONS: tuple[int, ...] = (0, 1)
 #: v1: the setting (m) that normalized action 0 means, and metres per unit action
-#: (docs/environment.md, Action).
+#: below and above 0 (docs/environment.md, Action).
 NORMALIZED_CENTRE_V1: float = _core.NORMALIZED_CENTRE_V1
-NORMALIZED_SCALE_V1: float = _core.NORMALIZED_SCALE_V1
+NORMALIZED_SCALE_BELOW_V1: float = _core.NORMALIZED_SCALE_BELOW_V1
+NORMALIZED_SCALE_ABOVE_V1: float = _core.NORMALIZED_SCALE_ABOVE_V1
 #: The residual mode's defaults: base policy, metres per unit action.
 DEFAULT_RESIDUAL_BASE: str = _core.DEFAULT_RESIDUAL_BASE
 DEFAULT_RESIDUAL_SCALE: float = _core.DEFAULT_RESIDUAL_SCALE
@@ -130,9 +131,10 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     default `action_mode="metres"`); the bounds come from the scenario (`action_low`,
     `action_high`). The other modes take `Box(-1, 1, (1,), float32)`:
 
-    - `action_mode="normalized"`: in v1, L_set = 0.2675 + 0.0175 a m
-      (`NORMALIZED_CENTRE_V1`, `NORMALIZED_SCALE_V1`: a = 0 is a setting that survives
-      every shipped scenario, and [-1, 1] covers every setting `exact_td_1d` uses);
+    - `action_mode="normalized"`: in v1, L_set = 0.282 + 0.09 a m for a < 0 and
+      0.282 + 0.003 a m for a >= 0 (`NORMALIZED_CENTRE_V1`, `NORMALIZED_SCALE_BELOW_V1`,
+      `NORMALIZED_SCALE_ABOVE_V1`): a = 0 is a setting that survives every shipped
+      scenario, and [-1, 1] covers [0.192, 0.285] m, every setting `exact_td_1d` uses;
       in v0, mapped onto the whole box, L_set = low + (a + 1) / 2 (high - low).
     - `action_mode="residual"`: L_set = base(obs) + `residual_scale` a, a correction to
       the setting of the base policy `residual_base` (default `"exact_td_1d"`, 0.01 m
@@ -262,7 +264,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | `action_applied`        | float       | m      | leg setting L_set applied, after clipping and actuator noise              |
     | `action_clipped`        | bool        | -      | the action, or the setting it maps to, was outside its bounds and clipped |
     | `setting`               | float       | m      | leg setting the action maps to, within the action bounds, before actuator noise |
-    | `base_action`           | float       | m      | setting of the base policy in the residual mode (NaN in the other modes)  |
+    | `base_action`           | float       | m      | setting of the base policy in the residual mode (0 in the other modes)    |
     | `y_td`                  | float       | m      | body height at touch-down, y_td                                           |
     | `ydot_td`               | float       | m/s    | vertical speed at touch-down, ydot_td                                     |
     | `xdot_td`               | float       | m/s    | forward speed at touch-down                                               |
@@ -299,7 +301,8 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     - v1: a failure never scores better than surviving: hop errors capped at
       `lost_hop_cost` (default 0.1 m) and a failure charged `lost_hop_cost` for itself
       and each hop not flown, on top of `fall_penalty`; normalized action 0 is the
-      survivable 0.2675 m with 0.0175 m per unit (v0: 0.2175 m, which bottoms out);
+      survivable 0.282 m, with 0.09 m per unit below and 0.003 m above (v0: 0.2175 m,
+      which bottoms out);
       the residual action mode (also available in v0); info `setting`, `base_action`,
       `reward_lost_hops`.
     - v0: initial version (flat fall penalty, normalized actions spanning the box).
@@ -443,7 +446,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     @property
     def base_action(self) -> float:
-        """The base policy's setting at the current apex, m (NaN outside the residual
+        """The base policy's setting at the current apex, m (0 outside the residual
         mode or a running episode)."""
         return self._core.base_action
 

@@ -250,7 +250,7 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
         return self._core.residual_scale
 
     def base_action(self, index: int) -> float:
-        """The base policy's setting at sub-environment `index`'s apex, m (NaN outside
+        """The base policy's setting at sub-environment `index`'s apex, m (0 outside
         the residual mode or a running episode)."""
         return self._core.base_action(index)
 

@@ -229,7 +229,7 @@ impl Env {
         Ok(self.lock()?.inner.residual_base().map(str::to_string))
     }
 
-    /// The base policy's setting at the current apex, m (NaN outside the residual mode
+    /// The base policy's setting at the current apex, m (0 outside the residual mode
     /// or a running episode).
     #[getter]
     fn base_action(&self) -> BindResult<f64> {

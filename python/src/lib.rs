@@ -31,7 +31,14 @@ fn add_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("PLANT_VERSION", hopper_env::PLANT_VERSION)?;
     m.add("NORMALIZED_CENTRE_V1", hopper_env::action::NORMALIZED_CENTRE_V1)?;
-    m.add("NORMALIZED_SCALE_V1", hopper_env::action::NORMALIZED_SCALE_V1)?;
+    m.add(
+        "NORMALIZED_SCALE_BELOW_V1",
+        hopper_env::action::NORMALIZED_SCALE_BELOW_V1,
+    )?;
+    m.add(
+        "NORMALIZED_SCALE_ABOVE_V1",
+        hopper_env::action::NORMALIZED_SCALE_ABOVE_V1,
+    )?;
     m.add("DEFAULT_RESIDUAL_SCALE", hopper_env::action::DEFAULT_RESIDUAL_SCALE)?;
     m.add("DEFAULT_RESIDUAL_BASE", options::DEFAULT_RESIDUAL_BASE)?;
     m.add("DEFAULT_LOST_HOP_COST_V1", hopper_env::options::DEFAULT_LOST_HOP_COST_V1)?;

@@ -255,7 +255,7 @@ impl VecEnv {
         Ok(self.lock()?.first().residual_base().map(str::to_string))
     }
 
-    /// The base policy's setting at sub-environment `index`'s apex, m (NaN outside the
+    /// The base policy's setting at sub-environment `index`'s apex, m (0 outside the
     /// residual mode or a running episode).
     fn base_action(&self, index: &Bound<'_, PyAny>) -> BindResult<f64> {
         let inner = self.lock()?;
