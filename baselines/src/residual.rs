@@ -77,9 +77,12 @@ mod tests {
     fn residual_zero_flies_the_base_policy_episode_bit_for_bit() {
         let sc = Scenario::builtin("lateral_050").unwrap();
         let opts = EnvOptions::new(EnvVersion::V1, ActionMode::Residual);
-        let mut res =
-            HopperEnv::with_options(sc.clone(), opts, Some(residual_base("exact_td_1d").unwrap()))
-                .unwrap();
+        let mut res = HopperEnv::with_options(
+            sc.clone(),
+            opts,
+            Some(residual_base("exact_td_1d").unwrap()),
+        )
+        .unwrap();
         let mut met = HopperEnv::new(sc, ActionMode::Metres).unwrap();
         let mut policy = make("exact_td_1d", &PlantParams::default()).unwrap();
         res.reset(Some(1));
@@ -90,7 +93,10 @@ mod tests {
             let a = res.step(0.0).unwrap();
             let b = met.step(setting).unwrap();
             assert_eq!(a.obs, b.obs);
-            assert_eq!(a.info.action_applied.to_bits(), b.info.action_applied.to_bits());
+            assert_eq!(
+                a.info.action_applied.to_bits(),
+                b.info.action_applied.to_bits()
+            );
             o_met = b.obs.as_agent_sees();
             if a.truncated || a.terminated {
                 assert!(a.truncated && b.truncated);
@@ -105,7 +111,10 @@ mod tests {
     fn the_oracle_and_unknown_names_are_refused_with_the_names_allowed() {
         for (name, why) in [("oracle", "simulator"), ("paper_3d", "unknown")] {
             let e = residual_base(name).err().unwrap().to_string();
-            assert!(e.contains(name) && e.contains(why) && e.contains("exact_td_1d"), "{e}");
+            assert!(
+                e.contains(name) && e.contains(why) && e.contains("exact_td_1d"),
+                "{e}"
+            );
         }
         for &n in NAMES {
             assert_eq!(residual_base(n).unwrap().name(), n);

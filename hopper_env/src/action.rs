@@ -142,9 +142,15 @@ mod tests {
         let (s, clipped) = m(EnvVersion::V1, 2.0);
         assert!(clipped && (s - 0.285).abs() < 1e-15);
         // A box narrower than the mapping clips the setting and says so.
-        let (s, clipped) =
-            map_action(ActionMode::Normalized, EnvVersion::V1, 1.0, (0.2, 0.27), 0.0, 0.0)
-                .unwrap();
+        let (s, clipped) = map_action(
+            ActionMode::Normalized,
+            EnvVersion::V1,
+            1.0,
+            (0.2, 0.27),
+            0.0,
+            0.0,
+        )
+        .unwrap();
         assert!(clipped && s == 0.27);
     }
 

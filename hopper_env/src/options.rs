@@ -60,9 +60,17 @@ mod tests {
         let mut v1 = EnvOptions::new(EnvVersion::V1, ActionMode::Residual);
         assert_eq!(v1.lost_hop_cost, DEFAULT_LOST_HOP_COST_V1);
         v1.lost_hop_cost = f64::NAN;
-        assert!(v1.validate().unwrap_err().to_string().contains("lost_hop_cost"));
+        assert!(v1
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("lost_hop_cost"));
         v1.lost_hop_cost = 0.1;
         v1.residual_scale = -1.0;
-        assert!(v1.validate().unwrap_err().to_string().contains("residual_scale"));
+        assert!(v1
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("residual_scale"));
     }
 }

@@ -86,11 +86,17 @@ mod tests {
     #[test]
     fn v0_reward_is_the_tracking_error_or_the_flat_penalty() {
         let r = reward(Some(-0.02), 3, 10, 1.0, 0.0);
-        assert_eq!((r.total, r.tracking, r.fall, r.lost_hops), (-0.02, -0.02, 0.0, 0.0));
+        assert_eq!(
+            (r.total, r.tracking, r.fall, r.lost_hops),
+            (-0.02, -0.02, 0.0, 0.0)
+        );
         let r = reward(Some(-5.0), 3, 10, 1.0, 0.0);
         assert_eq!(r.total, -5.0, "no cap without a lost-hop cost");
         let r = reward(None, 3, 10, 3.0, 0.0);
-        assert_eq!((r.total, r.tracking, r.fall, r.lost_hops), (-3.0, 0.0, -3.0, 0.0));
+        assert_eq!(
+            (r.total, r.tracking, r.fall, r.lost_hops),
+            (-3.0, 0.0, -3.0, 0.0)
+        );
         assert_eq!(r.total.to_bits(), (-3.0f64).to_bits());
     }
 
@@ -104,7 +110,10 @@ mod tests {
         assert_eq!(r.total, r.fall + r.lost_hops);
         for bad in [f64::NAN, f64::INFINITY, -0.1, 2e3] {
             let e = check_lost_hop_cost(bad).unwrap_err().to_string();
-            assert!(e.contains("lost_hop_cost") && e.contains("[0, 1000]"), "{e}");
+            assert!(
+                e.contains("lost_hop_cost") && e.contains("[0, 1000]"),
+                "{e}"
+            );
         }
         check_lost_hop_cost(0.0).unwrap();
     }

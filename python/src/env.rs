@@ -14,8 +14,8 @@ use crate::conversions::{
     extract_float, extract_seed, info_dict, mode_name, obs32_array, obs_array, path_array,
     state_array, status_name, targets_array,
 };
-use crate::options::{self, version_number};
 use crate::error::{exclusive, BindResult};
+use crate::options::{self, version_number};
 use crate::scenario::parse_scenario;
 
 /// What one `Env` owns; behind a mutex so that a second thread gets a clear error

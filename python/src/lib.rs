@@ -30,7 +30,10 @@ use hopper_env::sim::{FailureReason, Phase, PATH_COLUMNS};
 fn add_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("PLANT_VERSION", hopper_env::PLANT_VERSION)?;
-    m.add("NORMALIZED_CENTRE_V1", hopper_env::action::NORMALIZED_CENTRE_V1)?;
+    m.add(
+        "NORMALIZED_CENTRE_V1",
+        hopper_env::action::NORMALIZED_CENTRE_V1,
+    )?;
     m.add(
         "NORMALIZED_SCALE_BELOW_V1",
         hopper_env::action::NORMALIZED_SCALE_BELOW_V1,
@@ -39,9 +42,15 @@ fn add_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "NORMALIZED_SCALE_ABOVE_V1",
         hopper_env::action::NORMALIZED_SCALE_ABOVE_V1,
     )?;
-    m.add("DEFAULT_RESIDUAL_SCALE", hopper_env::action::DEFAULT_RESIDUAL_SCALE)?;
+    m.add(
+        "DEFAULT_RESIDUAL_SCALE",
+        hopper_env::action::DEFAULT_RESIDUAL_SCALE,
+    )?;
     m.add("DEFAULT_RESIDUAL_BASE", options::DEFAULT_RESIDUAL_BASE)?;
-    m.add("DEFAULT_LOST_HOP_COST_V1", hopper_env::options::DEFAULT_LOST_HOP_COST_V1)?;
+    m.add(
+        "DEFAULT_LOST_HOP_COST_V1",
+        hopper_env::options::DEFAULT_LOST_HOP_COST_V1,
+    )?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("OBS_NAMES", PyTuple::new(py, OBS_NAMES)?)?;
     m.add("OBS_UNITS", PyTuple::new(py, OBS_UNITS)?)?;

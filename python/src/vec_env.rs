@@ -13,8 +13,8 @@ use crate::conversions::{
     extract_count, extract_index, extract_seed, info_arrays, mode_name, obs_array, obs_matrix,
     path_array, state_array, targets_array,
 };
-use crate::options::{self, version_number};
 use crate::error::{exclusive, BindResult};
+use crate::options::{self, version_number};
 use crate::scenario::parse_scenario;
 
 /// N hopper environments stepped together in Rust, with next-step autoreset.
