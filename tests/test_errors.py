@@ -86,7 +86,7 @@ def test_step_after_episode_end() -> None:
         ({"overrides": {"physics": {"g": 1.0}}}, ValueError, "overrides.physics: unknown section"),
         ({"overrides": {"plant": 3}}, TypeError, "overrides.plant must be a dict"),
         ({"overrides": [("plant", {})]}, TypeError, "overrides must be a dict"),
-        ({"action_mode": "inches"}, ValueError, "action_mode must be 'metres' or 'normalized'"),
+        ({"action_mode": "inches"}, ValueError, "action_mode must be 'metres', 'normalized' or 'residual'"),
         ({"action_mode": 1}, TypeError, "action_mode must be a str"),
         ({"render_mode": "human"}, ValueError, "render_mode must be None or one of"),
         ({"render_size": (0, 10)}, ValueError, "render_size"),
