@@ -31,6 +31,30 @@ class BadMode:
 
 def metres(obs):
     return 0.27
+
+class ResidualZero:
+    """No correction to the default base, exact_td_1d."""
+    action_mode = "residual"
+    def __call__(self, obs):
+        return 0.0
+
+class ResidualFixed:
+    action_mode = "residual"
+    residual_base = "fixed"
+    residual_scale = 0.004
+    def __call__(self, obs):
+        return -0.5
+
+class ResidualOracle:
+    action_mode = "residual"
+    residual_base = "oracle"
+    def __call__(self, obs):
+        return 0.0
+
+class MetresWithBase:
+    residual_base = "fixed"
+    def __call__(self, obs):
+        return 0.27
 '''
 
 
@@ -114,6 +138,31 @@ def test_bad_action_modes_are_one_line_errors(
         code = main(["score", "--scenario", "vertical_short", "--max-abs-error-cm", "5", *args])
     except SystemExit as e:  # argparse's own errors
         code = int(e.code or 0)
+    assert code == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_residual_policy_is_scored_on_its_base_plus_correction(ctrl: str) -> None:
+    zero = run_episode("lateral_050", f"{ctrl}:ResidualZero", 0)
+    base = run_episode("lateral_050", "exact_td_1d", 0)
+    assert zero.action_mode == "residual" and zero.metrics["clipped_actions"] == 0
+    assert [r["apex_height"] for r in zero.rows] == [r["apex_height"] for r in base.rows]
+    fixed = run_episode("vertical_short", f"{ctrl}:ResidualFixed", 0)
+    assert [r["action_applied"] for r in fixed.rows] == pytest.approx([0.27 - 0.5 * 0.004] * len(fixed.rows))
+
+
+@pytest.mark.parametrize(
+    ("policy", "needle"),
+    [
+        ("am_ctrl:ResidualOracle", "residual_base 'oracle' is not allowed"),
+        ("am_ctrl:MetresWithBase", "declares residual_base but its action mode is metres"),
+    ],
+)
+def test_bad_residual_policies_are_one_line_errors(
+    ctrl: str, capsys: pytest.CaptureFixture[str], policy: str, needle: str
+) -> None:
+    code = main(["score", "--scenario", "vertical_short", "--max-abs-error-cm", "5", "--policy", policy])
     assert code == 2
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1

@@ -1,9 +1,12 @@
 """The action mode a policy is scored in (docs/harness.md, Action mode).
 
 A policy declares the units of what it returns with an attribute
-``action_mode = "metres"`` (the default) or ``"normalized"``; ``--action-mode`` on
-``run`` and ``score`` gives it for a policy that does not declare one. The harness
-builds the environment in that mode, so a normalized policy is never read as metres.
+``action_mode = "metres"`` (the default), ``"normalized"`` or ``"residual"``;
+``--action-mode`` on ``run`` and ``score`` gives it for a policy that does not declare
+one. The harness builds the environment in that mode, so a normalized policy is never
+read as metres. A residual policy may also declare ``residual_base`` and
+``residual_scale`` (defaults ``exact_td_1d``, 0.01 m), and any policy ``env_version``
+(0 or 1, default 0: what a normalized action means, docs/environment.md, Versions).
 """
 
 from __future__ import annotations
@@ -11,9 +14,10 @@ from __future__ import annotations
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
+from hopper_env.env import DEFAULT_RESIDUAL_BASE, DEFAULT_RESIDUAL_SCALE, ENV_VERSIONS
 
 #: The action modes of the environment (docs/environment.md, Action).
-ACTION_MODES: tuple[str, ...] = ("metres", "normalized")
+ACTION_MODES: tuple[str, ...] = ("metres", "normalized", "residual")
 DEFAULT_ACTION_MODE = "metres"
 
 
@@ -31,6 +35,30 @@ def policy_action_mode(policy: Any, spec: str, flag: str | None = None) -> str:
     if flag is not None and declared is not None and flag != declared:
         raise HarnessError(f"policy {spec} declares action_mode '{declared}' but --action-mode {flag} was given")
     return str(flag or declared or DEFAULT_ACTION_MODE)
+
+
+def env_kwargs(policy: Any, spec: str, mode: str) -> dict[str, Any]:
+    """The environment arguments the policy declares besides its mode: ``env_version``,
+    and in the residual mode ``residual_base`` and ``residual_scale``. A declared value
+    of the wrong kind is a HarnessError (the environment checks names and ranges)."""
+    version = getattr(policy, "env_version", 0)
+    if isinstance(version, bool) or version not in ENV_VERSIONS:
+        raise HarnessError(f"policy {spec} declares env_version {version!r}; allowed: {list(ENV_VERSIONS)}")
+    out: dict[str, Any] = {"env_version": int(version)}
+    if mode != "residual":
+        for attr in ("residual_base", "residual_scale"):
+            if getattr(policy, attr, None) is not None:
+                raise HarnessError(f"policy {spec} declares {attr} but its action mode is {mode}, not residual")
+        return out
+    base = getattr(policy, "residual_base", None)
+    scale = getattr(policy, "residual_scale", None)
+    if base is not None and not isinstance(base, str):
+        raise HarnessError(f"policy {spec} declares residual_base {base!r}; it must be a baseline name")
+    if scale is not None and (isinstance(scale, bool) or not isinstance(scale, (int, float))):
+        raise HarnessError(f"policy {spec} declares residual_scale {scale!r}; it must be a number of metres")
+    out["residual_base"] = DEFAULT_RESIDUAL_BASE if base is None else base
+    out["residual_scale"] = DEFAULT_RESIDUAL_SCALE if scale is None else float(scale)
+    return out
 
 
 def clipped_warning(policy: str, scenario: str, seed: int, clipped: int, hops: int, mode: str) -> str | None:

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hopper_env import _core
-from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, policy_action_mode
+from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, env_kwargs, policy_action_mode
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import (
@@ -73,7 +73,8 @@ def _warn_clipped(results: Sequence[Any]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     seeds = args.seeds
     resolve_scenario(args.scenario)
-    policy_action_mode(resolve_policy(args.policy), args.policy, args.action_mode)
+    policy = resolve_policy(args.policy)
+    env_kwargs(policy, args.policy, policy_action_mode(policy, args.policy, args.action_mode))
     jobs = [(args.scenario, args.policy, s) for s in seeds]
     out = Path(args.out)
     with locked(out):
@@ -178,7 +179,8 @@ def cmd_score(args: argparse.Namespace) -> int:
     if limit is not None and not (math.isfinite(limit) and limit > 0):
         raise HarnessError(f"--max-abs-error-cm must be a positive number, got {limit}")
     compare.check_settings(args.tol_abs_cm, args.tol_rel, args.alpha)
-    policy_action_mode(resolve_policy(args.policy), args.policy, args.action_mode)
+    policy = resolve_policy(args.policy)
+    env_kwargs(policy, args.policy, policy_action_mode(policy, args.policy, args.action_mode))
     if args.baseline is not None:
         base = compare.select_policy(compare.load_run(args.baseline), args.baseline_policy, "--baseline-policy")
         plan = compare.plan_score(base, args.scenario, args.seeds)

@@ -11,7 +11,7 @@ import threading
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
-from hopper_env.bench.action_mode import DEFAULT_ACTION_MODE, policy_action_mode
+from hopper_env.bench.action_mode import DEFAULT_ACTION_MODE, env_kwargs, policy_action_mode
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
 from hopper_env.bench.policies import as_setting, describe, resolve_policy
@@ -148,7 +148,7 @@ def run_episode(
         policy = resolve_policy(policy_spec, model_plant)
         mode = policy_action_mode(policy, policy_spec, action_mode)
         check_not_trained_on(policy, policy_spec, seed)
-        env = _make_env(text, mode)
+        env = _make_env(text, mode, policy_spec, env_kwargs(policy, policy_spec, mode))
         obs, _ = env.reset(seed=seed)
         if hasattr(policy, "reset"):
             try:
@@ -193,7 +193,16 @@ def check_not_trained_on(policy: Any, policy_spec: str, seed: int) -> None:
         )
 
 
-def _make_env(text: str, action_mode: str = DEFAULT_ACTION_MODE) -> PneumaticHopperEnv:
+def _make_env(
+    text: str,
+    action_mode: str = DEFAULT_ACTION_MODE,
+    policy_spec: str = "",
+    kwargs: dict[str, Any] | None = None,
+) -> PneumaticHopperEnv:
     from hopper_env import PneumaticHopperEnv
 
-    return PneumaticHopperEnv(scenario=json.loads(text), action_mode=action_mode)
+    try:
+        return PneumaticHopperEnv(scenario=json.loads(text), action_mode=action_mode, **(kwargs or {}))
+    except ValueError as e:
+        # A bad residual_base or residual_scale that the policy declared.
+        raise HarnessError(f"policy {policy_spec}: {e}") from None
