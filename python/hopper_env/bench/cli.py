@@ -17,7 +17,7 @@ from typing import Any
 
 from hopper_env import _core
 from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, policy_action_mode
-from hopper_env.bench.engine import run_many
+from hopper_env.bench.engine import ENGINES, iter_engine, run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import (
     MANAGED_DIR,
@@ -84,6 +84,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             timeout_s=args.timeout_s,
             action_mode=args.action_mode,
             model_knows_plant=args.model_knows_plant,
+            engine=args.engine,
+            address=args.address,
         )
         write_results(results, out, extra={"table.md": metrics_table(results)})
     for r in results:
@@ -96,6 +98,64 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     _warn_clipped(results)
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from hopper_env.bench import sweep as sweep_mod
+    from hopper_env.bench import sweep_results
+    from hopper_env.bench.engine import _progress
+    from hopper_env.bench.episode import check_not_trained_on
+
+    sw = sweep_mod.load(args.file)
+    if args.engine == "ray":
+        from hopper_env.bench.engine_ray import import_ray
+
+        import_ray()
+    # Every policy once in the driver, so that a bad one is one line before any cell runs.
+    for g in sw.grids:
+        for pol in g.policies:
+            policy = resolve_policy(pol)
+            policy_action_mode(policy, pol, None)
+            for s in g.seeds:
+                check_not_trained_on(policy, pol, s)
+    out = Path(args.out)
+    with locked(out, check=sweep_results.check_ours):
+        store = sweep_results.Store(out, sw, resume=args.resume)
+        todo = store.missing()
+        n = len(sw.cells)
+        if args.resume:
+            print(f"{n - len(todo)} of {n} cells already in {out}; running {len(todo)}")
+        jobs = [(dict(c.variant.scenario), c.policy, c.seed) for c in todo]
+        bar = _progress(len(jobs), not args.quiet)
+        try:
+            if jobs:
+                for i, r in iter_engine(
+                    args.engine, jobs, args.workers, args.address, model_knows_plant=sw.model_knows_plant
+                ):
+                    store.add(todo[i], r)
+                    bar(1)
+        except KeyboardInterrupt:
+            bar(0, close=True)
+            print(
+                f"hopper-bench: interrupted; {len(store.done)} of {n} cells kept in {out}: "
+                "rerun with --resume to run the rest",
+                file=sys.stderr,
+            )
+            return 130
+        except HarnessError as e:
+            raise HarnessError(
+                f"{e}; {len(store.done)} of {n} cells kept in {out}: rerun with --resume to run the rest"
+            ) from None
+        finally:
+            bar(0, close=True)
+        summary = store.finish()
+    falls = sum(r["falls"] for r in summary["rows"])
+    print(
+        f"{sw.name}: {n} cells, {len(summary['rows'])} variant x policy rows, {falls} falls; "
+        f"wrote {out}: sweep.json, cells/, cells.jsonl, summary.json, summary.md"
+        + (", plots/" if (out / sweep_results.PLOTS_DIR).is_dir() else "")
+    )
     return 0
 
 
@@ -280,6 +340,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
         cma_seed=args.cma_seed,
         sigma0=args.sigma0,
         progress=not args.quiet,
+        engine=args.engine,
+        address=args.address,
+        workers=args.workers,
     )
     written = tune.write_outputs(result, out)
     doc = result.document
@@ -328,6 +391,20 @@ def _add_gate_flags(p: argparse.ArgumentParser) -> None:
         "--github",
         action="store_true",
         help="print GitHub Actions annotations; append a job summary to $GITHUB_STEP_SUMMARY",
+    )
+
+
+def _add_engine_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="local",
+        help="local: a process pool on this machine (default); ray: Ray tasks (needs the [ray] extra)",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="with --engine ray: the Ray cluster to use, e.g. auto (default: start a local Ray instance)",
     )
 
 
@@ -380,7 +457,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_action_mode_flag(r)
     _add_model_flag(r)
+    _add_engine_flags(r)
     r.set_defaults(func=cmd_run)
+
+    sw = sub.add_parser("sweep", help="run a sweep file's grid of scenario variants x policies x seeds")
+    sw.add_argument("file", help="sweep JSON file (docs/harness.md, Sweeps)")
+    sw.add_argument("--out", required=True, help="output directory")
+    sw.add_argument("--workers", type=int, default=None, help="processes or local Ray CPUs (default: cores)")
+    sw.add_argument("--resume", action="store_true", help="keep the cells already in --out; run only the missing")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine_flags(sw)
+    sw.set_defaults(func=cmd_sweep)
 
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
     rp.add_argument("--out", default="results/paper")
@@ -432,6 +519,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--sigma0", type=float, default=1.0, help="initial step, in units of each parameter's scale")
     t.add_argument("--out", required=True, help="parameter file PATH.json; PATH.csv and PATH.png beside it")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.add_argument("--workers", type=int, default=None, help="with --engine ray: tasks per generation (default: CPUs)")
+    _add_engine_flags(t)
     t.set_defaults(func=cmd_tune)
 
     c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")

@@ -1,19 +1,27 @@
-"""The local engine: runs episode jobs across processes, results in job order."""
+"""The local engine: runs episode jobs across processes, results in job order.
+
+Every engine (this one, ``engine_ray.py``) has ``iter_results``: (job index, result)
+pairs as the runs finish; ``run_many`` puts them in job order, so the output does not
+depend on the engine (docs/harness.md, Engines).
+"""
 
 from __future__ import annotations
 
 import functools
 import multiprocessing
 import os
-from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any
 from concurrent.futures.process import BrokenProcessPool
 
 from hopper_env.bench.episode import RunResult, run_episode
 from hopper_env.bench.errors import HarnessError
 
-#: One episode to run: (scenario spec, policy spec, seed).
-Job = tuple[str, str, int]
+#: One episode to run: (scenario: a name, a path or a scenario dict; policy spec; seed).
+Job = tuple["str | Mapping[str, Any]", str, int]
+
+ENGINES = ("local", "ray")
 
 
 def _job(
@@ -29,42 +37,77 @@ def run_many(
     timeout_s: float | None = None,
     action_mode: str | None = None,
     model_knows_plant: bool = False,
+    engine: str = "local",
+    address: str | None = None,
 ) -> list[RunResult]:
-    """Runs the jobs across processes (one per core by default), in job order; each
-    episode ends with an error after `timeout_s` seconds (None: no limit); `action_mode`
-    is ``--action-mode`` (None: each policy's own, else metres). With
-    `model_knows_plant` the model baselines are told each scenario's plant overrides."""
-    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    """Runs the jobs on `engine` (local: across processes, one per core by default),
+    results in job order; each episode ends with an error after `timeout_s` seconds
+    (None: no limit); `action_mode` is ``--action-mode`` (None: each policy's own, else
+    metres). With `model_knows_plant` the model baselines are told each scenario's plant
+    overrides. `address` is the Ray cluster's (None: a local Ray instance)."""
     bar = _progress(len(jobs), progress)
-    results: list[RunResult] = []
-    if workers <= 1 or len(jobs) <= 1:
-        for j in jobs:
-            results.append(_job(j, timeout_s, action_mode, model_knows_plant))
+    results: list[RunResult | None] = [None] * len(jobs)
+    kw = {"timeout_s": timeout_s, "action_mode": action_mode, "model_knows_plant": model_knows_plant}
+    try:
+        for i, r in iter_engine(engine, jobs, workers, address, **kw):
+            results[i] = r
             bar(1)
-    else:
-        job = functools.partial(_job, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant)
-        results = _in_pool(jobs, workers, job, bar)
-    bar(0, close=True)
-    return results
+    finally:
+        bar(0, close=True)
+    assert all(r is not None for r in results)
+    return results  # type: ignore[return-value]
 
 
-def _in_pool(
-    jobs: Sequence[Job], workers: int, job: Callable[[Job], RunResult], bar: Callable[..., None]
-) -> list[RunResult]:
+def iter_engine(
+    engine: str, jobs: Sequence[Job], workers: int | None, address: str | None, **kw: Any
+) -> Iterator[tuple[int, RunResult]]:
+    """``iter_results`` of the named engine."""
+    if engine == "local":
+        if address is not None:
+            raise HarnessError("--address is for --engine ray")
+        return iter_results(jobs, workers, **kw)
+    if engine == "ray":
+        from hopper_env.bench import engine_ray
+
+        return engine_ray.iter_results(jobs, workers, address, **kw)
+    raise HarnessError(f"unknown engine '{engine}'; known: {', '.join(ENGINES)}")
+
+
+def iter_results(
+    jobs: Sequence[Job],
+    workers: int | None = None,
+    timeout_s: float | None = None,
+    action_mode: str | None = None,
+    model_knows_plant: bool = False,
+) -> Iterator[tuple[int, RunResult]]:
+    """(job index, result) as each run finishes, across `workers` processes (default:
+    one per core, capped by the jobs). The first failure ends the iteration with its
+    HarnessError."""
+    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    job = functools.partial(_job, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant)
+    if workers <= 1 or len(jobs) <= 1:
+        for i, j in enumerate(jobs):
+            yield i, job(j)
+        return
+    yield from _in_pool(jobs, workers, job)
+
+
+def _in_pool(jobs: Sequence[Job], workers: int, job: Callable[[Job], RunResult]) -> Iterator[tuple[int, RunResult]]:
     # concurrent.futures, not multiprocessing.Pool: a worker that dies (os._exit, a
     # crash) breaks the pool with BrokenProcessPool instead of losing its task and
     # leaving the wait for it hanging.
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-    futures: list[Future[RunResult]] = []
+    futures: dict[Future[RunResult], int] = {}
     finished = False
     try:
-        futures = [pool.submit(job, j) for j in jobs]
-        results = []
-        for f in futures:
-            results.append(f.result())
-            bar(1)
+        futures = {pool.submit(job, j): i for i, j in enumerate(jobs)}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            # In job order within a batch, so that a failure reported is the first job's.
+            for f in sorted(done, key=futures.__getitem__):
+                yield futures[f], f.result()
         finished = True
-        return results
     except BrokenProcessPool:
         raise HarnessError(
             "a worker process died while running an episode (a policy that calls os._exit() "
@@ -74,7 +117,7 @@ def _in_pool(
         if finished:
             pool.shutdown(wait=True)
         else:
-            # On an error or Ctrl-C the other episodes are not waited for.
+            # On an error, Ctrl-C or a consumer that stops early the other episodes are not waited for.
             for f in futures:
                 f.cancel()
             _kill_workers(pool)

@@ -18,7 +18,7 @@ import re
 import shutil
 import sys
 import tempfile
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -159,8 +159,10 @@ def lock_path(out: Path) -> Path:
 
 
 @contextlib.contextmanager
-def locked(out: Path) -> Iterator[None]:
+def locked(out: Path, check: Callable[[Path], None] | None = None) -> Iterator[None]:
     """Holds the lock of `out`; a second writer gets a HarnessError naming the holder's pid.
+    `check` refuses an `out` holding files the command did not write (default: those
+    of ``run`` and ``reproduce``).
 
     The lock is an flock on the lock file, so that a writer that died (even by SIGKILL)
     leaves no lock behind, only a file that the next writer takes over.
@@ -192,7 +194,7 @@ def locked(out: Path) -> Iterator[None]:
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         _recover(out)
-        _check_ours(out)
+        (check or _check_ours)(out)
         yield
     finally:
         with contextlib.suppress(FileNotFoundError):
@@ -221,7 +223,7 @@ def _recover(out: Path) -> None:
         shutil.rmtree(p, ignore_errors=True)
 
 
-def _stale_temp(name: str) -> str:
+def stale_temp(name: str) -> str:
     """The file an atomic_write temp file (``.<name>.<random>.tmp``) was for, else ""."""
     m = re.fullmatch(r"\.(.+)\.[^.]+\.tmp", name)
     return m.group(1) if m else ""
@@ -235,10 +237,10 @@ def _check_ours(out: Path) -> None:
     if not out.is_dir():
         raise HarnessError(f"--out {out} is a file, not a directory")
     for p in sorted(out.iterdir()):
-        ours = p.is_file() and (p.name in MANAGED_FILES or _stale_temp(p.name) in MANAGED_FILES)
+        ours = p.is_file() and (p.name in MANAGED_FILES or stale_temp(p.name) in MANAGED_FILES)
         if p.name == MANAGED_DIR and p.is_dir():
             ours = all(
-                q.is_file() and (q.suffix == ".csv" or _stale_temp(q.name).endswith(".csv")) for q in p.iterdir()
+                q.is_file() and (q.suffix == ".csv" or stale_temp(q.name).endswith(".csv")) for q in p.iterdir()
             )
         if not ours:
             raise HarnessError(

@@ -148,8 +148,13 @@ def tune(
     cma_seed: int = 1,
     sigma0: float = 1.0,
     progress: bool = True,
+    engine: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
 ) -> TuneResult:
-    """Runs CMA-ES and returns the parameter document and the per-generation curve."""
+    """Runs CMA-ES and returns the parameter document and the per-generation curve.
+    On ``engine="ray"`` each generation's candidates are Ray tasks (`address`: the
+    cluster, None for a local instance of `workers` CPUs); the document is the same."""
     try:
         import cma
     except ImportError:
@@ -163,8 +168,18 @@ def tune(
         raise HarnessError(f"--sigma0 must be a positive number, got {sigma0}")
     if not 1 <= cma_seed < 2**32:
         raise HarnessError(f"--cma-seed must be in [1, 2^32), got {cma_seed}")
+    if engine not in ("local", "ray"):
+        raise HarnessError(f"unknown engine '{engine}'; known: local, ray")
+    if engine == "local" and address is not None:
+        raise HarnessError("--address is for --engine ray")
+    ev: Any
     try:
-        ev = Evaluator(family_name, scenarios, train_seeds, popsize)
+        if engine == "ray":
+            from hopper_env.bench.engine_ray import RayEvaluator
+
+            ev = RayEvaluator(family_name, scenarios, train_seeds, popsize, address, workers)
+        else:
+            ev = Evaluator(family_name, scenarios, train_seeds, popsize)
     except ValueError as e:
         raise HarnessError(str(e)) from None
     fam = ev.family

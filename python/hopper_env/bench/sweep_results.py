@@ -1,0 +1,370 @@
+"""A sweep's output directory (docs/harness.md, Sweeps): each finished cell written as
+it arrives, resume, and the summary (bootstrap intervals, markdown, curves).
+
+Everything written is a function of the sweep and the cells' results alone, in the
+sweep's canonical cell order: the same bytes whichever engine ran the cells, in
+whatever order they finished, in one go or resumed.
+"""
+
+from __future__ import annotations
+
+import inspect
+import io
+import json
+import platform
+import shutil
+from collections.abc import Mapping, Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopper_env.bench.episode import RunResult
+from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.output import atomic_write, path_part, stale_temp, strict_json
+from hopper_env.bench.provenance import git_commit, package_version
+from hopper_env.bench.report import fmt
+from hopper_env.bench.sweep import Cell, Sweep
+
+SWEEP_FILE = "sweep.json"
+CELLS_DIR = "cells"
+PLOTS_DIR = "plots"
+FILES = frozenset({SWEEP_FILE, "cells.jsonl", "summary.json", "summary.md"})
+#: The bootstrap of each group's mean tracking score over its seeds.
+CONFIDENCE = 0.95
+N_RESAMPLES = 9999
+METHOD = "percentile"
+
+
+def cell_path(cell: Cell) -> str:
+    return f"{CELLS_DIR}/{path_part(cell.variant.name)}__{path_part(cell.policy)}__seed{cell.seed}.json"
+
+
+def cell_record(cell: Cell, r: RunResult) -> dict[str, Any]:
+    if r.scenario_hash != cell.variant.scenario_hash:
+        raise HarnessError(f"cell {cell.label()}: ran scenario hash {r.scenario_hash}, not the sweep's")
+    rec: dict[str, Any] = {
+        "variant": cell.variant.name,
+        "base": cell.variant.base,
+        "coords": dict(cell.variant.coords),
+        "policy": cell.policy,
+        "seed": cell.seed,
+        "scenario_hash": r.scenario_hash,
+        "skip_hops": r.skip_hops,
+        "action_mode": r.action_mode,
+        "metrics": strict_json(r.metrics),
+    }
+    if r.model_plant is not None:
+        rec["model_plant"] = r.model_plant
+    return rec
+
+
+def _dumps(rec: Any) -> str:
+    return json.dumps(rec, allow_nan=False, sort_keys=False)
+
+
+def check_ours(out: Path) -> None:
+    """Refuses an `out` holding anything a sweep did not write."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise HarnessError(f"--out {out} is a file, not a directory")
+    for p in sorted(out.iterdir()):
+        ours = p.is_file() and (p.name in FILES or stale_temp(p.name) in FILES)
+        for d, ext in ((CELLS_DIR, ".json"), (PLOTS_DIR, ".png")):
+            if p.name == d and p.is_dir():
+                ours = all(q.is_file() and (q.suffix == ext or stale_temp(q.name).endswith(ext)) for q in p.iterdir())
+        if not ours:
+            raise HarnessError(
+                f"--out {out} holds '{p.relative_to(out)}', which hopper-bench sweep did not write; "
+                "choose a new or empty directory"
+            )
+
+
+class Store:
+    """The output directory of one sweep, under its lock: cells on disk, by key."""
+
+    def __init__(self, out: Path, sweep: Sweep, resume: bool) -> None:
+        self.out = out
+        self.sweep = sweep
+        paths = [cell_path(c) for c in sweep.cells]
+        if len(set(paths)) != len(paths):
+            raise HarnessError("two cells of the sweep map to the same file name; rename a policy or scenario")
+        self.done: dict[tuple[str, str, int], dict[str, Any]] = {}
+        manifest = self._manifest()
+        if resume and (out / SWEEP_FILE).exists():
+            try:
+                old = json.loads((out / SWEEP_FILE).read_text())
+            except ValueError:
+                old = {}
+            if old.get("digest") != sweep.digest:
+                raise HarnessError(
+                    f"--resume: {out} holds the cells of another sweep (digest {old.get('digest')}, "
+                    f"this one {sweep.digest}); drop --resume to start over or choose another --out"
+                )
+            self._load_cells()
+        else:
+            for name in FILES:
+                (out / name).unlink(missing_ok=True)
+            for d in (CELLS_DIR, PLOTS_DIR):
+                shutil.rmtree(out / d, ignore_errors=True)
+        atomic_write(out / SWEEP_FILE, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+
+    def _manifest(self) -> dict[str, Any]:
+        return {
+            "digest": self.sweep.digest,
+            "cells": len(self.sweep.cells),
+            "sweep": self.sweep.document(),
+            "variants": [
+                {"name": v.name, "base": v.base, "coords": dict(v.coords), "scenario_hash": v.scenario_hash}
+                for v in self.sweep.variants()
+            ],
+        }
+
+    def _load_cells(self) -> None:
+        for c in self.sweep.cells:
+            p = self.out / cell_path(c)
+            try:
+                rec = json.loads(p.read_text())
+            except (OSError, ValueError):
+                continue  # missing, or not a whole record: run again
+            same = (rec.get("variant"), rec.get("policy"), rec.get("seed")) == c.key
+            if same and rec.get("scenario_hash") == c.variant.scenario_hash and "metrics" in rec:
+                self.done[c.key] = rec
+
+    def missing(self) -> list[Cell]:
+        return [c for c in self.sweep.cells if c.key not in self.done]
+
+    def add(self, cell: Cell, r: RunResult) -> None:
+        rec = cell_record(cell, r)
+        atomic_write(self.out / cell_path(cell), _dumps(rec) + "\n")
+        self.done[cell.key] = rec
+
+    def finish(self) -> dict[str, Any]:
+        """Writes cells.jsonl, summary.json, summary.md and the curves; the summary."""
+        records = [self.done[c.key] for c in self.sweep.cells]
+        atomic_write(self.out / "cells.jsonl", "".join(_dumps(r) + "\n" for r in records))
+        summary = summarise(self.sweep, records)
+        atomic_write(self.out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        atomic_write(self.out / "summary.md", summary_md(self.sweep, summary))
+        try:
+            plots = curves(self.sweep, summary)
+        except ImportError:
+            plots = {}
+        for name, png in plots.items():
+            atomic_write(self.out / PLOTS_DIR / name, png)
+        return summary
+
+
+# --- The summary ----------------------------------------------------------------
+
+
+def bootstrap_ci(values: Sequence[float], seed: int) -> tuple[float | None, float | None]:
+    """The 95 % percentile-bootstrap interval of the mean of `values` (scipy's, seeded);
+    None for fewer than two values, the value itself when all are equal."""
+    x = np.asarray(values, dtype=float)
+    if x.size < 2:
+        return None, None
+    if np.all(x == x[0]):
+        return float(x[0]), float(x[0])
+    from scipy import stats
+
+    kw: dict[str, Any] = {"confidence_level": CONFIDENCE, "n_resamples": N_RESAMPLES, "method": METHOD}
+    rng = np.random.default_rng(seed)
+    # scipy 1.15 renamed random_state to rng.
+    kw["rng" if "rng" in inspect.signature(stats.bootstrap).parameters else "random_state"] = rng
+    res = stats.bootstrap((x,), np.mean, **kw)
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def _versions() -> dict[str, Any]:
+    from hopper_env import _core
+
+    out: dict[str, Any] = {"hopper_env": package_version(), "plant_version": _core.PLANT_VERSION}
+    for pkg in ("numpy", "scipy", "gymnasium"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    out["python"] = platform.python_version()
+    return out
+
+
+def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The summary: provenance and one row per variant x policy, in cell order."""
+    try:
+        import scipy  # noqa: F401
+    except ImportError:
+        raise HarnessError("sweep's bootstrap intervals need scipy: pip install 'hopper_env[ci]'") from None
+    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["variant"], r["policy"]), []).append(r)
+    rows = []
+    for (variant, policy), rs in groups.items():
+        scores = [r["metrics"]["tracking_score_cm"] for r in rs]
+        valid = [float(s) for s in scores if s is not None]
+        lo, hi = bootstrap_ci(valid, sweep.bootstrap_seed)
+        abs_err = [r["metrics"]["mean_abs_error_cm"] for r in rs if r["metrics"]["mean_abs_error_cm"] is not None]
+        rows.append(
+            {
+                "base": rs[0]["base"],
+                "variant": variant,
+                "coords": rs[0]["coords"],
+                "policy": policy,
+                "seeds": [r["seed"] for r in rs],
+                "tracking_score_cm": float(np.mean(valid)) if valid else None,
+                "ci95_low_cm": lo,
+                "ci95_high_cm": hi,
+                "mean_abs_error_cm": float(np.mean(abs_err)) if abs_err else None,
+                "falls": sum(int(r["metrics"]["falls"]) for r in rs),
+                "clipped_actions": sum(int(r["metrics"]["clipped_actions"]) for r in rs),
+            }
+        )
+    return {
+        "format": "hopper_env.sweep_summary/1",
+        "sweep": sweep.name,
+        "digest": sweep.digest,
+        "cells": len(records),
+        "git_commit": git_commit(),
+        "versions": _versions(),
+        "seeds": {g.name: list(g.seeds) for g in sweep.grids},
+        "model_knows_plant": sweep.model_knows_plant,
+        "bootstrap": {
+            "statistic": "mean tracking_score_cm over the seeds",
+            "method": METHOD,
+            "confidence": CONFIDENCE,
+            "n_resamples": N_RESAMPLES,
+            "seed": sweep.bootstrap_seed,
+        },
+        "points": [
+            {"grid": g, "base": b, "axis": a, "value": v, "variant": n} for g, b, a, v, n in sweep.points
+        ],
+        "rows": strict_json(rows),
+    }
+
+
+def _cell_text(row: Mapping[str, Any]) -> str:
+    s = fmt(row["tracking_score_cm"])
+    if row["ci95_low_cm"] is not None:
+        s += f" [{fmt(row['ci95_low_cm'])}, {fmt(row['ci95_high_cm'])}]"
+    if row["falls"]:
+        s += f" ({row['falls']} fell)"
+    return s
+
+
+def _axes(sweep: Sweep) -> dict[tuple[str, str, str], list[tuple[float, str]]]:
+    """(grid, base, axis) -> [(value, variant)] in the sweep's value order."""
+    out: dict[tuple[str, str, str], list[tuple[float, str]]] = {}
+    for g, b, a, v, n in sweep.points:
+        out.setdefault((g, b, a), []).append((v, n))
+    return out
+
+
+def _axis_unit(sweep: Sweep, path: str) -> str:
+    scaled = any(a.scale for g in sweep.grids for a in g.axes if a.path == path)
+    return " (x nominal)" if scaled else ""
+
+
+def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
+    by = {(r["variant"], r["policy"]): r for r in summary["rows"]}
+    b = summary["bootstrap"]
+    v = summary["versions"]
+    out = [
+        f"# Sweep `{sweep.name}`",
+        "",
+        *([sweep.description, ""] if sweep.description else []),
+        "Mean tracking score (cm, docs/ci.md, Tracking score) over the seeds of each variant x policy, "
+        f"with its {round(100 * b['confidence'])} % {b['method']} bootstrap interval in brackets "
+        f"(scipy.stats.bootstrap, {b['n_resamples']} resamples, seed {b['seed']}); "
+        "\"fell\" counts the seeds whose episode ended in a fall.",
+        "",
+        f"Cells: {summary['cells']}; seeds: "
+        + "; ".join(f"{g} {_seed_text(s)}" for g, s in summary["seeds"].items())
+        + f"; models told the plant: {'yes' if sweep.model_knows_plant else 'no'}; digest `{sweep.digest}`; "
+        f"hopper_env {v['hopper_env']} (plant version {v['plant_version']}), numpy {v['numpy']}, "
+        f"scipy {v['scipy']}, Python {v['python']}; commit `{summary['git_commit']}`.",
+        "",
+    ]
+    for (g, base, axis), pts in _axes(sweep).items():
+        policies = list(dict.fromkeys(p for (var, p) in by if var in {n for _, n in pts}))
+        out += [f"## {base}: {axis}{_axis_unit(sweep, axis)} ({g})", ""]
+        out.append("| policy | " + " | ".join(f"{val:.6g}" for val, _ in pts) + " |")
+        out.append("|---" * (len(pts) + 1) + "|")
+        for pol in policies:
+            out.append(
+                f"| {pol} | " + " | ".join(_cell_text(by[(n, pol)]) if (n, pol) in by else "–" for _, n in pts) + " |"
+            )
+        out.append("")
+    out += [
+        "## All rows",
+        "",
+        "| variant | policy | seeds | tracking score (cm) | 95 % interval | mean abs (cm) | falls | clipped |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in summary["rows"]:
+        ci = "–" if r["ci95_low_cm"] is None else f"[{fmt(r['ci95_low_cm'])}, {fmt(r['ci95_high_cm'])}]"
+        out.append(
+            f"| {r['variant']} | {r['policy']} | {len(r['seeds'])} | {fmt(r['tracking_score_cm'])} | {ci} "
+            f"| {fmt(r['mean_abs_error_cm'])} | {r['falls']} | {r['clipped_actions']} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def _seed_text(seeds: Sequence[int]) -> str:
+    s = list(seeds)
+    if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
+        return f"{s[0]}-{s[-1]}"
+    return ",".join(map(str, s))
+
+
+def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
+    """One PNG per axis path: tracking score against the axis value, one panel per
+    (grid, base scenario), one line per policy with its bootstrap band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by = {(r["variant"], r["policy"]): r for r in summary["rows"]}
+    panels: dict[str, list[tuple[str, str, list[tuple[float, str]]]]] = {}
+    for (g, base, axis), pts in _axes(sweep).items():
+        panels.setdefault(axis, []).append((g, base, pts))
+    out: dict[str, bytes] = {}
+    for axis, ps in panels.items():
+        fig, axs = plt.subplots(1, len(ps), figsize=(5.2 * len(ps), 4.0), dpi=100, squeeze=False)
+        for ax, (g, base, pts) in zip(axs[0], ps):
+            names = {n for _, n in pts}
+            policies = list(dict.fromkeys(p for (var, p) in by if var in names))
+            positive = True
+            for pol in policies:
+                rows = [(val, by.get((n, pol))) for val, n in pts]
+                rows = [(val, r) for val, r in rows if r is not None and r["tracking_score_cm"] is not None]
+                if not rows:
+                    continue
+                order = sorted(rows, key=lambda t: t[0])
+                x = [val for val, _ in order]
+                y = [r["tracking_score_cm"] for _, r in order]
+                positive = positive and all(v > 0 for v in y)
+                (line,) = ax.plot(x, y, marker="o", ms=3, label=pol)
+                lo = [r["ci95_low_cm"] for _, r in order]
+                hi = [r["ci95_high_cm"] for _, r in order]
+                if all(v is not None for v in lo + hi):
+                    ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
+                fell = [(val, r["tracking_score_cm"]) for val, r in order if r["falls"]]
+                if fell:
+                    ax.plot(*zip(*fell), ls="none", marker="x", ms=7, color=line.get_color())
+            if positive:
+                ax.set_yscale("log")
+            ax.set_xlabel(f"{axis}{_axis_unit(sweep, axis)}")
+            ax.set_ylabel("mean tracking score (cm)")
+            ax.set_title(f"{base} ({g})", fontsize=10)
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.suptitle(f"{sweep.name}: {axis} (x: a fall; bands: 95 % bootstrap)", fontsize=11)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", metadata={"Software": None})
+        plt.close(fig)
+        out[f"{path_part(axis)}.png"] = buf.getvalue()
+    return out
