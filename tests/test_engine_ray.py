@@ -1,0 +1,97 @@
+"""``--engine ray`` (docs/harness.md, Engines): the same files, to the bit, as the local
+engine, for ``sweep``, ``run`` and ``tune``; a failed task reported by name. One local
+Ray instance of 2 CPUs for the module (its start-up costs seconds)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import ray  # scripts/check.sh installs the [ray] extra; without it this module fails, not skips
+
+from hopper_env.bench.cli import main
+
+
+TINY: dict[str, Any] = {
+    "name": "tiny",
+    "scenarios": ["vertical_short"],
+    "policies": ["paper_1d", "tuned:results/tuned/apex_feedback.json"],
+    "seeds": [0, 1],
+    "mode": "one_at_a_time",
+    "axes": [
+        {"path": "plant.m_s", "scale": True, "values": [0.9, 1.0, 1.1]},
+        {"path": "noise", "scale": True, "of": {"height": 0.002, "rate": 0.02}, "values": [0, 2]},
+    ],
+}
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def local_ray() -> Iterator[None]:
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def files(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def test_sweep_on_ray_writes_the_local_engines_bits(
+    local_ray: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(ROOT)  # the tuned policy's path is relative to the repository
+    path = tmp_path / "tiny.json"
+    path.write_text(json.dumps(TINY))
+    local, on_ray = tmp_path / "local", tmp_path / "ray"
+    assert main(["sweep", str(path), "--out", str(local), "--quiet", "--workers", "2"]) == 0
+    assert main(["sweep", str(path), "--out", str(on_ray), "--quiet", "--engine", "ray"]) == 0
+    want = files(local)
+    assert "plots/plant.m_s.png" in want and "plots/noise.png" in want and len(want) > 20
+    assert files(on_ray) == want
+    # Resume on Ray after losing cells: the same bits again.
+    cells = sorted((on_ray / "cells").iterdir())
+    for p in cells[1::2]:
+        p.unlink()
+    (on_ray / "summary.json").unlink()
+    assert main(["sweep", str(path), "--out", str(on_ray), "--quiet", "--engine", "ray", "--resume"]) == 0
+    assert files(on_ray) == want
+
+
+def test_run_on_ray_writes_the_local_engines_bits(local_ray: None, tmp_path: Path) -> None:
+    argv = ["run", "--scenario", "vertical_noisy", "--policy", "exact_td_1d", "--seeds", "0-2", "--quiet"]
+    assert main([*argv, "--out", str(tmp_path / "local")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "ray"), "--engine", "ray"]) == 0
+    want = files(tmp_path / "local")
+    assert len(want) == 5 and files(tmp_path / "ray") == want
+
+
+def test_tune_on_ray_finds_the_local_engines_parameters(local_ray: None, tmp_path: Path) -> None:
+    argv = ["tune", "--family", "apex_feedback", "--scenario", "vertical_short", "--train-seeds", "100-101"]
+    argv += ["--generations", "2", "--popsize", "5", "--quiet"]
+    assert main([*argv, "--out", str(tmp_path / "local.json")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "ray.json"), "--engine", "ray"]) == 0
+    a, b = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("local", "ray"))
+    assert a.pop("wall_time_s") > 0 and b.pop("wall_time_s") > 0  # the one field that is a measurement
+    assert a == b
+    assert (tmp_path / "local.csv").read_bytes() == (tmp_path / "ray.csv").read_bytes()
+
+
+def test_a_failing_task_is_retried_then_named_and_the_other_cells_kept(
+    local_ray: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # math:sqrt resolves and is callable, so it passes the driver's checks, and fails
+    # on its first observation (an array) inside the task.
+    doc = {**TINY, "policies": ["paper_1d", "math:sqrt"], "axes": [], "seeds": [0]}
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--engine", "ray"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "1 run failed (each tried 2 times): vertical_short / math:sqrt / seed 0: policy math:sqrt failed at hop 0" in err
+    assert "1 of 2 cells kept" in err and "--resume" in err
+    assert [p.name for p in (out / "cells").iterdir()] == ["vertical_short__paper_1d__seed0.json"]
