@@ -14,7 +14,6 @@ import ray  # scripts/check.sh installs the [ray] extra; without it this module 
 
 from hopper_env.bench.cli import main
 
-
 TINY: dict[str, Any] = {
     "name": "tiny",
     "scenarios": ["vertical_short"],
@@ -50,12 +49,11 @@ def test_sweep_on_ray_writes_the_local_engines_bits(
     assert main(["sweep", str(path), "--out", str(local), "--quiet", "--workers", "2"]) == 0
     assert main(["sweep", str(path), "--out", str(on_ray), "--quiet", "--engine", "ray"]) == 0
     want = files(local)
-    assert "plots/plant.m_s.png" in want and "plots/noise.png" in want and len(want) > 20
+    assert "plots/plant.m_s.png" in want and "plots/noise.png" in want and len(want) == 6
     assert files(on_ray) == want
     # Resume on Ray after losing cells: the same bits again.
-    cells = sorted((on_ray / "cells").iterdir())
-    for p in cells[1::2]:
-        p.unlink()
+    lines = (on_ray / "cells.jsonl").read_text().splitlines(keepends=True)
+    (on_ray / "cells.jsonl").write_text("".join(lines[::2]))
     (on_ray / "summary.json").unlink()
     assert main(["sweep", str(path), "--out", str(on_ray), "--quiet", "--engine", "ray", "--resume"]) == 0
     assert files(on_ray) == want
@@ -92,6 +90,10 @@ def test_a_failing_task_is_retried_then_named_and_the_other_cells_kept(
     assert main(["sweep", str(path), "--out", str(out), "--quiet", "--engine", "ray"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
-    assert "1 run failed (each tried 2 times): vertical_short / math:sqrt / seed 0: policy math:sqrt failed at hop 0" in err
+    assert (
+        "1 run failed (each tried 2 times): vertical_short / math:sqrt / seed 0: policy math:sqrt failed at hop 0"
+        in err
+    )
     assert "1 of 2 cells kept" in err and "--resume" in err
     assert [p.name for p in (out / "cells").iterdir()] == ["vertical_short__paper_1d__seed0.json"]
+    assert not (out / "summary.json").exists()

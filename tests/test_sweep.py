@@ -44,11 +44,20 @@ def files(d: Path) -> dict[str, bytes]:
     [
         ({"polices": ["x"]}, "unknown key 'polices'"),
         ({"axes": [{"path": "plant.m_s", "value": [1.0]}]}, "unknown key 'value'"),
-        ({"axes": [{"path": "plant.m_s", "range": {"start": 8, "stop": 9, "num": 3, "step": 1}}]}, "unknown key 'step'"),
-        ({"axes": [{"path": "plant.m_s", "range": {"start": 8, "stop": 9, "num": 0}}]}, "range.num must be an integer in [1, 10000], got 0"),
+        (
+            {"axes": [{"path": "plant.m_s", "range": {"start": 8, "stop": 9, "num": 3, "step": 1}}]},
+            "unknown key 'step'",
+        ),
+        (
+            {"axes": [{"path": "plant.m_s", "range": {"start": 8, "stop": 9, "num": 0}}]},
+            "range.num must be an integer in [1, 10000], got 0",
+        ),
         ({"axes": [{"path": "plant.m_s", "range": {"start": 8, "stop": 9}}]}, "missing key 'num'"),
         ({"axes": [{"path": "plant.m_s", "range": {"start": 8, "stop": 9, "num": 1}}]}, "num = 1 needs start = stop"),
-        ({"axes": [{"path": "plant.m_s", "range": {"start": "a", "stop": 9, "num": 2}}]}, "range.start must be a finite number"),
+        (
+            {"axes": [{"path": "plant.m_s", "range": {"start": "a", "stop": 9, "num": 2}}]},
+            "range.start must be a finite number",
+        ),
         ({"axes": [{"path": "plant.m_s", "values": []}]}, "values must be a non-empty list"),
         ({"axes": [{"path": "plant.m_s", "values": [1, 1]}]}, "lists a value twice"),
         ({"axes": [{"path": "plant.m_s"}]}, "needs exactly one of 'values'"),
@@ -57,7 +66,7 @@ def files(d: Path) -> dict[str, bytes]:
         ({"seeds": "3-1"}, "seeds must be like 0,1,2 or 0-9"),
         ({"mode": "grid"}, "mode must be one of product, one_at_a_time"),
         ({"axes": [{"path": "initial.y0", "values": [0.5]}]}, "'initial.y0' is not an override path"),
-        ({"axes": [{"path": "noise", "values": [1.0]}]}, "needs \"scale\": true"),
+        ({"axes": [{"path": "noise", "values": [1.0]}]}, 'needs "scale": true'),
         ({"axes": [{"path": "plant.m_sss", "values": [1.0]}]}, "'plant.m_sss': unknown plant parameter"),
         ({"axes": [{"path": "plant.m_s", "values": [-1.0]}]}, "m_s"),
         ({"axes": [{"path": "plant.m_s", "values": [1.0], "of": {"height": 1}}]}, "only the 'noise' axis takes 'of'"),
@@ -90,7 +99,10 @@ def test_not_json_and_duplicate_keys_are_refused(tmp_path: Path) -> None:
 
 
 def test_product_grid_expands_every_combination_in_order(tmp_path: Path) -> None:
-    doc = {**TINY, "axes": [*TINY["axes"], {"path": "control.k_xdot", "range": {"start": 0.02, "stop": 0.03, "num": 3}}]}
+    doc = {
+        **TINY,
+        "axes": [*TINY["axes"], {"path": "control.k_xdot", "range": {"start": 0.02, "stop": 0.03, "num": 3}}],
+    }
     sw = sweep_mod.load(write(tmp_path, doc))
     variants = sw.variants()
     assert len(variants) == 2 * 1 * 3 and len(sw.cells) == 6 * 2 * 2
@@ -176,10 +188,9 @@ def tiny_local(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 def test_local_sweep_writes_cells_and_a_summary_of_the_harness_numbers(tiny_local: tuple[Path, Path]) -> None:
     path, out = tiny_local
     sw = sweep_mod.load(path)
+    assert sorted(p.name for p in out.iterdir()) == ["cells.jsonl", "summary.json", "summary.md", "sweep.json"]
     cells = [json.loads(ln) for ln in (out / "cells.jsonl").read_text().splitlines()]
     assert [(c["variant"], c["policy"], c["seed"]) for c in cells] == [c.key for c in sw.cells]
-    for rec, cell in zip(cells, sw.cells):
-        assert json.loads((out / sweep_results.cell_path(cell)).read_text()) == rec
     # Each cell is the harness's own episode of the variant.
     c = sw.cells[3]
     r = run_episode(dict(c.variant.scenario), c.policy, c.seed)
@@ -215,16 +226,15 @@ def test_resume_runs_only_the_missing_cells_and_writes_the_same_bits(
 
     part = tmp_path / "part"
     shutil.copytree(out, part)
-    for name in ("cells.jsonl", "summary.json", "summary.md"):
+    for name in ("summary.json", "summary.md"):
         (part / name).unlink()
-    cells = sorted((part / "cells").iterdir())
-    for p in cells[::3]:
-        p.unlink()
-    (part / "cells" / cells[1].name).write_text('{"variant": "trunc')  # a cut write is rerun
+    lines = (part / "cells.jsonl").read_text().splitlines(keepends=True)
+    # Cells 0, 3, 6 lost; cell 1 cut short (a record is run again unless whole).
+    kept = [ln for i, ln in enumerate(lines) if i % 3 and i != 1] + [lines[1][:40]]
+    (part / "cells.jsonl").write_text("".join(kept))
     capsys.readouterr()
     assert main(["sweep", str(path), "--out", str(part), "--quiet", "--resume", "--workers", "1"]) == 0
-    ran = 8 - len(cells[1::3]) - len(cells[2::3]) + 1
-    assert f"{8 - ran} of 8 cells already in {part}; running {ran}" in capsys.readouterr().out
+    assert f"4 of 8 cells already in {part}; running 4" in capsys.readouterr().out
     assert files(part) == want
 
 
@@ -260,7 +270,7 @@ def test_resume_refuses_another_sweeps_output(tiny_local: tuple[Path, Path], tmp
     shutil.copytree(out, part)
     other = write(tmp_path, {**TINY, "seeds": [0, 1, 2]}, "other.json")
     assert main(["sweep", str(other), "--out", str(part), "--quiet", "--resume"]) == 2
-    assert len(list((part / "cells").iterdir())) == 8  # nothing lost
+    assert (part / "cells.jsonl").read_bytes() == (out / "cells.jsonl").read_bytes()  # nothing lost
 
 
 def test_sweep_refuses_an_out_with_foreign_files(tmp_path: Path) -> None:

@@ -17,7 +17,7 @@ from typing import Any
 
 from hopper_env import _core
 from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, policy_action_mode
-from hopper_env.bench.engine import ENGINES, iter_engine, run_many
+from hopper_env.bench.engine import ENGINES, Job, iter_engine, run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import (
     MANAGED_DIR,
@@ -153,7 +153,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     falls = sum(r["falls"] for r in summary["rows"])
     print(
         f"{sw.name}: {n} cells, {len(summary['rows'])} variant x policy rows, {falls} falls; "
-        f"wrote {out}: sweep.json, cells/, cells.jsonl, summary.json, summary.md"
+        f"wrote {out}: sweep.json, cells.jsonl, summary.json, summary.md"
         + (", plots/" if (out / sweep_results.PLOTS_DIR).is_dir() else "")
     )
     return 0
@@ -168,7 +168,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         raise HarnessError("reproduce draws PNG plots and needs matplotlib: pip install 'hopper_env[plot]'") from None
     out = Path(args.out)
     policies = list(REPRODUCE_POLICIES)
-    jobs = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
+    jobs: list[Job] = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
     # The readings table's runs beyond those (same seed, same bits, so not run twice).
     jobs += [j for j in readings.reading_jobs() if j not in jobs]
     plant_jobs = readings.plant_jobs()

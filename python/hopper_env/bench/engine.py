@@ -12,8 +12,8 @@ import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Any
 from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
 from hopper_env.bench.episode import RunResult, run_episode
 from hopper_env.bench.errors import HarnessError

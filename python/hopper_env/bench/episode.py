@@ -8,7 +8,7 @@ import json
 import math
 import signal
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 from hopper_env.bench.action_mode import DEFAULT_ACTION_MODE, policy_action_mode
@@ -125,7 +125,7 @@ def _ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: 
 
 
 def run_episode(
-    scenario_spec: str,
+    scenario_spec: str | Mapping[str, Any],
     policy_spec: str,
     seed: int,
     timeout_s: float | None = None,

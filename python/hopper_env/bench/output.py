@@ -239,9 +239,7 @@ def _check_ours(out: Path) -> None:
     for p in sorted(out.iterdir()):
         ours = p.is_file() and (p.name in MANAGED_FILES or stale_temp(p.name) in MANAGED_FILES)
         if p.name == MANAGED_DIR and p.is_dir():
-            ours = all(
-                q.is_file() and (q.suffix == ".csv" or stale_temp(q.name).endswith(".csv")) for q in p.iterdir()
-            )
+            ours = all(q.is_file() and (q.suffix == ".csv" or stale_temp(q.name).endswith(".csv")) for q in p.iterdir())
         if not ours:
             raise HarnessError(
                 f"--out {out} holds '{p.relative_to(out)}', which hopper-bench did not write; "

@@ -195,28 +195,28 @@ def _axis(obj: Any, where: str) -> Axis:
     a = _check_keys(obj, AXIS_KEYS, where)
     path = a.get("path")
     if not isinstance(path, str):
-        raise _fail(_at(where, f"path"), f"must be a string like 'plant.m_s' or 'noise', got {json.dumps(path)}")
+        raise _fail(_at(where, "path"), f"must be a string like 'plant.m_s' or 'noise', got {json.dumps(path)}")
     section, _, key = path.partition(".")
     scale = a.get("scale", False)
     if not isinstance(scale, bool):
-        raise _fail(_at(where, f"scale"), f"must be true or false, got {json.dumps(scale)}")
+        raise _fail(_at(where, "scale"), f"must be true or false, got {json.dumps(scale)}")
     if section in OVERRIDE_SECTIONS and key and "." not in key:
         pass
     elif section == "noise" and (key in NOISE_KEYS or (not key and scale)):
         pass
     elif path == "noise":
-        raise _fail(_at(where, f"path"), "'noise' (every level at once) needs \"scale\": true")
+        raise _fail(_at(where, "path"), "'noise' (every level at once) needs \"scale\": true")
     else:
         raise _fail(
-            _at(where, f"path"),
+            _at(where, "path"),
             f"'{path}' is not an override path; use {', '.join(s + '.KEY' for s in OVERRIDE_SECTIONS)}, "
             f"noise.KEY ({', '.join(NOISE_KEYS)}) or noise (with scale)",
         )
     of = a.get("of")
     if of is not None:
         if path != "noise":
-            raise _fail(_at(where, f"of"), "only the 'noise' axis takes 'of' (the noise levels its factors scale)")
-        _check_keys(of, NOISE_KEYS, _at(where, f"of"))
+            raise _fail(_at(where, "of"), "only the 'noise' axis takes 'of' (the noise levels its factors scale)")
+        _check_keys(of, NOISE_KEYS, _at(where, "of"))
         of = {k: _number(v, _at(where, f"of.{k}")) for k, v in of.items()}
         for k, v in of.items():
             if v < 0:
@@ -226,24 +226,26 @@ def _axis(obj: Any, where: str) -> Axis:
     if "values" in a:
         vals = a["values"]
         if not isinstance(vals, list) or not vals:
-            raise _fail(_at(where, f"values"), f"must be a non-empty list of numbers, got {json.dumps(vals)}")
+            raise _fail(_at(where, "values"), f"must be a non-empty list of numbers, got {json.dumps(vals)}")
         values = tuple(_number(v, _at(where, f"values[{i}]")) for i, v in enumerate(vals))
     else:
-        r = _check_keys(a["range"], RANGE_KEYS, _at(where, f"range"))
+        r = _check_keys(a["range"], RANGE_KEYS, _at(where, "range"))
         for k in RANGE_KEYS:
             if k not in r:
-                raise _fail(_at(where, f"range"), f"missing key '{k}' (needs start, stop, num)")
-        start, stop = _number(r["start"], _at(where, f"range.start")), _number(r["stop"], _at(where, f"range.stop"))
-        num = _int(r["num"], _at(where, f"range.num"), 1, RANGE_NUM_MAX)
+                raise _fail(_at(where, "range"), f"missing key '{k}' (needs start, stop, num)")
+        start, stop = _number(r["start"], _at(where, "range.start")), _number(r["stop"], _at(where, "range.stop"))
+        num = _int(r["num"], _at(where, "range.num"), 1, RANGE_NUM_MAX)
         if num == 1 and start != stop:
-            raise _fail(_at(where, f"range"), f"num = 1 needs start = stop, got {start} and {stop}")
+            raise _fail(_at(where, "range"), f"num = 1 needs start = stop, got {start} and {stop}")
         values = _linspace(start, stop, num)
     if len(set(values)) != len(values):
-        raise _fail(_at(where, f"values"), "lists a value twice")
+        raise _fail(_at(where, "values"), "lists a value twice")
     if len({Axis(path, (v,), scale).label(v) for v in values}) != len(values):
-        raise _fail(_at(where, f"values"), "has values equal to 6 significant digits (their variants' names would clash)")
+        raise _fail(
+            _at(where, "values"), "has values equal to 6 significant digits (their variants' names would clash)"
+        )
     if scale and any(v < 0 for v in values):
-        raise _fail(_at(where, f"values"), "scale factors must be >= 0")
+        raise _fail(_at(where, "values"), "scale factors must be >= 0")
     return Axis(path, values, scale, of)
 
 
@@ -263,24 +265,26 @@ def _grid(obj: Any, defaults: Mapping[str, Any], where: str, index: int) -> Grid
             raise _fail(where, f"missing key '{k}' (here or at the top level)")
     name = g.get("name", f"grid{index}")
     if not isinstance(name, str) or not name:
-        raise _fail(_at(where, f"name"), f"must be a non-empty string, got {json.dumps(name)}")
+        raise _fail(_at(where, "name"), f"must be a non-empty string, got {json.dumps(name)}")
     mode = g.get("mode", "product")
     if mode not in MODES:
-        raise _fail(_at(where, f"mode"), f"must be one of {', '.join(MODES)}, got {json.dumps(mode)}")
+        raise _fail(_at(where, "mode"), f"must be one of {', '.join(MODES)}, got {json.dumps(mode)}")
     axes_obj = g.get("axes", [])
     if not isinstance(axes_obj, list):
-        raise _fail(_at(where, f"axes"), f"must be a list of axes, got {json.dumps(axes_obj)}")
+        raise _fail(_at(where, "axes"), f"must be a list of axes, got {json.dumps(axes_obj)}")
     axes = tuple(_axis(a, _at(where, f"axes[{i}]")) for i, a in enumerate(axes_obj))
     if len({a.path for a in axes}) != len(axes):
-        raise _fail(_at(where, f"axes"), "lists a path twice")
-    policies = _names(g["policies"], _at(where, f"policies"))
+        raise _fail(_at(where, "axes"), "lists a path twice")
+    policies = _names(g["policies"], _at(where, "policies"))
     if "extra_policies" in g:
-        policies = _names([*policies, *_names(g["extra_policies"], _at(where, f"extra_policies"))], _at(where, f"policies"))
+        policies = _names(
+            [*policies, *_names(g["extra_policies"], _at(where, "extra_policies"))], _at(where, "policies")
+        )
     return Grid(
         name,
-        _names(g["scenarios"], _at(where, f"scenarios")),
+        _names(g["scenarios"], _at(where, "scenarios")),
         policies,
-        _seeds(g.get("seeds", [0]), _at(where, f"seeds")),
+        _seeds(g.get("seeds", [0]), _at(where, "seeds")),
         axes,
         mode,
     )
@@ -367,7 +371,9 @@ def _apply(scenario: dict[str, Any], axis: Axis, value: float, nominal: Mapping[
         if not key:
             levels = axis.of if axis.of is not None else (scenario.get("noise") or {})
             if not levels:
-                raise _fail(where, f"axis 'noise' scales the scenario's noise, and '{scenario['name']}' has none; give 'of'")
+                raise _fail(
+                    where, f"axis 'noise' scales the scenario's noise, and '{scenario['name']}' has none; give 'of'"
+                )
             noise.update({k: float(v) * value for k, v in levels.items()})
         else:
             noise[key] = float((scenario.get("noise") or {}).get(key, 0.0)) * value if axis.scale else value
@@ -431,7 +437,10 @@ def _expand(grids: Sequence[Grid]) -> tuple[list[Cell], list[Point]]:
                 for combo in itertools.product(*[[(a, v) for v in a.values] for a in g.axes]):
                     variants.append(_variant(base, combo, nominal, where))
                 if len(g.axes) == 1:
-                    points += [(g.name, str(base["name"]), g.axes[0].path, v, var.name) for v, var in zip(g.axes[0].values, variants)]
+                    points += [
+                        (g.name, str(base["name"]), g.axes[0].path, v, var.name)
+                        for v, var in zip(g.axes[0].values, variants)
+                    ]
             else:
                 variants.append(_variant(base, (), nominal, where))
                 for a in g.axes:

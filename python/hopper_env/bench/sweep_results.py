@@ -1,5 +1,6 @@
 """A sweep's output directory (docs/harness.md, Sweeps): each finished cell written as
-it arrives, resume, and the summary (bootstrap intervals, markdown, curves).
+it arrives (``cells/``, gathered into ``cells.jsonl`` at the end), resume, and the
+summary (bootstrap intervals, markdown, curves).
 
 Everything written is a function of the sweep and the cells' results alone, in the
 sweep's canonical cell order: the same bytes whichever engine ran the cells, in
@@ -123,15 +124,28 @@ class Store:
         }
 
     def _load_cells(self) -> None:
+        """The cells of a finished run (``cells.jsonl``) and of an unfinished one
+        (``cells/``); a record of another grid or cut short is run again."""
+        want = {c.key: c for c in self.sweep.cells}
+        found: list[Any] = []
+        try:
+            found += (self.out / "cells.jsonl").read_text().splitlines()
+        except OSError:
+            pass
         for c in self.sweep.cells:
-            p = self.out / cell_path(c)
             try:
-                rec = json.loads(p.read_text())
-            except (OSError, ValueError):
-                continue  # missing, or not a whole record: run again
-            same = (rec.get("variant"), rec.get("policy"), rec.get("seed")) == c.key
-            if same and rec.get("scenario_hash") == c.variant.scenario_hash and "metrics" in rec:
-                self.done[c.key] = rec
+                found.append((self.out / cell_path(c)).read_text())
+            except OSError:
+                pass
+        for text in found:
+            try:
+                rec = json.loads(text)
+                key = (rec["variant"], rec["policy"], rec["seed"])
+            except (ValueError, KeyError, TypeError):
+                continue
+            cell = want.get(key)
+            if cell is not None and rec.get("scenario_hash") == cell.variant.scenario_hash and "metrics" in rec:
+                self.done[key] = rec
 
     def missing(self) -> list[Cell]:
         return [c for c in self.sweep.cells if c.key not in self.done]
@@ -145,6 +159,8 @@ class Store:
         """Writes cells.jsonl, summary.json, summary.md and the curves; the summary."""
         records = [self.done[c.key] for c in self.sweep.cells]
         atomic_write(self.out / "cells.jsonl", "".join(_dumps(r) + "\n" for r in records))
+        # cells.jsonl holds them all now (and --resume reads it).
+        shutil.rmtree(self.out / CELLS_DIR, ignore_errors=True)
         summary = summarise(self.sweep, records)
         atomic_write(self.out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
         atomic_write(self.out / "summary.md", summary_md(self.sweep, summary))
@@ -237,9 +253,7 @@ def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, A
             "n_resamples": N_RESAMPLES,
             "seed": sweep.bootstrap_seed,
         },
-        "points": [
-            {"grid": g, "base": b, "axis": a, "value": v, "variant": n} for g, b, a, v, n in sweep.points
-        ],
+        "points": [{"grid": g, "base": b, "axis": a, "value": v, "variant": n} for g, b, a, v, n in sweep.points],
         "rows": strict_json(rows),
     }
 
@@ -262,6 +276,8 @@ def _axes(sweep: Sweep) -> dict[tuple[str, str, str], list[tuple[float, str]]]:
 
 
 def _axis_unit(sweep: Sweep, path: str) -> str:
+    if path == "noise":
+        return " (x its base levels)"
     scaled = any(a.scale for g in sweep.grids for a in g.axes if a.path == path)
     return " (x nominal)" if scaled else ""
 
@@ -277,7 +293,7 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
         "Mean tracking score (cm, docs/ci.md, Tracking score) over the seeds of each variant x policy, "
         f"with its {round(100 * b['confidence'])} % {b['method']} bootstrap interval in brackets "
         f"(scipy.stats.bootstrap, {b['n_resamples']} resamples, seed {b['seed']}); "
-        "\"fell\" counts the seeds whose episode ended in a fall.",
+        '"fell" counts the seeds whose episode ended in a fall.',
         "",
         f"Cells: {summary['cells']}; seeds: "
         + "; ".join(f"{g} {_seed_text(s)}" for g, s in summary["seeds"].items())
@@ -288,7 +304,7 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
     ]
     for (g, base, axis), pts in _axes(sweep).items():
         policies = list(dict.fromkeys(p for (var, p) in by if var in {n for _, n in pts}))
-        out += [f"## {base}: {axis}{_axis_unit(sweep, axis)} ({g})", ""]
+        out += [f"## {_panel(g, base)}: {axis}{_axis_unit(sweep, axis)}", ""]
         out.append("| policy | " + " | ".join(f"{val:.6g}" for val, _ in pts) + " |")
         out.append("|---" * (len(pts) + 1) + "|")
         for pol in policies:
@@ -311,6 +327,10 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
     return "\n".join(out) + "\n"
 
 
+def _panel(grid: str, base: str) -> str:
+    return base if grid == base else f"{base} ({grid})"
+
+
 def _seed_text(seeds: Sequence[int]) -> str:
     s = list(seeds)
     if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
@@ -331,22 +351,30 @@ def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
     for (g, base, axis), pts in _axes(sweep).items():
         panels.setdefault(axis, []).append((g, base, pts))
     out: dict[str, bytes] = {}
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    every = list(dict.fromkeys(p for (_, p) in by))
     for axis, ps in panels.items():
-        fig, axs = plt.subplots(1, len(ps), figsize=(5.2 * len(ps), 4.0), dpi=100, squeeze=False)
+        fig, axs = plt.subplots(1, len(ps), figsize=(5.2 * len(ps), 4.6), dpi=100, squeeze=False)
+        handles: dict[str, Any] = {}
         for ax, (g, base, pts) in zip(axs[0], ps):
             names = {n for _, n in pts}
             policies = list(dict.fromkeys(p for (var, p) in by if var in names))
             positive = True
             for pol in policies:
-                rows = [(val, by.get((n, pol))) for val, n in pts]
-                rows = [(val, r) for val, r in rows if r is not None and r["tracking_score_cm"] is not None]
-                if not rows:
+                found = [(val, by.get((n, pol))) for val, n in pts]
+                order = sorted(
+                    ((val, r) for val, r in found if r is not None and r["tracking_score_cm"] is not None),
+                    key=lambda t: t[0],
+                )
+                if not order:
                     continue
-                order = sorted(rows, key=lambda t: t[0])
                 x = [val for val, _ in order]
                 y = [r["tracking_score_cm"] for _, r in order]
                 positive = positive and all(v > 0 for v in y)
-                (line,) = ax.plot(x, y, marker="o", ms=3, label=pol)
+                # One colour per policy across the panels (and the files).
+                colour = colours[every.index(pol) % len(colours)]
+                (line,) = ax.plot(x, y, marker="o", ms=3, label=pol, color=colour)
+                handles.setdefault(pol, line)
                 lo = [r["ci95_low_cm"] for _, r in order]
                 hi = [r["ci95_high_cm"] for _, r in order]
                 if all(v is not None for v in lo + hi):
@@ -358,11 +386,13 @@ def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
                 ax.set_yscale("log")
             ax.set_xlabel(f"{axis}{_axis_unit(sweep, axis)}")
             ax.set_ylabel("mean tracking score (cm)")
-            ax.set_title(f"{base} ({g})", fontsize=10)
+            ax.set_title(_panel(g, base), fontsize=10)
             ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7)
-        fig.suptitle(f"{sweep.name}: {axis} (x: a fall; bands: 95 % bootstrap)", fontsize=11)
-        fig.tight_layout()
+        fig.suptitle(f"{sweep.name}: {axis} (x: a seed fell; bands: 95 % bootstrap over seeds)", fontsize=11)
+        ncol = min(len(handles), 3)
+        fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=ncol, fontsize=7, frameon=False)
+        lines = -(-len(handles) // max(ncol, 1))
+        fig.tight_layout(rect=(0, 0.045 * lines + 0.02, 1, 1))
         buf = io.BytesIO()
         fig.savefig(buf, format="png", metadata={"Software": None})
         plt.close(fig)
