@@ -11,7 +11,7 @@ import functools
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
@@ -101,12 +101,8 @@ def _in_pool(jobs: Sequence[Job], workers: int, job: Callable[[Job], RunResult])
     finished = False
     try:
         futures = {pool.submit(job, j): i for i, j in enumerate(jobs)}
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            # In job order within a batch, so that a failure reported is the first job's.
-            for f in sorted(done, key=futures.__getitem__):
-                yield futures[f], f.result()
+        for f in as_completed(futures):
+            yield futures[f], f.result()
         finished = True
     except BrokenProcessPool:
         raise HarnessError(
