@@ -5,6 +5,8 @@ Ray instance of 2 CPUs for the module (its start-up costs seconds)."""
 from __future__ import annotations
 
 import json
+import os
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -29,10 +31,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def local_ray() -> Iterator[None]:
-    ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+def local_ray(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    # A policy module that kills its worker, importable by the workers (they inherit
+    # the environment of the process that starts the local instance) and here.
+    mods = tmp_path_factory.mktemp("policies")
+    (mods / "kills_worker.py").write_text("import os\n\ndef policy(obs):\n    os._exit(3)\n")
+    old = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(mods), old) if p)
+    sys.path.insert(0, str(mods))
+    try:
+        ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+    finally:
+        if old is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = old
     yield
     ray.shutdown()
+    sys.path.remove(str(mods))
 
 
 def files(d: Path) -> dict[str, bytes]:
@@ -97,3 +113,21 @@ def test_a_failing_task_is_retried_then_named_and_the_other_cells_kept(
     assert "1 of 2 cells kept" in err and "--resume" in err
     assert [p.name for p in (out / "cells").iterdir()] == ["vertical_short__paper_1d__seed0.json"]
     assert not (out / "summary.json").exists()
+
+
+def test_a_lost_worker_is_retried_then_named_and_the_finished_cells_kept(
+    local_ray: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    doc = {**TINY, "policies": ["paper_1d", "kills_worker:policy"], "axes": [], "seeds": [0, 1]}
+    path = tmp_path / "crash.json"
+    path.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--engine", "ray"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "2 runs failed (each tried 2 times)" in err
+    assert "vertical_short / kills_worker:policy / seed 0: " in err and "vertical_short / kills_worker:policy / seed 1: " in err
+    assert "2 of 4 cells kept" in err
+    assert sorted(p.name for p in (out / "cells").iterdir()) == [
+        "vertical_short__paper_1d__seed0.json",
+        "vertical_short__paper_1d__seed1.json",
+    ]
