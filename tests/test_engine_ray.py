@@ -125,7 +125,10 @@ def test_a_lost_worker_is_retried_then_named_and_the_finished_cells_kept(
     assert main(["sweep", str(path), "--out", str(out), "--quiet", "--engine", "ray"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "2 runs failed (each tried 2 times)" in err
-    assert "vertical_short / kills_worker:policy / seed 0: " in err and "vertical_short / kills_worker:policy / seed 1: " in err
+    assert (
+        "vertical_short / kills_worker:policy / seed 0: " in err
+        and "vertical_short / kills_worker:policy / seed 1: " in err
+    )
     assert "2 of 4 cells kept" in err
     assert sorted(p.name for p in (out / "cells").iterdir()) == [
         "vertical_short__paper_1d__seed0.json",
