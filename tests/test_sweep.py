@@ -304,3 +304,31 @@ def test_address_needs_the_ray_engine(tmp_path: Path, capsys: pytest.CaptureFixt
     argv = ["run", "--scenario", "vertical_short", "--policy", "paper_1d", "--out", str(tmp_path / "o")]
     assert main([*argv, "--address", "auto", "--quiet"]) == 2
     assert "--address is for --engine ray" in capsys.readouterr().err
+
+
+def test_a_killed_sweep_resumes_from_the_cells_on_disk(tmp_path: Path) -> None:
+    import os
+    import signal
+    import subprocess
+    import time
+
+    doc = {"scenarios": ["vertical"], "policies": ["paper_1d"], "seeds": "0-59", "axes": []}
+    path = write(tmp_path, doc)
+    out = tmp_path / "out"
+    argv = [sys.executable, "-m", "hopper_env.bench.cli", "sweep", str(path), "--out", str(out), "--quiet"]
+    proc = subprocess.Popen([*argv, "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if len(list((out / "cells").glob("*.json"))) >= 3:
+            break
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+    kept = {p.name: p.read_text() for p in (out / "cells").glob("*.json")}
+    assert 3 <= len(kept) < 60
+    done = subprocess.run([*argv, "--resume"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"{len(kept)} of 60 cells already in {out}; running {60 - len(kept)}" in done.stdout
+    lines = (out / "cells.jsonl").read_text().splitlines(keepends=True)
+    assert len(lines) == 60 and all(text in lines for text in kept.values())
