@@ -332,3 +332,37 @@ def test_a_killed_sweep_resumes_from_the_cells_on_disk(tmp_path: Path) -> None:
     assert f"{len(kept)} of 60 cells already in {out}; running {60 - len(kept)}" in done.stdout
     lines = (out / "cells.jsonl").read_text().splitlines(keepends=True)
     assert len(lines) == 60 and all(text in lines for text in kept.values())
+
+
+def test_option_switch_and_integer_axes_keep_their_types(tmp_path: Path) -> None:
+    doc = {
+        "scenarios": ["vertical_short"],
+        "policies": ["paper_1d"],
+        "mode": "one_at_a_time",
+        "axes": [
+            {"path": "control.placement", "values": ["tuned", "raibert"]},
+            {"path": "control.hip_torque_enabled", "values": [True, False]},
+            {"path": "integrator.max_hop_steps", "values": [10000, 20000]},
+        ],
+    }
+    sw = sweep_mod.load(write(tmp_path, doc))
+    by = {v.name: v.scenario for v in sw.variants()}
+    assert list(by) == [
+        "vertical_short",
+        "vertical_short+control.placement=raibert",
+        "vertical_short+control.hip_torque_enabled=false",
+        "vertical_short+integrator.max_hop_steps=20000",
+    ]
+    assert by["vertical_short+control.hip_torque_enabled=false"]["overrides"]["control"] == {
+        "hip_torque_enabled": False
+    }
+    assert by["vertical_short+integrator.max_hop_steps=20000"]["overrides"]["integrator"]["max_hop_steps"] == 20000
+    out = tmp_path / "out"
+    assert main(["sweep", str(write(tmp_path, doc)), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    md = (out / "summary.md").read_text()
+    assert "| policy | tuned | raibert |" in md and "| policy | true | false |" in md
+    # Curves for the numeric axis only; an option's values are in the tables.
+    assert sorted(p.name for p in (out / "plots").iterdir()) == ["integrator.max_hop_steps.png"]
+    bad = {**doc, "axes": [{"path": "plant.m_s", "scale": True, "values": ["x"]}]}
+    with pytest.raises(HarnessError, match=r"values\[0\] must be a finite number \(a scale factor\)"):
+        sweep_mod.load(write(tmp_path, bad, "bad.json"))

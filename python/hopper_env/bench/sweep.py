@@ -37,20 +37,36 @@ MAX_CELLS = 1_000_000
 RANGE_NUM_MAX = 10_000
 
 
+#: An axis value: a number, or for a switch or an option (``control.placement``,
+#: ``control.hip_torque_enabled``) a string or a bool.
+Value = float | int | bool | str
 #: A point of a curve: (grid name, base scenario, axis path, value, variant name).
-Point = tuple[str, str, str, float, str]
+Point = tuple[str, str, str, Value, str]
+
+
+def value_text(value: Value) -> str:
+    """An axis value as written in names and tables: numbers to 6 significant digits."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return value
+    return f"{value:.6g}"
 
 
 @dataclasses.dataclass(frozen=True)
 class Axis:
     path: str
-    values: tuple[float, ...]
+    values: tuple[Value, ...]
     #: Values are factors of the base scenario's value (of ``of`` for ``noise``).
     scale: bool = False
     of: Mapping[str, float] | None = None
 
-    def label(self, value: float) -> str:
-        return f"{self.path}={'x' if self.scale else ''}{value:.6g}"
+    def label(self, value: Value) -> str:
+        return f"{self.path}={'x' if self.scale else ''}{value_text(value)}"
+
+    @property
+    def numeric(self) -> bool:
+        return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.values)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,7 +76,7 @@ class Variant:
     name: str
     base: str
     #: Axis path -> value (as written in the sweep: a factor for a scaled axis).
-    coords: Mapping[str, float]
+    coords: Mapping[str, Value]
     scenario: Mapping[str, Any]
     scenario_hash: str
 
@@ -158,6 +174,20 @@ def _number(v: Any, where: str) -> float:
     return float(v)
 
 
+def _value(v: Any, where: str, scale: bool) -> Value:
+    """An axis value: a finite number (an integer stays one, for integer parameters), or
+    unscaled a bool or a non-empty string."""
+    if not scale and (isinstance(v, bool) or (isinstance(v, str) and v)):
+        return v
+    if not scale and isinstance(v, int):
+        return v
+    if scale and (isinstance(v, bool) or not isinstance(v, (int, float))):
+        raise _fail(where, f"must be a finite number (a scale factor), got {json.dumps(v)}")
+    if isinstance(v, str) or v is None or isinstance(v, (list, dict)):
+        raise _fail(where, f"must be a finite number, a bool or a string, got {json.dumps(v)}")
+    return _number(v, where)
+
+
 def _int(v: Any, where: str, lo: int, hi: int) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
         raise _fail(where, f"must be an integer in [{lo}, {hi}], got {json.dumps(v)}")
@@ -226,8 +256,8 @@ def _axis(obj: Any, where: str) -> Axis:
     if "values" in a:
         vals = a["values"]
         if not isinstance(vals, list) or not vals:
-            raise _fail(_at(where, "values"), f"must be a non-empty list of numbers, got {json.dumps(vals)}")
-        values = tuple(_number(v, _at(where, f"values[{i}]")) for i, v in enumerate(vals))
+            raise _fail(_at(where, "values"), f"must be a non-empty list of values, got {json.dumps(vals)}")
+        values: tuple[Value, ...] = tuple(_value(v, _at(where, f"values[{i}]"), scale) for i, v in enumerate(vals))
     else:
         r = _check_keys(a["range"], RANGE_KEYS, _at(where, "range"))
         for k in RANGE_KEYS:
@@ -238,13 +268,13 @@ def _axis(obj: Any, where: str) -> Axis:
         if num == 1 and start != stop:
             raise _fail(_at(where, "range"), f"num = 1 needs start = stop, got {start} and {stop}")
         values = _linspace(start, stop, num)
-    if len(set(values)) != len(values):
+    if len({(type(v) is bool, v) for v in values}) != len(values):
         raise _fail(_at(where, "values"), "lists a value twice")
     if len({Axis(path, (v,), scale).label(v) for v in values}) != len(values):
         raise _fail(
             _at(where, "values"), "has values equal to 6 significant digits (their variants' names would clash)"
         )
-    if scale and any(v < 0 for v in values):
+    if scale and any(float(v) < 0 for v in values):
         raise _fail(_at(where, "values"), "scale factors must be >= 0")
     return Axis(path, values, scale, of)
 
@@ -364,7 +394,7 @@ def _base_values(scenario: Mapping[str, Any]) -> dict[str, Any]:
     return cfg
 
 
-def _apply(scenario: dict[str, Any], axis: Axis, value: float, nominal: Mapping[str, Any], where: str) -> None:
+def _apply(scenario: dict[str, Any], axis: Axis, value: Value, nominal: Mapping[str, Any], where: str) -> None:
     section, _, key = axis.path.partition(".")
     if section == "noise":
         noise = dict(scenario.get("noise") or {})
@@ -374,9 +404,11 @@ def _apply(scenario: dict[str, Any], axis: Axis, value: float, nominal: Mapping[
                 raise _fail(
                     where, f"axis 'noise' scales the scenario's noise, and '{scenario['name']}' has none; give 'of'"
                 )
-            noise.update({k: float(v) * value for k, v in levels.items()})
+            noise.update({k: float(v) * float(value) for k, v in levels.items()})
+        elif axis.scale:
+            noise[key] = float((scenario.get("noise") or {}).get(key, 0.0)) * float(value)
         else:
-            noise[key] = float((scenario.get("noise") or {}).get(key, 0.0)) * value if axis.scale else value
+            noise[key] = value
         scenario["noise"] = noise
         return
     base = nominal.get(section, {})
@@ -385,14 +417,14 @@ def _apply(scenario: dict[str, Any], axis: Axis, value: float, nominal: Mapping[
     if axis.scale:
         if isinstance(base[key], bool) or not isinstance(base[key], (int, float)):
             raise _fail(where, f"'{axis.path}' is not a number and cannot be scaled")
-        v: Any = float(base[key]) * value
+        v: Any = float(base[key]) * float(value)
     else:
         v = value
     overrides = scenario.setdefault("overrides", {})
     overrides[section] = {**overrides.get(section, {}), key: v}
 
 
-def _is_nominal(axis: Axis, value: float, base: Mapping[str, Any], nominal: Mapping[str, Any], where: str) -> bool:
+def _is_nominal(axis: Axis, value: Value, base: Mapping[str, Any], nominal: Mapping[str, Any], where: str) -> bool:
     """Whether `value` leaves the base scenario as it is, in effect (the nominal point
     of a one-at-a-time axis): same configuration, same non-zero noise levels."""
     sc = copy.deepcopy(dict(base))
@@ -404,7 +436,7 @@ def _is_nominal(axis: Axis, value: float, base: Mapping[str, Any], nominal: Mapp
     return levels(sc) == levels(base) and _base_values(sc) == nominal
 
 
-def _variant(base: Mapping[str, Any], coords: Sequence[tuple[Axis, float]], nominal: Any, where: str) -> Variant:
+def _variant(base: Mapping[str, Any], coords: Sequence[tuple[Axis, Value]], nominal: Any, where: str) -> Variant:
     from hopper_env.bench.provenance import scenario_hash
     from hopper_env.scenarios import scenario_json
 

@@ -26,7 +26,7 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write, path_part, stale_temp, strict_json
 from hopper_env.bench.provenance import git_commit, package_version
 from hopper_env.bench.report import fmt
-from hopper_env.bench.sweep import Cell, Sweep
+from hopper_env.bench.sweep import Cell, Sweep, Value, value_text
 
 SWEEP_FILE = "sweep.json"
 CELLS_DIR = "cells"
@@ -267,9 +267,9 @@ def _cell_text(row: Mapping[str, Any]) -> str:
     return s
 
 
-def _axes(sweep: Sweep) -> dict[tuple[str, str, str], list[tuple[float, str]]]:
+def _axes(sweep: Sweep) -> dict[tuple[str, str, str], list[tuple[Value, str]]]:
     """(grid, base, axis) -> [(value, variant)] in the sweep's value order."""
-    out: dict[tuple[str, str, str], list[tuple[float, str]]] = {}
+    out: dict[tuple[str, str, str], list[tuple[Value, str]]] = {}
     for g, b, a, v, n in sweep.points:
         out.setdefault((g, b, a), []).append((v, n))
     return out
@@ -305,7 +305,7 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
     for (g, base, axis), pts in _axes(sweep).items():
         policies = list(dict.fromkeys(p for (var, p) in by if var in {n for _, n in pts}))
         out += [f"## {_panel(g, base)}: {axis}{_axis_unit(sweep, axis)}", ""]
-        out.append("| policy | " + " | ".join(f"{val:.6g}" for val, _ in pts) + " |")
+        out.append("| policy | " + " | ".join(value_text(val) for val, _ in pts) + " |")
         out.append("|---" * (len(pts) + 1) + "|")
         for pol in policies:
             out.append(
@@ -347,9 +347,11 @@ def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
     import matplotlib.pyplot as plt
 
     by = {(r["variant"], r["policy"]): r for r in summary["rows"]}
-    panels: dict[str, list[tuple[str, str, list[tuple[float, str]]]]] = {}
+    panels: dict[str, list[tuple[str, str, list[tuple[Value, str]]]]] = {}
+    numeric = {a.path for g in sweep.grids for a in g.axes if a.numeric}
     for (g, base, axis), pts in _axes(sweep).items():
-        panels.setdefault(axis, []).append((g, base, pts))
+        if axis in numeric:  # an option's values (strings, bools) are in the tables only
+            panels.setdefault(axis, []).append((g, base, pts))
     out: dict[str, bytes] = {}
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     every = list(dict.fromkeys(p for (_, p) in by))
@@ -364,7 +366,7 @@ def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
                 found = [(val, by.get((n, pol))) for val, n in pts]
                 order = sorted(
                     ((val, r) for val, r in found if r is not None and r["tracking_score_cm"] is not None),
-                    key=lambda t: t[0],
+                    key=lambda t: float(t[0]),
                 )
                 if not order:
                     continue
