@@ -17,7 +17,7 @@ from typing import Any
 
 from hopper_env import _core
 from hopper_env.bench.action_mode import ACTION_MODES, clipped_warning, env_kwargs, policy_action_mode
-from hopper_env.bench.engine import run_many
+from hopper_env.bench.engine import ENGINES, Job, iter_engine, run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import (
     MANAGED_DIR,
@@ -87,6 +87,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             timeout_s=args.timeout_s,
             action_mode=args.action_mode,
             model_knows_plant=args.model_knows_plant,
+            engine=args.engine,
+            address=args.address,
         )
         write_results(results, out, extra={"table.md": metrics_table(results)})
     for r in results:
@@ -102,6 +104,64 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from hopper_env.bench import sweep as sweep_mod
+    from hopper_env.bench import sweep_results
+    from hopper_env.bench.engine import _progress
+    from hopper_env.bench.episode import check_not_trained_on
+
+    sw = sweep_mod.load(args.file)
+    if args.engine == "ray":
+        from hopper_env.bench.engine_ray import import_ray
+
+        import_ray()
+    # Every policy once in the driver, so that a bad one is one line before any cell runs.
+    for g in sw.grids:
+        for pol in g.policies:
+            policy = resolve_policy(pol)
+            policy_action_mode(policy, pol, None)
+            for s in g.seeds:
+                check_not_trained_on(policy, pol, s)
+    out = Path(args.out)
+    with locked(out, check=sweep_results.check_ours):
+        store = sweep_results.Store(out, sw, resume=args.resume)
+        todo = store.missing()
+        n = len(sw.cells)
+        if args.resume:
+            print(f"{n - len(todo)} of {n} cells already in {out}; running {len(todo)}")
+        jobs = [(dict(c.variant.scenario), c.policy, c.seed) for c in todo]
+        bar = _progress(len(jobs), not args.quiet)
+        try:
+            if jobs:
+                for i, r in iter_engine(
+                    args.engine, jobs, args.workers, args.address, model_knows_plant=sw.model_knows_plant
+                ):
+                    store.add(todo[i], r)
+                    bar(1)
+        except KeyboardInterrupt:
+            bar(0, close=True)
+            print(
+                f"hopper-bench: interrupted; {len(store.done)} of {n} cells kept in {out}: "
+                "rerun with --resume to run the rest",
+                file=sys.stderr,
+            )
+            return 130
+        except HarnessError as e:
+            raise HarnessError(
+                f"{e}; {len(store.done)} of {n} cells kept in {out}: rerun with --resume to run the rest"
+            ) from None
+        finally:
+            bar(0, close=True)
+        summary = store.finish()
+    falls = sum(r["falls"] for r in summary["rows"])
+    print(
+        f"{sw.name}: {n} cells, {len(summary['rows'])} variant x policy rows, {falls} falls; "
+        f"wrote {out}: sweep.json, cells.jsonl, summary.json, summary.md"
+        + (", plots/" if (out / sweep_results.PLOTS_DIR).is_dir() else "")
+    )
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from hopper_env.bench import plots, readings, stability_figure
 
@@ -111,7 +171,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         raise HarnessError("reproduce draws PNG plots and needs matplotlib: pip install 'hopper_env[plot]'") from None
     out = Path(args.out)
     policies = list(REPRODUCE_POLICIES)
-    jobs = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
+    jobs: list[Job] = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
     # The readings table's runs beyond those (same seed, same bits, so not run twice).
     jobs += [j for j in readings.reading_jobs() if j not in jobs]
     plant_jobs = readings.plant_jobs()
@@ -293,7 +353,14 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     jobs = [(sc, spec, seed) for spec in specs for sc in scenarios for seed in args.seeds]
     out = Path(args.out)
     with locked(out):
-        results = run_many(jobs, workers=args.workers, progress=not args.quiet, timeout_s=args.timeout_s)
+        results = run_many(
+            jobs,
+            workers=args.workers,
+            progress=not args.quiet,
+            timeout_s=args.timeout_s,
+            engine=args.engine,
+            address=args.address,
+        )
         table = lb.cells(results)
         ranks = lb.ranking(table, scenarios)
         meta = {
@@ -343,6 +410,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
         cma_seed=args.cma_seed,
         sigma0=args.sigma0,
         progress=not args.quiet,
+        engine=args.engine,
+        address=args.address,
+        workers=args.workers,
     )
     written = tune.write_outputs(result, out)
     doc = result.document
@@ -391,6 +461,20 @@ def _add_gate_flags(p: argparse.ArgumentParser) -> None:
         "--github",
         action="store_true",
         help="print GitHub Actions annotations; append a job summary to $GITHUB_STEP_SUMMARY",
+    )
+
+
+def _add_engine_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="local",
+        help="local: a process pool on this machine (default); ray: Ray tasks (needs the [ray] extra)",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="with --engine ray: the Ray cluster to use, e.g. auto (default: start a local Ray instance)",
     )
 
 
@@ -443,7 +527,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_action_mode_flag(r)
     _add_model_flag(r)
+    _add_engine_flags(r)
     r.set_defaults(func=cmd_run)
+
+    sw = sub.add_parser("sweep", help="run a sweep file's grid of scenario variants x policies x seeds")
+    sw.add_argument("file", help="sweep JSON file (docs/harness.md, Sweeps)")
+    sw.add_argument("--out", required=True, help="output directory")
+    sw.add_argument("--workers", type=int, default=None, help="processes or local Ray CPUs (default: cores)")
+    sw.add_argument("--resume", action="store_true", help="keep the cells already in --out; run only the missing")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine_flags(sw)
+    sw.set_defaults(func=cmd_sweep)
 
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
     rp.add_argument("--out", default="results/paper")
@@ -495,6 +589,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--sigma0", type=float, default=1.0, help="initial step, in units of each parameter's scale")
     t.add_argument("--out", required=True, help="parameter file PATH.json; PATH.csv and PATH.png beside it")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.add_argument("--workers", type=int, default=None, help="with --engine ray: tasks per generation (default: CPUs)")
+    _add_engine_flags(t)
     t.set_defaults(func=cmd_tune)
 
     from hopper_env.bench import leaderboard as lb
@@ -515,6 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
     lbp.add_argument("--workers", type=int, default=None)
     lbp.add_argument("--quiet", action="store_true")
     lbp.add_argument("--timeout-s", type=timeout, default=SCORE_TIMEOUT_S, help="per episode (default %(default)g)")
+    _add_engine_flags(lbp)
     lbp.set_defaults(func=cmd_leaderboard)
 
     c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")
