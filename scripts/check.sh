@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Every test of the project: Rust formatting, lints and tests, the Python package built
-# and installed with its test extra, Python lint, format and types, pytest, the stub
+# and installed with its test and rl extras, Python lint, format and types, pytest, the stub
 # check, and a scoring gate.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
 python3 -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
-python3 -m pip install --quiet ".[test]"
+python3 -m pip install --quiet ".[test,rl]"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace --release

@@ -9,6 +9,7 @@ policy that fails in any way or runs past ``--timeout-s``, a run with nothing sc
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Sequence
@@ -292,6 +293,49 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from hopper_env.bench import train
+
+    overrides: dict[str, Any] = {}
+    for item in args.hyper or []:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise HarnessError(f"--hyper takes KEY=VALUE (a JSON value), got '{item}'")
+        try:
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            raise HarnessError(f"--hyper {key}: '{value}' is not a JSON value") from None
+    cfg = train.TrainConfig(
+        algo=args.algo,
+        scenarios=args.scenario or list(train.DEFAULT_SCENARIOS),
+        timesteps=args.timesteps,
+        seed=args.seed,
+        n_envs=args.n_envs,
+        out=Path(args.out),
+        eval_every=args.eval_every or max(args.timesteps // 10, 1),
+        eval_seeds=args.eval_seeds,
+        eval_scenarios=args.eval_scenario,
+        action=args.action,
+        residual_scale=args.residual_scale,
+        fall_penalty=args.fall_penalty,
+        reward_scale=args.reward_scale,
+        keep=args.keep,
+        torch_threads=args.torch_threads,
+        overrides=overrides,
+        progress=not args.quiet,
+    )
+    doc = train.train(cfg)
+    kept = doc["eval_kept"]
+    per = ", ".join(f"{k} {v:.3f}" for k, v in kept["per_scenario_cm"].items())
+    print(
+        f"{doc['algorithm']}: {doc['timesteps']} steps in {doc['wall_time_s']:.0f} s "
+        f"({doc['steps_per_s']:.0f} steps/s); kept step {doc['kept']['timesteps']}: "
+        f"eval tracking score {kept['mean_cm']:.4f} cm ({per}), falls {kept['falls']}"
+    )
+    print(f"wrote {args.out}: actor.npz, model.zip, train.json, learning_curve.csv, learning_curve.png")
+    return 0
+
+
 def _add_model_flag(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--model-knows-plant",
@@ -433,6 +477,59 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="parameter file PATH.json; PATH.csv and PATH.png beside it")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=cmd_tune)
+
+    from hopper_env.bench import train as tr
+
+    tr_ = sub.add_parser("train", help="PPO or SAC (stable-baselines3, the [rl] extra) on the native vector env")
+    tr_.add_argument("--algo", choices=tr.ALGOS, default="sac", help="default sac")
+    tr_.add_argument(
+        "--scenario",
+        action="append",
+        help="repeatable; sub-environments are split over them (default: the six leaderboard scenarios)",
+    )
+    tr_.add_argument("--timesteps", type=integer, default=60_000, help="environment steps (hops), default 60000")
+    tr_.add_argument(
+        "--seed", type=integer, default=100, help=f"training seed >= {TRAIN_SEED_MIN}; env i gets seed + i (100)"
+    )
+    tr_.add_argument("--n-envs", type=integer, default=12, help="sub-environments (default 12)")
+    tr_.add_argument("--out", required=True, help="output directory")
+    tr_.add_argument("--eval-every", type=integer, default=None, help="steps between evaluations (default: a tenth)")
+    tr_.add_argument(
+        "--eval-seeds",
+        type=seeds,
+        default=list(tr.DEFAULT_EVAL_SEEDS),
+        help="held-out evaluation seeds (default 90-94; the leaderboard scores 0-9)",
+    )
+    tr_.add_argument("--eval-scenario", action="append", help="repeatable (default: the training scenarios)")
+    tr_.add_argument(
+        "--action",
+        choices=("residual", "normalized"),
+        default="residual",
+        help="residual on exact_td_1d (default) or the normalized setting",
+    )
+    tr_.add_argument(
+        "--residual-scale",
+        type=float,
+        default=tr.DEFAULT_RESIDUAL_SCALE,
+        help=f"m of setting per unit action (default {tr.DEFAULT_RESIDUAL_SCALE})",
+    )
+    tr_.add_argument(
+        "--fall-penalty",
+        type=float,
+        default=tr.DEFAULT_FALL_PENALTY,
+        help=f"the training scenarios' fall_penalty (default {tr.DEFAULT_FALL_PENALTY:g})",
+    )
+    tr_.add_argument(
+        "--reward-scale",
+        type=float,
+        default=tr.DEFAULT_REWARD_SCALE,
+        help=f"reward multiplier (default {tr.DEFAULT_REWARD_SCALE:g}: cm)",
+    )
+    tr_.add_argument("--keep", choices=("best", "last"), default="best", help="which evaluated actor to keep")
+    tr_.add_argument("--torch-threads", type=integer, default=1, help="default 1")
+    tr_.add_argument("--hyper", action="append", metavar="KEY=VALUE", help="override a hyperparameter (JSON value)")
+    tr_.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr_.set_defaults(func=cmd_train)
 
     c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")
     c.add_argument("a", help="baseline: summary.json or results directory")

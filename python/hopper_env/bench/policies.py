@@ -18,7 +18,9 @@ from hopper_env.bench.errors import HarnessError
 
 
 def resolve_policy(spec: str, model_plant: Mapping[str, Any] | None = None) -> Callable[..., float]:
-    """A baseline name, ``tuned:PATH`` (a parameter file of ``hopper-bench tune``), or
+    """A baseline name, ``tuned:PATH`` (a parameter file of ``hopper-bench tune``),
+    ``learned:PATH`` (an actor ``.npz`` of ``hopper-bench train``), ``sb3:PATH.zip`` (an
+    SB3 model, cached per process; needs the ``[rl]`` extra), or
     ``module:attribute`` naming a callable (or a class to instantiate with no
     arguments). A model baseline (``baselines.MODEL_NAMES``) is told the plant overrides
     ``model_plant`` when given (``--model-knows-plant``); other policies ignore them."""
@@ -26,6 +28,10 @@ def resolve_policy(spec: str, model_plant: Mapping[str, Any] | None = None) -> C
 
     if spec.startswith("tuned:"):
         return _tuned(spec.removeprefix("tuned:"))
+    if spec.startswith("learned:"):
+        return _learned(spec.removeprefix("learned:"))
+    if spec.startswith("sb3:"):
+        return _sb3(spec.removeprefix("sb3:"))
     if ":" not in spec:
         if spec not in baselines.NAMES:
             raise HarnessError(
@@ -64,6 +70,29 @@ def _tuned(path: str) -> Callable[..., float]:
 
     try:
         return tuned.load(path)
+    except ValueError as e:
+        raise HarnessError(str(e)) from None
+
+
+def _learned(path: str) -> Callable[..., float]:
+    """An exported actor (docs/harness.md, Learned controllers); numpy only."""
+    from hopper_env import learned
+
+    try:
+        return learned.load(path)
+    except ValueError as e:
+        raise HarnessError(str(e)) from None
+
+
+def _sb3(path: str) -> Callable[..., float]:
+    """An SB3 model, loaded once per process (docs/harness.md, Learned controllers)."""
+    from hopper_env.bench.train import require_rl
+
+    require_rl("--policy sb3:PATH")
+    from hopper_env import sb3
+
+    try:
+        return sb3.SB3Policy(path)
     except ValueError as e:
         raise HarnessError(str(e)) from None
 

@@ -1,0 +1,386 @@
+"""``hopper-bench train``: PPO or SAC (stable-baselines3) on the native vector env.
+
+The agent acts through :class:`hopper_env.sb3.HopperVecEnv` over the training
+scenarios; by default it learns a bounded residual on ``exact_td_1d`` (a = 0 is the
+baseline). Every ``--eval-every`` steps the current actor is exported and scored by
+the harness (``run_episode``, tracking score) on held-out evaluation seeds, which
+gives the learning curve; the best evaluated actor is kept. See docs/harness.md,
+Learned controllers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+import os
+import platform
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.output import atomic_write
+from hopper_env.bench.provenance import git_commit, package_version, scenario_hash
+from hopper_env.bench.scenario import resolve_scenario
+
+#: The extra that brings stable-baselines3 and torch.
+RL_EXTRA_HINT = "pip install 'hopper_env[rl]'"
+ALGOS = ("sac", "ppo")
+#: Default training and evaluation scenarios: the leaderboard's.
+DEFAULT_SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertical_mismatch", "random_targets")
+#: Evaluation seeds: from the scored range 0-99 but above the leaderboard's 0-9, so
+#: that the held-out leaderboard seeds are never seen, in training or in selection.
+DEFAULT_EVAL_SEEDS = (90, 91, 92, 93, 94)
+DEFAULT_RESIDUAL_SCALE = 0.005
+DEFAULT_FALL_PENALTY = 10.0
+DEFAULT_REWARD_SCALE = 100.0
+#: Hyperparameters by algorithm (SB3 keyword arguments); ``--gamma`` etc. override.
+DEFAULTS: dict[str, dict[str, Any]] = {
+    "sac": {
+        "learning_rate": 1e-3,
+        "buffer_size": 200_000,
+        "learning_starts": 1_000,
+        "batch_size": 256,
+        "tau": 0.01,
+        "gamma": 0.9,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "ent_coef": "auto",
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+    "ppo": {
+        "learning_rate": 3e-4,
+        "n_steps": 256,
+        "batch_size": 256,
+        "n_epochs": 10,
+        "gamma": 0.9,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "ent_coef": 0.0,
+        "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0},
+    },
+}
+
+
+def require_rl(what: str) -> None:
+    """A HarnessError naming the extra when stable-baselines3 or torch is missing."""
+    try:
+        import stable_baselines3  # noqa: F401
+        import torch  # noqa: F401
+    except ImportError:
+        raise RLMissing(f"{what} needs stable-baselines3 and torch: {RL_EXTRA_HINT}") from None
+
+
+class RLMissing(HarnessError):
+    """The ``[rl]`` extra is not installed."""
+
+
+@dataclasses.dataclass
+class TrainConfig:
+    algo: str = "sac"
+    scenarios: Sequence[str] = DEFAULT_SCENARIOS
+    timesteps: int = 60_000
+    seed: int = 100
+    n_envs: int = 12
+    out: Path = Path("results/learned/run")
+    eval_every: int = 6_000
+    eval_seeds: Sequence[int] = DEFAULT_EVAL_SEEDS
+    eval_scenarios: Sequence[str] | None = None
+    action: str = "residual"
+    residual_scale: float = DEFAULT_RESIDUAL_SCALE
+    fall_penalty: float = DEFAULT_FALL_PENALTY
+    reward_scale: float = DEFAULT_REWARD_SCALE
+    keep: str = "best"
+    torch_threads: int = 1
+    overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
+    progress: bool = True
+
+
+def check(cfg: TrainConfig) -> None:
+    from hopper_env import tuned
+
+    if cfg.algo not in ALGOS:
+        raise HarnessError(f"--algo must be one of {', '.join(ALGOS)}, got '{cfg.algo}'")
+    if cfg.seed < tuned.TRAIN_SEED_MIN:
+        raise HarnessError(
+            f"--seed must be >= {tuned.TRAIN_SEED_MIN}: seeds {tuned.SCORED_SEEDS.start}-"
+            f"{tuned.SCORED_SEEDS.stop - 1} are the scored ones, never trained on (got {cfg.seed})"
+        )
+    if cfg.timesteps < 1:
+        raise HarnessError(f"--timesteps must be at least 1, got {cfg.timesteps}")
+    if cfg.n_envs < len(cfg.scenarios):
+        n_sc = len(cfg.scenarios)
+        raise HarnessError(f"--n-envs must be at least the number of scenarios ({n_sc}), got {cfg.n_envs}")
+    if cfg.eval_every < 1:
+        raise HarnessError(f"--eval-every must be at least 1, got {cfg.eval_every}")
+    if not cfg.eval_seeds or len(set(cfg.eval_seeds)) != len(cfg.eval_seeds):
+        raise HarnessError("--eval-seeds must list at least one seed, none twice")
+    if cfg.action not in ("residual", "normalized"):
+        raise HarnessError(f"--action must be residual or normalized, got '{cfg.action}'")
+    if not (math.isfinite(cfg.residual_scale) and 0 < cfg.residual_scale <= 0.135):
+        raise HarnessError(f"--residual-scale must be in (0, 0.135] m, got {cfg.residual_scale}")
+    if not (math.isfinite(cfg.fall_penalty) and 0 <= cfg.fall_penalty <= 1e6):
+        raise HarnessError(f"--fall-penalty must be in [0, 1e6], got {cfg.fall_penalty}")
+    if not (math.isfinite(cfg.reward_scale) and cfg.reward_scale > 0):
+        raise HarnessError(f"--reward-scale must be a positive number, got {cfg.reward_scale}")
+    if cfg.keep not in ("best", "last"):
+        raise HarnessError(f"--keep must be best or last, got '{cfg.keep}'")
+    if cfg.torch_threads < 1:
+        raise HarnessError(f"--torch-threads must be at least 1, got {cfg.torch_threads}")
+    for k in cfg.overrides:
+        if k not in DEFAULTS[cfg.algo]:
+            raise HarnessError(f"unknown {cfg.algo} hyperparameter '{k}'; known: {', '.join(DEFAULTS[cfg.algo])}")
+
+
+def train_scenario(spec: str, fall_penalty: float) -> tuple[str, dict[str, Any]]:
+    """The training copy of a scenario: its `fall_penalty` set (the reward only; the
+    harness's scores do not depend on it)."""
+    name, text = resolve_scenario(spec)
+    sc = json.loads(text)
+    sc["fall_penalty"] = fall_penalty
+    return name, sc
+
+
+def _versions() -> dict[str, Any]:
+    from hopper_env import _core
+
+    out: dict[str, Any] = {"hopper_env": package_version(), "plant_version": _core.PLANT_VERSION}
+    for pkg in ("stable-baselines3", "torch", "numpy", "gymnasium"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    out["python"] = platform.python_version()
+    return out
+
+
+def evaluate(actor_path: Path, scenarios: Sequence[str], seeds: Sequence[int]) -> dict[str, Any]:
+    """Mean tracking score (cm) per scenario over `seeds` of the actor file, and the
+    falls, through the harness's episode loop."""
+    from hopper_env.bench.episode import run_episode
+
+    return evaluate_spec(f"learned:{actor_path}", scenarios, seeds, run_episode)
+
+
+def evaluate_spec(spec: str, scenarios: Sequence[str], seeds: Sequence[int], run: Callable[..., Any]) -> dict[str, Any]:
+    per: dict[str, float] = {}
+    falls = 0
+    for sc in scenarios:
+        scores = []
+        for s in seeds:
+            r = run(sc, spec, s)
+            scores.append(float(r.metrics["tracking_score_cm"]))
+            falls += int(r.metrics["falls"])
+        per[sc] = float(np.mean(scores))
+    return {"mean_cm": float(np.mean(list(per.values()))), "per_scenario_cm": per, "falls": falls}
+
+
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Trains, evaluates along the way, writes the outputs into ``cfg.out``; returns
+    the ``train.json`` document."""
+    check(cfg)
+    require_rl("train")
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from hopper_env import learned, sb3
+    from hopper_env.bench.episode import run_episode
+
+    eval_scenarios = list(cfg.eval_scenarios or cfg.scenarios)
+    named = [train_scenario(s, cfg.fall_penalty) for s in cfg.scenarios]
+    for s in eval_scenarios:
+        resolve_scenario(s)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(cfg.torch_threads)
+    set_random_seed(cfg.seed)
+    if cfg.action == "residual":
+        mapping = learned.ActionMapping("residual", "exact_td_1d", cfg.residual_scale)
+    else:
+        mapping = learned.ActionMapping("normalized", None)
+    raw = sb3.HopperVecEnv([sc for _, sc in named], cfg.n_envs, mapping=mapping, reward_scale=cfg.reward_scale)
+    raw.seed(cfg.seed)
+    venv = VecNormalize(VecMonitor(raw), norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=1.0)
+    hyper = {**DEFAULTS[cfg.algo], **cfg.overrides}
+    cls = SAC if cfg.algo == "sac" else PPO
+    model = cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **hyper)
+    train_seeds = list(range(cfg.seed, cfg.seed + cfg.n_envs))
+    selection_seeds = list(cfg.eval_seeds) if cfg.keep == "best" else []
+
+    baseline = {
+        name: evaluate_spec(name, eval_scenarios, cfg.eval_seeds, run_episode) for name in ("exact_td_1d", "oracle")
+    }
+    curve: list[dict[str, Any]] = []
+    best: dict[str, Any] = {"mean_cm": math.inf}
+    tmp = Path(tempfile.mkdtemp(prefix=".train-", dir=out))
+    t0 = time.monotonic()
+    eval_time = [0.0]
+    load_start = os.getloadavg()
+
+    def header_extra(steps: int) -> dict[str, Any]:
+        return {"train_seeds": train_seeds, "timesteps": steps, "scenarios": [n for n, _ in named]}
+
+    def do_eval(steps: int) -> None:
+        te = time.monotonic()
+        path = tmp / f"actor_{steps}.npz"
+        sb3.export_actor(model, path, mapping, venv, extra=header_extra(steps))
+        res = evaluate(path, eval_scenarios, cfg.eval_seeds)
+        row = {"timesteps": steps, "wall_s": round(time.monotonic() - t0, 3), **res}
+        curve.append(row)
+        if cfg.keep == "last" or res["mean_cm"] < best["mean_cm"] or not math.isfinite(best["mean_cm"]):
+            best.clear()
+            best.update(res, timesteps=steps, path=path, obs_norm=sb3.obs_norm_doc(venv))
+            model.save(tmp / "best_model.zip")
+        eval_time[0] += time.monotonic() - te
+        bar.set_postfix(eval_cm=f"{res['mean_cm']:.3f}", best_cm=f"{best['mean_cm']:.3f}")
+
+    bar = _bar(cfg.timesteps, cfg.progress)
+
+    class Progress(BaseCallback):  # type: ignore[misc]
+        def __init__(self) -> None:
+            super().__init__()
+            self._next = cfg.eval_every
+
+        def _on_step(self) -> bool:
+            bar.update(self.training_env.num_envs)
+            if self.num_timesteps >= self._next:
+                self._next += cfg.eval_every
+                do_eval(self.num_timesteps)
+            return True
+
+    try:
+        model.learn(total_timesteps=cfg.timesteps, callback=Progress())
+        if not curve or curve[-1]["timesteps"] != model.num_timesteps:
+            do_eval(model.num_timesteps)
+    finally:
+        bar.close()
+        venv.close()
+    wall = time.monotonic() - t0
+    load_end = os.getloadavg()
+
+    final_seeds = sorted(set(train_seeds) | set(selection_seeds))
+    actor_path = out / "actor.npz"
+    extra = {**header_extra(best["timesteps"]), "train_seeds": final_seeds}
+    # The kept actor, its header naming every seed that shaped it (selection included).
+    kept = learned.load(best["path"])
+    learned.save(actor_path, {**kept.header, **extra}, [(w, b) for w, b in _weights(best["path"])])
+    os.replace(tmp / "best_model.zip", out / "model.zip")
+    for f in tmp.iterdir():
+        f.unlink()
+    tmp.rmdir()
+
+    doc: dict[str, Any] = {
+        "format": "hopper_env.train/1",
+        "algorithm": cfg.algo.upper(),
+        "hyperparameters": hyper,
+        "timesteps": int(model.num_timesteps),
+        "kept": {"rule": cfg.keep, "timesteps": best["timesteps"], "eval_mean_cm": best["mean_cm"]},
+        "seed": cfg.seed,
+        "n_envs": cfg.n_envs,
+        "train_seeds": final_seeds,
+        "env_seeds": train_seeds,
+        "eval_seeds": list(cfg.eval_seeds),
+        "eval_every": cfg.eval_every,
+        "scenarios": [n for n, _ in named],
+        "scenario_hashes": {n: scenario_hash(json.dumps(sc)) for n, sc in named},
+        "eval_scenarios": eval_scenarios,
+        "mapping": mapping.to_json(),
+        "obs_norm": best["obs_norm"],
+        "fall_penalty": cfg.fall_penalty,
+        "reward_scale": cfg.reward_scale,
+        "eval_final": {k: v for k, v in curve[-1].items() if k != "wall_s"},
+        "eval_kept": {k: best[k] for k in ("mean_cm", "per_scenario_cm", "falls")},
+        "eval_baselines": baseline,
+        "wall_time_s": round(wall, 3),
+        "eval_time_s": round(eval_time[0], 3),
+        "steps_per_s": round(model.num_timesteps / max(wall - eval_time[0], 1e-9), 1),
+        "machine": {
+            "cpus": os.cpu_count(),
+            "torch_threads": cfg.torch_threads,
+            "loadavg_start": [round(x, 2) for x in load_start],
+            "loadavg_end": [round(x, 2) for x in load_end],
+        },
+        "versions": _versions(),
+        "git_commit": git_commit(),
+    }
+    atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    atomic_write(out / "learning_curve.csv", curve_csv(curve, eval_scenarios))
+    try:
+        atomic_write(out / "learning_curve.png", curve_png(curve, eval_scenarios, baseline, cfg.algo.upper()))
+    except ImportError:
+        pass
+    return doc
+
+
+def _weights(path: Path) -> list[tuple[Any, Any]]:
+    with np.load(path, allow_pickle=False) as z:
+        n = sum(1 for k in z.files if k.startswith("w"))
+        return [(z[f"w{i}"], z[f"b{i}"]) for i in range(n)]
+
+
+def _bar(total: int, enabled: bool) -> Any:
+    class Null:
+        def update(self, n: int) -> None:
+            pass
+
+        def set_postfix(self, **kw: Any) -> None:
+            pass
+
+        def close(self) -> None:
+            pass
+
+    if not enabled:
+        return Null()
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return Null()
+    return tqdm(total=total, unit="step", desc="train", leave=False)
+
+
+def curve_csv(curve: Sequence[dict[str, Any]], scenarios: Sequence[str]) -> str:
+    cols = ["timesteps", "wall_s", "mean_cm", "falls", *(f"{s}_cm" for s in scenarios)]
+    lines = [",".join(cols)]
+    for c in curve:
+        cells = [repr(c["timesteps"]), repr(c["wall_s"]), repr(c["mean_cm"]), repr(c["falls"])]
+        cells += [repr(c["per_scenario_cm"][s]) for s in scenarios]
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def curve_png(curve: Sequence[dict[str, Any]], scenarios: Sequence[str], baselines: dict[str, Any], algo: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = [c["timesteps"] for c in curve]
+    fig, ax = plt.subplots(figsize=(7.2, 4.4), dpi=100)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for j, s in enumerate(scenarios):
+        col = colors[j % len(colors)]
+        ax.plot(x, [c["per_scenario_cm"][s] for c in curve], color=col, marker=".", label=s)
+        ax.axhline(baselines["exact_td_1d"]["per_scenario_cm"][s], color=col, ls="--", lw=0.8)
+    ax.plot(x, [c["mean_cm"] for c in curve], color="k", lw=2, label="mean")
+    ax.axhline(baselines["exact_td_1d"]["mean_cm"], color="k", ls="--", lw=1, label="exact_td_1d (dashed)")
+    ax.set_yscale("log")
+    ax.set_xlabel("training steps (hops)")
+    ax.set_ylabel("tracking score on eval seeds (cm)")
+    ax.set_title(f"{algo}: held-out evaluation during training")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()

@@ -1,0 +1,280 @@
+"""Learned controllers: the SB3 adapter, ``hopper-bench train``, the numpy export and
+the ``learned:`` / ``sb3:`` policies (docs/harness.md, Learned controllers)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecNormalize
+
+from hopper_env import PneumaticHopperEnv, learned, sb3
+from hopper_env.bench.cli import main
+from hopper_env.bench.episode import run_episode
+from hopper_env.bench.policies import resolve_policy
+
+# vertical_short with sensor and actuator noise and drop jitter: every reset and step
+# draws from the RNG, so the streams across resets are exercised.
+NOISY_SHORT: dict[str, Any] = {
+    "name": "noisy_short",
+    "initial": {"y0": 0.55, "xdot0": 0.0, "y0_jitter": 0.03},
+    "profile": [{"hops": 8, "y_d": 0.5, "xdot_d": 0.0}, {"hops": 6, "y_d": 0.56, "xdot_d": 0.0}],
+    "noise": {"height": 0.002, "speed": 0.01, "action": 0.002},
+    "skip_hops": 2,
+}
+
+
+def _hand_rollout(scenarios: list[Any], counts: list[int], seed: int, actions: np.ndarray) -> list[Any]:
+    """SB3's same-step-reset semantics by hand on single environments: reset on done,
+    the final observation kept apart."""
+    envs = [PneumaticHopperEnv(scenario=sc) for sc, c in zip(scenarios, counts) for _ in range(c)]
+    obs = np.array([e.reset(seed=seed + i)[0] for i, e in enumerate(envs)])
+    out = [obs.copy()]
+    for a in actions:
+        step = []
+        for i, e in enumerate(envs):
+            o, r, term, trunc, _ = e.step(a[i])
+            final = None
+            if term or trunc:
+                final = o
+                o, _ = e.reset()
+            obs[i] = o
+            step.append((r, term or trunc, final, bool(trunc and not term)))
+        out.append((obs.copy(), step))
+    return out
+
+
+def test_adapter_transitions_equal_single_envs_stepped_by_hand() -> None:
+    scenarios: list[Any] = ["vertical_short", NOISY_SHORT]
+    venv = sb3.HopperVecEnv(scenarios, n_envs=5)  # 3 + 2
+    venv.seed(100)
+    rng = np.random.default_rng(0)
+    # Settings across the whole range: some hops fail, so episodes end both ways.
+    actions = rng.uniform(0.15, 0.285, size=(70, 5, 1)).astype(np.float32)
+    actions[:, 0] = 0.27  # one environment that survives to its truncation
+    hand = _hand_rollout(scenarios, [3, 2], 100, actions)
+    checked = VecCheckNan(venv, raise_exception=True)
+    obs = checked.reset()
+    np.testing.assert_array_equal(obs, hand[0])
+    ends = {"terminated": 0, "truncated": 0}
+    for a, (h_obs, h_step) in zip(actions, hand[1:]):
+        obs, rew, done, infos = checked.step(a)
+        np.testing.assert_array_equal(obs, h_obs)
+        for i, (r, d, final, tl) in enumerate(h_step):
+            assert rew[i] == np.float32(r) and done[i] == d
+            if d:
+                np.testing.assert_array_equal(infos[i]["terminal_observation"], final)
+                assert infos[i]["TimeLimit.truncated"] == tl
+                ends["truncated" if tl else "terminated"] += 1
+            else:
+                assert "terminal_observation" not in infos[i]
+    assert ends["terminated"] > 0 and ends["truncated"] > 0
+
+
+def test_adapter_matches_sb3_dummy_vec_env() -> None:
+    # SB3's own reference VecEnv over single environments gives the same transitions.
+    venv = sb3.HopperVecEnv([NOISY_SHORT], n_envs=3)
+    ref = DummyVecEnv([lambda: PneumaticHopperEnv(scenario=NOISY_SHORT) for _ in range(3)])
+    venv.seed(123)
+    ref.seed(123)
+    np.testing.assert_array_equal(venv.reset(), ref.reset())
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        a = rng.uniform(0.2, 0.285, size=(3, 1)).astype(np.float32)
+        o1, r1, d1, i1 = venv.step(a)
+        o2, r2, d2, i2 = ref.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        for a_info, b_info in zip(i1, i2):
+            assert a_info["TimeLimit.truncated"] == b_info["TimeLimit.truncated"]
+            assert ("terminal_observation" in a_info) == ("terminal_observation" in b_info)
+            if "terminal_observation" in b_info:
+                np.testing.assert_array_equal(a_info["terminal_observation"], b_info["terminal_observation"])
+
+
+def test_residual_mapping_zero_is_the_baseline() -> None:
+    from hopper_env import baselines
+
+    m = learned.ActionMapping("residual", "exact_td_1d", 0.005)
+    env = PneumaticHopperEnv(scenario="vertical_short")
+    obs, _ = env.reset(seed=0)
+    base = baselines.make("exact_td_1d")(obs)
+    assert m(obs[None], np.zeros((1, 1)))[0] == base
+    assert m(obs[None], np.array([[5.0]]))[0] == pytest.approx(min(base + 0.005, 0.285))
+    with pytest.raises(ValueError, match="residual scale"):
+        learned.ActionMapping("residual", "exact_td_1d", 0.0)
+    with pytest.raises(ValueError, match="residual base"):
+        learned.ActionMapping("residual", "oracle", 0.005)
+
+
+def _observations(n: int) -> np.ndarray:
+    """Real observations of random rollouts, and perturbed copies."""
+    venv = sb3.HopperVecEnv(["vertical_short", "lateral_050"], n_envs=4)
+    venv.seed(200)
+    rows = [venv.reset()]
+    rng = np.random.default_rng(2)
+    while sum(len(r) for r in rows) < n // 2:
+        rows.append(venv.step(rng.uniform(0.24, 0.285, size=(4, 1)).astype(np.float32))[0])
+    x = np.concatenate(rows)
+    return np.concatenate([x, x * rng.uniform(0.9, 1.1, size=x.shape).astype(np.float32)])[:n]
+
+
+@pytest.mark.parametrize("algo", [PPO, SAC])
+def test_exported_actor_matches_predict(algo: Any, tmp_path: Path) -> None:
+    mapping = learned.ActionMapping("residual", "exact_td_1d", 0.005)
+    raw = sb3.HopperVecEnv(["vertical_short"], n_envs=2, mapping=mapping, reward_scale=100.0)
+    raw.seed(100)
+    venv = VecNormalize(raw, norm_obs=True, norm_reward=False, gamma=1.0)
+    kw: dict[str, Any] = {"n_steps": 64, "batch_size": 64} if algo is PPO else {"learning_starts": 50, "batch_size": 32}
+    model = algo("MlpPolicy", venv, seed=100, device="cpu", policy_kwargs={"net_arch": [32, 32]}, **kw)
+    model.learn(300)
+    path = tmp_path / "actor.npz"
+    sb3.export_actor(model, path, mapping, venv)
+    actor = learned.load(path)
+    obs = _observations(2000)
+    want, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+    got = actor.action(obs)
+    assert got.shape == want.shape == (len(obs), 1)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+    # Not a constant: the comparison covers a range of actions.
+    assert np.ptp(want) > 1e-3
+    assert actor.action_mode == "metres" and actor.header["algorithm"] == algo.__name__
+
+
+def test_learned_policy_runs_without_torch(tmp_path: Path) -> None:
+    path = tmp_path / "a.npz"
+    w = [(np.ones((4, 16), np.float32) * 0.01, np.zeros(4, np.float32)), (np.ones((1, 4), np.float32), np.zeros(1))]
+    header = {
+        "activations": ["tanh", "identity"],
+        "squash": "tanh",
+        "action_low": [-1.0],
+        "action_high": [1.0],
+        "mapping": {"mode": "residual", "base": "exact_td_1d", "scale": 0.004, "low": 0.15, "high": 0.285},
+        "obs_norm": None,
+        "train_seeds": [100],
+    }
+    learned.save(path, header, w)
+    code = (
+        "import sys\n"
+        "from hopper_env.bench.episode import run_episode\n"
+        f"r = run_episode('vertical_short', 'learned:{path}', 0)\n"
+        "assert r.metrics['hops'] == 20, r.metrics\n"
+        "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+def test_malformed_actor_files_are_one_line_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, header=np.array(json.dumps({"format": "other"})))
+    junk = tmp_path / "junk.npz"
+    junk.write_text("not a zip")
+    for p, msg in ((bad, "field 'format'"), (junk, "not a numpy"), (tmp_path / "none.npz", "cannot read")):
+        argv = ["run", "--scenario", "vertical_short", "--policy", f"learned:{p}", "--out", str(tmp_path / "o")]
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert msg in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("train") / "ppo"
+    argv = ["train", "--algo", "ppo", "--scenario", "vertical_short", "--scenario", "lateral_050"]
+    argv += ["--timesteps", "512", "--n-envs", "2", "--eval-every", "256", "--eval-seeds", "90,91"]
+    argv += ["--hyper", "n_steps=128", "--hyper", "batch_size=64", "--quiet", "--out", str(out)]
+    assert main(argv) == 0
+    return out
+
+
+def test_train_writes_model_actor_curve_and_provenance(trained: Path) -> None:
+    doc = json.loads((trained / "train.json").read_text())
+    assert doc["algorithm"] == "PPO" and doc["timesteps"] == 512 and doc["seed"] == 100
+    assert doc["env_seeds"] == [100, 101]
+    # The best evaluated actor is kept, so the evaluation seeds shaped it too.
+    assert doc["train_seeds"] == [90, 91, 100, 101] and doc["kept"]["rule"] == "best"
+    assert doc["hyperparameters"]["n_steps"] == 128
+    assert doc["wall_time_s"] > 0 and doc["steps_per_s"] > 0 and len(doc["machine"]["loadavg_start"]) == 3
+    for pkg in ("torch", "stable-baselines3", "hopper_env", "numpy"):
+        assert doc["versions"][pkg]
+    assert doc["mapping"] == {"mode": "residual", "base": "exact_td_1d", "scale": 0.005, "low": 0.15, "high": 0.285}
+    with (trained / "learning_curve.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["timesteps"]) for r in rows] == [256, 512]
+    kept = next(r for r in rows if int(r["timesteps"]) == doc["kept"]["timesteps"])
+    assert float(kept["mean_cm"]) == doc["eval_kept"]["mean_cm"]
+    assert (trained / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (trained / "model.zip").stat().st_size > 0
+    assert not [p for p in trained.iterdir() if p.name.startswith(".")]
+
+
+def test_kept_actor_scores_as_evaluated_and_matches_sb3(trained: Path, tmp_path: Path) -> None:
+    doc = json.loads((trained / "train.json").read_text())
+    actor = learned.load(trained / "actor.npz")
+    assert actor.train_seeds == frozenset(doc["train_seeds"])
+    # The harness refuses the seeds it was trained or selected on.
+    assert main(["run", "--scenario", "lateral_050", "--policy", f"learned:{trained / 'actor.npz'}",
+                 "--seeds", "90", "--out", str(tmp_path / "x")]) == 2  # fmt: skip
+    sb3_policy = resolve_policy(f"sb3:{trained / 'model.zip'}")
+    assert sb3_policy.action_mode == actor.action_mode == "metres"  # type: ignore[attr-defined]
+    obs = _observations(200)
+    a = np.array([actor(o) for o in obs])
+    b = np.array([sb3_policy(o) for o in obs])
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-8)  # 1e-6 of action x 0.005 m scale
+    for spec in (f"learned:{trained / 'actor.npz'}", f"sb3:{trained / 'model.zip'}"):
+        r = run_episode("vertical_short", spec, 0)
+        assert r.metrics["hops"] > 0 and r.action_mode == "metres"
+
+
+def test_sb3_model_is_loaded_once_per_process(trained: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    calls = []
+    real = sb3._load_model
+
+    def counting(p: Path) -> Any:
+        calls.append(p)
+        return real(p)
+
+    monkeypatch.setattr(sb3, "_MODELS", {})
+    monkeypatch.setattr(sb3, "_load_model", counting)
+    for s in (0, 1, 2):
+        run_episode("vertical_short", f"sb3:{trained / 'model.zip'}", s)
+    assert len(calls) == 1
+
+
+def test_train_refuses_scored_seeds(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["train", "--seed", "5", "--timesteps", "10", "--out", str(tmp_path / "t")]) == 2
+    err = capsys.readouterr().err
+    assert "--seed must be >= 100" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["train", "--timesteps", "10", "--out", "OUT"],
+        ["run", "--scenario", "vertical_short", "--policy", "sb3:model.zip", "--out", "OUT"],
+    ],
+)
+def test_without_the_rl_extra_one_line_and_exit_2(argv: list[str], tmp_path: Path) -> None:
+    argv = [a.replace("OUT", str(tmp_path / "o")) for a in argv]
+    # A None entry in sys.modules makes the import fail as if the package were missing.
+    code = (
+        "import sys\n"
+        "sys.modules['stable_baselines3'] = None\n"
+        "sys.modules['torch'] = None\n"
+        "from hopper_env.bench.cli import main\n"
+        f"sys.exit(main({argv!r}))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=os.environ)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "pip install 'hopper_env[rl]'" in lines[0], out.stderr
