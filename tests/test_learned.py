@@ -207,7 +207,7 @@ def test_train_writes_model_actor_curve_and_provenance(trained: Path) -> None:
     assert doc["wall_time_s"] > 0 and doc["steps_per_s"] > 0 and len(doc["machine"]["loadavg_start"]) == 3
     for pkg in ("torch", "stable-baselines3", "hopper_env", "numpy"):
         assert doc["versions"][pkg]
-    assert doc["mapping"] == {"mode": "residual", "base": "exact_td_1d", "scale": 0.005, "low": 0.15, "high": 0.285}
+    assert doc["mapping"] == {"mode": "residual", "base": "exact_td_1d", "scale": 0.002, "low": 0.15, "high": 0.285}
     with (trained / "learning_curve.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [int(r["timesteps"]) for r in rows] == [256, 512]
@@ -230,7 +230,7 @@ def test_kept_actor_scores_as_evaluated_and_matches_sb3(trained: Path, tmp_path:
     obs = _observations(200)
     a = np.array([actor(o) for o in obs])
     b = np.array([sb3_policy(o) for o in obs])
-    np.testing.assert_allclose(a, b, rtol=0, atol=1e-8)  # 1e-6 of action x 0.005 m scale
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-8)  # 1e-6 of action x the 0.002 m scale
     for spec in (f"learned:{trained / 'actor.npz'}", f"sb3:{trained / 'model.zip'}"):
         r = run_episode("vertical_short", spec, 0)
         assert r.metrics["hops"] > 0 and r.action_mode == "metres"

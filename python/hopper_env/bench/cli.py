@@ -481,13 +481,15 @@ def build_parser() -> argparse.ArgumentParser:
     from hopper_env.bench import train as tr
 
     tr_ = sub.add_parser("train", help="PPO or SAC (stable-baselines3, the [rl] extra) on the native vector env")
-    tr_.add_argument("--algo", choices=tr.ALGOS, default="sac", help="default sac")
+    tr_.add_argument("--algo", choices=tr.ALGOS, default="ppo", help="default ppo")
     tr_.add_argument(
         "--scenario",
         action="append",
         help="repeatable; sub-environments are split over them (default: the six leaderboard scenarios)",
     )
-    tr_.add_argument("--timesteps", type=integer, default=60_000, help="environment steps (hops), default 60000")
+    tr_.add_argument(
+        "--timesteps", type=integer, default=tr.DEFAULT_TIMESTEPS, help=f"hops in all (default {tr.DEFAULT_TIMESTEPS})"
+    )
     tr_.add_argument(
         "--seed", type=integer, default=100, help=f"training seed >= {TRAIN_SEED_MIN}; env i gets seed + i (100)"
     )

@@ -32,14 +32,16 @@ from hopper_env.bench.scenario import resolve_scenario
 
 #: The extra that brings stable-baselines3 and torch.
 RL_EXTRA_HINT = "pip install 'hopper_env[rl]'"
-ALGOS = ("sac", "ppo")
+ALGOS = ("ppo", "sac")
 #: Default training and evaluation scenarios: the leaderboard's.
 DEFAULT_SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertical_mismatch", "random_targets")
 #: Evaluation seeds: from the scored range 0-99 but above the leaderboard's 0-9, so
 #: that the held-out leaderboard seeds are never seen, in training or in selection.
 DEFAULT_EVAL_SEEDS = (90, 91, 92, 93, 94)
-DEFAULT_RESIDUAL_SCALE = 0.005
+DEFAULT_RESIDUAL_SCALE = 0.002
 DEFAULT_FALL_PENALTY = 10.0
+#: About 13 min of PPO on the 2-core machine (docs/harness.md, Learned controllers).
+DEFAULT_TIMESTEPS = 700_000
 DEFAULT_REWARD_SCALE = 100.0
 #: Hyperparameters by algorithm (SB3 keyword arguments); ``--gamma`` etc. override.
 DEFAULTS: dict[str, dict[str, Any]] = {
@@ -49,7 +51,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "learning_starts": 1_000,
         "batch_size": 256,
         "tau": 0.01,
-        "gamma": 0.9,
+        "gamma": 0.5,
         "train_freq": 1,
         "gradient_steps": 1,
         "ent_coef": "auto",
@@ -60,7 +62,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "n_steps": 256,
         "batch_size": 256,
         "n_epochs": 10,
-        "gamma": 0.9,
+        "gamma": 0.5,
         "gae_lambda": 0.95,
         "clip_range": 0.2,
         "ent_coef": 0.0,
@@ -84,13 +86,13 @@ class RLMissing(HarnessError):
 
 @dataclasses.dataclass
 class TrainConfig:
-    algo: str = "sac"
+    algo: str = "ppo"
     scenarios: Sequence[str] = DEFAULT_SCENARIOS
-    timesteps: int = 60_000
+    timesteps: int = DEFAULT_TIMESTEPS
     seed: int = 100
     n_envs: int = 12
     out: Path = Path("results/learned/run")
-    eval_every: int = 6_000
+    eval_every: int = DEFAULT_TIMESTEPS // 10
     eval_seeds: Sequence[int] = DEFAULT_EVAL_SEEDS
     eval_scenarios: Sequence[str] | None = None
     action: str = "residual"
