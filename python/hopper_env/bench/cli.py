@@ -1,4 +1,4 @@
-"""``hopper-bench``: run, reproduce, score and tune height controllers.
+"""``hopper-bench``: run, reproduce, score, tune and train height controllers.
 
 Exit codes: 0 success (or a passing score), 1 a failing score, 2 a usage or input
 error (printed as one line, never a traceback): a bad argument, scenario or policy, a

@@ -16,6 +16,7 @@ import json
 import math
 import os
 import platform
+import shutil
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -260,26 +261,22 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                 do_eval(self.num_timesteps)
             return True
 
+    final_seeds = sorted(set(train_seeds) | set(selection_seeds))
     try:
         model.learn(total_timesteps=cfg.timesteps, callback=Progress())
         if not curve or curve[-1]["timesteps"] != model.num_timesteps:
             do_eval(model.num_timesteps)
+        wall = time.monotonic() - t0
+        load_end = os.getloadavg()
+        # The kept actor, its header naming every seed that shaped it (selection included).
+        kept = learned.load(best["path"])
+        extra = {**header_extra(best["timesteps"]), "train_seeds": final_seeds}
+        learned.save(out / "actor.npz", {**kept.header, **extra}, _weights(best["path"]))
+        os.replace(tmp / "best_model.zip", out / "model.zip")
     finally:
         bar.close()
         venv.close()
-    wall = time.monotonic() - t0
-    load_end = os.getloadavg()
-
-    final_seeds = sorted(set(train_seeds) | set(selection_seeds))
-    actor_path = out / "actor.npz"
-    extra = {**header_extra(best["timesteps"]), "train_seeds": final_seeds}
-    # The kept actor, its header naming every seed that shaped it (selection included).
-    kept = learned.load(best["path"])
-    learned.save(actor_path, {**kept.header, **extra}, [(w, b) for w, b in _weights(best["path"])])
-    os.replace(tmp / "best_model.zip", out / "model.zip")
-    for f in tmp.iterdir():
-        f.unlink()
-    tmp.rmdir()
+        shutil.rmtree(tmp, ignore_errors=True)
 
     doc: dict[str, Any] = {
         "format": "hopper_env.train/1",
