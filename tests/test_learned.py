@@ -218,13 +218,16 @@ def test_train_writes_model_actor_curve_and_provenance(trained: Path) -> None:
     assert not [p for p in trained.iterdir() if p.name.startswith(".")]
 
 
-def test_kept_actor_scores_as_evaluated_and_matches_sb3(trained: Path, tmp_path: Path) -> None:
+def test_kept_actor_scores_as_evaluated_and_matches_sb3(
+    trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     doc = json.loads((trained / "train.json").read_text())
     actor = learned.load(trained / "actor.npz")
     assert actor.train_seeds == frozenset(doc["train_seeds"])
     # The harness refuses the seeds it was trained or selected on.
     assert main(["run", "--scenario", "lateral_050", "--policy", f"learned:{trained / 'actor.npz'}",
                  "--seeds", "90", "--out", str(tmp_path / "x")]) == 2  # fmt: skip
+    assert "trained on seed 90" in capsys.readouterr().err
     sb3_policy = resolve_policy(f"sb3:{trained / 'model.zip'}")
     assert sb3_policy.action_mode == actor.action_mode == "metres"  # type: ignore[attr-defined]
     obs = _observations(200)

@@ -101,7 +101,7 @@ def test_a_tuned_policy_is_never_scored_on_its_training_seeds(
         ]
     )
     assert code == 2
-    assert "was tuned on seed 101" in capsys.readouterr().err
+    assert "was tuned or trained on seed 101" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("seeds", ["0-3", "99", "100,5"])

@@ -47,9 +47,7 @@ class HopperVecEnv(VecEnv):  # type: ignore[misc]
     None: the environment's own action space in `action_mode`). With a residual
     mapping the action space is ``Box(-1, 1, (1,))`` and the environment runs in
     metres. Rewards are multiplied by `reward_scale` (the info keeps metres).
-    `reward_fn`, when given, replaces the reward: called with the native step's
-    reward, terminated, truncated and info arrays of one scenario's block and its
-    index, it returns the rewards of that block.
+    ``infos[i]`` holds the step's `INFO_KEYS` besides SB3's two entries.
     """
 
     def __init__(

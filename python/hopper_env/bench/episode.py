@@ -184,12 +184,13 @@ def _model_plant(text: str, policy_spec: str) -> dict[str, Any] | None:
 
 
 def check_not_trained_on(policy: Any, policy_spec: str, seed: int) -> None:
-    """A policy that lists its training seeds (``train_seeds``, as tuned policies do) is
-    never scored on one of them (docs/harness.md, Tuned controllers)."""
+    """A policy that lists its training seeds (``train_seeds``, as tuned and learned
+    policies do) is never scored on one of them (docs/harness.md, Tuned controllers,
+    Learned controllers)."""
     if seed in getattr(policy, "train_seeds", ()):
         raise HarnessError(
-            f"policy {policy_spec} was tuned on seed {seed}; seeds used for tuning are never scored "
-            "(score on seeds 0-99, tune on 100 and above)"
+            f"policy {policy_spec} was tuned or trained on seed {seed}; seeds a policy was tuned, trained or "
+            "selected on are never scored (score on seeds 0-99, tune and train on 100 and above)"
         )
 
 
