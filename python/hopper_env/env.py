@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from typing import Any, SupportsFloat
+from typing import Any, Protocol, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -12,6 +12,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from . import _core
+from ._core import Env as CoreEnv
 from .render import render_frame
 from .scenarios import ScenarioLike, scenario_json
 
@@ -110,7 +111,52 @@ def rust_seed(generator: np.random.Generator) -> int:
     return int(generator.integers(2**63))
 
 
-class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class _OptionsCore(Protocol):
+    @property
+    def env_version(self) -> int: ...
+    @property
+    def action_mode(self) -> str: ...
+    @property
+    def lost_hop_cost(self) -> float: ...
+    @property
+    def residual_base(self) -> str | None: ...
+    @property
+    def residual_scale(self) -> float: ...
+
+
+class CoreOptions:
+    """The environment options both the single and the vector environment expose, read
+    from their Rust core (docs/environment.md, Arguments)."""
+
+    _core: _OptionsCore
+
+    @property
+    def env_version(self) -> int:
+        """0 or 1: the version of `hopper_env/PneumaticHopper-v0` / `-v1`."""
+        return self._core.env_version
+
+    @property
+    def action_mode(self) -> str:
+        """`"metres"`, `"normalized"` or `"residual"`."""
+        return self._core.action_mode
+
+    @property
+    def lost_hop_cost(self) -> float:
+        """Cost of each hop lost to a failure and cap of a hop's tracking cost, m."""
+        return self._core.lost_hop_cost
+
+    @property
+    def residual_base(self) -> str | None:
+        """The residual mode's base policy (None in the other modes)."""
+        return self._core.residual_base
+
+    @property
+    def residual_scale(self) -> float:
+        """Metres per unit of a residual action."""
+        return self._core.residual_scale
+
+
+class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Hopping-height control of a planar pneumatic one-legged hopper.
 
     ## Description
@@ -308,6 +354,8 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     - v0: initial version (flat fall penalty, normalized actions spanning the box).
     """
 
+    _core: CoreEnv
+
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
 
     def __init__(
@@ -420,31 +468,6 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return self._core.max_hops
 
     @property
-    def env_version(self) -> int:
-        """0 or 1: the version of `hopper_env/PneumaticHopper-v0` / `-v1`."""
-        return self._core.env_version
-
-    @property
-    def action_mode(self) -> str:
-        """`"metres"`, `"normalized"` or `"residual"`."""
-        return self._core.action_mode
-
-    @property
-    def lost_hop_cost(self) -> float:
-        """Cost of each hop lost to a failure and cap of a hop's tracking cost, m."""
-        return self._core.lost_hop_cost
-
-    @property
-    def residual_base(self) -> str | None:
-        """The residual mode's base policy (None in the other modes)."""
-        return self._core.residual_base
-
-    @property
-    def residual_scale(self) -> float:
-        """Metres per unit of a residual action."""
-        return self._core.residual_scale
-
-    @property
     def base_action(self) -> float:
         """The base policy's setting at the current apex, m (0 outside the residual
         mode or a running episode)."""
@@ -463,7 +486,7 @@ class PneumaticHopperEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return out
 
     @property
-    def core(self) -> _core.Env:
+    def core(self) -> CoreEnv:
         """The Rust environment."""
         return self._core
 

@@ -14,6 +14,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from . import _core
+from ._core import VecEnv as CoreVecEnv
 from .env import (
     DEFAULT_RENDER_SIZE,
     DEFAULT_RESIDUAL_BASE,
@@ -21,6 +22,7 @@ from .env import (
     OBS_HIGH,
     OBS_LOW,
     RENDER_FPS,
+    CoreOptions,
     check_modes,
     check_render_size,
     check_version_args,
@@ -37,7 +39,7 @@ except ImportError:  # pragma: no cover - gymnasium 1.0 has next-step autoreset 
     _NEXT_STEP = "next_step"
 
 
-class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
+class VectorPneumaticHopperEnv(CoreOptions, gym.vector.VectorEnv):
     """`num_envs` copies of :class:`hopper_env.PneumaticHopperEnv` stepped in Rust.
 
     `step` releases the GIL and steps all sub-environments on `num_threads` threads
@@ -62,6 +64,8 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
     mode every sub-environment calls its base policy in Rust, in its own thread.
     `gym.make_vec("hopper_env/PneumaticHopper-v1", ...)` passes `env_version=1`.
     """
+
+    _core: CoreVecEnv
 
     metadata: dict[str, Any] = {
         "render_modes": ["rgb_array"],
@@ -224,38 +228,13 @@ class VectorPneumaticHopperEnv(gym.vector.VectorEnv):
             )
         return tuple(frames)
 
-    @property
-    def env_version(self) -> int:
-        """0 or 1: the version of `hopper_env/PneumaticHopper-v0` / `-v1`."""
-        return self._core.env_version
-
-    @property
-    def action_mode(self) -> str:
-        """`"metres"`, `"normalized"` or `"residual"`."""
-        return self._core.action_mode
-
-    @property
-    def lost_hop_cost(self) -> float:
-        """Cost of each hop lost to a failure and cap of a hop's tracking cost, m."""
-        return self._core.lost_hop_cost
-
-    @property
-    def residual_base(self) -> str | None:
-        """The residual mode's base policy (None in the other modes)."""
-        return self._core.residual_base
-
-    @property
-    def residual_scale(self) -> float:
-        """Metres per unit of a residual action."""
-        return self._core.residual_scale
-
     def base_action(self, index: int) -> float:
         """The base policy's setting at sub-environment `index`'s apex, m (0 outside
         the residual mode or a running episode)."""
         return self._core.base_action(index)
 
     @property
-    def core(self) -> _core.VecEnv:
+    def core(self) -> CoreVecEnv:
         """The Rust vector environment."""
         return self._core
 

@@ -334,7 +334,8 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
     """Every shipped policy (and any --policy) x the scenarios x held-out seeds into
     --out (docs/harness.md, Leaderboard)."""
     from hopper_env.bench import leaderboard as lb
-    from hopper_env.bench.provenance import git_commit, scenario_hash
+    from hopper_env.bench import stats
+    from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 
     try:
         import matplotlib  # noqa: F401
@@ -368,14 +369,14 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
             "package_version": package_version(),
             "plant_version": _core.PLANT_VERSION,
             "git_commit": git_commit(),
-            "versions": lb.versions(),
+            "versions": versions("numpy", "scipy", "gymnasium"),
             "seeds": list(args.seeds),
             "scenarios": {sc: scenario_hash(texts[sc]) for sc in scenarios},
             "policies": specs,
             "bootstrap": {
-                "confidence": lb.CONFIDENCE,
-                "n_resamples": lb.N_RESAMPLES,
-                "method": "percentile",
+                "confidence": stats.CONFIDENCE,
+                "n_resamples": stats.N_RESAMPLES,
+                "method": stats.METHOD,
                 "seed": lb.BOOTSTRAP_SEED,
             },
         }

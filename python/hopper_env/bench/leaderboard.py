@@ -22,6 +22,7 @@ from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import LEADERBOARD_FILES
 from hopper_env.bench.report import fmt
+from hopper_env.bench.stats import bootstrap_ci
 
 #: The scenarios of the leaderboard, in column order (docs/harness.md, Leaderboard).
 SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertical_mismatch", "random_targets")
@@ -29,10 +30,7 @@ SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertic
 DEFAULT_SEEDS = tuple(range(10))
 #: Fewest seeds a leaderboard accepts: an interval from fewer says little.
 MIN_SEEDS = 5
-#: Bootstrap of the mean over seeds: confidence, resamples, and the resampling seed
-#: (fixed, so that the table regenerates to the bit).
-CONFIDENCE = 0.95
-N_RESAMPLES = 4999
+#: The bootstrap's resampling seed (fixed, so that the table regenerates to the bit).
 BOOTSTRAP_SEED = 20261213
 #: The files ``leaderboard`` writes into ``--out`` (with ``summary.json``).
 FILES = LEADERBOARD_FILES
@@ -50,20 +48,6 @@ def shipped_policies(root: Path) -> list[str]:
     return specs
 
 
-def versions() -> dict[str, str]:
-    """Versions of what the numbers depend on."""
-    import platform
-    from importlib import metadata
-
-    out = {"python": platform.python_version()}
-    for dist in ("numpy", "scipy", "gymnasium"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = "not installed"
-    return out
-
-
 def check_seeds(seeds: Sequence[int], policies: Sequence[Any], specs: Sequence[str]) -> None:
     """At least `MIN_SEEDS` distinct seeds, none of them a seed any policy was tuned or
     trained on (its ``train_seeds``)."""
@@ -78,25 +62,11 @@ def check_seeds(seeds: Sequence[int], policies: Sequence[Any], specs: Sequence[s
 
 
 def bootstrap_interval(values: Sequence[float]) -> tuple[float, float]:
-    """The 95 % percentile-bootstrap interval of the mean of `values`, seeded; a point
-    when they are all equal (the deterministic scenarios give one value for every
-    seed), where the bootstrap has no spread to resample."""
-    from scipy import stats  # type: ignore[import-untyped,unused-ignore]
-
-    x = np.asarray(values, dtype=float)
-    if x.size == 0 or not np.all(np.isfinite(x)):
-        return (math.nan, math.nan)
-    if np.all(x == x[0]):
-        return (float(x[0]), float(x[0]))
-    res = stats.bootstrap(
-        (x,),
-        np.mean,
-        confidence_level=CONFIDENCE,
-        n_resamples=N_RESAMPLES,
-        method="percentile",
-        rng=np.random.default_rng(BOOTSTRAP_SEED),
-    )
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+    """The 95 % bootstrap interval of the mean of `values` (bench/stats.py), seeded with
+    `BOOTSTRAP_SEED`; a point where every seed gives the same run (the scenarios without
+    noise, jitter or random targets), where the bootstrap has nothing to resample."""
+    lo, hi = bootstrap_ci(values, BOOTSTRAP_SEED)
+    return (math.nan if lo is None else lo, math.nan if hi is None else hi)
 
 
 def _mean(xs: Sequence[float | None]) -> float | None:

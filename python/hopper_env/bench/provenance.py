@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import platform
 import re
 import subprocess
+from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 
 def package_version() -> str:
@@ -18,6 +21,21 @@ def scenario_hash(text: str) -> str:
     from hopper_env import _core
 
     return _core.scenario_hash(text)
+
+
+def versions(*packages: str) -> dict[str, Any]:
+    """hopper_env's version and plant version, each of `packages`' installed version
+    (None when not installed), and Python's: what a result's numbers depend on."""
+    from hopper_env import _core
+
+    out: dict[str, Any] = {"hopper_env": package_version(), "plant_version": _core.PLANT_VERSION}
+    for pkg in packages:
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    out["python"] = platform.python_version()
+    return out
 
 
 def git_commit(package_dir: Path | None = None, cwd: Path | None = None, build_commit: str | None = "") -> str | None:

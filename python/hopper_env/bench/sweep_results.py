@@ -9,13 +9,10 @@ whatever order they finished, in one go or resumed.
 
 from __future__ import annotations
 
-import inspect
 import io
 import json
-import platform
 import shutil
 from collections.abc import Mapping, Sequence
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -24,18 +21,15 @@ import numpy as np
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write, path_part, stale_temp, strict_json
-from hopper_env.bench.provenance import git_commit, package_version
+from hopper_env.bench.provenance import git_commit, versions
 from hopper_env.bench.report import fmt
+from hopper_env.bench.stats import CONFIDENCE, METHOD, N_RESAMPLES, bootstrap_ci
 from hopper_env.bench.sweep import Cell, Sweep, Value, value_text
 
 SWEEP_FILE = "sweep.json"
 CELLS_DIR = "cells"
 PLOTS_DIR = "plots"
 FILES = frozenset({SWEEP_FILE, "cells.jsonl", "summary.json", "summary.md"})
-#: The bootstrap of each group's mean tracking score over its seeds.
-CONFIDENCE = 0.95
-N_RESAMPLES = 9999
-METHOD = "percentile"
 
 
 def cell_path(cell: Cell) -> str:
@@ -176,37 +170,6 @@ class Store:
 # --- The summary ----------------------------------------------------------------
 
 
-def bootstrap_ci(values: Sequence[float], seed: int) -> tuple[float | None, float | None]:
-    """The 95 % percentile-bootstrap interval of the mean of `values` (scipy's, seeded);
-    None for fewer than two values, the value itself when all are equal."""
-    x = np.asarray(values, dtype=float)
-    if x.size < 2:
-        return None, None
-    if np.all(x == x[0]):
-        return float(x[0]), float(x[0])
-    from scipy import stats
-
-    kw: dict[str, Any] = {"confidence_level": CONFIDENCE, "n_resamples": N_RESAMPLES, "method": METHOD}
-    rng = np.random.default_rng(seed)
-    # scipy 1.15 renamed random_state to rng.
-    kw["rng" if "rng" in inspect.signature(stats.bootstrap).parameters else "random_state"] = rng
-    res = stats.bootstrap((x,), np.mean, **kw)
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
-
-
-def _versions() -> dict[str, Any]:
-    from hopper_env import _core
-
-    out: dict[str, Any] = {"hopper_env": package_version(), "plant_version": _core.PLANT_VERSION}
-    for pkg in ("numpy", "scipy", "gymnasium"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    out["python"] = platform.python_version()
-    return out
-
-
 def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The summary: provenance and one row per variant x policy, in cell order."""
     try:
@@ -243,7 +206,7 @@ def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, A
         "digest": sweep.digest,
         "cells": len(records),
         "git_commit": git_commit(),
-        "versions": _versions(),
+        "versions": versions("numpy", "scipy", "gymnasium"),
         "seeds": {g.name: list(g.seeds) for g in sweep.grids},
         "model_knows_plant": sweep.model_knows_plant,
         "bootstrap": {

@@ -12,10 +12,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import platform
 import time
 from collections.abc import Callable, Sequence
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +23,7 @@ from numpy.typing import NDArray
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
 from hopper_env.bench.output import atomic_write
-from hopper_env.bench.provenance import git_commit, package_version, scenario_hash
+from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 from hopper_env.bench.scenario import resolve_scenario
 
 #: Setting given to sub-environments whose episode has ended (their action is not used
@@ -124,19 +122,6 @@ def check_train_seeds(seeds: Sequence[int]) -> None:
         )
     if len(set(seeds)) != len(seeds):
         raise HarnessError("--train-seeds lists a seed twice")
-
-
-def _versions() -> dict[str, Any]:
-    from hopper_env import _core
-
-    out: dict[str, Any] = {"hopper_env": package_version(), "plant_version": _core.PLANT_VERSION}
-    for pkg in ("cma", "numpy", "gymnasium"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    out["python"] = platform.python_version()
-    return out
 
 
 def tune(
@@ -240,7 +225,7 @@ def tune(
         "scale": dict(zip(fam.params, fam.scale)),
         "best_per_generation_cm": [c["best_cm"] for c in curve],
         "wall_time_s": round(wall, 3),
-        "versions": _versions(),
+        "versions": versions("cma", "numpy", "gymnasium"),
         "git_commit": git_commit(),
     }
     return TuneResult(doc, curve)
