@@ -71,6 +71,15 @@ impl Clone for Box<dyn BasePolicy> {
 /// Builds a base policy from its name (snapshots hold the name only).
 pub type BaseFactory<'a> = &'a dyn Fn(&str) -> Result<Box<dyn BasePolicy>, HopperError>;
 
+/// The factory of the core alone, which knows no base policy: the residual mode's bases
+/// live in the baselines crate, which depends on this one.
+pub fn no_base(name: &str) -> Result<Box<dyn BasePolicy>, HopperError> {
+    Err(HopperError::Invalid {
+        field: "residual_base".into(),
+        message: format!("cannot build base policy '{name}' here"),
+    })
+}
+
 /// `residual_scale` finite in (0, [`MAX_RESIDUAL_SCALE`]] m.
 pub fn check_residual_scale(value: f64) -> Result<(), HopperError> {
     if value > 0.0 && value <= MAX_RESIDUAL_SCALE {

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
-use crate::action::{map_action, BaseFactory};
+use crate::action::{map_action, no_base, BaseFactory};
 use crate::dynamics::{PHI, PHID, XD, Y};
 use crate::error::HopperError;
 use crate::observation::{NoiseKind, Observation, OBS_FIELDS};
@@ -518,12 +518,7 @@ impl HopperEnv {
     /// An environment from [`HopperEnv::to_json`] (not the residual mode, whose base
     /// the core cannot build: see [`HopperEnv::from_json_with`]).
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
-        Self::from_json_with(text, &|name: &str| {
-            Err(HopperError::Invalid {
-                field: "residual_base".into(),
-                message: format!("cannot build base policy '{name}' here"),
-            })
-        })
+        Self::from_json_with(text, &no_base)
     }
 
     /// An environment from [`HopperEnv::to_json`], its base policy built by `make_base`.

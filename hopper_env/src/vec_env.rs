@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::action::BaseFactory;
+use crate::action::{no_base, BaseFactory};
 use crate::env::{EnvOptions, EnvState, HopperEnv, Status, StepInfo, StepResult};
 use crate::error::HopperError;
 use crate::observation::Observation;
@@ -248,12 +248,7 @@ impl VecHopperEnv {
     /// A vector environment from [`VecHopperEnv::to_json`]; every state is validated.
     /// Not the residual mode: see [`VecHopperEnv::from_json_with`].
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
-        Self::from_json_with(text, &|name: &str| {
-            Err(HopperError::Invalid {
-                field: "residual_base".into(),
-                message: format!("cannot build base policy '{name}' here"),
-            })
-        })
+        Self::from_json_with(text, &no_base)
     }
 
     /// [`VecHopperEnv::from_json`], the base policy built by `make_base`.

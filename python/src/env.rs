@@ -16,7 +16,6 @@ use crate::conversions::{
 };
 use crate::error::{exclusive, BindResult};
 use crate::options::{self, version_number};
-use crate::scenario::parse_scenario;
 
 /// What one `Env` owns; behind a mutex so that a second thread gets a clear error
 /// instead of pyo3's "Already borrowed".
@@ -63,15 +62,14 @@ impl Env {
         residual_base: Option<&str>,
         residual_scale: Option<&Bound<'_, PyAny>>,
     ) -> BindResult<Self> {
-        let (opts, base) = options::build(
+        let inner = options::env_from_args(
+            scenario_json,
             action_mode,
             env_version,
             lost_hop_cost,
             residual_base,
             residual_scale,
         )?;
-        let scenario = parse_scenario(scenario_json)?;
-        let inner = HopperEnv::with_options(scenario, opts, base)?;
         Ok(Self::from_cell(EnvCell {
             inner,
             record_path,

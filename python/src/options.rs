@@ -4,10 +4,11 @@
 use pyo3::prelude::*;
 
 use hopper_env::action::{ActionMode, BasePolicy, EnvVersion};
-use hopper_env::EnvOptions;
+use hopper_env::{EnvOptions, HopperEnv};
 
 use crate::conversions::{extract_float, parse_mode};
 use crate::error::{BindError, BindResult};
+use crate::scenario::parse_scenario;
 
 /// Base policy of the residual mode when none is named.
 pub const DEFAULT_RESIDUAL_BASE: &str = "exact_td_1d";
@@ -27,6 +28,26 @@ pub fn version_number(version: EnvVersion) -> u32 {
         EnvVersion::V0 => 0,
         EnvVersion::V1 => 1,
     }
+}
+
+/// The environment a constructor's arguments describe (the vector env's prototype).
+pub fn env_from_args(
+    scenario_json: &str,
+    action_mode: &str,
+    env_version: u32,
+    lost_hop_cost: Option<&Bound<'_, PyAny>>,
+    residual_base: Option<&str>,
+    residual_scale: Option<&Bound<'_, PyAny>>,
+) -> BindResult<HopperEnv> {
+    let (opts, base) = build(
+        action_mode,
+        env_version,
+        lost_hop_cost,
+        residual_base,
+        residual_scale,
+    )?;
+    let scenario = parse_scenario(scenario_json)?;
+    Ok(HopperEnv::with_options(scenario, opts, base)?)
 }
 
 /// The options and the base policy (None outside the residual mode; a named base is

@@ -15,7 +15,6 @@ use crate::conversions::{
 };
 use crate::error::{exclusive, BindResult};
 use crate::options::{self, version_number};
-use crate::scenario::parse_scenario;
 
 /// N hopper environments stepped together in Rust, with next-step autoreset.
 #[pyclass(module = "hopper_env._core", name = "VecEnv", frozen)]
@@ -62,15 +61,14 @@ impl VecEnv {
             Some(t) if !t.is_none() => extract_count(t, "num_threads", 0, usize::MAX)?,
             _ => 0,
         };
-        let (opts, base) = options::build(
+        let proto = options::env_from_args(
+            scenario_json,
             action_mode,
             env_version,
             lost_hop_cost,
             residual_base,
             residual_scale,
         )?;
-        let scenario = parse_scenario(scenario_json)?;
-        let proto = HopperEnv::with_options(scenario, opts, base)?;
         let inner = VecHopperEnv::new(&proto, num_envs, num_threads, record_path)?;
         Ok(Self {
             cell: Mutex::new(inner),
