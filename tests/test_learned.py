@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -32,10 +33,16 @@ NOISY_SHORT: dict[str, Any] = {
 }
 
 
-def _hand_rollout(scenarios: list[Any], counts: list[int], seed: int, actions: np.ndarray) -> list[Any]:
+#: Environment v1 in the residual mode, as `hopper-bench train` builds it by default.
+RESIDUAL_V1 = learned.EnvSpec("residual", 1, "exact_td_1d", 0.002)
+
+
+def _hand_rollout(
+    scenarios: list[Any], counts: list[int], seed: int, actions: np.ndarray, **kw: Any
+) -> list[Any]:
     """SB3's same-step-reset semantics by hand on single environments: reset on done,
     the final observation kept apart."""
-    envs = [PneumaticHopperEnv(scenario=sc) for sc, c in zip(scenarios, counts) for _ in range(c)]
+    envs = [PneumaticHopperEnv(scenario=sc, **kw) for sc, c in zip(scenarios, counts) for _ in range(c)]
     obs = np.array([e.reset(seed=seed + i)[0] for i, e in enumerate(envs)])
     out = [obs.copy()]
     for a in actions:
@@ -52,15 +59,24 @@ def _hand_rollout(scenarios: list[Any], counts: list[int], seed: int, actions: n
     return out
 
 
-def test_adapter_transitions_equal_single_envs_stepped_by_hand() -> None:
+@pytest.mark.parametrize(
+    ("kw", "low", "high"),
+    [
+        ({}, 0.15, 0.285),  # v0, metres: settings across the whole range
+        # v1, residual on exact_td_1d (computed by the environment), actions past +-1
+        # that it clips; a scale this large makes some hops fail.
+        ({"env_version": 1, "action_mode": "residual", "residual_scale": 0.08}, -1.5, 1.5),
+    ],
+)
+def test_adapter_transitions_equal_single_envs_stepped_by_hand(kw: dict[str, Any], low: float, high: float) -> None:
     scenarios: list[Any] = ["vertical_short", NOISY_SHORT]
-    venv = sb3.HopperVecEnv(scenarios, n_envs=5)  # 3 + 2
+    venv = sb3.HopperVecEnv(scenarios, n_envs=5, **kw)  # 3 + 2
     venv.seed(100)
     rng = np.random.default_rng(0)
-    # Settings across the whole range: some hops fail, so episodes end both ways.
-    actions = rng.uniform(0.15, 0.285, size=(70, 5, 1)).astype(np.float32)
-    actions[:, 0] = 0.27  # one environment that survives to its truncation
-    hand = _hand_rollout(scenarios, [3, 2], 100, actions)
+    # Some hops fail, so episodes end both ways.
+    actions = rng.uniform(low, high, size=(70, 5, 1)).astype(np.float32)
+    actions[:, 0] = 0.27 if not kw else 0.0  # one environment that survives to its truncation
+    hand = _hand_rollout(scenarios, [3, 2], 100, actions, **kw)
     checked = VecCheckNan(venv, raise_exception=True)
     obs = checked.reset()
     np.testing.assert_array_equal(obs, hand[0])
@@ -101,19 +117,27 @@ def test_adapter_matches_sb3_dummy_vec_env() -> None:
                 np.testing.assert_array_equal(a_info["terminal_observation"], b_info["terminal_observation"])
 
 
-def test_residual_mapping_zero_is_the_baseline() -> None:
-    from hopper_env import baselines
-
-    m = learned.ActionMapping("residual", "exact_td_1d", 0.005)
-    env = PneumaticHopperEnv(scenario="vertical_short")
-    obs, _ = env.reset(seed=0)
-    base = baselines.make("exact_td_1d")(obs)
-    assert m(obs[None], np.zeros((1, 1)))[0] == base
-    assert m(obs[None], np.array([[5.0]]))[0] == pytest.approx(min(base + 0.005, 0.285))
-    with pytest.raises(ValueError, match="residual scale"):
-        learned.ActionMapping("residual", "exact_td_1d", 0.0)
-    with pytest.raises(ValueError, match="residual base"):
-        learned.ActionMapping("residual", "oracle", 0.005)
+def test_env_spec_checks_its_fields() -> None:
+    assert RESIDUAL_V1.env_kwargs() == {
+        "action_mode": "residual",
+        "env_version": 1,
+        "residual_base": "exact_td_1d",
+        "residual_scale": 0.002,
+    }
+    assert learned.EnvSpec.from_json(RESIDUAL_V1.to_json()) == RESIDUAL_V1
+    assert learned.EnvSpec("normalized", 1).env_kwargs() == {"action_mode": "normalized", "env_version": 1}
+    bad: list[tuple[dict[str, Any], str]] = [
+        ({"action_mode": "residual", "env_version": 1, "residual_base": "oracle", "residual_scale": 0.002}, "residual_base"),
+        ({"action_mode": "residual", "env_version": 1, "residual_base": "exact_td_1d", "residual_scale": 0.0}, "(0, 1]"),
+        ({"action_mode": "normalized", "env_version": 1, "residual_scale": 0.002}, "must be null"),
+        ({"action_mode": "metres", "env_version": 2}, "env_version"),
+        ({"action_mode": "cm", "env_version": 1}, "action_mode"),
+        ({"action_mode": "metres"}, "'env' must be an object"),
+        ({"action_mode": "metres", "env_version": 1, "scale": 1}, "unknown keys"),
+    ]
+    for doc, msg in bad:
+        with pytest.raises(ValueError, match=re.escape(msg)):
+            learned.EnvSpec.from_json(doc)
 
 
 def _observations(n: int) -> np.ndarray:
@@ -130,15 +154,14 @@ def _observations(n: int) -> np.ndarray:
 
 @pytest.mark.parametrize("algo", [PPO, SAC])
 def test_exported_actor_matches_predict(algo: Any, tmp_path: Path) -> None:
-    mapping = learned.ActionMapping("residual", "exact_td_1d", 0.005)
-    raw = sb3.HopperVecEnv(["vertical_short"], n_envs=2, mapping=mapping, reward_scale=100.0)
+    raw = sb3.HopperVecEnv(["vertical_short"], n_envs=2, reward_scale=100.0, **RESIDUAL_V1.env_kwargs())
     raw.seed(100)
     venv = VecNormalize(raw, norm_obs=True, norm_reward=False, gamma=1.0)
     kw: dict[str, Any] = {"n_steps": 64, "batch_size": 64} if algo is PPO else {"learning_starts": 50, "batch_size": 32}
     model = algo("MlpPolicy", venv, seed=100, device="cpu", policy_kwargs={"net_arch": [32, 32]}, **kw)
     model.learn(300)
     path = tmp_path / "actor.npz"
-    sb3.export_actor(model, path, mapping, venv)
+    sb3.export_actor(model, path, RESIDUAL_V1, venv)
     actor = learned.load(path)
     obs = _observations(2000)
     want, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
@@ -147,18 +170,26 @@ def test_exported_actor_matches_predict(algo: Any, tmp_path: Path) -> None:
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
     # Not a constant: the comparison covers a range of actions.
     assert np.ptp(want) > 1e-3
-    assert actor.action_mode == "metres" and actor.header["algorithm"] == algo.__name__
+    assert actor.header["algorithm"] == algo.__name__ and actor.env == RESIDUAL_V1
+    assert (actor.action_mode, actor.env_version, actor.residual_base, actor.residual_scale) == (
+        "residual",
+        1,
+        "exact_td_1d",
+        0.002,
+    )
 
 
 def test_learned_policy_runs_without_torch(tmp_path: Path) -> None:
+    # An actor whose output is 0 everywhere: the environment's residual on exact_td_1d
+    # then flies exact_td_1d's own episode, so the harness built the declared env.
     path = tmp_path / "a.npz"
-    w = [(np.ones((4, 16), np.float32) * 0.01, np.zeros(4, np.float32)), (np.ones((1, 4), np.float32), np.zeros(1))]
+    w = [(np.ones((4, 16), np.float32) * 0.01, np.zeros(4, np.float32)), (np.zeros((1, 4), np.float32), np.zeros(1))]
     header = {
         "activations": ["tanh", "identity"],
-        "squash": "tanh",
+        "squash": "clip",
         "action_low": [-1.0],
         "action_high": [1.0],
-        "mapping": {"mode": "residual", "base": "exact_td_1d", "scale": 0.004, "low": 0.15, "high": 0.285},
+        "env": RESIDUAL_V1.to_json(),
         "obs_norm": None,
         "train_seeds": [100],
     }
@@ -166,8 +197,11 @@ def test_learned_policy_runs_without_torch(tmp_path: Path) -> None:
     code = (
         "import sys\n"
         "from hopper_env.bench.episode import run_episode\n"
-        f"r = run_episode('vertical_short', 'learned:{path}', 0)\n"
-        "assert r.metrics['hops'] == 20, r.metrics\n"
+        f"r = run_episode('lateral_050', 'learned:{path}', 0)\n"
+        "b = run_episode('lateral_050', 'exact_td_1d', 0)\n"
+        "assert r.metrics['hops'] == b.metrics['hops'] > 0, r.metrics\n"
+        "assert r.metrics['tracking_score_cm'] == b.metrics['tracking_score_cm'], (r.metrics, b.metrics)\n"
+        "assert r.action_mode == 'residual'\n"
         "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules\n"
         "print('ok')\n"
     )
@@ -178,9 +212,12 @@ def test_learned_policy_runs_without_torch(tmp_path: Path) -> None:
 def test_malformed_actor_files_are_one_line_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bad = tmp_path / "bad.npz"
     np.savez(bad, header=np.array(json.dumps({"format": "other"})))
+    old = tmp_path / "old.npz"
+    np.savez(old, header=np.array(json.dumps({"format": "hopper_env.learned/1", "mapping": {"mode": "residual"}})))
     junk = tmp_path / "junk.npz"
     junk.write_text("not a zip")
-    for p, msg in ((bad, "field 'format'"), (junk, "not a numpy"), (tmp_path / "none.npz", "cannot read")):
+    cases = ((bad, "field 'format'"), (old, "old format 'hopper_env.learned/1'"), (junk, "not a numpy"))
+    for p, msg in (*cases, (tmp_path / "none.npz", "cannot read")):
         argv = ["run", "--scenario", "vertical_short", "--policy", f"learned:{p}", "--out", str(tmp_path / "o")]
         assert main(argv) == 2
         err = capsys.readouterr().err
@@ -207,7 +244,8 @@ def test_train_writes_model_actor_curve_and_provenance(trained: Path) -> None:
     assert doc["wall_time_s"] > 0 and doc["steps_per_s"] > 0 and len(doc["machine"]["loadavg_start"]) == 3
     for pkg in ("torch", "stable-baselines3", "hopper_env", "numpy"):
         assert doc["versions"][pkg]
-    assert doc["mapping"] == {"mode": "residual", "base": "exact_td_1d", "scale": 0.002, "low": 0.15, "high": 0.285}
+    assert doc["env"] == RESIDUAL_V1.to_json()
+    assert doc["lost_hop_cost"] == 0.1 and doc["fall_penalty"] is None
     with (trained / "learning_curve.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert [int(r["timesteps"]) for r in rows] == [256, 512]
@@ -229,14 +267,15 @@ def test_kept_actor_scores_as_evaluated_and_matches_sb3(
                  "--seeds", "90", "--out", str(tmp_path / "x")]) == 2  # fmt: skip
     assert "trained on seed 90" in capsys.readouterr().err
     sb3_policy = resolve_policy(f"sb3:{trained / 'model.zip'}")
-    assert sb3_policy.action_mode == actor.action_mode == "metres"  # type: ignore[attr-defined]
+    for attr in ("action_mode", "env_version", "residual_base", "residual_scale"):
+        assert getattr(sb3_policy, attr) == getattr(actor, attr) == getattr(RESIDUAL_V1, attr)
     obs = _observations(200)
     a = np.array([actor(o) for o in obs])
     b = np.array([sb3_policy(o) for o in obs])
-    np.testing.assert_allclose(a, b, rtol=0, atol=1e-8)  # 1e-6 of action x the 0.002 m scale
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-6)
     for spec in (f"learned:{trained / 'actor.npz'}", f"sb3:{trained / 'model.zip'}"):
         r = run_episode("vertical_short", spec, 0)
-        assert r.metrics["hops"] > 0 and r.action_mode == "metres"
+        assert r.metrics["hops"] > 0 and r.action_mode == "residual"
 
 
 def test_sb3_model_is_loaded_once_per_process(trained: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -281,3 +320,17 @@ def test_without_the_rl_extra_one_line_and_exit_2(argv: list[str], tmp_path: Pat
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "pip install 'hopper_env[rl]'" in lines[0], out.stderr
+
+
+def test_sb3_policy_refuses_an_old_train_json(trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    d = tmp_path / "old"
+    d.mkdir()
+    (d / "model.zip").write_bytes((trained / "model.zip").read_bytes())
+    doc = json.loads((trained / "train.json").read_text())
+    del doc["env"]
+    doc["mapping"] = {"mode": "residual", "base": "exact_td_1d", "scale": 0.002}
+    (d / "train.json").write_text(json.dumps(doc))
+    argv = ["run", "--scenario", "vertical_short", "--policy", f"sb3:{d / 'model.zip'}", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "older hopper-bench train" in err and len(err.strip().splitlines()) == 1

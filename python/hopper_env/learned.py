@@ -4,13 +4,16 @@ A trained actor is exported (by :func:`hopper_env.sb3.export_actor`) as one ``.n
 file: the weights of a small MLP, and a JSON header under the key ``header`` that says
 how to run it: the observation normalisation, the layers and their activations, how
 the network's output becomes an action of the training action space (SB3's clipping
-or tanh squashing and rescaling into the Box), and how that action becomes the leg
-setting (:class:`ActionMapping`). Running it needs numpy and the package's Rust
-baselines only, never torch. See docs/harness.md, Learned controllers.
+or tanh squashing and rescaling into the Box), and the environment it acts in
+(:class:`EnvSpec`: action mode, version, residual base and scale), which the harness
+builds from the policy's attributes. The environment computes a residual's setting
+itself (in Rust), so running an actor needs numpy only, never torch. See
+docs/harness.md, Learned controllers.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -22,11 +25,10 @@ from numpy.typing import NDArray
 
 from ._core import OBS_DIM
 
-#: Default bounds of a residual setting: the shipped scenarios' action box, m.
-L_SET_MIN = 0.15
-L_SET_MAX = 0.285
 #: Format tag of an exported actor.
-FILE_FORMAT = "hopper_env.learned/1"
+FILE_FORMAT = "hopper_env.learned/2"
+#: The first format: a residual the policy computed itself, on environment v0.
+OLD_FILE_FORMATS = ("hopper_env.learned/1",)
 #: Activations an exported layer may name, as numpy functions.
 ACTIVATIONS: dict[str, Callable[[NDArray[np.float64]], NDArray[np.float64]]] = {
     "identity": lambda x: x,
@@ -37,79 +39,63 @@ ACTIVATIONS: dict[str, Callable[[NDArray[np.float64]], NDArray[np.float64]]] = {
 }
 #: Ways the network's output is put into the action Box, as SB3 does in ``predict``.
 SQUASHES = ("clip", "tanh")
-#: How the action becomes the setting: the environment's own modes, or a residual on a
-#: baseline computed by the policy itself.
-MAPPING_MODES = ("metres", "normalized", "residual")
+#: The environment's action modes (docs/environment.md, Action).
+ACTION_MODES = ("metres", "normalized", "residual")
+ENV_VERSIONS = (0, 1)
 
 
-class ActionMapping:
-    """From an action of the training action space to what the harness receives.
+@dataclasses.dataclass(frozen=True)
+class EnvSpec:
+    """The environment an actor was trained in and is scored in: its `action_mode`,
+    `env_version` and, in the residual mode, `residual_base` and `residual_scale` (m
+    per unit action); None in the other modes. These are the attributes the harness
+    reads off a policy (docs/harness.md, Action mode)."""
 
-    - ``metres`` / ``normalized``: the action is passed on; the policy declares that
-      action mode (docs/environment.md, Action).
-    - ``residual``: L_set = base(obs) + scale * clip(a, -1, 1), clipped to
-      [low, high] m, with `base` a baseline name (``exact_td_1d``); the policy returns
-      metres. a = 0 is the baseline itself.
-    """
+    action_mode: str = "metres"
+    env_version: int = 1
+    residual_base: str | None = None
+    residual_scale: float | None = None
 
-    def __init__(
-        self,
-        mode: str = "residual",
-        base: str | None = "exact_td_1d",
-        scale: float = 0.005,
-        low: float = 0.15,
-        high: float = 0.285,
-    ) -> None:
-        if mode not in MAPPING_MODES:
-            raise ValueError(f"action mapping mode must be one of {', '.join(MAPPING_MODES)}, got {mode!r}")
-        self.mode = mode
-        self.base_name = base if mode == "residual" else None
-        self.scale = float(scale)
-        self.low = float(low)
-        self.high = float(high)
-        if mode == "residual":
-            if not (math.isfinite(self.scale) and 0 < self.scale <= 0.135):
-                raise ValueError(f"residual scale must be in (0, 0.135] m, got {scale!r}")
-            if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
-                raise ValueError(f"residual bounds must be finite with low < high, got [{low!r}, {high!r}]")
-            from . import baselines
+    def __post_init__(self) -> None:
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"field 'action_mode' must be one of {', '.join(ACTION_MODES)}, got {self.action_mode!r}")
+        if isinstance(self.env_version, bool) or self.env_version not in ENV_VERSIONS:
+            raise ValueError(f"field 'env_version' must be one of {list(ENV_VERSIONS)}, got {self.env_version!r}")
+        if self.action_mode != "residual":
+            if self.residual_base is not None or self.residual_scale is not None:
+                raise ValueError(f"fields 'residual_base' and 'residual_scale' must be null in the {self.action_mode} mode")
+            return
+        from . import baselines
 
-            if base not in baselines.NAMES or base == "oracle":
-                raise ValueError(f"residual base must be an observation baseline, got {base!r}")
-            self._base = baselines.make(base)
+        # The oracle needs the simulator, so it cannot be a base (docs/environment.md, Action).
+        names = [n for n in baselines.NAMES if n != "oracle"]
+        if self.residual_base not in names:
+            raise ValueError(
+                f"field 'residual_base' must be an observation baseline ({', '.join(names)}), "
+                f"got {self.residual_base!r}"
+            )
+        scale = self.residual_scale
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and 0 < scale <= 1):
+            raise ValueError(f"field 'residual_scale' must be in (0, 1] m, got {scale!r}")
 
-    @property
-    def env_action_mode(self) -> str:
-        """The action mode the environment is built in."""
-        return "metres" if self.mode == "residual" else self.mode
-
-    def base(self, obs: NDArray[Any]) -> NDArray[np.float64]:
-        """The base setting of each row of `obs` (shape (n, OBS_DIM)), m."""
-        rows = np.asarray(obs).reshape(-1, OBS_DIM)
-        return np.array([float(self._base(r)) for r in rows], dtype=np.float64)
-
-    def __call__(self, obs: NDArray[Any], actions: NDArray[Any]) -> NDArray[np.float64]:
-        """The value passed to the environment for each row: shape (n,)."""
-        a = np.asarray(actions, dtype=np.float64).reshape(-1)
-        if self.mode != "residual":
-            return a
-        u = self.base(obs) + self.scale * np.clip(a, -1.0, 1.0)
-        return np.asarray(np.clip(u, self.low, self.high), dtype=np.float64)
-
-    def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"mode": self.mode}
-        if self.mode == "residual":
-            out.update(base=self.base_name, scale=self.scale, low=self.low, high=self.high)
+    def env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of the single and the vector environment."""
+        out: dict[str, Any] = {"action_mode": self.action_mode, "env_version": self.env_version}
+        if self.action_mode == "residual":
+            out.update(residual_base=self.residual_base, residual_scale=self.residual_scale)
         return out
 
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
     @classmethod
-    def from_json(cls, doc: Mapping[str, Any]) -> ActionMapping:
-        if not isinstance(doc, Mapping) or "mode" not in doc:
-            raise ValueError("field 'mapping' must be an object with a 'mode'")
-        if doc["mode"] != "residual":
-            return cls(doc["mode"], None)
-        low, high = doc.get("low", L_SET_MIN), doc.get("high", L_SET_MAX)
-        return cls("residual", doc.get("base"), doc.get("scale", math.nan), low, high)
+    def from_json(cls, doc: Any) -> EnvSpec:
+        if not isinstance(doc, Mapping) or "action_mode" not in doc or "env_version" not in doc:
+            raise ValueError("field 'env' must be an object with 'action_mode' and 'env_version'")
+        unknown = set(doc) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(f"field 'env' has unknown keys {sorted(unknown)}")
+        return cls(**doc)
 
 
 class ObsNorm:
@@ -134,11 +120,14 @@ class ObsNorm:
 
 
 class Actor:
-    """An exported actor: obs -> action of the training action space -> setting.
+    """An exported actor: obs -> action of the training action space.
 
     ``action(obs)`` is what SB3's ``model.predict(obs, deterministic=True)`` returns on
     the (normalised) observation; ``__call__(obs)`` is the harness policy (one
-    observation, the setting in the declared `action_mode`).
+    observation, the action in the declared `action_mode`, which the environment
+    turns into the setting). The attributes `action_mode`, `env_version`,
+    `residual_base`, `residual_scale` (the header's ``env``) and `train_seeds` tell the
+    harness which environment to build and which seeds to refuse.
     """
 
     needs_env = False
@@ -157,8 +146,11 @@ class Actor:
         self._squash = header["squash"]
         self._low = np.asarray(header["action_low"], np.float64)
         self._high = np.asarray(header["action_high"], np.float64)
-        self.mapping = ActionMapping.from_json(header["mapping"])
-        self.action_mode = self.mapping.env_action_mode
+        self.env = EnvSpec.from_json(header["env"])
+        self.action_mode = self.env.action_mode
+        self.env_version = self.env.env_version
+        self.residual_base = self.env.residual_base
+        self.residual_scale = self.env.residual_scale
         self.train_seeds = frozenset(int(s) for s in header.get("train_seeds", ()))
 
     def action(self, obs: NDArray[Any]) -> NDArray[np.float64]:
@@ -170,19 +162,14 @@ class Actor:
             return self._low + 0.5 * (np.tanh(h) + 1.0) * (self._high - self._low)
         return np.asarray(np.clip(h, self._low, self._high), np.float64)
 
-    def settings(self, obs: NDArray[Any]) -> NDArray[np.float64]:
-        """What the harness passes to the environment for each row of `obs`."""
-        x = np.asarray(obs).reshape(-1, OBS_DIM)
-        return self.mapping(x, self.action(x))
-
     def __call__(self, obs: Any) -> float:
-        return float(self.settings(np.asarray(obs, dtype=np.float32))[0])
+        return float(self.action(np.asarray(obs, dtype=np.float32))[0, 0])
 
     def reset(self) -> None:
         """Stateless: nothing to reset."""
 
     def __repr__(self) -> str:
-        return f"learned.Actor({self.name!r}, {self.header.get('algorithm')}, mapping={self.mapping.to_json()})"
+        return f"learned.Actor({self.name!r}, {self.header.get('algorithm')}, env={self.env.to_json()})"
 
 
 def save(path: str | Path, header: Mapping[str, Any], weights: Sequence[tuple[NDArray[Any], NDArray[Any]]]) -> None:
@@ -216,6 +203,12 @@ def load(path: str | Path) -> Actor:
         header = json.loads(str(arrays["header"]))
     except json.JSONDecodeError as e:
         raise ValueError(f"learned actor file {p}: the header is not JSON: {e}") from None
+    if isinstance(header, dict) and header.get("format") in OLD_FILE_FORMATS:
+        raise ValueError(
+            f"{p} is a learned actor of the old format '{header['format']}' (a residual the policy computed "
+            f"itself, on environment v0), which is no longer read: retrain it with hopper-bench train "
+            f"(format '{FILE_FORMAT}')"
+        )
     if not isinstance(header, dict) or header.get("format") != FILE_FORMAT:
         raise ValueError(f"{p} is not a learned actor file (field 'format' must be '{FILE_FORMAT}')")
     try:

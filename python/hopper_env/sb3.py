@@ -7,7 +7,8 @@ reset in the same step. So a sub-environment whose episode ends is reset at once
 (``reset`` with a mask, which drops the pending autoreset), its final observation goes
 to ``infos[i]["terminal_observation"]``, and ``infos[i]["TimeLimit.truncated"]`` is
 True when the scenario's hop count ended it without a failure. The transitions are
-those of single environments reset with the same seeds and stepped by hand.
+those of single environments built with the same arguments (version, action mode,
+residual base and scale), reset with the same seeds and stepped by hand.
 
 :func:`export_actor` writes a trained PPO or SAC actor as a numpy-only file for
 :mod:`hopper_env.learned`. See docs/harness.md, Learned controllers.
@@ -43,28 +44,27 @@ def split(n_envs: int, k: int) -> list[int]:
 class HopperVecEnv(VecEnv):  # type: ignore[misc]
     """An SB3 ``VecEnv`` of `n_envs` hoppers over `scenarios` (split as :func:`split`).
 
-    `mapping` turns the agent's action into the environment's (``learned.ActionMapping``;
-    None: the environment's own action space in `action_mode`). With a residual
-    mapping the action space is ``Box(-1, 1, (1,))`` and the environment runs in
-    metres. Rewards are multiplied by `reward_scale` (the info keeps metres).
-    ``infos[i]`` holds the step's `INFO_KEYS` besides SB3's two entries.
+    `action_mode` and `env_kwargs` (``env_version``, ``lost_hop_cost``,
+    ``residual_base``, ``residual_scale``) are those of
+    :class:`hopper_env.VectorPneumaticHopperEnv`; the action space is the
+    environment's (``Box(-1, 1, (1,))`` in the normalized and residual modes). Rewards
+    are multiplied by `reward_scale` (the info keeps metres). ``infos[i]`` holds the
+    step's `INFO_KEYS` besides SB3's two entries.
     """
 
     def __init__(
         self,
         scenarios: ScenarioLike | Sequence[ScenarioLike],
         n_envs: int = 8,
-        mapping: learned.ActionMapping | None = None,
         action_mode: str = "metres",
         reward_scale: float = 1.0,
         num_threads: int | None = None,
+        **env_kwargs: Any,
     ) -> None:
         names: list[Any] = [scenarios] if isinstance(scenarios, (str, Path, dict)) else list(scenarios)  # type: ignore[arg-type]
         counts = split(int(n_envs), len(names))
-        self.mapping = mapping
-        mode = mapping.env_action_mode if mapping is not None else action_mode
         self.venvs = [
-            VectorPneumaticHopperEnv(c, scenario=sc, action_mode=mode, num_threads=num_threads)
+            VectorPneumaticHopperEnv(c, scenario=sc, action_mode=action_mode, num_threads=num_threads, **env_kwargs)
             for sc, c in zip(names, counts)
         ]
         self._slices = []
@@ -73,13 +73,10 @@ class HopperVecEnv(VecEnv):  # type: ignore[misc]
             self._slices.append(slice(start, start + c))
             start += c
         obs_space = self.venvs[0].single_observation_space
-        if mapping is not None and mapping.mode == "residual":
-            act_space: Any = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        else:
-            act_space = self.venvs[0].single_action_space
-            for v in self.venvs[1:]:
-                if v.single_action_space != act_space:
-                    raise ValueError("scenarios with different action bounds cannot share one VecEnv")
+        act_space = self.venvs[0].single_action_space
+        for v in self.venvs[1:]:
+            if v.single_action_space != act_space:
+                raise ValueError("scenarios with different action bounds cannot share one VecEnv")
         self.render_mode: str | None = None  # read by VecEnv.__init__ through get_attr
         super().__init__(int(n_envs), obs_space, act_space)
         self.reward_scale = float(reward_scale)
@@ -106,8 +103,7 @@ class HopperVecEnv(VecEnv):  # type: ignore[misc]
     def step_wait(self) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list[dict[str, Any]]]:
         if self._actions is None or not self._started:
             raise RuntimeError("step_wait() before reset() and step_async()")
-        acts = self._actions.reshape(self.num_envs, -1)
-        sent = acts if self.mapping is None else self.mapping(self._obs, acts)
+        sent = self._actions.reshape(self.num_envs, -1)
         rewards = np.zeros(self.num_envs, dtype=np.float32)
         dones = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
@@ -212,13 +208,14 @@ def actor_layers(model: Any) -> tuple[list[tuple[NDArray[Any], NDArray[Any]]], l
 def export_actor(
     model: Any,
     path: str | Path,
-    mapping: learned.ActionMapping | None,
+    env: learned.EnvSpec,
     vecnormalize: Any = None,
     extra: dict[str, Any] | None = None,
 ) -> None:
     """Writes `model`'s deterministic actor (PPO: the Gaussian mean clipped into the
     Box; SAC: the tanh-squashed mean rescaled into the Box) with `vecnormalize`'s
-    observation statistics (a ``VecNormalize``, or None) as a ``learned`` file."""
+    observation statistics (a ``VecNormalize``, or None) and the environment it acts
+    in (`env`, which the harness builds for it) as a ``learned`` file."""
     weights, acts, squash = actor_layers(model)
     space = model.action_space
     header: dict[str, Any] = {
@@ -227,7 +224,7 @@ def export_actor(
         "squash": squash,
         "action_low": [float(x) for x in np.asarray(space.low).reshape(-1)],
         "action_high": [float(x) for x in np.asarray(space.high).reshape(-1)],
-        "mapping": (mapping or learned.ActionMapping("metres", None)).to_json(),
+        "env": env.to_json(),
         "obs_norm": None,
     }
     header["obs_norm"] = obs_norm_doc(vecnormalize)
@@ -257,8 +254,10 @@ class SB3Policy:
 
     The model is loaded once per process and cached by path, so that a scoring worker
     that runs many episodes pays torch's import and the load once. Beside the zip, a
-    ``train.json`` of ``hopper-bench train`` (if present) gives the action mapping, the
-    observation statistics (``obs_norm``) and the training seeds.
+    ``train.json`` of ``hopper-bench train`` (if present) gives the environment
+    (``env``: action mode, version, residual base and scale, declared as attributes as
+    by :class:`hopper_env.learned.Actor`), the observation statistics (``obs_norm``)
+    and the training seeds; without one, the harness's defaults (metres, v0).
     """
 
     needs_env = False
@@ -276,14 +275,25 @@ class SB3Policy:
         if train_json.is_file():
             meta = json.loads(train_json.read_text())
         self._norm = learned.ObsNorm(meta.get("obs_norm"))
-        self.mapping = learned.ActionMapping.from_json(meta.get("mapping", {"mode": "metres"}))
-        self.action_mode = self.mapping.env_action_mode
+        if "mapping" in meta and "env" not in meta:
+            raise ValueError(
+                f"{train_json} is of an older hopper-bench train (a residual the policy computed itself, "
+                "on environment v0), which is no longer read: retrain the model"
+            )
+        try:
+            self.env = learned.EnvSpec.from_json(meta.get("env")) if meta else learned.EnvSpec("metres", 0)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"{train_json}: {e}") from None
+        self.action_mode = self.env.action_mode
+        self.env_version = self.env.env_version
+        self.residual_base = self.env.residual_base
+        self.residual_scale = self.env.residual_scale
         self.train_seeds = frozenset(int(s) for s in meta.get("train_seeds", ()))
 
     def __call__(self, obs: Any) -> float:
         x = np.asarray(obs, dtype=np.float32).reshape(1, -1)
         a, _ = self.model.predict(self._norm(x), deterministic=True)
-        return float(self.mapping(x, np.asarray(a))[0])
+        return float(np.asarray(a).reshape(-1)[0])
 
     def reset(self) -> None:
         """Stateless: nothing to reset."""

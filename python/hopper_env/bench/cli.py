@@ -687,7 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--action",
         choices=("residual", "normalized"),
         default="residual",
-        help="residual on exact_td_1d (default) or the normalized setting",
+        help="environment v1's residual on exact_td_1d (default) or its normalized setting",
     )
     tr_.add_argument(
         "--residual-scale",
@@ -698,8 +698,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr_.add_argument(
         "--fall-penalty",
         type=float,
-        default=tr.DEFAULT_FALL_PENALTY,
-        help=f"the training scenarios' fall_penalty (default {tr.DEFAULT_FALL_PENALTY:g})",
+        default=None,
+        help="override the training scenarios' fall_penalty (default: each scenario's own; "
+        "v1's reward already charges a failure the hops it loses)",
     )
     tr_.add_argument(
         "--reward-scale",

@@ -1,8 +1,9 @@
 """``hopper-bench train``: PPO or SAC (stable-baselines3) on the native vector env.
 
 The agent acts through :class:`hopper_env.sb3.HopperVecEnv` over the training
-scenarios; by default it learns a bounded residual on ``exact_td_1d`` (a = 0 is the
-baseline). Every ``--eval-every`` steps the current actor is exported and scored by
+scenarios, in environment v1 (its reward: hop errors capped, a failure charged the hops
+it loses); by default it learns the environment's residual action on ``exact_td_1d``
+(a = 0 is the baseline). Every ``--eval-every`` steps the current actor is exported and scored by
 the harness (``run_episode``, tracking score) on held-out evaluation seeds, which
 gives the learning curve; the best evaluated actor is kept. See docs/harness.md,
 Learned controllers.
@@ -22,7 +23,7 @@ import time
 from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write
 from hopper_env.bench.provenance import git_commit, package_version, scenario_hash
 from hopper_env.bench.scenario import resolve_scenario
+
+if TYPE_CHECKING:
+    from hopper_env.learned import EnvSpec
 
 #: The extra that brings stable-baselines3 and torch.
 RL_EXTRA_HINT = "pip install 'hopper_env[rl]'"
@@ -40,7 +44,9 @@ DEFAULT_SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy",
 #: that the held-out leaderboard seeds are never seen, in training or in selection.
 DEFAULT_EVAL_SEEDS = (90, 91, 92, 93, 94)
 DEFAULT_RESIDUAL_SCALE = 0.002
-DEFAULT_FALL_PENALTY = 10.0
+#: The environment version trained in (docs/environment.md, Versions).
+ENV_VERSION = 1
+RESIDUAL_BASE = "exact_td_1d"
 #: About 13 min of PPO on the 2-core machine (docs/harness.md, Learned controllers).
 DEFAULT_TIMESTEPS = 700_000
 DEFAULT_REWARD_SCALE = 100.0
@@ -98,7 +104,7 @@ class TrainConfig:
     eval_scenarios: Sequence[str] | None = None
     action: str = "residual"
     residual_scale: float = DEFAULT_RESIDUAL_SCALE
-    fall_penalty: float = DEFAULT_FALL_PENALTY
+    fall_penalty: float | None = None
     reward_scale: float = DEFAULT_REWARD_SCALE
     keep: str = "best"
     torch_threads: int = 1
@@ -129,7 +135,7 @@ def check(cfg: TrainConfig) -> None:
         raise HarnessError(f"--action must be residual or normalized, got '{cfg.action}'")
     if not (math.isfinite(cfg.residual_scale) and 0 < cfg.residual_scale <= 0.135):
         raise HarnessError(f"--residual-scale must be in (0, 0.135] m, got {cfg.residual_scale}")
-    if not (math.isfinite(cfg.fall_penalty) and 0 <= cfg.fall_penalty <= 1e6):
+    if cfg.fall_penalty is not None and not (math.isfinite(cfg.fall_penalty) and 0 <= cfg.fall_penalty <= 1e6):
         raise HarnessError(f"--fall-penalty must be in [0, 1e6], got {cfg.fall_penalty}")
     if not (math.isfinite(cfg.reward_scale) and cfg.reward_scale > 0):
         raise HarnessError(f"--reward-scale must be a positive number, got {cfg.reward_scale}")
@@ -142,13 +148,24 @@ def check(cfg: TrainConfig) -> None:
             raise HarnessError(f"unknown {cfg.algo} hyperparameter '{k}'; known: {', '.join(DEFAULTS[cfg.algo])}")
 
 
-def train_scenario(spec: str, fall_penalty: float) -> tuple[str, dict[str, Any]]:
-    """The training copy of a scenario: its `fall_penalty` set (the reward only; the
-    harness's scores do not depend on it)."""
+def train_scenario(spec: str, fall_penalty: float | None) -> tuple[str, dict[str, Any]]:
+    """The training copy of a scenario: as it is, or with its `fall_penalty` overridden
+    (the reward only; the harness's scores do not depend on it)."""
     name, text = resolve_scenario(spec)
     sc = json.loads(text)
-    sc["fall_penalty"] = fall_penalty
+    if fall_penalty is not None:
+        sc["fall_penalty"] = fall_penalty
     return name, sc
+
+
+def env_spec(cfg: TrainConfig) -> EnvSpec:
+    """The environment trained in, which the exported actor declares: v1, in the
+    residual mode on `RESIDUAL_BASE` or the normalized one."""
+    from hopper_env import learned
+
+    if cfg.action == "residual":
+        return learned.EnvSpec("residual", ENV_VERSION, RESIDUAL_BASE, cfg.residual_scale)
+    return learned.EnvSpec("normalized", ENV_VERSION)
 
 
 def _versions() -> dict[str, Any]:
@@ -207,11 +224,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.torch_threads)
     set_random_seed(cfg.seed)
-    if cfg.action == "residual":
-        mapping = learned.ActionMapping("residual", "exact_td_1d", cfg.residual_scale)
-    else:
-        mapping = learned.ActionMapping("normalized", None)
-    raw = sb3.HopperVecEnv([sc for _, sc in named], cfg.n_envs, mapping=mapping, reward_scale=cfg.reward_scale)
+    spec = env_spec(cfg)
+    raw = sb3.HopperVecEnv([sc for _, sc in named], cfg.n_envs, reward_scale=cfg.reward_scale, **spec.env_kwargs())
+    lost_hop_cost = raw.venvs[0].lost_hop_cost
     raw.seed(cfg.seed)
     venv = VecNormalize(VecMonitor(raw), norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=1.0)
     hyper = {**DEFAULTS[cfg.algo], **cfg.overrides}
@@ -236,7 +251,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     def do_eval(steps: int) -> None:
         te = time.monotonic()
         path = tmp / f"actor_{steps}.npz"
-        sb3.export_actor(model, path, mapping, venv, extra=header_extra(steps))
+        sb3.export_actor(model, path, spec, venv, extra=header_extra(steps))
         res = evaluate(path, eval_scenarios, cfg.eval_seeds)
         row = {"timesteps": steps, "wall_s": round(time.monotonic() - t0, 3), **res}
         curve.append(row)
@@ -293,8 +308,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         "scenarios": [n for n, _ in named],
         "scenario_hashes": {n: scenario_hash(json.dumps(sc)) for n, sc in named},
         "eval_scenarios": eval_scenarios,
-        "mapping": mapping.to_json(),
+        "env": spec.to_json(),
         "obs_norm": best["obs_norm"],
+        "lost_hop_cost": lost_hop_cost,
         "fall_penalty": cfg.fall_penalty,
         "reward_scale": cfg.reward_scale,
         "eval_final": {k: v for k, v in curve[-1].items() if k != "wall_s"},
