@@ -37,9 +37,7 @@ NOISY_SHORT: dict[str, Any] = {
 RESIDUAL_V1 = learned.EnvSpec("residual", 1, "exact_td_1d", 0.002)
 
 
-def _hand_rollout(
-    scenarios: list[Any], counts: list[int], seed: int, actions: np.ndarray, **kw: Any
-) -> list[Any]:
+def _hand_rollout(scenarios: list[Any], counts: list[int], seed: int, actions: np.ndarray, **kw: Any) -> list[Any]:
     """SB3's same-step-reset semantics by hand on single environments: reset on done,
     the final observation kept apart."""
     envs = [PneumaticHopperEnv(scenario=sc, **kw) for sc, c in zip(scenarios, counts) for _ in range(c)]
@@ -126,9 +124,10 @@ def test_env_spec_checks_its_fields() -> None:
     }
     assert learned.EnvSpec.from_json(RESIDUAL_V1.to_json()) == RESIDUAL_V1
     assert learned.EnvSpec("normalized", 1).env_kwargs() == {"action_mode": "normalized", "env_version": 1}
+    res = {"action_mode": "residual", "env_version": 1}
     bad: list[tuple[dict[str, Any], str]] = [
-        ({"action_mode": "residual", "env_version": 1, "residual_base": "oracle", "residual_scale": 0.002}, "residual_base"),
-        ({"action_mode": "residual", "env_version": 1, "residual_base": "exact_td_1d", "residual_scale": 0.0}, "(0, 1]"),
+        ({**res, "residual_base": "oracle", "residual_scale": 0.002}, "residual_base"),
+        ({**res, "residual_base": "exact_td_1d", "residual_scale": 0.0}, "(0, 1]"),
         ({"action_mode": "normalized", "env_version": 1, "residual_scale": 0.002}, "must be null"),
         ({"action_mode": "metres", "env_version": 2}, "env_version"),
         ({"action_mode": "cm", "env_version": 1}, "action_mode"),
@@ -322,7 +321,9 @@ def test_without_the_rl_extra_one_line_and_exit_2(argv: list[str], tmp_path: Pat
     assert len(lines) == 1 and "pip install 'hopper_env[rl]'" in lines[0], out.stderr
 
 
-def test_sb3_policy_refuses_an_old_train_json(trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_sb3_policy_refuses_an_old_train_json(
+    trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     d = tmp_path / "old"
     d.mkdir()
     (d / "model.zip").write_bytes((trained / "model.zip").read_bytes())

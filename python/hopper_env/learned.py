@@ -63,7 +63,8 @@ class EnvSpec:
             raise ValueError(f"field 'env_version' must be one of {list(ENV_VERSIONS)}, got {self.env_version!r}")
         if self.action_mode != "residual":
             if self.residual_base is not None or self.residual_scale is not None:
-                raise ValueError(f"fields 'residual_base' and 'residual_scale' must be null in the {self.action_mode} mode")
+                mode = self.action_mode
+                raise ValueError(f"fields 'residual_base' and 'residual_scale' must be null in the {mode} mode")
             return
         from . import baselines
 
@@ -75,7 +76,9 @@ class EnvSpec:
                 f"got {self.residual_base!r}"
             )
         scale = self.residual_scale
-        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and 0 < scale <= 1):
+        if not (
+            isinstance(scale, (int, float)) and not isinstance(scale, bool) and math.isfinite(scale) and 0 < scale <= 1
+        ):
             raise ValueError(f"field 'residual_scale' must be in (0, 1] m, got {scale!r}")
 
     def env_kwargs(self) -> dict[str, Any]:
