@@ -335,3 +335,12 @@ def test_sb3_policy_refuses_an_old_train_json(
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "older hopper-bench train" in err and len(err.strip().splitlines()) == 1
+
+
+def test_clipped_residual_warning_names_the_setting_not_the_other_units() -> None:
+    from hopper_env.bench.action_mode import clipped_warning
+
+    w = clipped_warning("learned:a.npz", "vertical", 0, 12, 100, "residual")
+    assert w is not None and "12 of 100" in w and "residual_scale" in w and "metres" not in w
+    assert "action_mode = 'normalized'" in (clipped_warning("p", "vertical", 0, 1, 100, "metres") or "")
+    assert clipped_warning("p", "vertical", 0, 0, 100, "residual") is None

@@ -63,9 +63,16 @@ def env_kwargs(policy: Any, spec: str, mode: str) -> dict[str, Any]:
 
 def clipped_warning(policy: str, scenario: str, seed: int, clipped: int, hops: int, mode: str) -> str | None:
     """A one-line warning when the environment clipped some of a run's actions, else None:
-    a policy whose settings are clipped is often returning the other mode's units."""
+    a policy whose settings are clipped is often returning the other mode's units (in
+    the residual mode, the setting may also be clipped at the bounds of the box)."""
     if clipped <= 0:
         return None
+    if mode == "residual":
+        # Expected at the edge of the box: base + scale a past a bound the base sits at.
+        return (
+            f"hopper-bench: warning: {clipped} of {hops} actions of {policy} on {scenario} seed {seed} were "
+            f"clipped: the action to [-1, 1], or the setting base + residual_scale * a to the action bounds"
+        )
     other = "normalized" if mode == "metres" else "metres"
     return (
         f"hopper-bench: warning: {clipped} of {hops} actions of {policy} on {scenario} seed {seed} were "

@@ -47,7 +47,7 @@ DEFAULT_RESIDUAL_SCALE = 0.002
 #: The environment version trained in (docs/environment.md, Versions).
 ENV_VERSION = 1
 RESIDUAL_BASE = "exact_td_1d"
-#: About 13 min of PPO on the 2-core machine (docs/harness.md, Learned controllers).
+#: About 11 min of PPO on the shared 2-core machine (docs/harness.md, Learned controllers).
 DEFAULT_TIMESTEPS = 700_000
 DEFAULT_REWARD_SCALE = 100.0
 #: Hyperparameters by algorithm (SB3 keyword arguments); ``--gamma`` etc. override.
