@@ -16,12 +16,10 @@ import io
 import json
 import math
 import os
-import platform
 import shutil
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -29,7 +27,7 @@ import numpy as np
 
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write
-from hopper_env.bench.provenance import git_commit, package_version, scenario_hash
+from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 from hopper_env.bench.scenario import resolve_scenario
 
 if TYPE_CHECKING:
@@ -166,19 +164,6 @@ def env_spec(cfg: TrainConfig) -> EnvSpec:
     if cfg.action == "residual":
         return learned.EnvSpec("residual", ENV_VERSION, RESIDUAL_BASE, cfg.residual_scale)
     return learned.EnvSpec("normalized", ENV_VERSION)
-
-
-def _versions() -> dict[str, Any]:
-    from hopper_env import _core
-
-    out: dict[str, Any] = {"hopper_env": package_version(), "plant_version": _core.PLANT_VERSION}
-    for pkg in ("stable-baselines3", "torch", "numpy", "gymnasium"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    out["python"] = platform.python_version()
-    return out
 
 
 def evaluate(actor_path: Path, scenarios: Sequence[str], seeds: Sequence[int]) -> dict[str, Any]:
@@ -325,7 +310,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
             "loadavg_start": [round(x, 2) for x in load_start],
             "loadavg_end": [round(x, 2) for x in load_end],
         },
-        "versions": _versions(),
+        "versions": versions("stable-baselines3", "torch", "numpy", "gymnasium"),
         "git_commit": git_commit(),
     }
     atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
