@@ -373,6 +373,7 @@ def cmd_leaderboard(args: argparse.Namespace) -> int:
             "seeds": list(args.seeds),
             "scenarios": {sc: scenario_hash(texts[sc]) for sc in scenarios},
             "policies": specs,
+            "command": lb.command_line(args.policy or [], args.no_shipped, args.scenario, args.seeds),
             "bootstrap": {
                 "confidence": stats.CONFIDENCE,
                 "n_resamples": stats.N_RESAMPLES,
