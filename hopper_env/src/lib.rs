@@ -26,6 +26,7 @@ pub mod sim;
 pub mod snapshot;
 pub mod strict_json;
 pub mod vec_env;
+pub mod worker_pool;
 
 pub use action::{ActionMode, BasePolicy, EnvVersion};
 pub use env::{HopperEnv, StepInfo, StepResult};

@@ -1,4 +1,4 @@
-//! N environments stepped together on scoped threads, with Gymnasium's next-step
+//! N environments stepped together on worker threads, with Gymnasium's next-step
 //! autoreset: a sub-environment whose episode ended in one step is reset in the next,
 //! which returns its first observation with reward 0 and no flags.
 
@@ -11,6 +11,7 @@ use crate::observation::Observation;
 use crate::scenario::Scenario;
 use crate::sim::PathRecorder;
 use crate::strict_json::from_str_named;
+use crate::worker_pool::WorkerPool;
 
 /// One sub-environment with the path of its last hop.
 pub struct Slot {
@@ -46,6 +47,8 @@ pub struct VecHopperEnv {
     outs: Vec<SlotOutput>,
     threads: usize,
     record_path: bool,
+    /// Threads beyond the caller's, kept from step to step.
+    pool: WorkerPool<(Vec<Slot>, Vec<SlotOutput>)>,
 }
 
 /// One hop, recording the path (starting at the current apex) when asked.
@@ -158,6 +161,7 @@ impl VecHopperEnv {
             outs: vec![SlotOutput::default(); num_envs],
             threads,
             record_path,
+            pool: WorkerPool::default(),
         })
     }
 
@@ -311,34 +315,51 @@ impl VecHopperEnv {
         let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
         let threads = if hops >= 2 { self.threads.min(hops) } else { 1 };
         let chunk = n.div_ceil(threads);
-        let run = |s: &mut [Slot], o: &mut [SlotOutput], a: &[f64]| {
+        let run = move |s: &mut [Slot], o: &mut [SlotOutput], a: &[f64]| {
             for ((slot, out), &act) in s.iter_mut().zip(o.iter_mut()).zip(a) {
                 step_slot(slot, act, record, out);
             }
         };
-        let spawned = std::thread::scope(|scope| {
-            let mut parts = self
-                .slots
-                .chunks_mut(chunk)
-                .zip(self.outs.chunks_mut(chunk))
-                .zip(actions.chunks(chunk));
-            let first = parts.next();
-            let mut ok = true;
-            for ((s, o), a) in parts {
-                let started = std::thread::Builder::new().spawn_scoped(scope, move || run(s, o, a));
-                if started.is_err() {
-                    ok = false;
-                }
-            }
-            if let Some(((s, o), a)) = first {
-                run(s, o, a);
-            }
-            ok
-        });
-        if !spawned {
+        let parts = n.div_ceil(chunk);
+        if parts <= 1 {
+            run(&mut self.slots, &mut self.outs, actions);
+            return Ok(&self.outs);
+        }
+        if !self.pool.ensure(parts - 1) {
             return Err(HopperError::Invalid {
                 field: "threads".into(),
-                message: "could not start a worker thread; some sub-environments were not stepped"
+                message: "could not start a worker thread; no sub-environment was stepped".into(),
+            });
+        }
+        // The workers own their chunks for the step (moved out and back: no sharing).
+        for k in (1..parts).rev() {
+            let at = k * chunk;
+            let mut s = self.slots.split_off(at);
+            let mut o = self.outs.split_off(at);
+            let a = actions[at..(at + chunk).min(n)].to_vec();
+            self.pool.submit(
+                k - 1,
+                Box::new(move || {
+                    run(&mut s, &mut o, &a);
+                    (s, o)
+                }),
+            );
+        }
+        run(&mut self.slots, &mut self.outs, &actions[..chunk]);
+        let mut lost = false;
+        for k in 1..parts {
+            match self.pool.collect(k - 1) {
+                Some((mut s, mut o)) if !lost => {
+                    self.slots.append(&mut s);
+                    self.outs.append(&mut o);
+                }
+                _ => lost = true,
+            }
+        }
+        if lost {
+            return Err(HopperError::Invalid {
+                field: "threads".into(),
+                message: "a worker thread failed; the vector environment lost sub-environments"
                     .into(),
             });
         }

@@ -274,7 +274,8 @@ def markdown(r: dict[str, Any]) -> str:
         f"on {m['cores']} cores; every figure is the best of a few rounds, so other load shows as a lower "
         "figure, never a higher one.",
         "",
-        f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol 1e-7, atol 1e-8, atol_fast 1e-6). "
+        f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol {DEFAULT_TOLS['rtol']:g}, "
+        f"atol {DEFAULT_TOLS['atol']:g}, atol_fast {DEFAULT_TOLS['atol_fast']:g}). "
         "DOPRI5 is also the previous integrator: no other method was added (docs/integrator.md, Alternatives "
         "measured), so the comparison with the previous integrator is the tolerance sweep below.",
         "",
