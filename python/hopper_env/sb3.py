@@ -40,7 +40,7 @@ def split(n_envs: int, k: int) -> list[int]:
     return [n_envs // k + (1 if j < n_envs % k else 0) for j in range(k)]
 
 
-class HopperVecEnv(VecEnv):  # type: ignore[misc]
+class HopperVecEnv(VecEnv):  # type: ignore[misc,unused-ignore]
     """An SB3 ``VecEnv`` of `n_envs` hoppers over `scenarios` (split as :func:`split`).
 
     `action_mode` and `env_kwargs` (``env_version``, ``lost_hop_cost``,
@@ -157,7 +157,7 @@ def _activation(module: Any) -> str:
     names = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.ELU: "elu", nn.LeakyReLU: "leaky_relu", nn.Identity: "identity"}
     for cls, name in names.items():
         if type(module) is cls:
-            if cls is nn.LeakyReLU and module.negative_slope != 0.01:
+            if cls is nn.LeakyReLU and getattr(module, "negative_slope", None) != 0.01:
                 break
             return name
     raise ValueError(f"cannot export activation {type(module).__name__}")

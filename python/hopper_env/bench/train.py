@@ -249,7 +249,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
     bar = _bar(cfg.timesteps, cfg.progress)
 
-    class Progress(BaseCallback):  # type: ignore[misc]
+    class Progress(BaseCallback):  # type: ignore[misc,unused-ignore]
         def __init__(self) -> None:
             super().__init__()
             self._next = cfg.eval_every
