@@ -109,9 +109,14 @@ def main() -> None:
         "its start-up (`ray.init`, timed apart) and the warm-up of its workers (a first small batch), "
         "which a cluster pays once for many commands.",
         "",
-        f"Machine: {os.cpu_count()} cores, shared: load average {load_before[0]:.2f} before and "
-        f"{load_after[0]:.2f} after the run (1-minute), so other processes held part of the cores "
-        "throughout and the figures are lower bounds of an idle machine's.",
+        f"Machine: {os.cpu_count()} cores; load average {load_before[0]:.2f} before and "
+        f"{load_after[0]:.2f} after the run (1-minute, the run's own load included"
+        + (
+            "; above 1 before it, so other processes held part of the cores and the figures are "
+            "lower bounds of an idle machine's)."
+            if load_before[0] > 1.0
+            else ")."
+        ),
         "",
         "| engine | workers | wall (s), best | every run (s) | cells/s | speed-up over 1 worker | start-up (s) |",
         "|---|---|---|---|---|---|---|",
