@@ -19,6 +19,7 @@ import shutil
 import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from pathlib import Path
 from typing import Any
 
@@ -235,22 +236,29 @@ def stale_temp(name: str) -> str:
     return m.group(1) if m else ""
 
 
-def _check_ours(out: Path) -> None:
-    """Refuses an `out` that holds anything the harness did not write: replacing the
-    directory would lose it."""
+def check_written_by(out: Path, files: AbstractSet[str], dirs: Mapping[str, str], writer: str = "hopper-bench") -> None:
+    """Refuses an `out` that holds anything but `files` and the directories `dirs`
+    (name -> the suffix of every file in it), or their atomic_write temp files:
+    replacing the directory would lose it. `writer` names the command in the error."""
     if not out.exists():
         return
     if not out.is_dir():
         raise HarnessError(f"--out {out} is a file, not a directory")
     for p in sorted(out.iterdir()):
-        ours = p.is_file() and (p.name in MANAGED_FILES or stale_temp(p.name) in MANAGED_FILES)
-        if p.name == MANAGED_DIR and p.is_dir():
-            ours = all(q.is_file() and (q.suffix == ".csv" or stale_temp(q.name).endswith(".csv")) for q in p.iterdir())
+        ours = p.is_file() and (p.name in files or stale_temp(p.name) in files)
+        ext = dirs.get(p.name)
+        if ext is not None and p.is_dir():
+            ours = all(q.is_file() and (q.suffix == ext or stale_temp(q.name).endswith(ext)) for q in p.iterdir())
         if not ours:
             raise HarnessError(
-                f"--out {out} holds '{p.relative_to(out)}', which hopper-bench did not write; "
+                f"--out {out} holds '{p.relative_to(out)}', which {writer} did not write; "
                 "choose a new or empty directory"
             )
+
+
+def _check_ours(out: Path) -> None:
+    """The files of ``run``, ``reproduce`` and ``leaderboard``."""
+    check_written_by(out, MANAGED_FILES, {MANAGED_DIR: ".csv"})
 
 
 def publish(out: Path, files: Mapping[str, str | bytes]) -> None:

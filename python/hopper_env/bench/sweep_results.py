@@ -20,7 +20,7 @@ import numpy as np
 
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import atomic_write, path_part, stale_temp, strict_json
+from hopper_env.bench.output import atomic_write, check_written_by, path_part, strict_json
 from hopper_env.bench.provenance import git_commit, versions
 from hopper_env.bench.report import fmt
 from hopper_env.bench.stats import CONFIDENCE, METHOD, N_RESAMPLES, bootstrap_ci
@@ -61,20 +61,7 @@ def _dumps(rec: Any) -> str:
 
 def check_ours(out: Path) -> None:
     """Refuses an `out` holding anything a sweep did not write."""
-    if not out.exists():
-        return
-    if not out.is_dir():
-        raise HarnessError(f"--out {out} is a file, not a directory")
-    for p in sorted(out.iterdir()):
-        ours = p.is_file() and (p.name in FILES or stale_temp(p.name) in FILES)
-        for d, ext in ((CELLS_DIR, ".json"), (PLOTS_DIR, ".png")):
-            if p.name == d and p.is_dir():
-                ours = all(q.is_file() and (q.suffix == ext or stale_temp(q.name).endswith(ext)) for q in p.iterdir())
-        if not ours:
-            raise HarnessError(
-                f"--out {out} holds '{p.relative_to(out)}', which hopper-bench sweep did not write; "
-                "choose a new or empty directory"
-            )
+    check_written_by(out, FILES, {CELLS_DIR: ".json", PLOTS_DIR: ".png"}, "hopper-bench sweep")
 
 
 class Store:
