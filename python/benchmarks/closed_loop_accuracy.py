@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
-import subprocess
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -30,13 +28,15 @@ import numpy as np
 
 import hopper_env
 from hopper_env import baselines
+from hopper_env.bench.provenance import git_commit, versions
 
 SCENARIOS = ("vertical", "lateral_050", "lateral_045")
 REFERENCE = {"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
-#: The default, and the loosest tolerance of the open-loop sweep that holds 1e-7 m.
+#: The earlier default, the default (the loosest tolerance of the open-loop sweep that
+#: holds 1e-7 m), and a hundred times tighter than the earlier default.
 SETTINGS: dict[str, dict[str, float] | None] = {
-    "default (rtol 1e-7)": None,
-    "rtol 3e-8": {"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7},
+    "rtol 1e-7 (earlier default)": {"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6},
+    "rtol 3e-8 (default)": None,
     "rtol 1e-9": {"rtol": 1e-9, "atol": 1e-10, "atol_fast": 1e-8},
 }
 BOUND = 1e-7
@@ -86,16 +86,10 @@ def main() -> None:
                 row[label] = compare(apexes(sc, pol, setting), ref)
             rows.append(row)
             print(sc, pol, " ".join(f"{k}: {v['max_dev_m']:.1e}" for k, v in row.items() if isinstance(v, dict)))
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip() or None
-    except OSError:
-        commit = None
     meta = {
         "measured": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "hopper_env": hopper_env.__version__,
-        "plant_version": hopper_env.PLANT_VERSION,
-        "git_commit": commit,
-        "python": platform.python_version(),
+        **versions("numpy", "gymnasium"),
+        "git_commit": git_commit(),
         "reference": REFERENCE,
         "settings": SETTINGS,
         "bound_m": BOUND,
