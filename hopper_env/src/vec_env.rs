@@ -311,7 +311,7 @@ impl VecHopperEnv {
             }
         }
         let record = self.record_path;
-        // A thread start costs about as much as a hop; autoreset steps are cheap.
+        // Handing a chunk to a worker costs more than an autoreset step.
         let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
         let threads = if hops >= 2 { self.threads.min(hops) } else { 1 };
         let chunk = n.div_ceil(threads);

@@ -17,6 +17,15 @@ def fmt(v: Any, nd: int = 3) -> str:
     return f"{v:.{nd}f}"
 
 
+def seeds_text(seeds: Sequence[int]) -> str:
+    """Seeds as the ``--seeds`` flag takes them: a range when they run on by one
+    (three or more), else comma-separated in their order."""
+    s = list(seeds)
+    if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
+        return f"{s[0]}-{s[-1]}"
+    return ",".join(map(str, s))
+
+
 def _falls(m: dict[str, Any]) -> str:
     return f"{m['falls']}{' (' + m['failure'] + ' at hop ' + str(m['hops']) + ')' if m['failure'] else ''}"
 

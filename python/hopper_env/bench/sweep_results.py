@@ -22,7 +22,7 @@ from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write, check_written_by, path_part, strict_json
 from hopper_env.bench.provenance import git_commit, versions
-from hopper_env.bench.report import fmt
+from hopper_env.bench.report import fmt, seeds_text
 from hopper_env.bench.stats import CONFIDENCE, METHOD, N_RESAMPLES, bootstrap_ci
 from hopper_env.bench.sweep import Cell, Sweep, Value, value_text
 
@@ -246,7 +246,7 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
         '"fell" counts the seeds whose episode ended in a fall.',
         "",
         f"Cells: {summary['cells']}; seeds: "
-        + "; ".join(f"{g} {_seed_text(s)}" for g, s in summary["seeds"].items())
+        + "; ".join(f"{g} {seeds_text(s)}" for g, s in summary["seeds"].items())
         + f"; models told the plant: {'yes' if sweep.model_knows_plant else 'no'}; digest `{sweep.digest}`; "
         f"hopper_env {v['hopper_env']} (plant version {v['plant_version']}), numpy {v['numpy']}, "
         f"scipy {v['scipy']}, Python {v['python']}; commit `{summary['git_commit']}`.",
@@ -279,13 +279,6 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
 
 def _panel(grid: str, base: str) -> str:
     return base if grid == base else f"{base} ({grid})"
-
-
-def _seed_text(seeds: Sequence[int]) -> str:
-    s = list(seeds)
-    if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
-        return f"{s[0]}-{s[-1]}"
-    return ",".join(map(str, s))
 
 
 def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
