@@ -57,27 +57,8 @@ fn rate(sc: Scenario, seconds: f64) -> (f64, f64) {
     (best, steps / n as f64)
 }
 
-/// What two cores give this workload: the best hops/s of one thread alone, and the sum
-/// over two threads each running its own environment at the same time (no sharing, no
-/// synchronisation), so their ratio is the machine's ceiling for any 2-thread speed-up.
-fn two_thread_ceiling(seconds: f64) -> serde_json::Value {
-    let solo = rate(scenario("lateral_050", serde_json::Value::Null), seconds).0;
-    let pair: Vec<f64> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..2)
-            .map(|_| s.spawn(|| rate(scenario("lateral_050", serde_json::Value::Null), seconds).0))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("worker"))
-            .collect()
-    });
-    let total: f64 = pair.iter().sum();
-    serde_json::json!({"solo_hops_per_s": solo, "pair_hops_per_s": pair, "ratio": total / solo})
-}
-
-/// The Rust vector env alone (no Python): best hops/s of `num_envs` lateral_050 envs
-/// stepped together on `threads` threads.
-fn vector_rate(num_envs: usize, threads: usize, seconds: f64) -> f64 {
+/// A reset `num_envs`-env `lateral_050` vector env on `threads` threads.
+fn vector_env(num_envs: usize, threads: usize) -> VecHopperEnv {
     let proto = HopperEnv::new(
         scenario("lateral_050", serde_json::Value::Null),
         ActionMode::Metres,
@@ -86,19 +67,89 @@ fn vector_rate(num_envs: usize, threads: usize, seconds: f64) -> f64 {
     let mut v = VecHopperEnv::new(&proto, num_envs, threads, false).expect("vector env");
     let seeds: Vec<Option<u64>> = (0..num_envs as u64).map(Some).collect();
     v.reset(&seeds, &vec![true; num_envs]).expect("reset");
-    let actions = vec![SETTING; num_envs];
-    let mut best = 0.0f64;
-    for _ in 0..ROUNDS {
-        let start = Instant::now();
-        let mut hops = 0usize;
-        while start.elapsed().as_secs_f64() < seconds {
-            let outs = v.step(black_box(&actions)).expect("step");
-            // Autoreset steps are not hops.
-            hops += outs.iter().filter(|o| !o.autoreset).count();
-        }
-        best = best.max(hops as f64 / start.elapsed().as_secs_f64());
+    v
+}
+
+/// Hops/s of one timed round of about `seconds` on `v` (autoreset steps are not hops).
+fn vector_round(v: &mut VecHopperEnv, seconds: f64) -> f64 {
+    let actions = vec![SETTING; v.len()];
+    let start = Instant::now();
+    let mut hops = 0usize;
+    while start.elapsed().as_secs_f64() < seconds {
+        let outs = v.step(black_box(&actions)).expect("step");
+        hops += outs.iter().filter(|o| !o.autoreset).count();
     }
-    best
+    hops as f64 / start.elapsed().as_secs_f64()
+}
+
+/// Runs `a` and `b` in alternate rounds, so that a slow drift of the machine (other
+/// load, the host's scheduling of the virtual CPUs) falls on both alike. Returns the
+/// best rate of each and the per-round ratios b / a.
+fn interleaved(mut a: impl FnMut() -> f64, mut b: impl FnMut() -> f64) -> (f64, f64, Vec<f64>) {
+    let (mut best_a, mut best_b, mut ratios) = (0.0f64, 0.0f64, Vec::new());
+    for _ in 0..ROUNDS {
+        let ra = a();
+        let rb = b();
+        best_a = best_a.max(ra);
+        best_b = best_b.max(rb);
+        ratios.push(rb / ra);
+    }
+    (best_a, best_b, ratios)
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// The Rust vector env alone (no Python): `num_envs` envs on one thread against the
+/// same on two, in alternate rounds; and the machine's ceiling for that workload, two
+/// threads each stepping its own `num_envs / 2`-env vector env on one thread (no
+/// sharing, no synchronisation) against the one-thread env, also in alternate rounds.
+fn vector_scaling(num_envs: usize, seconds: f64) -> serde_json::Value {
+    let mut one = vector_env(num_envs, 1);
+    let mut two = vector_env(num_envs, 2);
+    let (r1, r2, ratios) = interleaved(
+        || vector_round(&mut one, seconds),
+        || vector_round(&mut two, seconds),
+    );
+    let mut halves = [vector_env(num_envs / 2, 1), vector_env(num_envs / 2, 1)];
+    let (solo, pair, pair_ratios) = interleaved(
+        || vector_round(&mut one, seconds),
+        || {
+            std::thread::scope(|s| {
+                let handles: Vec<_> = halves
+                    .iter_mut()
+                    .map(|v| s.spawn(|| vector_round(v, seconds)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("worker"))
+                    .sum::<f64>()
+            })
+        },
+    );
+    serde_json::json!({
+        "num_envs": num_envs,
+        "one_thread_hops_per_s": r1,
+        "two_threads_hops_per_s": r2,
+        "ratio_of_best": r2 / r1,
+        "ratio_per_round": ratios,
+        "ratio_median": median(&ratios),
+        "ceiling": {
+            "one_thread_hops_per_s": solo,
+            "two_independent_hops_per_s": pair,
+            "ratio_of_best": pair / solo,
+            "ratio_per_round": pair_ratios,
+            "ratio_median": median(&pair_ratios),
+        },
+    })
 }
 
 /// Recorded points (accepted steps and events) per hop in each phase, and simulated
@@ -174,15 +225,13 @@ fn main() {
         "default": by_phase(scenario("lateral_050", serde_json::Value::Null)),
         "rtol_3e-8": by_phase(scenario("lateral_050", serde_json::json!({"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}))),
     });
-    let vector: Vec<_> = [1usize, 8, 64, 512]
+    let vector: Vec<_> = [8usize, 64, 512]
         .iter()
-        .flat_map(|&n| [1usize, 2].map(|t| (n, t)))
-        .map(|(n, t)| serde_json::json!({"num_envs": n, "threads": t, "hops_per_s": vector_rate(n, t, seconds)}))
+        .map(|&n| vector_scaling(n, seconds))
         .collect();
     let out = serde_json::json!({
         "setting_m": SETTING,
-        "two_thread_ceiling": two_thread_ceiling(seconds),
-        "rust_vector": vector,
+        "rust_vector_scaling": vector,
         "lateral_050_by_phase": phases,
         "core": core,
         "accuracy_reference": {"scenario": "lateral_050", "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},

@@ -170,8 +170,7 @@ def zero_work_step_us(scenario: str) -> float:
     return best * 1e6
 
 
-def vector_point(scenario: str, num_envs: int, threads: int, seconds: float) -> dict[str, Any]:
-    before = rss_bytes()
+def vector_env(scenario: str, num_envs: int, threads: int) -> Any:
     envs = gym.make_vec(
         hopper_env.ENV_ID,
         num_envs=num_envs,
@@ -180,27 +179,58 @@ def vector_point(scenario: str, num_envs: int, threads: int, seconds: float) -> 
         num_threads=threads,
     )
     envs.reset(seed=0)
+    return envs
+
+
+def vector_pair(scenario: str, num_envs: int, seconds: float) -> list[dict[str, Any]]:
+    """The vector env on one thread and on two, timed in alternate rounds so that a slow
+    drift of the machine falls on both alike; each keeps its best round, and the
+    two-thread point also carries the per-round ratios two / one."""
+    before = rss_bytes()
+    one = vector_env(scenario, num_envs, 1)
     grown = rss_bytes() - before
+    two = vector_env(scenario, num_envs, 2)
     actions = np.full((num_envs, 1), SETTING, dtype=np.float32)
     reps = max(1, 512 // num_envs)
 
-    def run() -> int:
+    def timed_round(envs: Any) -> float:
         hops = 0
-        for _ in range(reps):
-            _, _, _, _, info = envs.step(actions)
-            hops += int(info["_hop"].sum())  # autoreset steps are not hops
-        return hops
+        start = time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            for _ in range(reps):
+                _, _, _, _, info = envs.step(actions)
+                hops += int(info["_hop"].sum())  # autoreset steps are not hops
+        return hops / (time.perf_counter() - start)
 
-    rate = best_rate(run, seconds)
-    snapshot = len(envs.unwrapped.core.get_state(0))  # type: ignore[attr-defined]
-    envs.close()
-    return {
-        "num_envs": num_envs,
-        "threads": threads,
-        "hops_per_s": rate,
-        "rss_growth_per_env_bytes": grown / num_envs,
-        "snapshot_json_bytes": snapshot,
-    }
+    rates: dict[int, list[float]] = {1: [], 2: []}
+    for _ in range(ROUNDS):
+        rates[1].append(timed_round(one))
+        rates[2].append(timed_round(two))
+    snapshot = len(one.unwrapped.core.get_state(0))
+    one.close()
+    two.close()
+    ratios = [b / a for a, b in zip(rates[1], rates[2])]
+    return [
+        {
+            "num_envs": num_envs,
+            "threads": th,
+            "hops_per_s": max(rates[th]),
+            "rss_growth_per_env_bytes": grown / num_envs,
+            "snapshot_json_bytes": snapshot,
+            **({"ratio_per_round": ratios, "ratio_median": float(np.median(ratios))} if th == 2 else {}),
+        }
+        for th in THREADS
+    ]
+
+
+def cpu_steal_ticks() -> tuple[int, int]:
+    """(steal, total) jiffies of all CPUs so far (/proc/stat): the time the host ran
+    something else while this VM's CPUs wanted to run."""
+    try:
+        fields = [int(x) for x in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    except (OSError, ValueError, IndexError):
+        return (0, 0)
+    return (fields[7] if len(fields) > 7 else 0, sum(fields))
 
 
 def scipy_side_by_side(scenario: str, hops: int) -> dict[str, Any]:
@@ -259,6 +289,12 @@ def plot(points: list[dict[str, Any]], path: Path, scenario: str) -> None:
     plt.close(fig)
 
 
+def ratio_cell(ratios: list[float]) -> str:
+    if not ratios:
+        return "-"
+    return f"{float(np.median(ratios)):.2f} ({min(ratios):.2f}-{max(ratios):.2f})"
+
+
 def markdown(r: dict[str, Any]) -> str:
     m = r["machine"]
     core = r["core"]["core"]
@@ -311,42 +347,49 @@ def markdown(r: dict[str, Any]) -> str:
         "",
         f"## Native vector env ({r['vector_scenario']})",
         "",
-        "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 | RSS per env, kB |",
-        "|---|---|---|---|---|",
+        "Each row times the 1-thread and the 2-thread vector env in alternate rounds; the "
+        "hops/s are the best round of each, `2 / 1` their ratio, and `per round` the median "
+        "(and range) of the ratios of rounds run side by side in time.",
+        "",
+        "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 | per round, median (range) | RSS per env, kB |",
+        "|---|---|---|---|---|---|",
     ]
     for n in NUM_ENVS:
         one = next(p for p in r["vector"] if p["num_envs"] == n and p["threads"] == 1)
         two = next(p for p in r["vector"] if p["num_envs"] == n and p["threads"] == 2)
         lines.append(
             f"| {n} | {one['hops_per_s']:,.0f} | {two['hops_per_s']:,.0f} | "
-            f"{two['hops_per_s'] / one['hops_per_s']:.2f} | {one['rss_growth_per_env_bytes'] / 1024:.1f} |"
+            f"{two['hops_per_s'] / one['hops_per_s']:.2f} | {ratio_cell(two.get('ratio_per_round', []))} | "
+            f"{one['rss_growth_per_env_bytes'] / 1024:.1f} |"
         )
+    if "vector_cpu_steal_fraction" in r:
+        lines += [
+            "",
+            f"CPU steal over these runs (/proc/stat: time the host ran something else while this "
+            f"VM wanted its CPUs): {100 * r['vector_cpu_steal_fraction']:.1f} %.",
+        ]
     snap = r["vector"][0]["snapshot_json_bytes"]
-    ceiling = r["core"].get("two_thread_ceiling")
-    rust_vec = r["core"].get("rust_vector")
-    if ceiling and rust_vec:
+    rust_vec = r["core"].get("rust_vector_scaling")
+    if rust_vec:
         lines += [
             "",
-            "The same vector env in Rust alone (`perf_core`, no Python), and the machine's own ceiling:",
+            "The same vector env in Rust alone (`perf_core`, no Python), and the machine's ceiling "
+            "for it: two threads each stepping its own vector env of num_envs / 2 on one thread "
+            "(no sharing, no synchronisation), against the 1-thread env. Both pairs in alternate "
+            "rounds:",
             "",
-            "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 |",
-            "|---|---|---|---|",
+            "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 | per round | ceiling 2 / 1 "
+            "| ceiling per round | share of ceiling |",
+            "|---|---|---|---|---|---|---|---|",
         ]
-        for n in sorted({p["num_envs"] for p in rust_vec}):
-            one = next(p for p in rust_vec if p["num_envs"] == n and p["threads"] == 1)
-            two = next(p for p in rust_vec if p["num_envs"] == n and p["threads"] == 2)
+        for p in rust_vec:
+            c = p["ceiling"]
             lines.append(
-                f"| {n} | {one['hops_per_s']:,.0f} | {two['hops_per_s']:,.0f} | "
-                f"{two['hops_per_s'] / one['hops_per_s']:.2f} |"
+                f"| {p['num_envs']} | {p['one_thread_hops_per_s']:,.0f} | {p['two_threads_hops_per_s']:,.0f} | "
+                f"{p['ratio_of_best']:.2f} | {ratio_cell(p['ratio_per_round'])} | {c['ratio_of_best']:.2f} | "
+                f"{ratio_cell(c['ratio_per_round'])} | "
+                f"{p['two_threads_hops_per_s'] / c['two_independent_hops_per_s']:.0%} |"
             )
-        pair = " + ".join(f"{x:,.0f}" for x in ceiling["pair_hops_per_s"])
-        lines += [
-            "",
-            f"Two threads each running an independent single environment at once (no sharing, no "
-            f"synchronisation) give {pair} hops/s against {ceiling['solo_hops_per_s']:,.0f} for one "
-            f"thread alone: **{ceiling['ratio']:.2f}x**, the most any 2-thread speed-up can reach on "
-            "this machine for this workload.",
-        ]
     lines += [
         "",
         f"Target: 150,000 hops/s with 64 envs on 2 threads, 2 / 1 at least 1.9. RSS per env is the "
@@ -439,7 +482,10 @@ def main() -> None:
     r["zero_work_gym_make_step_us"] = zero_work_step_us("lateral_050")
     print("vector env ...", flush=True)
     r["vector_scenario"] = args.vector_scenario
-    r["vector"] = [vector_point(args.vector_scenario, n, th, args.seconds) for n in NUM_ENVS for th in THREADS]
+    steal0 = cpu_steal_ticks()
+    r["vector"] = [p for n in NUM_ENVS for p in vector_pair(args.vector_scenario, n, args.seconds)]
+    steal1 = cpu_steal_ticks()
+    r["vector_cpu_steal_fraction"] = (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1])
     print("scipy reference ...", flush=True)
     r["scipy"] = [scipy_side_by_side(s, args.scipy_hops) for s in ("lateral_050", "vertical")]
     r["machine"]["load_average_at_end"] = list(os.getloadavg())
