@@ -206,6 +206,21 @@ impl Dopri5 {
         }
     }
 
+    /// A stepper with the options `opts` (first step aside) in the step-size state
+    /// `(h, err_old)` (a restored snapshot).
+    pub fn from_parts(opts: &Dopri5Options, h: f64, err_old: f64) -> Self {
+        Self {
+            rtol: opts.rtol,
+            atol: opts.atol,
+            h_max: opts.h_max,
+            h_min: opts.h_min,
+            fast_mask: opts.fast_mask,
+            atol_fast: opts.atol_fast,
+            h,
+            err_old,
+        }
+    }
+
     /// Size of the next step attempt (the last proposal).
     pub fn proposed_step(&self) -> f64 {
         self.h

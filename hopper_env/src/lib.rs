@@ -11,6 +11,7 @@
 pub const PLANT_VERSION: u32 = 2;
 
 pub mod action;
+pub mod dop853;
 pub mod dynamics;
 pub mod env;
 pub mod error;
@@ -24,6 +25,7 @@ pub mod roots;
 pub mod scenario;
 pub mod sim;
 pub mod snapshot;
+pub mod stepper;
 pub mod strict_json;
 pub mod vec_env;
 pub mod worker_pool;

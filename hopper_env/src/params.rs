@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{PHID, XF, XFD, YF, YFD};
 use crate::error::HopperError;
 use crate::integrator::Dopri5Options;
+use crate::stepper::Method;
 
 /// Lower end of the leg setting's range, m: the default lower bound of the action box
 /// and the baselines' lower clamp (see docs/environment.md, Action).
@@ -255,10 +256,12 @@ impl ControlGains {
     }
 }
 
-/// Options of the Dormand-Prince integrator and of the hang guards.
+/// Options of the integrator and of the hang guards.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntegratorOptions {
+    /// The Runge-Kutta method (docs/integrator.md, Method).
+    pub method: Method,
     /// Relative tolerance of the local error.
     pub rtol: f64,
     /// Absolute tolerance of the local error (state units).
@@ -300,6 +303,7 @@ impl Default for IntegratorOptions {
         Self {
             // The loosest tolerances of the measured sweep that hold the accuracy
             // constraint (docs/integrator.md, Accuracy).
+            method: Method::Dopri5,
             rtol: 3e-8,
             atol: 3e-9,
             atol_fast: 3e-7,

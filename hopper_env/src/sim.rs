@@ -8,9 +8,10 @@ use crate::dynamics::{
     project_to_stop, stop_impact, touchdown_map, Dynamics, Forces, Kinematics, LoopInputs, Mode,
     State, PHI, PHID, STATE_DIM, STATE_NAMES, XD, XFD, Y, YD, YF, YFD,
 };
-use crate::integrator::{DenseStep, Dopri5, StepError};
+use crate::integrator::StepError;
 use crate::params::SimConfig;
 use crate::roots::illinois;
+use crate::stepper::{AcceptedStep, Interpolant, RkStepper, StepperState};
 
 /// Flight is split at the apex: before it the setting is L_max, after it the action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -275,6 +276,10 @@ pub struct HopRecord {
     pub accepted_steps: u32,
     /// Rejected integrator steps.
     pub rejected_steps: u32,
+    /// Evaluations of the vector field by the integrator: stages, the dense output of
+    /// the steps in which an event fired, the derivative at each phase start (not the
+    /// event functions).
+    pub f_evals: u32,
 }
 
 /// Simulator state that a snapshot must carry besides the configuration.
@@ -291,8 +296,8 @@ pub struct SimState {
     pub stop_active: bool,
     /// Inputs of the low-level loops.
     pub inputs: LoopInputs,
-    /// Step-size state of the integrator.
-    pub integrator: Dopri5,
+    /// Method and step-size state of the integrator.
+    pub integrator: StepperState,
 }
 
 /// Observer of accepted steps (for plotting the path of a hop); `()` ignores them.
@@ -362,7 +367,7 @@ impl Simulator {
         s[XD] = xdot0;
         s[YF] = y0 - p.d_hip - p.l_max;
         s[XFD] = xdot0;
-        let integ = Dopri5::new(&cfg.integrator.dopri5());
+        let integ = StepperState::new(cfg.integrator.method, &cfg.integrator.dopri5());
         let st = SimState {
             t: 0.0,
             s,
@@ -469,17 +474,17 @@ impl Simulator {
 
     /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0; returns
     /// the fraction on the far side of the guard.
-    fn locate(
+    fn locate<D: Interpolant<STATE_DIM>>(
         &self,
         dynm: &Dynamics<'_>,
         ev: Event,
-        step: &DenseStep<10>,
+        (dense, h): (&D, f64),
         g0: f64,
         g1: f64,
     ) -> f64 {
-        let tol = self.cfg.integrator.event_tol / step.h.max(MIN_STEP_FOR_EVENT_TOL);
+        let tol = self.cfg.integrator.event_tol / h.max(MIN_STEP_FOR_EVENT_TOL);
         let g = |th: f64| {
-            Ok::<f64, std::convert::Infallible>(self.event_value(dynm, ev, &step.at_fraction(th)))
+            Ok::<f64, std::convert::Infallible>(self.event_value(dynm, ev, &dense.at_fraction(th)))
         };
         match illinois(g, (0.0, 1.0), (g0, g1), tol, 0.0, EVENT_MAX_ITER) {
             Ok(root) => root.b,
@@ -495,6 +500,21 @@ impl Simulator {
         transitions: u32,
         obs: &mut O,
     ) -> Result<(Event, f64, State), Failure> {
+        match self.st.integrator {
+            StepperState::Dopri5(integ) => self.run_phase_with(integ, rec, transitions, obs),
+            StepperState::Dop853(integ) => self.run_phase_with(integ, rec, transitions, obs),
+        }
+    }
+
+    /// [`Self::run_phase`] with the stepper `integ` (one copy of this loop per method).
+    #[inline]
+    fn run_phase_with<M: RkStepper<STATE_DIM>, O: StepObserver>(
+        &mut self,
+        mut integ: M,
+        rec: &mut HopRecord,
+        transitions: u32,
+        obs: &mut O,
+    ) -> Result<(Event, f64, State), Failure> {
         let events = self.events();
         let dynm = self.dynamics();
         let mut g_prev = [0.0f64; MAX_EVENTS];
@@ -504,9 +524,11 @@ impl Simulator {
         // The last evaluation of an accepted step is at its end point (FSAL), so the
         // cell then holds the forces there and the event functions need no new one.
         let last_forces = std::cell::Cell::new(None::<Forces>);
+        let evals = std::cell::Cell::new(0u32);
         let f = |_t: f64, y: &State| {
             let (d, fr) = dynm.eval(y);
             last_forces.set(Some(fr));
+            evals.set(evals.get() + 1);
             d
         };
         let t_start = self.st.t;
@@ -514,28 +536,31 @@ impl Simulator {
         let mut t = self.st.t;
         let mut y = self.st.s;
         let mut f0 = f(t, &y);
-        let mut integ = self.st.integrator;
-        loop {
-            self.check_finite(t, &y, &f0)?;
-            let (step, rejected) = integ
-                .step(&f, t, &y, &f0)
-                .map_err(|e| self.step_failure(e))?;
+        let out = loop {
+            if let Err(e) = self.check_finite(t, &y, &f0) {
+                break Err(e);
+            }
+            let (step, rejected) = match integ.step(&f, t, &y, &f0) {
+                Ok(r) => r,
+                Err(e) => break Err(self.step_failure(e)),
+            };
             steps += 1 + rejected;
             rec.accepted_steps += 1;
             rec.rejected_steps += rejected;
-            let fr1 = last_forces.get().unwrap_or_else(|| dynm.eval(&step.y1).1);
+            let y1 = *step.end_state();
+            let fr1 = last_forces.get().unwrap_or_else(|| dynm.eval(&y1).1);
             let mut g_new = [0.0f64; MAX_EVENTS];
-            let first = self.first_crossing(&dynm, events, &step, &fr1, &g_prev, &mut g_new);
-            if let Some((ev, th)) = first {
-                let te = step.t0 + th * step.h;
-                let ye = step.at_fraction(th);
-                self.st.integrator = integ;
+            let first =
+                self.first_crossing::<M, _>(&dynm, events, &step, &f, &fr1, &g_prev, &mut g_new);
+            if let Some((ev, th, ye)) = first {
+                let te = step.start() + th * step.len();
+                self.st.integrator = integ.into_state();
                 obs.on_step(te, &ye, self.st.phase);
-                return Ok((ev, te, ye));
+                break Ok((ev, te, ye));
             }
-            t = step.t1();
-            y = step.y1;
-            f0 = step.f1;
+            t = step.start() + step.len();
+            y = y1;
+            f0 = *step.end_derivative();
             g_prev = g_new;
             if let Mode::Flight { stop: true } = dynm.mode {
                 if (fr1.l - self.cfg.plant.l_max).abs() > STOP_DRIFT_TOL {
@@ -544,9 +569,15 @@ impl Simulator {
                 }
             }
             obs.on_step(t, &y, self.st.phase);
-            self.check_phase_limits(t, t - t_start, steps)?;
-            self.check_hop_budget(t, rec, transitions)?;
-        }
+            if let Err(e) = self
+                .check_phase_limits(t, t - t_start, steps)
+                .and_then(|()| self.check_hop_budget(t, rec, transitions))
+            {
+                break Err(e);
+            }
+        };
+        rec.f_evals += evals.get();
+        out
     }
 
     /// Event values at the start of a phase, into `g`; returns an event that already
@@ -567,31 +598,40 @@ impl Simulator {
     }
 
     /// Earliest event whose function fell through zero in `step`, with the fraction of
-    /// the step where it did; `g_new` receives the values at the step's end, where the
-    /// forces are `fr1`.
-    fn first_crossing(
+    /// the step where it did and the state there; `g_new` receives the values at the
+    /// step's end, where the forces are `fr1`. The interpolant is built (with `f`, for
+    /// a method whose dense output needs more stages) only when an event fired.
+    #[allow(clippy::too_many_arguments)]
+    fn first_crossing<M: RkStepper<STATE_DIM>, F>(
         &self,
         dynm: &Dynamics<'_>,
         events: &[Event],
-        step: &DenseStep<10>,
+        step: &M::Step,
+        f: &F,
         fr1: &Forces,
         g_prev: &[f64; MAX_EVENTS],
         g_new: &mut [f64; MAX_EVENTS],
-    ) -> Option<(Event, f64)> {
+    ) -> Option<(Event, f64, State)>
+    where
+        F: Fn(f64, &State) -> State,
+    {
         let mut best: Option<(Event, f64)> = None;
+        let mut dense: Option<M::Dense> = None;
         for (i, ev) in events.iter().enumerate() {
-            let g1 = Self::event_from(&self.cfg.plant, *ev, &step.y1, fr1);
+            let g1 = Self::event_from(&self.cfg.plant, *ev, step.end_state(), fr1);
             g_new[i] = g1;
             let g0 = g_prev[i];
             let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
             if crossed {
-                let th = self.locate(dynm, *ev, step, g0, g1);
+                let d = dense.get_or_insert_with(|| M::dense(step, f));
+                let th = self.locate(dynm, *ev, (&*d, step.len()), g0, g1);
                 if best.is_none_or(|(_, tb)| th < tb) {
                     best = Some((*ev, th));
                 }
             }
         }
-        best
+        let (ev, th) = best?;
+        dense.map(|d| (ev, th, d.at_fraction(th)))
     }
 
     fn check_finite(&self, t: f64, y: &State, f0: &State) -> Result<(), Failure> {

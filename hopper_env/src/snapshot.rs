@@ -180,7 +180,16 @@ impl EnvState {
             0.0,
             t_max,
         )?;
-        // The tolerances are the scenario's: a snapshot cannot replace them.
+        // The method and tolerances are the scenario's: a snapshot cannot replace them.
+        let (theirs_m, mine_m) = (sim.integrator.method(), cfg.integrator.method);
+        if theirs_m != mine_m {
+            return Err(bad(format!(
+                "sim.integrator.method = {} differs from this environment's {} \
+                 (the integrator options come from the scenario)",
+                theirs_m.as_str(),
+                mine_m.as_str()
+            )));
+        }
         let mine = cfg.integrator.dopri5();
         let theirs = sim.integrator.options();
         for (field, a, b) in [

@@ -1,0 +1,315 @@
+//! The integration method as the simulator sees it (`integrator.method`, see
+//! docs/integrator.md, Method): one trait over [`Dopri5`] and [`Dop853`] so that a
+//! phase is integrated by one generic loop, monomorphised per method, and the
+//! step-size state of either in one serialised form.
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use crate::dop853::{Dop853, Dop853Dense, Dop853Step};
+use crate::integrator::{DenseStep, Dopri5, Dopri5Options, StepError};
+
+/// The Runge-Kutta method of the simulator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", try_from = "String")]
+pub enum Method {
+    /// Dormand-Prince 5(4), 6 evaluations a step, dense output of order 4 for free.
+    #[default]
+    Dopri5,
+    /// Hairer's DOP853, 12 evaluations a step, dense output of order 7 for 3 more.
+    Dop853,
+}
+
+impl Method {
+    /// Every method, in the order of this enum.
+    pub const ALL: [Method; 2] = [Method::Dopri5, Method::Dop853];
+
+    /// The method's name in `integrator.method`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Method::Dopri5 => "dopri5",
+            Method::Dop853 => "dop853",
+        }
+    }
+}
+
+impl TryFrom<String> for Method {
+    type Error = String;
+
+    // serde's own message for an unknown variant names neither the field nor, through
+    // the scenario's merged section, where it came from.
+    fn try_from(s: String) -> Result<Self, String> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.as_str() == s)
+            .ok_or_else(|| {
+                format!(
+                    "integrator.method = '{s}' is not a method; allowed: {}",
+                    Method::ALL.map(Method::as_str).join(", ")
+                )
+            })
+    }
+}
+
+/// An accepted step as the simulator uses it: its ends and the derivative at the end.
+pub trait AcceptedStep<const N: usize>: Copy {
+    /// Start of the step.
+    fn start(&self) -> f64;
+    /// Length of the step.
+    fn len(&self) -> f64;
+    /// State at the end.
+    fn end_state(&self) -> &SVector<f64, N>;
+    /// f at the end (the next step's first stage).
+    fn end_derivative(&self) -> &SVector<f64, N>;
+}
+
+/// The continuous extension of an accepted step.
+pub trait Interpolant<const N: usize> {
+    /// State at `t0 + theta h`, theta in [0, 1].
+    fn at_fraction(&self, theta: f64) -> SVector<f64, N>;
+}
+
+/// An adaptive Runge-Kutta stepper with dense output.
+pub trait RkStepper<const N: usize>: Copy {
+    /// What an accepted step returns.
+    type Step: AcceptedStep<N>;
+    /// Its interpolant.
+    type Dense: Interpolant<N>;
+    /// Evaluations of `f` of an accepted step without retries, beyond its first stage.
+    const EVALS_PER_STEP: u32;
+    /// Evaluations of `f` that [`RkStepper::dense`] costs.
+    const EVALS_PER_DENSE: u32;
+
+    /// One accepted step and the number of rejected attempts (see [`Dopri5::step`]).
+    fn step<F>(
+        &mut self,
+        f: &F,
+        t: f64,
+        y: &SVector<f64, N>,
+        f0: &SVector<f64, N>,
+    ) -> Result<(Self::Step, u32), StepError>
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// The interpolant of `step`, which was taken with the vector field `f`.
+    fn dense<F>(step: &Self::Step, f: &F) -> Self::Dense
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// The stepper in the simulator's state.
+    fn into_state(self) -> StepperState;
+}
+
+impl<const N: usize> AcceptedStep<N> for DenseStep<N> {
+    fn start(&self) -> f64 {
+        self.t0
+    }
+    fn len(&self) -> f64 {
+        self.h
+    }
+    fn end_state(&self) -> &SVector<f64, N> {
+        &self.y1
+    }
+    fn end_derivative(&self) -> &SVector<f64, N> {
+        &self.f1
+    }
+}
+
+impl<const N: usize> Interpolant<N> for DenseStep<N> {
+    #[inline]
+    fn at_fraction(&self, theta: f64) -> SVector<f64, N> {
+        DenseStep::at_fraction(self, theta)
+    }
+}
+
+impl<const N: usize> RkStepper<N> for Dopri5 {
+    type Step = DenseStep<N>;
+    type Dense = DenseStep<N>;
+    const EVALS_PER_STEP: u32 = 6;
+    const EVALS_PER_DENSE: u32 = 0;
+
+    #[inline]
+    fn step<F>(
+        &mut self,
+        f: &F,
+        t: f64,
+        y: &SVector<f64, N>,
+        f0: &SVector<f64, N>,
+    ) -> Result<(Self::Step, u32), StepError>
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        Dopri5::step(self, f, t, y, f0)
+    }
+
+    #[inline]
+    fn dense<F>(step: &Self::Step, _f: &F) -> Self::Dense
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        *step
+    }
+
+    fn into_state(self) -> StepperState {
+        StepperState::Dopri5(self)
+    }
+}
+
+impl<const N: usize> AcceptedStep<N> for Dop853Step<N> {
+    fn start(&self) -> f64 {
+        self.t0
+    }
+    fn len(&self) -> f64 {
+        self.h
+    }
+    fn end_state(&self) -> &SVector<f64, N> {
+        &self.y1
+    }
+    fn end_derivative(&self) -> &SVector<f64, N> {
+        &self.f1
+    }
+}
+
+impl<const N: usize> Interpolant<N> for Dop853Dense<N> {
+    #[inline]
+    fn at_fraction(&self, theta: f64) -> SVector<f64, N> {
+        Dop853Dense::at_fraction(self, theta)
+    }
+}
+
+impl<const N: usize> RkStepper<N> for Dop853 {
+    type Step = Dop853Step<N>;
+    type Dense = Dop853Dense<N>;
+    const EVALS_PER_STEP: u32 = crate::dop853::EVALS_PER_STEP;
+    const EVALS_PER_DENSE: u32 = crate::dop853::EVALS_PER_DENSE;
+
+    #[inline]
+    fn step<F>(
+        &mut self,
+        f: &F,
+        t: f64,
+        y: &SVector<f64, N>,
+        f0: &SVector<f64, N>,
+    ) -> Result<(Self::Step, u32), StepError>
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        Dop853::step(self, f, t, y, f0)
+    }
+
+    fn dense<F>(step: &Self::Step, f: &F) -> Self::Dense
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        step.dense(f)
+    }
+
+    fn into_state(self) -> StepperState {
+        StepperState::Dop853(self)
+    }
+}
+
+/// The step-size state of the simulator's method (what a snapshot saves). Serialised
+/// as one object: `method` and the fields of [`Dopri5`]; a snapshot without `method`
+/// (written before DOP853 existed) is a DOPRI5 one.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "StepperRepr", from = "StepperRepr")]
+pub enum StepperState {
+    /// Dormand-Prince 5(4).
+    Dopri5(Dopri5),
+    /// DOP853.
+    Dop853(Dop853),
+}
+
+impl StepperState {
+    /// A fresh stepper of `method` with the options `opts`.
+    pub fn new(method: Method, opts: &Dopri5Options) -> Self {
+        match method {
+            Method::Dopri5 => Self::Dopri5(Dopri5::new(opts)),
+            Method::Dop853 => Self::Dop853(Dop853::new(opts)),
+        }
+    }
+
+    /// The method.
+    pub fn method(&self) -> Method {
+        match self {
+            Self::Dopri5(_) => Method::Dopri5,
+            Self::Dop853(_) => Method::Dop853,
+        }
+    }
+
+    /// The tolerances and step bounds.
+    pub fn options(&self) -> Dopri5Options {
+        match self {
+            Self::Dopri5(s) => s.options(),
+            Self::Dop853(s) => s.options(),
+        }
+    }
+
+    /// Size of the next step attempt.
+    pub fn proposed_step(&self) -> f64 {
+        match self {
+            Self::Dopri5(s) => s.proposed_step(),
+            Self::Dop853(s) => s.proposed_step(),
+        }
+    }
+
+    /// The error norm the PI controller remembers.
+    pub fn remembered_error(&self) -> f64 {
+        match self {
+            Self::Dopri5(s) => s.remembered_error(),
+            Self::Dop853(s) => s.remembered_error(),
+        }
+    }
+}
+
+/// The serialised form of [`StepperState`].
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepperRepr {
+    #[serde(default)]
+    method: Method,
+    rtol: f64,
+    atol: f64,
+    h_max: f64,
+    h_min: f64,
+    fast_mask: u32,
+    atol_fast: f64,
+    h: f64,
+    err_old: f64,
+}
+
+impl From<StepperState> for StepperRepr {
+    fn from(s: StepperState) -> Self {
+        let o = s.options();
+        Self {
+            method: s.method(),
+            rtol: o.rtol,
+            atol: o.atol,
+            h_max: o.h_max,
+            h_min: o.h_min,
+            fast_mask: o.fast_mask,
+            atol_fast: o.atol_fast,
+            h: s.proposed_step(),
+            err_old: s.remembered_error(),
+        }
+    }
+}
+
+impl From<StepperRepr> for StepperState {
+    fn from(r: StepperRepr) -> Self {
+        let o = Dopri5Options {
+            rtol: r.rtol,
+            atol: r.atol,
+            h_max: r.h_max,
+            h_min: r.h_min,
+            fast_mask: r.fast_mask,
+            atol_fast: r.atol_fast,
+            first_step: None,
+        };
+        match r.method {
+            Method::Dopri5 => Self::Dopri5(Dopri5::from_parts(&o, r.h, r.err_old)),
+            Method::Dop853 => Self::Dop853(Dop853::from_parts(&o, r.h, r.err_old)),
+        }
+    }
+}
