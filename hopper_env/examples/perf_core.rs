@@ -2,11 +2,14 @@
 //! JSON object: hops/s and integrator steps per hop on one thread (constant setting
 //! 0.27 m, best of several timed rounds), and the tolerance sweep of docs/integrator.md,
 //! Accuracy: the largest apex-height deviation of a 150-hop `lateral_050` run from the
-//! same run at rtol 1e-11.
+//! same run at rtol 1e-11, for DOPRI5 and DOP853 (`integrator.method`), with the
+//! evaluations of the vector field per hop; and the loosest DOP853 tolerance that holds
+//! 1e-7 m on `vertical`, `lateral_050` and `lateral_045` timed against the default in
+//! alternating rounds (docs/integrator.md, Alternatives measured).
 //!
 //! `cargo run --release -p hopper_env --example perf_core [-- SECONDS_PER_ROUND]`
 use hopper_env::env::ActionMode;
-use hopper_env::sim::{PathRecorder, Phase};
+use hopper_env::sim::{HopRecord, PathRecorder, Phase, Simulator, NOMINAL_STANCE_TIME};
 use hopper_env::vec_env::VecHopperEnv;
 use hopper_env::{HopperEnv, Scenario};
 use std::hint::black_box;
@@ -15,6 +18,8 @@ use std::time::Instant;
 const SETTING: f64 = 0.27;
 const ROUNDS: usize = 5;
 const ACCURACY_HOPS: usize = 150;
+/// The scenarios of the accuracy constraint (hopper_env/tests/accuracy.rs).
+const ACCURACY_SCENARIOS: [&str; 3] = ["vertical", "lateral_050", "lateral_045"];
 
 fn scenario(name: &str, integrator: serde_json::Value) -> Scenario {
     let mut sc = Scenario::builtin(name).expect("builtin scenario");
@@ -39,6 +44,38 @@ fn episode(env: &mut HopperEnv, max_hops: usize) -> (u64, f64, Vec<f64>) {
             return (hops, steps, apex);
         }
     }
+}
+
+/// Hops/s of one round of about `seconds` on `env`.
+fn one_round(env: &mut HopperEnv, seconds: f64) -> f64 {
+    let start = Instant::now();
+    let mut hops = 0u64;
+    while start.elapsed().as_secs_f64() < seconds {
+        hops += episode(env, usize::MAX).0;
+    }
+    hops as f64 / start.elapsed().as_secs_f64()
+}
+
+/// Steps (accepted + rejected) and evaluations of the vector field per hop over the
+/// first [`ACCURACY_HOPS`] hops of `sc` at the constant setting, from the simulator's
+/// hop records.
+fn work_per_hop(sc: &Scenario) -> (f64, f64) {
+    let mut sim = Simulator::new(
+        sc.sim_config().expect("valid"),
+        sc.initial.y0,
+        sc.initial.xdot0,
+        NOMINAL_STANCE_TIME,
+    );
+    let (mut steps, mut evals, mut n) = (0u64, 0u64, 0u64);
+    for (_, xdot_d) in sc.targets().iter().take(ACCURACY_HOPS) {
+        sim.st.inputs.xdot_d = *xdot_d;
+        let mut rec = HopRecord::default();
+        sim.hop(SETTING, &mut rec, &mut ()).expect("hop");
+        steps += u64::from(rec.accepted_steps + rec.rejected_steps);
+        evals += u64::from(rec.f_evals);
+        n += 1;
+    }
+    (steps as f64 / n as f64, evals as f64 / n as f64)
 }
 
 /// Best hops/s over [`ROUNDS`] rounds of about `seconds` each, and steps per hop.
@@ -143,33 +180,78 @@ fn main() {
             serde_json::json!({"hops_per_s": hops_s, "us_per_hop": 1e6 / hops_s, "steps_per_hop": steps}),
         );
     }
-    let reference = {
-        let sc = scenario(
-            "lateral_050",
-            serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}),
-        );
-        let mut env = HopperEnv::new(sc, ActionMode::Metres).expect("valid scenario");
-        episode(&mut env, ACCURACY_HOPS).2
-    };
+    let tight = serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12});
+    let references: Vec<Vec<f64>> = ACCURACY_SCENARIOS
+        .iter()
+        .map(|name| {
+            let mut env = HopperEnv::new(scenario(name, tight.clone()), ActionMode::Metres)
+                .expect("valid scenario");
+            episode(&mut env, ACCURACY_HOPS).2
+        })
+        .collect();
     let mut sweep = Vec::new();
-    for rtol in [1e-3f64, 1e-5, 1e-6, 1e-7, 3e-8, 1e-8] {
-        // The default ratios: atol = rtol / 10, atol_fast = 10 rtol.
-        let tols = serde_json::json!({"rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * 10.0).min(1e-2)});
+    // The cheapest DOP853 row (f evaluations per hop) that holds 1e-7 m on all three.
+    let mut loosest_dop853: Option<(f64, serde_json::Value)> = None;
+    // The default ratios, atol = rtol / 10 and atol_fast = 10 rtol; for DOP853 also
+    // atol_fast = rtol, which the fast coordinates need at its longer steps.
+    let rows = [1e-3f64, 1e-5, 1e-6, 1e-7, 3e-8, 1e-8]
+        .map(|r| ("dopri5", r, 10.0))
+        .into_iter()
+        .chain([1e-5f64, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0)))
+        .chain([1e-8f64, 3e-9, 1e-9].map(|r| ("dop853", r, 1.0)));
+    for (method, rtol, fast_ratio) in rows {
+        let tols = serde_json::json!({"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * fast_ratio).min(1e-2)});
+        let mut by_scenario = serde_json::Map::new();
+        let mut worst = 0.0f64;
+        for (name, reference) in ACCURACY_SCENARIOS.iter().zip(&references) {
+            let mut env = HopperEnv::new(scenario(name, tols.clone()), ActionMode::Metres)
+                .expect("valid scenario");
+            let apex = episode(&mut env, ACCURACY_HOPS).2;
+            let dev = apex
+                .iter()
+                .zip(reference)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            worst = worst.max(dev);
+            by_scenario.insert((*name).into(), dev.into());
+        }
         let sc = scenario("lateral_050", tols.clone());
         let mut env = HopperEnv::new(sc.clone(), ActionMode::Metres).expect("valid scenario");
-        let (n, steps, apex) = episode(&mut env, ACCURACY_HOPS);
-        let dev = apex
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let (n, steps, _) = episode(&mut env, ACCURACY_HOPS);
+        let (_, evals) = work_per_hop(&sc);
         let (hops_s, _) = rate(sc, seconds / 2.0);
+        if method == "dop853"
+            && worst < 1e-7
+            && loosest_dop853.as_ref().is_none_or(|(e, _)| evals < *e)
+        {
+            loosest_dop853 = Some((evals, tols.clone()));
+        }
         sweep.push(serde_json::json!({
-            "method": "dopri5", "integrator": tols, "hops": n,
-            "steps_per_hop": steps / n as f64, "us_per_hop": 1e6 / hops_s,
-            "max_apex_deviation_m": dev,
+            "method": method, "integrator": tols, "hops": n,
+            "steps_per_hop": steps / n as f64, "f_evals_per_hop": evals,
+            "us_per_hop": 1e6 / hops_s,
+            "max_apex_deviation_m": by_scenario["lateral_050"],
+            "max_apex_deviation_m_by_scenario": by_scenario,
         }));
     }
+    let method_comparison = loosest_dop853.map(|(_, tols)| {
+        // Alternating rounds, best of each: the machine is shared and noisy.
+        let mut envs = [serde_json::Value::Null, tols.clone()].map(|t| {
+            HopperEnv::new(scenario("lateral_050", t), ActionMode::Metres).expect("valid")
+        });
+        let mut best = [0.0f64; 2];
+        for _ in 0..2 * ROUNDS {
+            for (env, b) in envs.iter_mut().zip(best.iter_mut()) {
+                *b = b.max(one_round(env, seconds));
+            }
+        }
+        serde_json::json!({
+            "scenario": "lateral_050", "rounds": 2 * ROUNDS,
+            "dopri5_default": {"us_per_hop": 1e6 / best[0], "hops_per_s": best[0]},
+            "dop853": {"integrator": tols, "us_per_hop": 1e6 / best[1], "hops_per_s": best[1]},
+            "dop853_over_dopri5_time": best[0] / best[1],
+        })
+    });
     let phases = serde_json::json!({
         "default": by_phase(scenario("lateral_050", serde_json::Value::Null)),
         "rtol_3e-8": by_phase(scenario("lateral_050", serde_json::json!({"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}))),
@@ -185,8 +267,9 @@ fn main() {
         "rust_vector": vector,
         "lateral_050_by_phase": phases,
         "core": core,
-        "accuracy_reference": {"scenario": "lateral_050", "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},
+        "accuracy_reference": {"scenario": "lateral_050", "scenarios": ACCURACY_SCENARIOS, "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},
         "tolerance_sweep": sweep,
+        "method_comparison": method_comparison,
     });
     println!("{out}");
 }
