@@ -203,6 +203,28 @@ def test_scenario_forms(tmp_path) -> None:
     assert set(hopper_env.builtin_scenarios()) >= {"vertical", "lateral_050", SHORT}
 
 
+def test_integrator_method_dop853_through_overrides_agrees_with_dopri5() -> None:
+    apexes = {}
+    for method in ("dopri5", "dop853"):
+        env = gym.make(
+            hopper_env.ENV_ID_V1,
+            scenario="lateral_050",
+            overrides={"integrator": {"method": method, "rtol": 1e-10, "atol": 1e-11, "atol_fast": 1e-11}},
+        )
+        assert env.unwrapped.config["integrator"]["method"] == method
+        env.reset(seed=0)
+        apexes[method] = [
+            env.step(np.array([0.27], dtype=np.float32))[4]["apex_height"] for _ in range(5)
+        ]
+    assert apexes["dopri5"] != apexes["dop853"]
+    assert np.max(np.abs(np.subtract(apexes["dopri5"], apexes["dop853"]))) < 1e-8
+
+
+def test_an_unknown_integrator_method_names_the_field_and_the_methods() -> None:
+    with pytest.raises(ValueError, match=r"integrator\.method = 'rk4'.*dopri5, dop853"):
+        gym.make(hopper_env.ENV_ID_V1, scenario="lateral_050", overrides={"integrator": {"method": "rk4"}})
+
+
 def test_overrides_are_merged() -> None:
     base = make()
     heavy = make(overrides={"plant": {"m_s": 9.0}, "integrator": {"rtol": 1e-8}})
