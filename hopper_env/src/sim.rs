@@ -553,12 +553,12 @@ impl Simulator {
             let first =
                 self.first_crossing::<M, _>(&dynm, events, &step, &f, &fr1, &g_prev, &mut g_new);
             if let Some((ev, th, ye)) = first {
-                let te = step.start() + th * step.len();
+                let te = step.start() + th * step.size();
                 self.st.integrator = integ.into_state();
                 obs.on_step(te, &ye, self.st.phase);
                 break Ok((ev, te, ye));
             }
-            t = step.start() + step.len();
+            t = step.start() + step.size();
             y = y1;
             f0 = *step.end_derivative();
             g_prev = g_new;
@@ -624,7 +624,7 @@ impl Simulator {
             let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
             if crossed {
                 let d = dense.get_or_insert_with(|| M::dense(step, f));
-                let th = self.locate(dynm, *ev, (&*d, step.len()), g0, g1);
+                let th = self.locate(dynm, *ev, (&*d, step.size()), g0, g1);
                 if best.is_none_or(|(_, tb)| th < tb) {
                     best = Some((*ev, th));
                 }

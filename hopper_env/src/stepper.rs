@@ -56,7 +56,7 @@ pub trait AcceptedStep<const N: usize>: Copy {
     /// Start of the step.
     fn start(&self) -> f64;
     /// Length of the step.
-    fn len(&self) -> f64;
+    fn size(&self) -> f64;
     /// State at the end.
     fn end_state(&self) -> &SVector<f64, N>;
     /// f at the end (the next step's first stage).
@@ -104,7 +104,7 @@ impl<const N: usize> AcceptedStep<N> for DenseStep<N> {
     fn start(&self) -> f64 {
         self.t0
     }
-    fn len(&self) -> f64 {
+    fn size(&self) -> f64 {
         self.h
     }
     fn end_state(&self) -> &SVector<f64, N> {
@@ -159,7 +159,7 @@ impl<const N: usize> AcceptedStep<N> for Dop853Step<N> {
     fn start(&self) -> f64 {
         self.t0
     }
-    fn len(&self) -> f64 {
+    fn size(&self) -> f64 {
         self.h
     }
     fn end_state(&self) -> &SVector<f64, N> {
