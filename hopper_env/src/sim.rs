@@ -119,6 +119,16 @@ impl Event {
             Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch | Event::Unload
         )
     }
+
+    /// A step that starts on the far side of this guard, where a reset map leaves it
+    /// by rounding (g0 <= 0), and ends beyond it by more than the stop's length
+    /// tolerance: the guard was crossed inside the step, which a sign test of the
+    /// step's ends cannot see. Only the stop engages this way: a free leg at lift-off
+    /// or at the stop's release may leave the stop and come back within one step
+    /// (docs/integrator.md, Event location).
+    fn passed_from_guard(self, g0: f64, g1: f64) -> bool {
+        matches!(self, Event::StopEngage) && g0 <= 0.0 && g1 < -STOP_LENGTH_TOL
+    }
 }
 
 /// Most events one phase watches: the size of the per-step arrays of event values.
@@ -198,6 +208,9 @@ const STOP_SPEED_TOL: f64 = 1e-12;
 /// While the stop holds, a leg length this far from L_max after a step is projected
 /// back onto it (integration drift), m.
 const STOP_DRIFT_TOL: f64 = 1e-12;
+/// Points of the interpolant searched for the rise of a guard function that starts a
+/// phase at zero (`locate`).
+const GUARD_START_SAMPLES: usize = 16;
 /// Floor of the step length when the event tolerance is turned into a fraction of the
 /// step (keeps the division finite), s.
 const MIN_STEP_FOR_EVENT_TOL: f64 = 1e-300;
@@ -483,10 +496,33 @@ impl Simulator {
         g1: f64,
     ) -> f64 {
         let tol = self.cfg.integrator.event_tol / h.max(MIN_STEP_FOR_EVENT_TOL);
-        let g = |th: f64| {
-            Ok::<f64, std::convert::Infallible>(self.event_value(dynm, ev, &dense.at_fraction(th)))
-        };
-        match illinois(g, (0.0, 1.0), (g0, g1), tol, 0.0, EVENT_MAX_ITER) {
+        let value = |th: f64| self.event_value(dynm, ev, &dense.at_fraction(th));
+        let mut bracket = ((0.0, 1.0), (g0, g1));
+        if ev.passed_from_guard(g0, g1) {
+            // Either the function rose and fell back within the step (the leg left its
+            // stop and came back to it), and the crossing is the first fall after the
+            // rise; or it never rose, and the stop engages at the start (see the
+            // `StopEngage` arm of `hop` for a leg that was at rest on it).
+            let mut rise = None;
+            let mut found = None;
+            for k in 1..GUARD_START_SAMPLES {
+                let th = k as f64 / GUARD_START_SAMPLES as f64;
+                let g = value(th);
+                if g > 0.0 {
+                    rise = Some((th, g));
+                } else if let Some(r) = rise {
+                    found = Some((r, (th, g)));
+                    break;
+                }
+            }
+            match (found, rise) {
+                (Some(((a, fa), (b, fb))), _) => bracket = ((a, b), (fa, fb)),
+                (None, Some((a, fa))) => bracket = ((a, 1.0), (fa, g1)),
+                (None, None) => return 0.0,
+            }
+        }
+        let g = |th: f64| Ok::<f64, std::convert::Infallible>(value(th));
+        match illinois(g, bracket.0, bracket.1, tol, 0.0, EVENT_MAX_ITER) {
             Ok(root) => root.b,
             Err(never) => match never {},
         }
@@ -621,7 +657,8 @@ impl Simulator {
             let g1 = Self::event_from(&self.cfg.plant, *ev, step.end_state(), fr1);
             g_new[i] = g1;
             let g0 = g_prev[i];
-            let crossed = (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0);
+            let crossed =
+                (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0) || ev.passed_from_guard(g0, g1);
             if crossed {
                 let d = dense.get_or_insert_with(|| M::dense(step, f));
                 let th = self.locate(dynm, *ev, (&*d, step.size()), g0, g1);
@@ -725,6 +762,7 @@ impl Simulator {
                 });
             }
             self.check_hop_budget(self.st.t, rec, transitions)?;
+            let t_phase = self.st.t;
             let (ev, te, ye) = self.run_phase(rec, transitions, obs)?;
             self.st.t = te;
             self.st.s = ye;
@@ -738,8 +776,19 @@ impl Simulator {
                 Event::TouchDown => self.touch_down(rec, te - t_hop, &ye),
                 Event::LiftOff | Event::Unload => self.lift_off(rec, ev == Event::Unload, &ye),
                 Event::StopEngage => {
+                    // A leg at rest on the stop when the phase began that still went out
+                    // past it within the step (`Event::passed_from_guard`) presses on
+                    // it: the stop holds, whatever the free acceleration at this one
+                    // instant says (it grazes zero when the setting is L_max); settling
+                    // by that sign would release the leg again here, in zero time.
+                    let grazing = te == t_phase
+                        && Kinematics::of(&self.cfg.plant, &ye).ldot <= STOP_SPEED_TOL;
                     self.st.s = stop_impact(&self.cfg.plant, &ye);
-                    self.settle_stop();
+                    if grazing {
+                        self.st.stop_active = true;
+                    } else {
+                        self.settle_stop();
+                    }
                 }
                 Event::StopRelease => self.st.stop_active = false,
                 Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch => {

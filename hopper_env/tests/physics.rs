@@ -204,6 +204,56 @@ fn leg_respects_the_stop_on_lateral_runs() {
     assert!(worst < 1e-9, "leg exceeds L_max by {worst:e} m");
 }
 
+/// The largest excess of the leg length over L_max at any recorded point of an episode
+/// at a constant `setting`, the hop that fails (if one does) left out.
+fn worst_stop_excess(sc: Scenario, setting: f64) -> f64 {
+    let mut env = env_of(sc);
+    let p = env.config().plant.clone();
+    let mut worst = f64::NEG_INFINITY;
+    loop {
+        let mut rec = PathRecorder::default();
+        let r = env.step_observed(setting, &mut rec).unwrap();
+        if r.terminated {
+            return worst;
+        }
+        for (_, s, _) in &rec.points {
+            worst = worst.max(Kinematics::of(&p, s).l - p.l_max);
+        }
+        if r.truncated {
+            return worst;
+        }
+    }
+}
+
+/// A free leg can leave its stop and come back within one step: at lift-off and at the
+/// stop's release, DOP853's long steps let it through the stop unseen by up to 2 mm on
+/// these runs, and with the setting at L_max (the leg grazing the stop) Dormand-Prince
+/// let it through by up to 8 µm at the default tolerances. The stop is now watched from
+/// its guard (docs/integrator.md, Event location).
+#[test]
+fn leg_respects_the_stop_with_long_steps_and_a_grazing_leg() {
+    for (method, rtol) in [("dop853", 1e-5), ("dop853", 1e-7), ("dopri5", 3e-8)] {
+        for name in ["lateral_050", "lateral_045"] {
+            for setting in [0.27, 0.285] {
+                let sc = scenario_with(
+                    name,
+                    serde_json::json!({"integrator": {"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": rtol * 10.0}}),
+                );
+                let worst = worst_stop_excess(sc, setting);
+                let bound = if method == "dop853" && rtol > 1e-6 {
+                    2e-7
+                } else {
+                    1e-8
+                };
+                assert!(
+                    worst < bound,
+                    "{name} at {setting} m, {method} at rtol {rtol:e}: leg exceeds L_max by {worst:e} m"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn events_land_on_the_analytic_times() {
     // With the setting at L_max the dropped hopper falls rigidly: the touch-down time
