@@ -106,7 +106,7 @@ def test_a_snapshot_of_another_scenario_is_refused_naming_both_hashes() -> None:
     tight.reset(seed=0)
     with pytest.raises(_core.HopperEnvError, match="scenario hash"):
         b.set_state(tight.get_state())
-    assert b.config["integrator"]["rtol"] == 3e-8
+    assert b.config["integrator"]["rtol"] == 1e-6
 
 
 @pytest.mark.parametrize(

@@ -2,10 +2,10 @@
 //! JSON object: hops/s and integrator steps per hop on one thread (constant setting
 //! 0.27 m, best of several timed rounds), and the tolerance sweep of docs/integrator.md,
 //! Accuracy: the largest apex-height deviation of a 150-hop `lateral_050` run from the
-//! same run at rtol 1e-11, for DOPRI5 and DOP853 (`integrator.method`), with the
-//! evaluations of the vector field per hop; and the loosest DOP853 tolerance that holds
-//! 1e-7 m on `vertical`, `lateral_050` and `lateral_045` timed against the default in
-//! alternating rounds (docs/integrator.md, Alternatives measured).
+//! same run with DOPRI5 at rtol 1e-11, for DOPRI5 and DOP853 (`integrator.method`),
+//! with the evaluations of the vector field per hop; the default timed against the
+//! previous one (DOPRI5 at rtol 3e-8) in alternating rounds; and the vector env's
+//! scaling over threads (docs/integrator.md, Alternatives measured).
 //!
 //! `cargo run --release -p hopper_env --example perf_core [-- SECONDS_PER_ROUND]`
 use hopper_env::env::ActionMode;
@@ -20,6 +20,11 @@ const ROUNDS: usize = 5;
 const ACCURACY_HOPS: usize = 150;
 /// The scenarios of the accuracy constraint (hopper_env/tests/accuracy.rs).
 const ACCURACY_SCENARIOS: [&str; 3] = ["vertical", "lateral_050", "lateral_045"];
+
+/// The integrator default before DOP853 became it (docs/integrator.md, Accuracy).
+fn previous_default() -> serde_json::Value {
+    serde_json::json!({"method": "dopri5", "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7})
+}
 
 fn scenario(name: &str, integrator: serde_json::Value) -> Scenario {
     let mut sc = Scenario::builtin(name).expect("builtin scenario");
@@ -231,7 +236,8 @@ fn main() {
             serde_json::json!({"hops_per_s": hops_s, "us_per_hop": 1e6 / hops_s, "steps_per_hop": steps}),
         );
     }
-    let tight = serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12});
+    let tight =
+        serde_json::json!({"method": "dopri5", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12});
     let references: Vec<Vec<f64>> = ACCURACY_SCENARIOS
         .iter()
         .map(|name| {
@@ -248,7 +254,7 @@ fn main() {
     let rows = [1e-3f64, 1e-5, 1e-6, 1e-7, 3e-8, 1e-8]
         .map(|r| ("dopri5", r, 10.0))
         .into_iter()
-        .chain([1e-5f64, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0)))
+        .chain([1e-4f64, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0)))
         .chain([1e-8f64, 3e-9, 1e-9].map(|r| ("dop853", r, 1.0)));
     for (method, rtol, fast_ratio) in rows {
         let tols = serde_json::json!({"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * fast_ratio).min(1e-2)});
@@ -285,9 +291,10 @@ fn main() {
             "max_apex_deviation_m_by_scenario": by_scenario,
         }));
     }
-    let method_comparison = loosest_dop853.map(|(_, tols)| {
-        // Alternating rounds, best of each: the machine is shared and noisy.
-        let mut envs = [serde_json::Value::Null, tols.clone()].map(|t| {
+    // The default against the previous one (DOPRI5 at rtol 3e-8), in alternating
+    // rounds, best of each: the machine is shared and noisy.
+    let method_comparison = {
+        let mut envs = [previous_default(), serde_json::Value::Null].map(|t| {
             HopperEnv::new(scenario("lateral_050", t), ActionMode::Metres).expect("valid")
         });
         let mut best = [0.0f64; 2];
@@ -298,14 +305,15 @@ fn main() {
         }
         serde_json::json!({
             "scenario": "lateral_050", "rounds": 2 * ROUNDS,
-            "dopri5_default": {"us_per_hop": 1e6 / best[0], "hops_per_s": best[0]},
-            "dop853": {"integrator": tols, "us_per_hop": 1e6 / best[1], "hops_per_s": best[1]},
-            "dop853_over_dopri5_time": best[0] / best[1],
+            "previous_default": {"integrator": previous_default(), "us_per_hop": 1e6 / best[0], "hops_per_s": best[0]},
+            "default": {"us_per_hop": 1e6 / best[1], "hops_per_s": best[1]},
+            "speed_up": best[1] / best[0],
+            "cheapest_dop853_within_1e-7_m": loosest_dop853.map(|(_, t)| t),
         })
-    });
+    };
     let phases = serde_json::json!({
         "default": by_phase(scenario("lateral_050", serde_json::Value::Null)),
-        "rtol_3e-8": by_phase(scenario("lateral_050", serde_json::json!({"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}))),
+        "previous_default": by_phase(scenario("lateral_050", previous_default())),
     });
     let vector: Vec<_> = [8usize, 64, 512]
         .iter()

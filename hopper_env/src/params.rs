@@ -301,12 +301,13 @@ pub const MAX_HOP_STEPS_LIMIT: u32 = 20_000;
 impl Default for IntegratorOptions {
     fn default() -> Self {
         Self {
-            // The loosest tolerances of the measured sweep that hold the accuracy
-            // constraint (docs/integrator.md, Accuracy).
-            method: Method::Dopri5,
-            rtol: 3e-8,
-            atol: 3e-9,
-            atol_fast: 3e-7,
+            // The cheapest method of the measured sweep, at the loosest tolerances
+            // that hold the accuracy constraint ten times over (docs/integrator.md,
+            // Accuracy).
+            method: Method::Dop853,
+            rtol: 1e-6,
+            atol: 1e-7,
+            atol_fast: 1e-5,
             h_max: 0.02,
             h_min: 1e-13,
             event_tol: 1e-12,

@@ -1,8 +1,7 @@
 //! The accuracy constraint of docs/integrator.md, Accuracy: apex heights of runs of up to
 //! 150 hops (the whole of `vertical`, 150-hop `lateral_050` and `lateral_045`) at a
-//! constant setting of 0.27 m against the same runs at rtol 1e-11, for the default
-//! DOPRI5 and for DOP853 (`integrator.method`) at the loosest measured tolerances that
-//! hold it.
+//! constant setting of 0.27 m against the same runs with DOPRI5 at rtol 1e-11, for the
+//! default (DOP853 at rtol 1e-6) and for the previous default (DOPRI5 at rtol 3e-8).
 
 use hopper_env::env::ActionMode;
 use hopper_env::{HopperEnv, Scenario};
@@ -39,44 +38,37 @@ fn max_deviation(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+const REFERENCE: &str = r#"{"method": "dopri5", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}"#;
+
+fn deviation(name: &str, integrator: serde_json::Value) -> f64 {
+    let reference = apex_heights(name, serde_json::from_str(REFERENCE).unwrap());
+    max_deviation(&apex_heights(name, integrator), &reference)
+}
+
 #[test]
-fn default_tolerances_hold_apex_heights_within_1e_7_m_of_rtol_1e_11() {
+fn default_holds_apex_heights_within_1e_8_m_of_dopri5_at_rtol_1e_11() {
     for name in ["vertical", "lateral_050", "lateral_045"] {
-        let reference = apex_heights(
-            name,
-            serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}),
-        );
-        // Measured: 4.1e-8, 7.9e-8, 7.9e-8 m (docs/integrator.md, Accuracy).
-        let default = max_deviation(&apex_heights(name, serde_json::Value::Null), &reference);
-        assert!(default < 1e-7, "{name}, default tolerances: {default:e} m");
-        // The earlier default misses it, so the test can tell the two apart.
-        let loose = max_deviation(
-            &apex_heights(
-                name,
-                serde_json::json!({"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}),
-            ),
-            &reference,
-        );
-        assert!(loose > 1e-7, "{name}, rtol 1e-7: {loose:e} m");
+        // Measured: 7.0e-10, 8.0e-9, 8.0e-9 m (docs/integrator.md, Accuracy): the
+        // constraint of 1e-7 m held ten times over.
+        let default = deviation(name, serde_json::Value::Null);
+        assert!(default < 1e-8, "{name}, default: {default:e} m");
     }
 }
 
 #[test]
-fn dop853_at_rtol_1e_9_holds_apex_heights_within_1e_7_m_of_rtol_1e_11() {
+fn dopri5_holds_1e_7_m_at_rtol_3e_8_and_misses_it_at_1e_7() {
     for name in ["vertical", "lateral_050", "lateral_045"] {
-        let reference = apex_heights(
+        // Measured: 4.4e-8, 7.9e-8, 7.9e-8 m at rtol 3e-8 (the previous default).
+        let dopri5 = deviation(
             name,
-            serde_json::json!({"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}),
+            serde_json::json!({"method": "dopri5", "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}),
         );
-        // Measured: 5.6e-11, 4.4e-9, 3.0e-9 m; with atol_fast = 1e-8 (the default
-        // ratio) the lateral runs miss it (docs/integrator.md, Alternatives measured).
-        let dop853 = max_deviation(
-            &apex_heights(
-                name,
-                serde_json::json!({"method": "dop853", "rtol": 1e-9, "atol": 1e-10, "atol_fast": 1e-9}),
-            ),
-            &reference,
+        assert!(dopri5 < 1e-7, "{name}, dopri5 at rtol 3e-8: {dopri5:e} m");
+        // Looser, it misses, so the test can tell tolerances apart.
+        let loose = deviation(
+            name,
+            serde_json::json!({"method": "dopri5", "rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}),
         );
-        assert!(dop853 < 1e-7, "{name}, dop853 at rtol 1e-9: {dop853:e} m");
+        assert!(loose > 1e-7, "{name}, dopri5 at rtol 1e-7: {loose:e} m");
     }
 }

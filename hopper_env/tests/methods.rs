@@ -68,9 +68,9 @@ fn events_land_on_the_analytic_times_with_dop853() {
 }
 
 #[test]
-fn explicit_dopri5_is_the_default_bit_for_bit() {
+fn explicit_dop853_is_the_default_bit_for_bit() {
     let mut a = env(Scenario::builtin("lateral_050").unwrap());
-    let mut b = env(scenario("lateral_050", json!({"method": "dopri5"})));
+    let mut b = env(scenario("lateral_050", json!({"method": "dop853"})));
     for _ in 0..30 {
         let (ra, rb) = (a.step(0.27).unwrap(), b.step(0.27).unwrap());
         assert_eq!(ra.obs, rb.obs);
@@ -123,7 +123,9 @@ fn dop853_snapshots_round_trip_and_a_method_mismatch_is_refused() {
 
 #[test]
 fn a_snapshot_without_a_method_is_a_dopri5_one() {
-    let mut e = env(Scenario::builtin("lateral_050").unwrap());
+    // Snapshots from before `integrator.method` were all DOPRI5 ones.
+    let sc = scenario("lateral_050", json!({"method": "dopri5"}));
+    let mut e = env(sc.clone());
     e.step(0.27).unwrap();
     let mut v: Value = serde_json::from_str(&HopperEnv::state_to_json(&e.snapshot())).unwrap();
     assert_eq!(v["sim"]["integrator"]["method"], json!("dopri5"));
@@ -133,11 +135,7 @@ fn a_snapshot_without_a_method_is_a_dopri5_one() {
         .remove("method");
     let old = HopperEnv::state_from_json(&v.to_string()).unwrap();
     assert_eq!(old, e.snapshot());
-    let mut twin = HopperEnv::new(
-        Scenario::builtin("lateral_050").unwrap(),
-        ActionMode::Metres,
-    )
-    .unwrap();
+    let mut twin = HopperEnv::new(sc, ActionMode::Metres).unwrap();
     twin.restore(&old).unwrap();
     assert_eq!(e.step(0.27).unwrap().obs, twin.step(0.27).unwrap().obs);
 }

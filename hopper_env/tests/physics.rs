@@ -381,7 +381,7 @@ fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
             // Version 1's rule under the tolerances the fixture was recorded with.
             serde_json::json!({
                 "control": {"c_n": 0.85, "k_i_xdot": 0.0},
-                "integrator": {"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}
+                "integrator": {"method": "dopri5", "rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}
             }),
         );
         let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();

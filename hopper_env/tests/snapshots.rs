@@ -175,7 +175,7 @@ fn a_snapshot_of_another_scenario_is_rejected_naming_both_hashes() {
     t.reset(Some(0));
     l.reset(Some(0));
     assert!(l.restore(&t.snapshot()).is_err());
-    assert_eq!(l.config().integrator.rtol, 3e-8);
+    assert_eq!(l.config().integrator.rtol, 1e-6);
 }
 
 #[test]
