@@ -2,8 +2,8 @@
 paper's three scenarios (see docs/performance.md, Accuracy in closed loop).
 
 For each (scenario, baseline, integrator setting) the script runs seed 0 and reports
-the largest apex-height deviation from the same run at rtol 1e-11 (atol 1e-12,
-atol_fast 1e-12) over the hops both runs flew, the first hop where the deviation
+the largest apex-height deviation from the same run with DOPRI5 at rtol 1e-11 (atol
+1e-12, atol_fast 1e-12) over the hops both runs flew, the first hop where the deviation
 exceeds 1e-7 m, and whether the two runs flew the same number of hops. A controller
 whose closed loop amplifies a small apex difference (an unstable or marginal
 return map, a setting on a clip boundary, a branch of the event sequence) turns the
@@ -31,18 +31,18 @@ from hopper_env import baselines
 from hopper_env.bench.provenance import git_commit, versions
 
 SCENARIOS = ("vertical", "lateral_050", "lateral_045")
-REFERENCE = {"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
-#: The earlier default, the default (the loosest tolerance of the open-loop sweep that
-#: holds 1e-7 m), and a hundred times tighter than the earlier default.
-SETTINGS: dict[str, dict[str, float] | None] = {
-    "rtol 1e-7 (earlier default)": {"rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6},
-    "rtol 3e-8 (default)": None,
-    "rtol 1e-9": {"rtol": 1e-9, "atol": 1e-10, "atol_fast": 1e-8},
+REFERENCE = {"method": "dopri5", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
+#: The previous default, the default (the cheapest method and tolerance of the open-loop
+#: sweep that holds 1e-7 m ten times over), and DOP853 a thousand times tighter.
+SETTINGS: dict[str, dict[str, Any] | None] = {
+    "dopri5 rtol 3e-8 (previous default)": {"method": "dopri5", "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7},
+    "dop853 rtol 1e-6 (default)": None,
+    "dop853 rtol 1e-9": {"method": "dop853", "rtol": 1e-9, "atol": 1e-10, "atol_fast": 1e-8},
 }
 BOUND = 1e-7
 
 
-def apexes(scenario: str, policy_name: str, integrator: dict[str, float] | None) -> np.ndarray:
+def apexes(scenario: str, policy_name: str, integrator: dict[str, Any] | None) -> np.ndarray:
     overrides = {"integrator": integrator} if integrator else None
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
     policy = baselines.make(policy_name)

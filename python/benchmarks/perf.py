@@ -52,8 +52,13 @@ SETTING = 0.27
 ROUNDS = 3
 NUM_ENVS = (1, 8, 64, 512, 4096)
 THREADS = (1, 2)
-DEFAULT_TOLS = {"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}
-TIGHT_TOLS = {"rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
+#: The core's default integrator (docs/integrator.md, Accuracy).
+DEFAULT_TOLS: dict[str, Any] = {"method": "dop853", "rtol": 1e-6, "atol": 1e-7, "atol_fast": 1e-5}
+#: scipy's RK45 at the tolerances at which Dormand-Prince holds the accuracy constraint
+#: (the core's previous default), so that both sides hold it.
+SCIPY_TOLS = {"rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}
+#: The reference both are measured against.
+TIGHT_TOLS: dict[str, Any] = {"method": "dopri5", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
 
 
 def sh(*cmd: str) -> str:
@@ -234,19 +239,20 @@ def cpu_steal_ticks() -> tuple[int, int]:
 
 
 def scipy_side_by_side(scenario: str, hops: int) -> dict[str, Any]:
-    t = DEFAULT_TOLS
-    ys_s, t_s = scipy_reference.run_scipy(scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"])
-    t_r = min(
-        scipy_reference.run_rust(scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"])[1] for _ in range(20)
-    )
-    ys_r = scipy_reference.run_rust(scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"])[0]
+    s, t = SCIPY_TOLS, DEFAULT_TOLS
+    ys_s, t_s = scipy_reference.run_scipy(scenario, SETTING, hops, s["rtol"], s["atol"], s["atol_fast"])
+    core = (scenario, SETTING, hops, t["rtol"], t["atol"], t["atol_fast"], t["method"])
+    t_r = min(scipy_reference.run_rust(*core)[1] for _ in range(20))
+    ys_r = scipy_reference.run_rust(*core)[0]
+    tight = TIGHT_TOLS
     ys_ref = scipy_reference.run_rust(
-        scenario, SETTING, hops, TIGHT_TOLS["rtol"], TIGHT_TOLS["atol"], TIGHT_TOLS["atol_fast"]
+        scenario, SETTING, hops, tight["rtol"], tight["atol"], tight["atol_fast"], tight["method"]
     )[0]
     return {
         "scenario": scenario,
         "hops": hops,
         "tolerances": t,
+        "scipy_tolerances": s,
         "scipy_method": "RK45",
         "scipy_hops_per_s": hops / t_s,
         "core_hops_per_s": hops / t_r,
@@ -310,11 +316,29 @@ def markdown(r: dict[str, Any]) -> str:
         f"on {m['cores']} cores; every figure is the best of a few rounds, so other load shows as a lower "
         "figure, never a higher one.",
         "",
-        f"Constant setting {r['setting_m']} m, default integrator (DOPRI5, rtol {DEFAULT_TOLS['rtol']:g}, "
-        f"atol {DEFAULT_TOLS['atol']:g}, atol_fast {DEFAULT_TOLS['atol_fast']:g}). "
-        "DOPRI5 is also the previous integrator: no other method was added (docs/integrator.md, Alternatives "
-        "measured), so the comparison with the previous integrator is the tolerance sweep below.",
+        f"Constant setting {r['setting_m']} m, default integrator ({DEFAULT_TOLS['method'].upper()}, rtol "
+        f"{DEFAULT_TOLS['rtol']:g}, atol {DEFAULT_TOLS['atol']:g}, atol_fast {DEFAULT_TOLS['atol_fast']:g}).",
         "",
+    ]
+    mc = r["core"].get("method_comparison")
+    if mc:
+        prev = mc["previous_default"]
+        pi = prev["integrator"]
+        lines += [
+            "## Against the previous integrator",
+            "",
+            f"{mc['scenario']}, alternating rounds ({mc['rounds']}), best of each:",
+            "",
+            "| integrator | µs per hop | hops/s |",
+            "|---|---|---|",
+            f"| previous default ({pi['method'].upper()}, rtol {pi['rtol']:g}, atol {pi['atol']:g}, atol_fast "
+            f"{pi['atol_fast']:g}) | {prev['us_per_hop']:.1f} | {prev['hops_per_s']:,.0f} |",
+            f"| default | {mc['default']['us_per_hop']:.1f} | {mc['default']['hops_per_s']:,.0f} |",
+            "",
+            f"The default is **{mc['speed_up']:.2f}x** the previous one, and more accurate (the sweep below).",
+            "",
+        ]
+    lines += [
         "## Single environment",
         "",
         "| what | vertical | lateral_050 | target |",
@@ -411,22 +435,30 @@ def markdown(r: dict[str, Any]) -> str:
         )
     lines += [
         "",
-        "Both at the core's default tolerances (scipy with the same per-component absolute "
-        "tolerances). The deviations show the accuracy of each against a core run at rtol 1e-11.",
+        f"The core at its default; scipy's RK45 at rtol {SCIPY_TOLS['rtol']:g}, atol {SCIPY_TOLS['atol']:g} "
+        f"(atol_fast {SCIPY_TOLS['atol_fast']:g} on the fast components), where Dormand-Prince holds the "
+        "accuracy constraint. The deviations show the accuracy of each against a core run with DOPRI5 at "
+        "rtol 1e-11.",
         "",
         "## Accuracy against cost (core, lateral_050, 150 hops)",
         "",
-        "Largest apex-height deviation from the same run at rtol 1e-11 (atol 1e-12, atol_fast "
-        "1e-12); the constraint of issue 13 is 1e-7 m.",
+        "Largest apex-height deviation of 150-hop runs (`vertical`: its 100) from the same run "
+        "with DOPRI5 at rtol 1e-11 (atol 1e-12, atol_fast 1e-12); the constraint is 1e-7 m on all "
+        "three. Steps and evaluations of the vector field per hop, and µs per hop (one short round "
+        "each, so noisier than the tables above), on lateral_050.",
         "",
-        "| method | rtol | atol | atol_fast | steps per hop | µs per hop | max apex deviation |",
-        "|---|---|---|---|---|---|---|",
+        "| method | rtol | atol | atol_fast | steps per hop | f evaluations per hop | µs per hop "
+        "| vertical | lateral_050 | lateral_045 |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in r["core"]["tolerance_sweep"]:
         i = s["integrator"]
+        dev = s.get("max_apex_deviation_m_by_scenario", {"lateral_050": s["max_apex_deviation_m"]})
+        devs = " | ".join(f"{dev[k]:.1e} m" if k in dev else "-" for k in ("vertical", "lateral_050", "lateral_045"))
         lines.append(
             f"| {s['method']} | {i['rtol']:.0e} | {i['atol']:.0e} | {i['atol_fast']:.0e} | "
-            f"{s['steps_per_hop']:.1f} | {s['us_per_hop']:.1f} | {s['max_apex_deviation_m']:.1e} m |"
+            f"{s['steps_per_hop']:.1f} | {s.get('f_evals_per_hop', float('nan')):.0f} | {s['us_per_hop']:.1f} | "
+            f"{devs} |"
         )
     methods = r.get("methods")
     if methods:

@@ -244,11 +244,19 @@ class ScipyHopper:
 
 
 def run_rust(
-    scenario: Any, setting: float, hops: int, rtol: float, atol: float, atol_fast: float | None = None
+    scenario: Any,
+    setting: float,
+    hops: int,
+    rtol: float,
+    atol: float,
+    atol_fast: float | None = None,
+    method: str | None = None,
 ) -> tuple[list[float], float]:
     import hopper_env
 
-    tols = {"rtol": rtol, "atol": atol, "atol_fast": atol if atol_fast is None else atol_fast}
+    tols: dict[str, Any] = {"rtol": rtol, "atol": atol, "atol_fast": atol if atol_fast is None else atol_fast}
+    if method is not None:
+        tols["method"] = method
     env = hopper_env.PneumaticHopperEnv(scenario=scenario, overrides={"integrator": tols})
     env.reset(seed=0)
     core = env.unwrapped.core
