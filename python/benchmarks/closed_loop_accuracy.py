@@ -114,12 +114,12 @@ def _cell(c: dict[str, Any]) -> str:
 def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     labels = list(SETTINGS)
     lines = [
-        "# Apex heights in closed loop against rtol 1e-11",
+        "# Apex heights in closed loop against DOPRI5 at rtol 1e-11",
         "",
         "Written by `python python/benchmarks/closed_loop_accuracy.py` (docs/performance.md,",
         f"Accuracy in closed loop) on {meta['measured']}, hopper_env {meta['hopper_env']}, plant version",
         f"{meta['plant_version']}, commit `{(meta['git_commit'] or 'unknown')[:12]}`. Seed 0; each cell is the",
-        "largest apex-height deviation (m) from the same controller's run at rtol 1e-11",
+        "largest apex-height deviation (m) from the same controller's run with DOPRI5 at rtol 1e-11",
         "(atol 1e-12, atol_fast 1e-12) over the hops both flew, with the first hop whose",
         "deviation exceeds 1e-7 m, and the hop counts when a run fell at another hop than",
         "the reference.",
