@@ -5,7 +5,7 @@
 
 use nalgebra::SVector;
 
-use crate::integrator::{Dopri5Options, StepError, ERR_OLD_INITIAL, H_FLOOR};
+use crate::integrator::{Dopri5Options, StepError, StepSize, ERR_OLD_INITIAL, H_FLOOR};
 
 /// One accepted DOP853 step: its ends and the stages that the dense output needs.
 /// The dense output itself costs three more evaluations of the vector field, so it is
@@ -50,17 +50,11 @@ impl<const N: usize> Dop853Dense<N> {
 }
 
 /// Adaptive DOP853 stepper: the tolerances and step-size state of
-/// [`Dopri5`](crate::integrator::Dopri5), with DOP853's controller exponents.
+/// [`Dopri5`](crate::integrator::Dopri5) ([`StepSize`]), with DOP853's controller
+/// exponents.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dop853 {
-    rtol: f64,
-    atol: f64,
-    h_max: f64,
-    h_min: f64,
-    fast_mask: u32,
-    atol_fast: f64,
-    h: f64,
-    err_old: f64,
+    s: StepSize,
 }
 
 /// Evaluations of the vector field in an accepted step without retries (stages 2 to
@@ -256,46 +250,19 @@ const D6_15: f64 = -149.72683625798564;
 impl Dop853 {
     /// A stepper with the options `opts`.
     pub fn new(opts: &Dopri5Options) -> Self {
-        let d = crate::integrator::Dopri5::new(opts);
-        Self::from_parts(&d.options(), d.proposed_step(), d.remembered_error())
-    }
-
-    /// A stepper with the options `opts` (first step aside) in the step-size state
-    /// `(h, err_old)` (a restored snapshot).
-    pub fn from_parts(opts: &Dopri5Options, h: f64, err_old: f64) -> Self {
         Self {
-            rtol: opts.rtol,
-            atol: opts.atol,
-            h_max: opts.h_max,
-            h_min: opts.h_min,
-            fast_mask: opts.fast_mask,
-            atol_fast: opts.atol_fast,
-            h,
-            err_old,
+            s: StepSize::new(opts),
         }
     }
 
-    /// Size of the next step attempt (the last proposal).
-    pub fn proposed_step(&self) -> f64 {
-        self.h
+    /// A stepper in the step-size state `s` (a restored snapshot).
+    pub fn from_step_size(s: StepSize) -> Self {
+        Self { s }
     }
 
-    /// The error norm the PI controller remembers, in [`ERR_OLD_INITIAL`, 1].
-    pub fn remembered_error(&self) -> f64 {
-        self.err_old
-    }
-
-    /// The tolerances and step bounds (first step aside).
-    pub fn options(&self) -> Dopri5Options {
-        Dopri5Options {
-            rtol: self.rtol,
-            atol: self.atol,
-            h_max: self.h_max,
-            h_min: self.h_min,
-            fast_mask: self.fast_mask,
-            atol_fast: self.atol_fast,
-            first_step: None,
-        }
+    /// Its tolerances, step bounds and step-size state.
+    pub fn step_size(&self) -> &StepSize {
+        &self.s
     }
 
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
@@ -313,10 +280,10 @@ impl Dop853 {
         F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     {
         let mut rejected = 0u32;
-        let mut h = self.h.min(self.h_max);
+        let mut h = self.s.h.min(self.s.h_max);
         loop {
             // A NaN step size also stops here.
-            if h.is_nan() || h < self.h_min.max(H_FLOOR) {
+            if h.is_nan() || h < self.s.h_min.max(H_FLOOR) {
                 return Err(StepError::Underflow { t, h });
             }
             let k0 = *f0;
@@ -401,12 +368,7 @@ impl Dop853 {
                 + k11 * E3_11;
             let (mut sum5, mut sum3) = (0.0, 0.0);
             for i in 0..N {
-                let atol = if (self.fast_mask >> i) & 1 == 1 {
-                    self.atol_fast
-                } else {
-                    self.atol
-                };
-                let sc = atol + self.rtol * y[i].abs().max(y1[i].abs());
+                let sc = self.s.scale(i, y[i], y1[i]);
                 let (a, b) = (e5[i] / sc, e3[i] / sc);
                 sum5 += a * a;
                 sum3 += b * b;
@@ -434,11 +396,12 @@ impl Dop853 {
                 continue;
             }
             if err <= 1.0 {
-                let fac = SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.err_old.powf(PI_BETA);
+                let fac =
+                    SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.s.err_old.powf(PI_BETA);
                 let fac = fac.clamp(FAC_MIN, FAC_MAX);
-                self.err_old = err.max(ERR_OLD_INITIAL);
-                let h_new = (h * fac).min(self.h_max);
-                self.h = if rejected > 0 { h_new.min(h) } else { h_new };
+                self.s.err_old = err.max(ERR_OLD_INITIAL);
+                let h_new = (h * fac).min(self.s.h_max);
+                self.s.h = if rejected > 0 { h_new.min(h) } else { h_new };
                 return Ok((
                     Dop853Step {
                         t0: t,

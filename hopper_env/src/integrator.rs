@@ -114,21 +114,89 @@ impl Dopri5Options {
     }
 }
 
-/// Adaptive Dormand-Prince stepper: its tolerances and the step-size state (the
-/// proposal carries over from step to step). Built from [`Dopri5Options`]; the fields
-/// are private so that only [`Dopri5::step`] and [`integrate`] move the step size.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Dopri5 {
-    rtol: f64,
-    atol: f64,
-    h_max: f64,
-    h_min: f64,
-    fast_mask: u32,
-    atol_fast: f64,
+/// Tolerances, step bounds and step-size state of an adaptive stepper (the proposal
+/// carries over from step to step), the same for both methods (docs/integrator.md,
+/// Step control). The fields are private to the crate so that only the steppers and
+/// [`integrate`] move the step size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepSize {
+    pub(crate) rtol: f64,
+    pub(crate) atol: f64,
+    pub(crate) h_max: f64,
+    pub(crate) h_min: f64,
+    pub(crate) fast_mask: u32,
+    pub(crate) atol_fast: f64,
     /// Proposed size of the next step.
-    h: f64,
-    err_old: f64,
+    pub(crate) h: f64,
+    pub(crate) err_old: f64,
+}
+
+impl StepSize {
+    /// The options `opts`, before the first step.
+    pub fn new(opts: &Dopri5Options) -> Self {
+        Self::from_parts(
+            opts,
+            opts.first_step
+                .unwrap_or(DEFAULT_FIRST_STEP)
+                .min(opts.h_max),
+            ERR_OLD_INITIAL,
+        )
+    }
+
+    /// The options `opts` (first step aside) in the step-size state `(h, err_old)` (a
+    /// restored snapshot).
+    pub fn from_parts(opts: &Dopri5Options, h: f64, err_old: f64) -> Self {
+        Self {
+            rtol: opts.rtol,
+            atol: opts.atol,
+            h_max: opts.h_max,
+            h_min: opts.h_min,
+            fast_mask: opts.fast_mask,
+            atol_fast: opts.atol_fast,
+            h,
+            err_old,
+        }
+    }
+
+    /// Size of the next step attempt (the last proposal).
+    pub fn proposed_step(&self) -> f64 {
+        self.h
+    }
+
+    /// The error norm the PI controller remembers, in [`ERR_OLD_INITIAL`, 1].
+    pub fn remembered_error(&self) -> f64 {
+        self.err_old
+    }
+
+    /// The tolerances and step bounds (first step aside).
+    pub fn options(&self) -> Dopri5Options {
+        Dopri5Options {
+            rtol: self.rtol,
+            atol: self.atol,
+            h_max: self.h_max,
+            h_min: self.h_min,
+            fast_mask: self.fast_mask,
+            atol_fast: self.atol_fast,
+            first_step: None,
+        }
+    }
+
+    /// Error scale of component `i` over a step from `y_i` to `y1_i`.
+    #[inline]
+    pub(crate) fn scale(&self, i: usize, y_i: f64, y1_i: f64) -> f64 {
+        let atol = if (self.fast_mask >> i) & 1 == 1 {
+            self.atol_fast
+        } else {
+            self.atol
+        };
+        atol + self.rtol * y_i.abs().max(y1_i.abs())
+    }
+}
+
+/// Adaptive Dormand-Prince stepper. Built from [`Dopri5Options`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dopri5 {
+    s: StepSize,
 }
 
 /// Error norm remembered before the first step (dopri5.f's `facold`); also the
@@ -192,56 +260,18 @@ impl Dopri5 {
     /// A stepper with the options `opts`.
     pub fn new(opts: &Dopri5Options) -> Self {
         Self {
-            rtol: opts.rtol,
-            atol: opts.atol,
-            h_max: opts.h_max,
-            h_min: opts.h_min,
-            fast_mask: opts.fast_mask,
-            atol_fast: opts.atol_fast,
-            h: opts
-                .first_step
-                .unwrap_or(DEFAULT_FIRST_STEP)
-                .min(opts.h_max),
-            err_old: ERR_OLD_INITIAL,
+            s: StepSize::new(opts),
         }
     }
 
-    /// A stepper with the options `opts` (first step aside) in the step-size state
-    /// `(h, err_old)` (a restored snapshot).
-    pub fn from_parts(opts: &Dopri5Options, h: f64, err_old: f64) -> Self {
-        Self {
-            rtol: opts.rtol,
-            atol: opts.atol,
-            h_max: opts.h_max,
-            h_min: opts.h_min,
-            fast_mask: opts.fast_mask,
-            atol_fast: opts.atol_fast,
-            h,
-            err_old,
-        }
+    /// A stepper in the step-size state `s` (a restored snapshot).
+    pub fn from_step_size(s: StepSize) -> Self {
+        Self { s }
     }
 
-    /// Size of the next step attempt (the last proposal).
-    pub fn proposed_step(&self) -> f64 {
-        self.h
-    }
-
-    /// The error norm the PI controller remembers, in [`ERR_OLD_INITIAL`, 1].
-    pub fn remembered_error(&self) -> f64 {
-        self.err_old
-    }
-
-    /// The tolerances and step bounds (what [`Dopri5::new`] took, first step aside).
-    pub fn options(&self) -> Dopri5Options {
-        Dopri5Options {
-            rtol: self.rtol,
-            atol: self.atol,
-            h_max: self.h_max,
-            h_min: self.h_min,
-            fast_mask: self.fast_mask,
-            atol_fast: self.atol_fast,
-            first_step: None,
-        }
+    /// Its tolerances, step bounds and step-size state.
+    pub fn step_size(&self) -> &StepSize {
+        &self.s
     }
 
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
@@ -259,10 +289,10 @@ impl Dopri5 {
         F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     {
         let mut rejected = 0u32;
-        let mut h = self.h.min(self.h_max);
+        let mut h = self.s.h.min(self.s.h_max);
         loop {
             // A NaN step size also stops here.
-            if h.is_nan() || h < self.h_min.max(H_FLOOR) {
+            if h.is_nan() || h < self.s.h_min.max(H_FLOOR) {
                 return Err(StepError::Underflow { t, h });
             }
             let k1 = *f0;
@@ -282,12 +312,7 @@ impl Dopri5 {
             let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             let mut sum = 0.0;
             for i in 0..N {
-                let atol = if (self.fast_mask >> i) & 1 == 1 {
-                    self.atol_fast
-                } else {
-                    self.atol
-                };
-                let sc = atol + self.rtol * y[i].abs().max(y1[i].abs());
+                let sc = self.s.scale(i, y[i], y1[i]);
                 let e = err_vec[i] / sc;
                 sum += e * e;
             }
@@ -304,11 +329,12 @@ impl Dopri5 {
             }
             if err <= 1.0 {
                 // PI step-size control (Hairer's beta = 0.04).
-                let fac = SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.err_old.powf(PI_BETA);
+                let fac =
+                    SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.s.err_old.powf(PI_BETA);
                 let fac = fac.clamp(FAC_MIN, FAC_MAX);
-                self.err_old = err.max(ERR_OLD_INITIAL);
-                let h_new = (h * fac).min(self.h_max);
-                self.h = if rejected > 0 { h_new.min(h) } else { h_new };
+                self.s.err_old = err.max(ERR_OLD_INITIAL);
+                let h_new = (h * fac).min(self.s.h_max);
+                self.s.h = if rejected > 0 { h_new.min(h) } else { h_new };
                 let ydiff = y1 - y;
                 let bspl = k1 * h - ydiff;
                 let rc4 = ydiff - k7 * h - bspl;
@@ -428,9 +454,9 @@ where
         if remaining <= span * SPAN_END_TOL {
             return Ok(y);
         }
-        let last = dp.h * LAST_STEP_STRETCH >= remaining;
+        let last = dp.s.h * LAST_STEP_STRETCH >= remaining;
         if last {
-            dp.h = remaining;
+            dp.s.h = remaining;
         }
         let (st, rejected) = match dp.step(f, s, &y, &f_cur) {
             Ok(r) => r,

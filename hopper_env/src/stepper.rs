@@ -7,7 +7,7 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use crate::dop853::{Dop853, Dop853Dense, Dop853Step};
-use crate::integrator::{DenseStep, Dopri5, Dopri5Options, StepError};
+use crate::integrator::{DenseStep, Dopri5, Dopri5Options, StepError, StepSize};
 
 /// The Runge-Kutta method of the simulator.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -238,28 +238,27 @@ impl StepperState {
         }
     }
 
+    /// The tolerances, step bounds and step-size state.
+    pub fn step_size(&self) -> &StepSize {
+        match self {
+            Self::Dopri5(s) => s.step_size(),
+            Self::Dop853(s) => s.step_size(),
+        }
+    }
+
     /// The tolerances and step bounds.
     pub fn options(&self) -> Dopri5Options {
-        match self {
-            Self::Dopri5(s) => s.options(),
-            Self::Dop853(s) => s.options(),
-        }
+        self.step_size().options()
     }
 
     /// Size of the next step attempt.
     pub fn proposed_step(&self) -> f64 {
-        match self {
-            Self::Dopri5(s) => s.proposed_step(),
-            Self::Dop853(s) => s.proposed_step(),
-        }
+        self.step_size().proposed_step()
     }
 
     /// The error norm the PI controller remembers.
     pub fn remembered_error(&self) -> f64 {
-        match self {
-            Self::Dopri5(s) => s.remembered_error(),
-            Self::Dop853(s) => s.remembered_error(),
-        }
+        self.step_size().remembered_error()
     }
 }
 
@@ -308,8 +307,12 @@ impl From<StepperRepr> for StepperState {
             first_step: None,
         };
         match r.method {
-            Method::Dopri5 => Self::Dopri5(Dopri5::from_parts(&o, r.h, r.err_old)),
-            Method::Dop853 => Self::Dop853(Dop853::from_parts(&o, r.h, r.err_old)),
+            Method::Dopri5 => Self::Dopri5(Dopri5::from_step_size(StepSize::from_parts(
+                &o, r.h, r.err_old,
+            ))),
+            Method::Dop853 => Self::Dop853(Dop853::from_step_size(StepSize::from_parts(
+                &o, r.h, r.err_old,
+            ))),
         }
     }
 }
