@@ -213,9 +213,7 @@ def test_integrator_method_dop853_through_overrides_agrees_with_dopri5() -> None
         )
         assert env.unwrapped.config["integrator"]["method"] == method
         env.reset(seed=0)
-        apexes[method] = [
-            env.step(np.array([0.27], dtype=np.float32))[4]["apex_height"] for _ in range(5)
-        ]
+        apexes[method] = [env.step(np.array([0.27], dtype=np.float32))[4]["apex_height"] for _ in range(5)]
     assert apexes["dopri5"] != apexes["dop853"]
     assert np.max(np.abs(np.subtract(apexes["dopri5"], apexes["dop853"]))) < 1e-8
 
