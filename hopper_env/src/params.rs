@@ -292,7 +292,7 @@ pub struct IntegratorOptions {
 }
 
 /// Default of [`IntegratorOptions::max_hop_steps`]: about 40 times the work of the
-/// costliest hop of the shipped scenarios (255 steps).
+/// costliest hop of the shipped scenarios (253 steps).
 pub const MAX_HOP_STEPS_DEFAULT: u32 = 10_000;
 /// Highest allowed [`IntegratorOptions::max_hop_steps`]: at the costliest steps seen
 /// in fuzzing (about 6 us each on a loaded machine), about 0.1 s a hop.
