@@ -5,7 +5,7 @@
 
 use nalgebra::SVector;
 
-use crate::integrator::{Dopri5Options, StepError, StepSize, ERR_OLD_INITIAL, H_FLOOR};
+use crate::integrator::{Controller, Dopri5Options, StepError, StepSize};
 
 /// One accepted DOP853 step: its ends and the stages that the dense output needs.
 /// The dense output itself costs three more evaluations of the vector field, so it is
@@ -63,21 +63,15 @@ pub const EVALS_PER_STEP: u32 = 12;
 /// Evaluations of the vector field of [`Dop853Step::dense`].
 pub const EVALS_PER_DENSE: u32 = 3;
 
-/// Safety factor on the step-size proposals.
-const SAFETY: f64 = 0.9;
-/// PI controller exponents of dop853.f with beta = 0.04, as DOPRI5's controller
-/// (alpha = 1/8 - 0.2 beta).
-const PI_BETA: f64 = 0.04;
-const PI_ALPHA: f64 = 1.0 / 8.0 - 0.2 * PI_BETA;
-/// Bounds of the growth factor of an accepted step (dop853.f's fac1 and fac2).
-const FAC_MIN: f64 = 0.333;
-const FAC_MAX: f64 = 6.0;
-/// Floor of the error norm in the PI factor (keeps the power finite).
-const ERR_FLOOR: f64 = 1e-10;
-/// A non-finite trial step is retried this much smaller.
-const NON_FINITE_SHRINK: f64 = 0.1;
-/// Exponent of the shrink factor after a rejected step (1/8).
-const REJECT_EXP: f64 = 1.0 / 8.0;
+/// dop853.f's controller: beta = 0.04 as DOPRI5's, alpha = 1/8 - 0.2 beta, growth
+/// bounds fac1 and fac2, shrink exponent 1/8.
+const DOP853_CONTROL: Controller = Controller {
+    alpha: 1.0 / 8.0 - 0.2 * 0.04,
+    beta: 0.04,
+    fac_min: 0.333,
+    fac_max: 6.0,
+    reject_exp: 1.0 / 8.0,
+};
 /// Weight of the 3rd-order estimate in the combined error norm (dop853.f).
 const ERR3_WEIGHT: f64 = 0.01;
 
@@ -280,12 +274,9 @@ impl Dop853 {
         F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     {
         let mut rejected = 0u32;
-        let mut h = self.s.h.min(self.s.h_max);
+        let mut h = self.s.first_trial();
         loop {
-            // A NaN step size also stops here.
-            if h.is_nan() || h < self.s.h_min.max(H_FLOOR) {
-                return Err(StepError::Underflow { t, h });
-            }
+            self.s.check_trial(t, h)?;
             let k0 = *f0;
             let k1 = f(t + C1 * h, &(y + (k0 * A1_0) * h));
             let k2 = f(t + C2 * h, &(y + (k0 * A2_0 + k1 * A2_1) * h));
@@ -386,22 +377,12 @@ impl Dop853 {
                 k0
             };
             if !err.is_finite() || !k12.iter().all(|v| v.is_finite()) {
-                // A non-finite trial is usually a too-large step into a singular region;
-                // shrink hard, and report only if the state itself is bad.
-                if !y.iter().all(|v| v.is_finite()) || !f0.iter().all(|v| v.is_finite()) {
-                    return Err(StepError::NonFinite { t });
-                }
-                h *= NON_FINITE_SHRINK;
+                h = self.s.after_non_finite(t, h, y, f0)?;
                 rejected += 1;
                 continue;
             }
             if err <= 1.0 {
-                let fac =
-                    SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.s.err_old.powf(PI_BETA);
-                let fac = fac.clamp(FAC_MIN, FAC_MAX);
-                self.s.err_old = err.max(ERR_OLD_INITIAL);
-                let h_new = (h * fac).min(self.s.h_max);
-                self.s.h = if rejected > 0 { h_new.min(h) } else { h_new };
+                self.s.accept(&DOP853_CONTROL, err, h, rejected);
                 return Ok((
                     Dop853Step {
                         t0: t,
@@ -414,8 +395,7 @@ impl Dop853 {
                     rejected,
                 ));
             }
-            let fac = (SAFETY * err.powf(-REJECT_EXP)).clamp(FAC_MIN, 1.0);
-            h *= fac;
+            h = StepSize::after_reject(&DOP853_CONTROL, err, h);
             rejected += 1;
         }
     }
@@ -537,6 +517,7 @@ impl<const N: usize> Dop853Step<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::H_FLOOR;
     use nalgebra::Vector2;
 
     /// y' = y cos t, y(0) = 1: y = exp(sin t).

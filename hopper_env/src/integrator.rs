@@ -181,6 +181,56 @@ impl StepSize {
         }
     }
 
+    /// The first trial size of a step.
+    #[inline]
+    pub(crate) fn first_trial(&self) -> f64 {
+        self.h.min(self.h_max)
+    }
+
+    /// A trial of size `h` from `t` may be taken: an underflow otherwise (a NaN step
+    /// size also stops here).
+    #[inline]
+    pub(crate) fn check_trial(&self, t: f64, h: f64) -> Result<(), StepError> {
+        if h.is_nan() || h < self.h_min.max(H_FLOOR) {
+            return Err(StepError::Underflow { t, h });
+        }
+        Ok(())
+    }
+
+    /// The size to retry after a trial of size `h` from `(t, y)` with derivative `f0`
+    /// came out non-finite: usually a too-large step into a singular region, so shrink
+    /// hard, and report only if the state itself is bad.
+    #[inline]
+    pub(crate) fn after_non_finite<const N: usize>(
+        &self,
+        t: f64,
+        h: f64,
+        y: &SVector<f64, N>,
+        f0: &SVector<f64, N>,
+    ) -> Result<f64, StepError> {
+        if !y.iter().all(|v| v.is_finite()) || !f0.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFinite { t });
+        }
+        Ok(h * NON_FINITE_SHRINK)
+    }
+
+    /// Takes a trial of size `h` with error norm `err` <= 1 after `rejected` rejected
+    /// ones: PI control of the next proposal, never above a rejected size.
+    #[inline]
+    pub(crate) fn accept(&mut self, c: &Controller, err: f64, h: f64, rejected: u32) {
+        let fac = SAFETY * err.max(ERR_FLOOR).powf(-c.alpha) * self.err_old.powf(c.beta);
+        let fac = fac.clamp(c.fac_min, c.fac_max);
+        self.err_old = err.max(ERR_OLD_INITIAL);
+        let h_new = (h * fac).min(self.h_max);
+        self.h = if rejected > 0 { h_new.min(h) } else { h_new };
+    }
+
+    /// The size to retry after a trial of size `h` was rejected with error norm `err` > 1.
+    #[inline]
+    pub(crate) fn after_reject(c: &Controller, err: f64, h: f64) -> f64 {
+        h * (SAFETY * err.powf(-c.reject_exp)).clamp(c.fac_min, 1.0)
+    }
+
     /// Error scale of component `i` over a step from `y_i` to `y1_i`.
     #[inline]
     pub(crate) fn scale(&self, i: usize, y_i: f64, y1_i: f64) -> f64 {
@@ -204,18 +254,32 @@ pub struct Dopri5 {
 pub const ERR_OLD_INITIAL: f64 = 1e-4;
 /// Safety factor on the step-size proposals.
 const SAFETY: f64 = 0.9;
-/// PI controller exponents (Hairer's beta = 0.04; 0.17 = 1/5 - 0.75 beta).
-const PI_ALPHA: f64 = 0.17;
-const PI_BETA: f64 = 0.04;
-/// Bounds of the growth factor of an accepted step.
-const FAC_MIN: f64 = 0.2;
-const FAC_MAX: f64 = 10.0;
 /// Floor of the error norm in the PI factor (keeps the power finite).
 const ERR_FLOOR: f64 = 1e-10;
 /// A non-finite trial step is retried this much smaller.
 const NON_FINITE_SHRINK: f64 = 0.1;
-/// Exponent of the shrink factor after a rejected step (1/5).
-const REJECT_EXP: f64 = 0.2;
+
+/// The constants of a method's step-size controller; the controller itself is
+/// [`StepSize`]'s (docs/integrator.md, Step control).
+pub(crate) struct Controller {
+    /// PI exponents: the factor is `SAFETY err^-alpha err_old^beta`.
+    pub(crate) alpha: f64,
+    pub(crate) beta: f64,
+    /// Bounds of the growth factor of an accepted step.
+    pub(crate) fac_min: f64,
+    pub(crate) fac_max: f64,
+    /// Exponent of the shrink factor after a rejected step.
+    pub(crate) reject_exp: f64,
+}
+
+/// DOPRI5's controller (Hairer's beta = 0.04; 0.17 = 1/5 - 0.75 beta).
+const DOPRI5_CONTROL: Controller = Controller {
+    alpha: 0.17,
+    beta: 0.04,
+    fac_min: 0.2,
+    fac_max: 10.0,
+    reject_exp: 0.2,
+};
 
 // Butcher tableau of Dormand & Prince (1980), error and dense-output weights from
 // Hairer, Norsett & Wanner, "Solving ODEs I", dopri5.f.
@@ -289,12 +353,9 @@ impl Dopri5 {
         F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     {
         let mut rejected = 0u32;
-        let mut h = self.s.h.min(self.s.h_max);
+        let mut h = self.s.first_trial();
         loop {
-            // A NaN step size also stops here.
-            if h.is_nan() || h < self.s.h_min.max(H_FLOOR) {
-                return Err(StepError::Underflow { t, h });
-            }
+            self.s.check_trial(t, h)?;
             let k1 = *f0;
             let k2 = f(t + C2 * h, &(y + k1 * (A21 * h)));
             let k3 = f(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
@@ -318,23 +379,12 @@ impl Dopri5 {
             }
             let err = (sum / N as f64).sqrt();
             if !err.is_finite() {
-                // A non-finite trial is usually a too-large step into a singular region;
-                // shrink hard, and report only if the state itself is bad.
-                if !y.iter().all(|v| v.is_finite()) || !f0.iter().all(|v| v.is_finite()) {
-                    return Err(StepError::NonFinite { t });
-                }
-                h *= NON_FINITE_SHRINK;
+                h = self.s.after_non_finite(t, h, y, f0)?;
                 rejected += 1;
                 continue;
             }
             if err <= 1.0 {
-                // PI step-size control (Hairer's beta = 0.04).
-                let fac =
-                    SAFETY * err.max(ERR_FLOOR).powf(-PI_ALPHA) * self.s.err_old.powf(PI_BETA);
-                let fac = fac.clamp(FAC_MIN, FAC_MAX);
-                self.s.err_old = err.max(ERR_OLD_INITIAL);
-                let h_new = (h * fac).min(self.s.h_max);
-                self.s.h = if rejected > 0 { h_new.min(h) } else { h_new };
+                self.s.accept(&DOPRI5_CONTROL, err, h, rejected);
                 let ydiff = y1 - y;
                 let bspl = k1 * h - ydiff;
                 let rc4 = ydiff - k7 * h - bspl;
@@ -354,8 +404,7 @@ impl Dopri5 {
                     rejected,
                 ));
             }
-            let fac = (SAFETY * err.powf(-REJECT_EXP)).clamp(FAC_MIN, 1.0);
-            h *= fac;
+            h = StepSize::after_reject(&DOPRI5_CONTROL, err, h);
             rejected += 1;
         }
     }
