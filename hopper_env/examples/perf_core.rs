@@ -61,10 +61,10 @@ fn one_round(env: &mut HopperEnv, seconds: f64) -> f64 {
     hops as f64 / start.elapsed().as_secs_f64()
 }
 
-/// Steps (accepted + rejected) and evaluations of the vector field per hop over the
-/// first [`ACCURACY_HOPS`] hops of `sc` at the constant setting, from the simulator's
-/// hop records.
-fn work_per_hop(sc: &Scenario) -> (f64, f64) {
+/// Hops, and steps (accepted + rejected) and evaluations of the vector field per hop,
+/// over the first [`ACCURACY_HOPS`] hops of `sc` at the constant setting, from the
+/// simulator's hop records.
+fn work_per_hop(sc: &Scenario) -> (u64, f64, f64) {
     let mut sim = Simulator::new(
         sc.sim_config().expect("valid"),
         sc.initial.y0,
@@ -80,22 +80,16 @@ fn work_per_hop(sc: &Scenario) -> (f64, f64) {
         evals += u64::from(rec.f_evals);
         n += 1;
     }
-    (steps as f64 / n as f64, evals as f64 / n as f64)
+    (n, steps as f64 / n as f64, evals as f64 / n as f64)
 }
 
 /// Best hops/s over [`ROUNDS`] rounds of about `seconds` each, and steps per hop.
 fn rate(sc: Scenario, seconds: f64) -> (f64, f64) {
     let mut env = HopperEnv::new(sc, ActionMode::Metres).expect("valid scenario");
     let (n, steps, _) = episode(&mut env, usize::MAX);
-    let mut best = 0.0f64;
-    for _ in 0..ROUNDS {
-        let start = Instant::now();
-        let mut hops = 0u64;
-        while start.elapsed().as_secs_f64() < seconds {
-            hops += episode(&mut env, usize::MAX).0;
-        }
-        best = best.max(hops as f64 / start.elapsed().as_secs_f64());
-    }
+    let best = (0..ROUNDS)
+        .map(|_| one_round(&mut env, seconds))
+        .fold(0.0f64, f64::max);
     (best, steps / n as f64)
 }
 
@@ -273,9 +267,7 @@ fn main() {
             by_scenario.insert((*name).into(), dev.into());
         }
         let sc = scenario("lateral_050", tols.clone());
-        let mut env = HopperEnv::new(sc.clone(), ActionMode::Metres).expect("valid scenario");
-        let (n, steps, _) = episode(&mut env, ACCURACY_HOPS);
-        let (_, evals) = work_per_hop(&sc);
+        let (n, steps_per_hop, evals) = work_per_hop(&sc);
         let (hops_s, _) = rate(sc, seconds / 2.0);
         if method == "dop853"
             && worst < 1e-7
@@ -285,7 +277,7 @@ fn main() {
         }
         sweep.push(serde_json::json!({
             "method": method, "integrator": tols, "hops": n,
-            "steps_per_hop": steps / n as f64, "f_evals_per_hop": evals,
+            "steps_per_hop": steps_per_hop, "f_evals_per_hop": evals,
             "us_per_hop": 1e6 / hops_s,
             "max_apex_deviation_m": by_scenario["lateral_050"],
             "max_apex_deviation_m_by_scenario": by_scenario,
