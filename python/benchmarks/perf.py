@@ -98,16 +98,18 @@ def rss_bytes() -> int:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
+def one_round(run: Any, seconds: float) -> float:
+    """Hops/s of one round of about `seconds`; `run()` does some hops and returns how many."""
+    hops = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        hops += run()
+    return hops / (time.perf_counter() - start)
+
+
 def best_rate(run: Any, seconds: float) -> float:
-    """Best hops/s over ROUNDS rounds of `seconds`; `run()` does some hops and returns how many."""
-    best = 0.0
-    for _ in range(ROUNDS):
-        hops = 0
-        start = time.perf_counter()
-        while time.perf_counter() - start < seconds:
-            hops += run()
-        best = max(best, hops / (time.perf_counter() - start))
-    return best
+    """Best hops/s over ROUNDS rounds of `seconds` (see `one_round`)."""
+    return max(one_round(run, seconds) for _ in range(ROUNDS))
 
 
 def gym_make_rate(scenario: str, seconds: float) -> float:
@@ -198,19 +200,17 @@ def vector_pair(scenario: str, num_envs: int, seconds: float) -> list[dict[str, 
     actions = np.full((num_envs, 1), SETTING, dtype=np.float32)
     reps = max(1, 512 // num_envs)
 
-    def timed_round(envs: Any) -> float:
+    def run(envs: Any) -> int:
         hops = 0
-        start = time.perf_counter()
-        while time.perf_counter() - start < seconds:
-            for _ in range(reps):
-                _, _, _, _, info = envs.step(actions)
-                hops += int(info["_hop"].sum())  # autoreset steps are not hops
-        return hops / (time.perf_counter() - start)
+        for _ in range(reps):
+            _, _, _, _, info = envs.step(actions)
+            hops += int(info["_hop"].sum())  # autoreset steps are not hops
+        return hops
 
     rates: dict[int, list[float]] = {1: [], 2: []}
     for _ in range(ROUNDS):
-        rates[1].append(timed_round(one))
-        rates[2].append(timed_round(two))
+        rates[1].append(one_round(lambda: run(one), seconds))
+        rates[2].append(one_round(lambda: run(two), seconds))
     snapshot = len(one.unwrapped.core.get_state(0))
     one.close()
     two.close()
