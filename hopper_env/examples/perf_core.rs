@@ -188,6 +188,59 @@ fn vector_scaling(num_envs: usize, seconds: f64) -> serde_json::Value {
     })
 }
 
+/// What a 2-thread step loses to the spread of hop times, free of the machine's noise:
+/// the hops of `num_envs` `lateral_050` envs timed one by one on one thread, 1,500
+/// steps, and the time the slower thread would take, over half the step's total, when
+/// each thread steps a fixed half (as the vector env did) and when the threads take
+/// from either end until they meet (as it does now: `StealQueues`).
+fn load_balance(num_envs: usize) -> serde_json::Value {
+    let proto = HopperEnv::new(
+        scenario("lateral_050", serde_json::Value::Null),
+        ActionMode::Metres,
+    )
+    .expect("valid scenario");
+    let mut envs: Vec<HopperEnv> = (0..num_envs as u64)
+        .map(|k| {
+            let mut e = proto.clone();
+            e.reset(Some(k));
+            e
+        })
+        .collect();
+    let steps = 1_500;
+    let (mut ideal, mut halves, mut two_ended) = (0.0, 0.0, 0.0);
+    let mut t = vec![0.0; num_envs];
+    for _ in 0..steps {
+        for (e, tk) in envs.iter_mut().zip(t.iter_mut()) {
+            let start = Instant::now();
+            let r = e.step(black_box(SETTING)).expect("step");
+            *tk = start.elapsed().as_secs_f64();
+            if r.terminated || r.truncated {
+                e.reset(None);
+            }
+        }
+        let total: f64 = t.iter().sum();
+        let first: f64 = t[..num_envs / 2].iter().sum();
+        ideal += total / 2.0;
+        halves += first.max(total - first);
+        let (mut i, mut j, mut a, mut b) = (0, num_envs, 0.0f64, 0.0f64);
+        while i < j {
+            if a <= b {
+                a += t[i];
+                i += 1;
+            } else {
+                j -= 1;
+                b += t[j];
+            }
+        }
+        two_ended += a.max(b);
+    }
+    serde_json::json!({
+        "num_envs": num_envs, "steps": steps,
+        "fixed_halves_excess": halves / ideal - 1.0,
+        "two_ended_excess": two_ended / ideal - 1.0,
+    })
+}
+
 /// Recorded points (accepted steps and events) per hop in each phase, and simulated
 /// seconds per hop in each, over a 150-hop run of `sc`.
 fn by_phase(sc: Scenario) -> serde_json::Value {
@@ -314,6 +367,7 @@ fn main() {
     let out = serde_json::json!({
         "setting_m": SETTING,
         "rust_vector_scaling": vector,
+        "load_balance_64": load_balance(64),
         "lateral_050_by_phase": phases,
         "core": core,
         "accuracy_reference": {"scenario": "lateral_050", "scenarios": ACCURACY_SCENARIOS, "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},

@@ -11,7 +11,8 @@ use crate::observation::Observation;
 use crate::scenario::Scenario;
 use crate::sim::PathRecorder;
 use crate::strict_json::from_str_named;
-use crate::worker_pool::WorkerPool;
+use crate::worker_pool::{StealQueues, WorkerPool};
+use std::sync::{Arc, Mutex};
 
 /// One sub-environment with the path of its last hop.
 pub struct Slot {
@@ -41,14 +42,30 @@ pub struct SlotOutput {
     pub info: StepInfo,
 }
 
+/// A sub-environment handed to a thread for one step: its index, itself, its action.
+type Job = (usize, Box<Slot>, f64);
+/// A stepped sub-environment with its index and output.
+type Stepped = (usize, Box<Slot>, SlotOutput);
+
+/// The work of one threaded step, kept from step to step so that a step allocates
+/// nothing: each thread's share of the sub-environments, and what came back.
+struct Shares {
+    todo: StealQueues<Job>,
+    done: Mutex<Vec<Stepped>>,
+}
+
 /// Sub-environments of one scenario stepped together, in threads.
 pub struct VecHopperEnv {
-    slots: Vec<Slot>,
+    /// Boxed, so that handing one to a thread and back moves a pointer (a `Slot` is
+    /// about 1.8 kB).
+    #[allow(clippy::vec_box)]
+    slots: Vec<Box<Slot>>,
     outs: Vec<SlotOutput>,
     threads: usize,
     record_path: bool,
     /// Threads beyond the caller's, kept from step to step.
-    pool: WorkerPool<(Vec<Slot>, Vec<SlotOutput>)>,
+    pool: WorkerPool<()>,
+    shares: Arc<Shares>,
 }
 
 /// One hop, recording the path (starting at the current apex) when asked.
@@ -150,10 +167,12 @@ impl VecHopperEnv {
         }
         .clamp(1, num_envs);
         let slots = (0..num_envs)
-            .map(|_| Slot {
-                env: proto.clone(),
-                path: PathRecorder::default(),
-                pending_reset: false,
+            .map(|_| {
+                Box::new(Slot {
+                    env: proto.clone(),
+                    path: PathRecorder::default(),
+                    pending_reset: false,
+                })
             })
             .collect();
         Ok(Self {
@@ -162,6 +181,10 @@ impl VecHopperEnv {
             threads,
             record_path,
             pool: WorkerPool::default(),
+            shares: Arc::new(Shares {
+                todo: StealQueues::new(threads, num_envs.div_ceil(threads)),
+                done: Mutex::new(Vec::with_capacity(num_envs)),
+            }),
         })
     }
 
@@ -181,9 +204,13 @@ impl VecHopperEnv {
     pub fn record_path(&self) -> bool {
         self.record_path
     }
-    /// The sub-environments.
-    pub fn slots(&self) -> &[Slot] {
-        &self.slots
+    /// The sub-environments, in order.
+    pub fn slots(&self) -> impl ExactSizeIterator<Item = &Slot> {
+        self.slots.iter().map(|s| &**s)
+    }
+    /// Sub-environment `index`, if there is one.
+    pub fn slot(&self, index: usize) -> Option<&Slot> {
+        self.slots.get(index).map(|s| &**s)
     }
     /// The first sub-environment (all share scenario, configuration and action mode).
     pub fn first(&self) -> &HopperEnv {
@@ -311,51 +338,63 @@ impl VecHopperEnv {
             }
         }
         let record = self.record_path;
-        // Handing a chunk to a worker costs more than an autoreset step.
+        // Handing a sub-environment to a worker costs more than an autoreset step.
         let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
         let threads = if hops >= 2 { self.threads.min(hops) } else { 1 };
-        let chunk = n.div_ceil(threads);
-        let run = move |s: &mut [Slot], o: &mut [SlotOutput], a: &[f64]| {
-            for ((slot, out), &act) in s.iter_mut().zip(o.iter_mut()).zip(a) {
+        if threads <= 1 {
+            for ((slot, out), &act) in self.slots.iter_mut().zip(self.outs.iter_mut()).zip(actions)
+            {
                 step_slot(slot, act, record, out);
             }
-        };
-        let parts = n.div_ceil(chunk);
-        if parts <= 1 {
-            run(&mut self.slots, &mut self.outs, actions);
             return Ok(&self.outs);
         }
-        if !self.pool.ensure(parts - 1) {
+        if !self.pool.ensure(threads - 1) {
             return Err(HopperError::Invalid {
                 field: "threads".into(),
                 message: "could not start a worker thread; no sub-environment was stepped".into(),
             });
         }
-        // The workers own their chunks for the step (moved out and back: no sharing).
-        for k in (1..parts).rev() {
-            let at = k * chunk;
-            let mut s = self.slots.split_off(at);
-            let mut o = self.outs.split_off(at);
-            let a = actions[at..(at + chunk).min(n)].to_vec();
-            self.pool.submit(
-                k - 1,
-                Box::new(move || {
-                    run(&mut s, &mut o, &a);
-                    (s, o)
-                }),
-            );
+        // Thread k's share is the k-th contiguous chunk, the same every step, so each
+        // mostly steps the same sub-environments (their data stays in its cache); one
+        // that is done takes from the end of another's share, so the threads finish
+        // within about one hop of each other instead of waiting for the slower half
+        // (2.7 % of a 64-env step with fixed halves). The sub-environments are moved
+        // to the threads and back: nothing is shared.
+        let chunk = n.div_ceil(threads);
+        for (i, (slot, &act)) in self.slots.drain(..).zip(actions).enumerate() {
+            self.shares.todo.push(i / chunk, (i, slot, act));
         }
-        run(&mut self.slots, &mut self.outs, &actions[..chunk]);
+        let work = move |shares: &Shares, k: usize| {
+            while let Some((i, mut slot, act)) = shares.todo.take(k) {
+                let mut out = SlotOutput::default();
+                step_slot(&mut slot, act, record, &mut out);
+                shares
+                    .done
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push((i, slot, out));
+            }
+        };
+        for k in 1..threads {
+            let shares = Arc::clone(&self.shares);
+            self.pool.submit(k - 1, Box::new(move || work(&shares, k)));
+        }
+        work(&self.shares, 0);
         let mut lost = false;
-        for k in 1..parts {
-            match self.pool.collect(k - 1) {
-                Some((mut s, mut o)) if !lost => {
-                    self.slots.append(&mut s);
-                    self.outs.append(&mut o);
-                }
-                _ => lost = true,
+        for k in 1..threads {
+            lost |= self.pool.collect(k - 1).is_none();
+        }
+        let mut done = self.shares.done.lock().unwrap_or_else(|e| e.into_inner());
+        lost |= done.len() != n;
+        // Back in order, each moved once; `outs` keeps its length and capacity.
+        done.sort_unstable_by_key(|d| d.0);
+        for (i, slot, out) in done.drain(..) {
+            self.slots.push(slot);
+            if let Some(o) = self.outs.get_mut(i) {
+                *o = out;
             }
         }
+        drop(done);
         if lost {
             return Err(HopperError::Invalid {
                 field: "threads".into(),
@@ -440,11 +479,11 @@ mod tests {
         let mut v = VecHopperEnv::new(&proto(), 3, 2, false).unwrap();
         assert!(matches!(v.step(&[0.27; 3]), Err(HopperError::NotReset)));
         v.reset(&[Some(1), Some(2), Some(3)], &[true; 3]).unwrap();
-        let before: Vec<_> = v.slots().iter().map(|s| s.env.snapshot()).collect();
+        let before: Vec<_> = v.slots().map(|s| s.env.snapshot()).collect();
         let e = v.step(&[0.27, f64::NAN, 0.27]).unwrap_err().to_string();
         assert!(e.contains("actions[1]"), "{e}");
         assert!(v.step(&[0.27; 2]).is_err());
-        let after: Vec<_> = v.slots().iter().map(|s| s.env.snapshot()).collect();
+        let after: Vec<_> = v.slots().map(|s| s.env.snapshot()).collect();
         assert_eq!(before, after);
         assert!(VecHopperEnv::new(&proto(), 0, 1, false).is_err());
     }

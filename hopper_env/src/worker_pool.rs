@@ -7,6 +7,7 @@
 //! project's dependencies have no thread pool (rayon is not among them), and a job here
 //! is always one closure per worker per step.
 
+use std::collections::VecDeque;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
@@ -155,6 +156,56 @@ impl<T: Send + 'static> Drop for WorkerPool<T> {
     }
 }
 
+/// One queue of work items per thread. A thread takes from the front of its own queue
+/// and, once that is empty, from the back of the fullest other one: each thread mostly
+/// does its own items, and none waits while another still has items queued.
+pub struct StealQueues<T> {
+    queues: Vec<Mutex<VecDeque<T>>>,
+}
+
+impl<T> StealQueues<T> {
+    /// `threads` empty queues with room for `capacity` items each.
+    pub fn new(threads: usize, capacity: usize) -> Self {
+        Self {
+            queues: (0..threads.max(1))
+                .map(|_| Mutex::new(VecDeque::with_capacity(capacity)))
+                .collect(),
+        }
+    }
+
+    fn queue(&self, k: usize) -> std::sync::MutexGuard<'_, VecDeque<T>> {
+        self.queues[k % self.queues.len()]
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Queues `item` for thread `k`.
+    pub fn push(&self, k: usize, item: T) {
+        self.queue(k).push_back(item);
+    }
+
+    /// The next item for thread `k`: its own first, else the last of the fullest other
+    /// queue; None when every queue is empty.
+    pub fn take(&self, k: usize) -> Option<T> {
+        if let Some(item) = self.queue(k).pop_front() {
+            return Some(item);
+        }
+        loop {
+            let (fullest, len) = (0..self.queues.len())
+                .filter(|&j| j != k % self.queues.len())
+                .map(|j| (j, self.queue(j).len()))
+                .max_by_key(|&(_, len)| len)?;
+            if len == 0 {
+                return None;
+            }
+            // Another thread may have emptied it since; then look again.
+            if let Some(item) = self.queue(fullest).pop_back() {
+                return Some(item);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,6 +231,22 @@ mod tests {
             // Past the spin, the workers park; the next round must still wake them.
             std::thread::sleep(SPIN * 4);
         }
+    }
+
+    #[test]
+    fn each_thread_takes_its_own_items_first_then_the_others_last_ones() {
+        let q: StealQueues<u32> = StealQueues::new(2, 4);
+        for i in 0..4 {
+            q.push(0, i);
+        }
+        q.push(1, 10);
+        assert_eq!(q.take(1), Some(10));
+        assert_eq!(q.take(1), Some(3));
+        assert_eq!(q.take(0), Some(0));
+        assert_eq!(q.take(1), Some(2));
+        assert_eq!(q.take(0), Some(1));
+        assert_eq!(q.take(0), None);
+        assert_eq!(q.take(1), None);
     }
 
     #[test]

@@ -414,6 +414,17 @@ def markdown(r: dict[str, Any]) -> str:
                 f"{ratio_cell(c['ratio_per_round'])} | "
                 f"{p['two_threads_hops_per_s'] / c['two_independent_hops_per_s']:.0%} |"
             )
+    lb = r["core"].get("load_balance_64")
+    if lb:
+        lines += [
+            "",
+            f"What the spread of hop times costs a 2-thread step, free of the machine's noise "
+            f"(`perf_core`, `load_balance_64`: the hops of {lb['num_envs']} envs timed one by one "
+            f"on one thread over {lb['steps']:,} steps, the slower thread's time over half the "
+            f"total): fixed halves, as the vector env stepped before, "
+            f"+{100 * lb['fixed_halves_excess']:.1f} %; taking from either end until the threads "
+            f"meet, as it does now, +{100 * lb['two_ended_excess']:.1f} %.",
+        ]
     lines += [
         "",
         f"Target: 150,000 hops/s with 64 envs on 2 threads, 2 / 1 at least 1.9. RSS per env is the "

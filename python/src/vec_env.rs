@@ -13,7 +13,7 @@ use crate::conversions::{
     extract_count, extract_index, extract_seed, info_arrays, mode_name, obs_array, obs_matrix,
     path_array, state_array, targets_array,
 };
-use crate::error::{exclusive, BindResult};
+use crate::error::{exclusive, BindError, BindResult};
 use crate::options::{self, version_number};
 
 /// N hopper environments stepped together in Rust, with next-step autoreset.
@@ -37,7 +37,10 @@ impl VecEnv {
 /// The sub-environment `index` (any Python int; out of range is an `IndexError`).
 fn slot<'a>(inner: &'a VecHopperEnv, index: &Bound<'_, PyAny>) -> BindResult<&'a Slot> {
     let i = extract_index(index, inner.len())?;
-    Ok(&inner.slots()[i])
+    inner.slot(i).ok_or_else(|| BindError::Index {
+        index: i.to_string(),
+        len: inner.len(),
+    })
 }
 
 #[pymethods]
@@ -113,10 +116,7 @@ impl VecEnv {
             Some(m) => m.as_array().to_vec(),
         };
         inner.reset(&seeds, &mask)?;
-        Ok(obs_matrix(
-            py,
-            inner.slots().iter().map(|s| s.env.observation()),
-        ))
+        Ok(obs_matrix(py, inner.slots().map(|s| s.env.observation())))
     }
 
     /// Steps every sub-environment with its action (float64, shape (num_envs,)).
@@ -153,10 +153,7 @@ impl VecEnv {
     /// Current float32 observations of all sub-environments, shape (num_envs, OBS_DIM).
     fn observations<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f32>>> {
         let inner = self.lock()?;
-        Ok(obs_matrix(
-            py,
-            inner.slots().iter().map(|s| s.env.observation()),
-        ))
+        Ok(obs_matrix(py, inner.slots().map(|s| s.env.observation())))
     }
 
     /// Sub-environments whose episode ended in the last step (reset on the next one).
@@ -164,7 +161,7 @@ impl VecEnv {
         let inner = self.lock()?;
         Ok(PyArray1::from_iter(
             py,
-            inner.slots().iter().map(|s| s.pending_reset),
+            inner.slots().map(|s| s.pending_reset),
         ))
     }
 
