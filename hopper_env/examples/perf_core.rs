@@ -297,14 +297,22 @@ fn main() {
     // The cheapest DOP853 row (f evaluations per hop) that holds 1e-7 m on all three.
     let mut loosest_dop853: Option<(f64, serde_json::Value)> = None;
     // The default ratios, atol = rtol / 10 and atol_fast = 10 rtol; for DOP853 also
-    // atol_fast = rtol, which the fast coordinates need at its longer steps.
+    // atol_fast = rtol, which the fast coordinates need at its longer steps, and h_max
+    // raised above the default 20 ms, which tells whether stability or accuracy limits
+    // its flight steps (docs/integrator.md, Alternatives measured).
+    const H_MAX: f64 = 0.02;
     let rows = [1e-3f64, 1e-5, 1e-6, 1e-7, 3e-8, 1e-8]
-        .map(|r| ("dopri5", r, 10.0))
+        .map(|r| ("dopri5", r, 10.0, H_MAX))
         .into_iter()
-        .chain([1e-4f64, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0)))
-        .chain([1e-8f64, 3e-9, 1e-9].map(|r| ("dop853", r, 1.0)));
-    for (method, rtol, fast_ratio) in rows {
-        let tols = serde_json::json!({"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * fast_ratio).min(1e-2)});
+        .chain([1e-4f64, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, H_MAX)))
+        .chain([1e-8f64, 3e-9, 1e-9].map(|r| ("dop853", r, 1.0, H_MAX)))
+        .chain([1e-6f64, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, 0.03)))
+        .chain([1e-6f64, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, 0.1)));
+    for (method, rtol, fast_ratio, h_max) in rows {
+        let mut tols = serde_json::json!({"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * fast_ratio).min(1e-2)});
+        if h_max != H_MAX {
+            tols["h_max"] = h_max.into();
+        }
         let mut by_scenario = serde_json::Map::new();
         let mut worst = 0.0f64;
         for (name, reference) in ACCURACY_SCENARIOS.iter().zip(&references) {

@@ -11,6 +11,11 @@ Radau and BDF with finite-difference Jacobians) and each rtol of a sweep (atol =
 atol of the foot entries and the pitch rate = 10 rtol, the core's default ratios), it
 records per hop: accepted steps, right-hand-side evaluations, Jacobian evaluations, LU
 decompositions, and the largest apex deviation from the core at rtol 1e-11.
+
+It also records the eigenvalues of the free-flight Jacobian (central differences of the
+reference model's vector field) at the apex where the descent of hop 6 starts, with the
+setting applied: the modes an integrator has to keep stable (the fast ones) and to
+resolve (the slower decaying ones) in flight (docs/integrator.md, Alternatives measured).
 """
 
 from __future__ import annotations
@@ -65,6 +70,28 @@ def run(method: str, scenario: str, hops: int, rtol: float, reference: list[floa
     return out
 
 
+def flight_eigenvalues(scenario: str, hops: int = 5) -> list[list[float]]:
+    """Eigenvalues (real, imaginary; 1/s) of the free-flight Jacobian at the apex after
+    `hops` hops of a constant setting, the leg released to that setting; by real part."""
+    env = hopper_env.PneumaticHopperEnv(scenario=scenario)
+    cfg = json.loads(env.unwrapped.core.config_json())
+    sc = json.loads(env.unwrapped.core.scenario_json())
+    targets = env.unwrapped.targets
+    h = scipy_reference.ScipyHopper(cfg, sc["initial"]["y0"], 1e-10, 1e-11, sc["initial"]["xdot0"])
+    for k in range(hops):
+        h.hop(SETTING, float(targets[k][1]))
+    m, s = h.m, h.s.copy()
+    m.l_set, m.xdot_d = SETTING, float(targets[hops][1])
+    eps = 1e-7
+    jac = np.empty((10, 10))
+    for j in range(10):
+        e = np.zeros(10)
+        e[j] = eps
+        jac[:, j] = (m.flight(s + e, False)[0] - m.flight(s - e, False)[0]) / (2 * eps)
+    ev = sorted(np.linalg.eigvals(jac), key=lambda z: (z.real, z.imag))
+    return [[float(z.real), float(z.imag)] for z in ev]
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="lateral_050")
@@ -86,10 +113,17 @@ def main() -> None:
                 f"apex dev. {r['max_apex_deviation_m']:.1e} m",
                 flush=True,
             )
+    eig = flight_eigenvalues(args.scenario)
+    print("free-flight eigenvalues at an apex (1/s):", ", ".join(f"{a:.3g}{b:+.3g}j" for a, b in eig))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(
-        json.dumps({"scenario": args.scenario, "hops": args.hops, "setting_m": SETTING, "runs": rows}, indent=2) + "\n"
-    )
+    out = {
+        "scenario": args.scenario,
+        "hops": args.hops,
+        "setting_m": SETTING,
+        "runs": rows,
+        "flight_eigenvalues_at_apex_6": eig,
+    }
+    args.out.write_text(json.dumps(out, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -458,9 +458,9 @@ def markdown(r: dict[str, Any]) -> str:
         "three. Steps and evaluations of the vector field per hop, and µs per hop (one short round "
         "each, so noisier than the tables above), on lateral_050.",
         "",
-        "| method | rtol | atol | atol_fast | steps per hop | f evaluations per hop | µs per hop "
+        "| method | rtol | atol | atol_fast | h_max | steps per hop | f evaluations per hop | µs per hop "
         "| vertical | lateral_050 | lateral_045 |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in r["core"]["tolerance_sweep"]:
         i = s["integrator"]
@@ -468,7 +468,8 @@ def markdown(r: dict[str, Any]) -> str:
         devs = " | ".join(f"{dev[k]:.1e} m" if k in dev else "-" for k in ("vertical", "lateral_050", "lateral_045"))
         lines.append(
             f"| {s['method']} | {i['rtol']:.0e} | {i['atol']:.0e} | {i['atol_fast']:.0e} | "
-            f"{s['steps_per_hop']:.1f} | {s.get('f_evals_per_hop', float('nan')):.0f} | {s['us_per_hop']:.1f} | "
+            f"{1e3 * i.get('h_max', 0.02):g} ms | {s['steps_per_hop']:.1f} | "
+            f"{s.get('f_evals_per_hop', float('nan')):.0f} | {s['us_per_hop']:.1f} | "
             f"{devs} |"
         )
     methods = r.get("methods")

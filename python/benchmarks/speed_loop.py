@@ -1,20 +1,25 @@
 """Forward-speed tracking of the plant's foot-placement loop, and the gain search that
 chose its defaults (see docs/model.md, Foot placement).
 
-Two figures per controller and scenario (the speed is the apex speed ``info["speed"]``,
+Figures per controller and scenario (the speed is the apex speed ``info["speed"]``,
 the target the hop's ``info["target_speed"]``, m/s):
 
 - ``held``: mean signed speed error over the held part of the profile (the hops after
   the first segment, 121-150 of lateral_050 / lateral_045);
-- ``ramp``: mean absolute speed error along the ramp (hops ``skip_hops + 1`` to the
-  segment's end, 6-120), against the target lagged by L hops, minimised over
-  L = 0..``RAMP_MAX_LAG``: ``min_L mean_k |xdot_k - xdot_d,k-L|`` (hops before the
-  first are given the first target). ``lag`` is the minimising L;
-- ``ramp2``: the same with the apex speed averaged over each hop and the one before
-  (``(xdot_k + xdot_k-1) / 2`` against the mean of their lagged targets): the speed the
-  hopper travels at over a stride of two hops. It differs from ``ramp`` only for a
+- ``stride``: the mean forward speed along the ramp: the apex speed averaged over each
+  hop and the one before (``(xdot_k + xdot_k-1) / 2``, the speed over a stride of two
+  hops) against the mean of their targets lagged by L hops, as a mean absolute error
+  over hops ``skip_hops + 1`` to the segment's end (6-120), minimised over
+  L = 0..``RAMP_MAX_LAG`` (hops before the first are given the first target);
+- ``ramp``: the same with each hop's own apex speed, ``min_L mean_k |xdot_k -
+  xdot_d,k-L|``; ``lag`` is its minimising L. It differs from ``stride`` only for a
   height controller whose apex alternates hop to hop (the literal ``paper_1d``, whose
-  period-2 apex makes the stance time and with it the speed alternate).
+  period-2 apex makes the stance and with it the speed alternate: a gait whose period
+  is two hops, whose mean speed is the stride's).
+
+Issue 9 asks for ``held`` within 0.02 m/s and the ramp within 0.03 m/s for every
+controller that does not fall; each run is marked against both ramp figures (``per hop``
+judges ``ramp``, ``stride`` judges ``stride``; docs/model.md, Foot placement).
 
 A controller that fails before the end of the ramp (hop 120) gets no figures; one that
 fails in the held part gets ``held`` over the hops it survived (reported with the hop
@@ -44,10 +49,11 @@ import hopper_env
 from hopper_env import baselines
 
 SCENARIOS = ("lateral_050", "lateral_045")
-CONTROLLERS = ("oracle", "paper_1d", "exact_td_1d", "exact_td_2d", "fixed", "paper_2d")
+#: Every registered baseline (the literal controllers, their readings, the references).
+CONTROLLERS = baselines.NAMES
 #: Largest lag (hops) allowed between the ramp's target and the speed that follows it.
 RAMP_MAX_LAG = 3
-#: Acceptance figures of issue 9 (m/s): held mean error and lagged ramp error.
+#: Acceptance figures of issue 9 (m/s): held mean error and lagged stride-speed error.
 HELD_TOL = 0.02
 RAMP_TOL = 0.03
 
@@ -85,9 +91,9 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
 
 
 def figures(r: dict[str, Any]) -> dict[str, Any]:
-    """The ``held`` and ``ramp`` figures of one run (see the module docstring)."""
+    """The ``held``, ``stride`` and ``ramp`` figures of one run (see the module docstring)."""
     v, d, n_ramp, skip = r["speeds"], r["targets"], r["ramp_hops"], r["skip"]
-    out: dict[str, Any] = {"failure": r["failure"], "held": math.nan, "ramp": math.nan, "lag": -1, "ramp2": math.nan}
+    out: dict[str, Any] = {"failure": r["failure"], "held": math.nan, "ramp": math.nan, "lag": -1, "stride": math.nan}
     if len(v) < n_ramp:
         return out
     held = [a - b for a, b in zip(v[n_ramp:], d[n_ramp:])]
@@ -104,7 +110,7 @@ def figures(r: dict[str, Any]) -> dict[str, Any]:
             abs(v[k] + v[k - 1] - d[max(k - lag, 0)] - d[max(k - 1 - lag, 0)]) / 2 for k in range(max(skip, 1), n_ramp)
         ]
         best2 = min(best2, float(np.mean(errs)))
-    out["ramp2"] = best2
+    out["stride"] = best2
     return out
 
 
@@ -112,13 +118,33 @@ def measure(control: dict[str, Any], controllers: tuple[str, ...]) -> dict[str, 
     return {f"{s}/{c}": figures(run(s, c, control)) for s in SCENARIOS for c in controllers}
 
 
-def show(res: dict[str, dict[str, Any]]) -> None:
-    print(f"{'scenario/controller':32s} {'held':>9s} {'ramp':>8s} lag {'ramp2':>8s}  end")
+def verdict(f: dict[str, Any], ramp_key: str) -> str:
+    """``ok`` / ``MISS`` of issue 9's criterion with the ramp figure `ramp_key`; ``fell``
+    for a run that did not last (it is not judged)."""
+    if f["failure"]:
+        return "fell"
+    return "ok" if abs(f["held"]) <= HELD_TOL and f[ramp_key] <= RAMP_TOL else "MISS"
+
+
+def table(res: dict[str, dict[str, Any]]) -> list[str]:
+    """The figures as a markdown table, one row per controller and scenario."""
+    lines = [
+        "| scenario | controller | held | ramp, per hop (lag) | ramp, stride | per hop | stride | end |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for key, f in res.items():
-        ok = abs(f["held"]) <= HELD_TOL and f["ramp"] <= RAMP_TOL
-        mark = "" if math.isnan(f["held"]) else ("ok" if ok else "MISS")
+        sc, ctl = key.split("/", 1)
+        held = "-" if math.isnan(f["held"]) else f"{f['held']:+.4f}"
+        ramp = "-" if math.isnan(f["ramp"]) else f"{f['ramp']:.4f} ({f['lag']})"
+        stride = "-" if math.isnan(f["stride"]) else f"{f['stride']:.4f}"
+        marks = ("-", "-") if math.isnan(f["held"]) else (verdict(f, "ramp"), verdict(f, "stride"))
         end = f["failure"] or "-"
-        print(f"{key:32s} {f['held']:+9.4f} {f['ramp']:8.4f} {f['lag']:3d} {f['ramp2']:8.4f}  {end} {mark}")
+        lines.append(f"| {sc} | `{ctl}` | {held} | {ramp} | {stride} | {marks[0]} | {marks[1]} | {end} |")
+    return lines
+
+
+def show(res: dict[str, dict[str, Any]]) -> None:
+    print("\n".join(table(res)))
 
 
 def parse_control(items: list[str]) -> dict[str, Any]:
@@ -174,9 +200,10 @@ def search(base: dict[str, Any]) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--control", action="append", default=[], help="a control override key=value (repeatable)")
-    ap.add_argument("--controller", action="append", default=[], help="controllers to run (default: all six)")
+    ap.add_argument("--controller", action="append", default=[], help="controllers to run (default: every baseline)")
     ap.add_argument("--search", action="store_true", help="run the gain grid instead")
     ap.add_argument("--json", help="write the figures to this file")
+    ap.add_argument("--md", help="write the table, with how it was made, to this markdown file")
     a = ap.parse_args()
     control = parse_control(a.control)
     if a.search:
@@ -187,6 +214,21 @@ def main() -> None:
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(res, fh, indent=1)
+    if a.md:
+        head = [
+            "# Forward-speed tracking of every baseline",
+            "",
+            f"Written by `python python/benchmarks/speed_loop.py --md {a.md}` (hopper_env "
+            f"{hopper_env.__version__}, seed 0; definitions in the script's docstring and docs/model.md, "
+            "Foot placement). Speeds in m/s: `held` is the mean signed error over hops 121-150; the ramp "
+            "figures are mean absolute errors over hops 6-120 against the lagged target, of each hop's "
+            "apex speed (`per hop`) and of the mean over the hop and the one before (`stride`). "
+            f"Criterion: held within {HELD_TOL} and ramp within {RAMP_TOL}, judged with each ramp figure; "
+            "a run that fell is not judged.",
+            "",
+        ]
+        with open(a.md, "w") as fh:
+            fh.write("\n".join(head + table(res)) + "\n")
 
 
 if __name__ == "__main__":
