@@ -33,16 +33,36 @@ from hopper_env.bench.provenance import git_commit, versions
 SCENARIOS = ("vertical", "lateral_050", "lateral_045")
 REFERENCE = {"method": "dopri5", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}
 #: The previous default, the default (the cheapest method and tolerance of the open-loop
-#: sweep that holds 1e-7 m ten times over), and DOP853 a thousand times tighter.
+#: sweep that holds 1e-7 m ten times over), DOP853 a thousand times tighter, and a second
+#: reference: the other method, tighter than the reference itself. Where the two
+#: references part by more than the bound, the bound cannot be held against either.
+SECOND_REFERENCE = "dop853 rtol 1e-12 (second reference)"
+ISSUE_DEFAULT = "dopri5 rtol 1e-7 (default when issue 13 was filed)"
 SETTINGS: dict[str, dict[str, Any] | None] = {
+    ISSUE_DEFAULT: {
+        "method": "dopri5",
+        "rtol": 1e-7,
+        "atol": 1e-8,
+        "atol_fast": 1e-6,
+    },
     "dopri5 rtol 3e-8 (previous default)": {"method": "dopri5", "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7},
     "dop853 rtol 1e-6 (default)": None,
     "dop853 rtol 1e-9": {"method": "dop853", "rtol": 1e-9, "atol": 1e-10, "atol_fast": 1e-8},
+    "dop853 rtol 1e-10, atol_fast 1e-10": {"method": "dop853", "rtol": 1e-10, "atol": 1e-11, "atol_fast": 1e-10},
+    SECOND_REFERENCE: {"method": "dop853", "rtol": 1e-12, "atol": 1e-13, "atol_fast": 1e-13},
 }
+DEFAULT = "dop853 rtol 1e-6 (default)"
 BOUND = 1e-7
 
 
 def apexes(scenario: str, policy_name: str, integrator: dict[str, Any] | None) -> np.ndarray:
+    """Apex heights of the seed-0 episode (see `flown`)."""
+    return flown(scenario, policy_name, integrator)[0]
+
+
+def flown(scenario: str, policy_name: str, integrator: dict[str, Any] | None) -> tuple[np.ndarray, int]:
+    """Apex heights of the seed-0 episode up to its end or failure, and the integrator
+    steps it took."""
     overrides = {"integrator": integrator} if integrator else None
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
     policy = baselines.make(policy_name)
@@ -50,18 +70,21 @@ def apexes(scenario: str, policy_name: str, integrator: dict[str, Any] | None) -
     kwargs = {"env": env.unwrapped} if getattr(policy, "needs_env", False) else {}
     obs, _ = env.reset(seed=0)
     out = []
+    steps = 0
     while True:
         obs, _, terminated, truncated, info = env.step(policy(obs, **kwargs))
+        steps += int(info["integrator_steps"])
         if info["failure"]:
             break
         out.append(info["apex_height"])
         if terminated or truncated:
             break
     env.close()
-    return np.array(out)
+    return np.array(out), steps
 
 
-def compare(run: np.ndarray, ref: np.ndarray) -> dict[str, Any]:
+def compare(flight: tuple[np.ndarray, int], ref: np.ndarray) -> dict[str, Any]:
+    run, steps = flight
     n = min(len(run), len(ref))
     dev = np.abs(run[:n] - ref[:n])
     over = np.nonzero(dev > BOUND)[0]
@@ -70,6 +93,7 @@ def compare(run: np.ndarray, ref: np.ndarray) -> dict[str, Any]:
         "first_hop_over_bound": int(over[0]) + 1 if over.size else None,
         "hops": len(run),
         "reference_hops": len(ref),
+        "steps": steps,
     }
 
 
@@ -83,7 +107,7 @@ def main() -> None:
             ref = apexes(sc, pol, REFERENCE)
             row: dict[str, Any] = {"scenario": sc, "policy": pol}
             for label, setting in SETTINGS.items():
-                row[label] = compare(apexes(sc, pol, setting), ref)
+                row[label] = compare(flown(sc, pol, setting), ref)
             rows.append(row)
             print(sc, pol, " ".join(f"{k}: {v['max_dev_m']:.1e}" for k, v in row.items() if isinstance(v, dict)))
     meta = {
@@ -132,7 +156,24 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     n_ok = {k: sum(1 for r in rows if r[k]["first_hop_over_bound"] is None) for k in labels}
     lines += [
         "",
-        "Runs within 1e-7 m on every hop: " + ", ".join(f"{k} {v} of {len(rows)}" for k, v in n_ok.items()) + ".",
+        "Runs within 1e-7 m on every hop, and integrator steps per hop over all runs (accepted and "
+        "rejected; a failing hop counts its steps):",
+        "",
+        "| setting | runs within 1e-7 m | steps per hop |",
+        "|---|---|---|",
+        *(
+            f"| {k} | {n_ok[k]} of {len(rows)} | "
+            f"{sum(r[k]['steps'] for r in rows) / max(1, sum(r[k]['hops'] for r in rows)):.1f} |"
+            for k in labels
+        ),
+        "",
+        f"The two references (DOPRI5 at rtol 1e-11 and DOP853 at rtol 1e-12) agree within 1e-7 m on "
+        f"{n_ok[SECOND_REFERENCE]} of {len(rows)} runs. A closed loop that amplifies a difference (an "
+        "unstable stretch of its return map, a setting on a clip bound) turns an integrator error of "
+        "1e-9 to 1e-8 m into millimetres, and the references' error of about 1e-11 m into less than "
+        "1e-7 m: holding 1e-7 m under every baseline takes an integrator about as accurate as the "
+        f"reference itself. The default holds {n_ok[DEFAULT]} of {len(rows)}, the default when issue 13 "
+        f"was filed {n_ok[ISSUE_DEFAULT]}.",
     ]
     return "\n".join(lines) + "\n"
 
