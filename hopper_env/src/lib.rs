@@ -21,6 +21,7 @@ pub mod observation;
 pub mod options;
 pub mod params;
 pub mod reward;
+pub mod rodas;
 pub mod roots;
 pub mod scenario;
 pub mod sim;

@@ -539,6 +539,7 @@ impl Simulator {
         match self.st.integrator {
             StepperState::Dopri5(integ) => self.run_phase_with(integ, rec, transitions, obs),
             StepperState::Dop853(integ) => self.run_phase_with(integ, rec, transitions, obs),
+            StepperState::Rodas5p(integ) => self.run_phase_with(integ, rec, transitions, obs),
         }
     }
 

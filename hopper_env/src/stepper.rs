@@ -1,15 +1,16 @@
 //! The integration method as the simulator sees it (`integrator.method`, see
-//! docs/integrator.md, Method): one trait over [`Dopri5`] and [`Dop853`] so that a
+//! docs/integrator.md, Method): one trait over [`Dopri5`], [`Dop853`] and [`Rodas5p`] so that a
 //! phase is integrated by one generic loop, monomorphised per method, and the
 //! step-size state of either in one serialised form.
 
-use nalgebra::SVector;
+use nalgebra::{Const, DimMin, SVector};
 use serde::{Deserialize, Serialize};
 
 use crate::dop853::{Dop853, Dop853Dense, Dop853Step};
 use crate::integrator::{DenseStep, Dopri5, Dopri5Options, StepError, StepSize};
+use crate::rodas::{Rodas5p, Rodas5pStep};
 
-/// The Runge-Kutta method of the simulator.
+/// The integration method of the simulator.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", try_from = "String")]
 pub enum Method {
@@ -18,17 +19,22 @@ pub enum Method {
     Dopri5,
     /// Hairer's DOP853, 12 evaluations a step, dense output of order 7 for 3 more.
     Dop853,
+    /// Steinebach's Rodas5P, a linearly implicit (Rosenbrock) 5(4) method: a
+    /// difference Jacobian (N evaluations) and 8 evaluations a step, dense output of
+    /// order 4 for free.
+    Rodas5p,
 }
 
 impl Method {
     /// Every method, in the order of this enum.
-    pub const ALL: [Method; 2] = [Method::Dopri5, Method::Dop853];
+    pub const ALL: [Method; 3] = [Method::Dopri5, Method::Dop853, Method::Rodas5p];
 
     /// The method's name in `integrator.method`.
     pub const fn as_str(self) -> &'static str {
         match self {
             Method::Dopri5 => "dopri5",
             Method::Dop853 => "dop853",
+            Method::Rodas5p => "rodas5p",
         }
     }
 }
@@ -69,7 +75,7 @@ pub trait Interpolant<const N: usize> {
     fn at_fraction(&self, theta: f64) -> SVector<f64, N>;
 }
 
-/// An adaptive Runge-Kutta stepper with dense output.
+/// An adaptive one-step method with dense output (Runge-Kutta or Rosenbrock).
 pub trait RkStepper<const N: usize>: Copy {
     /// What an accepted step returns.
     type Step: AcceptedStep<N>;
@@ -209,6 +215,65 @@ impl<const N: usize> RkStepper<N> for Dop853 {
     }
 }
 
+impl<const N: usize> AcceptedStep<N> for Rodas5pStep<N> {
+    fn start(&self) -> f64 {
+        self.t0
+    }
+    fn size(&self) -> f64 {
+        self.h
+    }
+    fn end_state(&self) -> &SVector<f64, N> {
+        &self.y1
+    }
+    fn end_derivative(&self) -> &SVector<f64, N> {
+        &self.f1
+    }
+}
+
+impl<const N: usize> Interpolant<N> for Rodas5pStep<N> {
+    #[inline]
+    fn at_fraction(&self, theta: f64) -> SVector<f64, N> {
+        Rodas5pStep::at_fraction(self, theta)
+    }
+}
+
+// The bound holds for every N nalgebra can name (its LU needs the dimension as a type).
+impl<const N: usize> RkStepper<N> for Rodas5p
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    type Step = Rodas5pStep<N>;
+    type Dense = Rodas5pStep<N>;
+    const EVALS_PER_STEP: u32 = crate::rodas::evals_per_step(N);
+    const EVALS_PER_DENSE: u32 = 0;
+
+    #[inline]
+    fn step<F>(
+        &mut self,
+        f: &F,
+        t: f64,
+        y: &SVector<f64, N>,
+        f0: &SVector<f64, N>,
+    ) -> Result<(Self::Step, u32), StepError>
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        Rodas5p::step(self, f, t, y, f0)
+    }
+
+    #[inline]
+    fn dense<F>(step: &Self::Step, _f: &F) -> Self::Dense
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        *step
+    }
+
+    fn into_state(self) -> StepperState {
+        StepperState::Rodas5p(self)
+    }
+}
+
 /// The step-size state of the simulator's method (what a snapshot saves). Serialised
 /// as one object: `method` and the fields of [`Dopri5`]; a snapshot without `method`
 /// (written before DOP853 existed) is a DOPRI5 one.
@@ -219,6 +284,8 @@ pub enum StepperState {
     Dopri5(Dopri5),
     /// DOP853.
     Dop853(Dop853),
+    /// Rodas5P.
+    Rodas5p(Rodas5p),
 }
 
 impl StepperState {
@@ -227,6 +294,7 @@ impl StepperState {
         match method {
             Method::Dopri5 => Self::Dopri5(Dopri5::new(opts)),
             Method::Dop853 => Self::Dop853(Dop853::new(opts)),
+            Method::Rodas5p => Self::Rodas5p(Rodas5p::new(opts)),
         }
     }
 
@@ -235,6 +303,7 @@ impl StepperState {
         match self {
             Self::Dopri5(_) => Method::Dopri5,
             Self::Dop853(_) => Method::Dop853,
+            Self::Rodas5p(_) => Method::Rodas5p,
         }
     }
 
@@ -243,6 +312,7 @@ impl StepperState {
         match self {
             Self::Dopri5(s) => s.step_size(),
             Self::Dop853(s) => s.step_size(),
+            Self::Rodas5p(s) => s.step_size(),
         }
     }
 
@@ -306,13 +376,11 @@ impl From<StepperRepr> for StepperState {
             atol_fast: r.atol_fast,
             first_step: None,
         };
+        let s = StepSize::from_parts(&o, r.h, r.err_old);
         match r.method {
-            Method::Dopri5 => Self::Dopri5(Dopri5::from_step_size(StepSize::from_parts(
-                &o, r.h, r.err_old,
-            ))),
-            Method::Dop853 => Self::Dop853(Dop853::from_step_size(StepSize::from_parts(
-                &o, r.h, r.err_old,
-            ))),
+            Method::Dopri5 => Self::Dopri5(Dopri5::from_step_size(s)),
+            Method::Dop853 => Self::Dop853(Dop853::from_step_size(s)),
+            Method::Rodas5p => Self::Rodas5p(Rodas5p::from_step_size(s)),
         }
     }
 }
