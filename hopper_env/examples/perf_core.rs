@@ -61,6 +61,59 @@ fn one_round(env: &mut HopperEnv, seconds: f64) -> f64 {
     hops as f64 / start.elapsed().as_secs_f64()
 }
 
+/// The stiff plant inside the documented ranges on which the explicit methods end
+/// their first hop on the hop budget (docs/integrator.md, Limits), as `vertical`.
+fn stiff_scenario(integrator: serde_json::Value) -> Scenario {
+    let mut sc = Scenario::builtin("vertical").expect("builtin scenario");
+    sc.overrides = serde_json::from_value(serde_json::json!({
+        "plant": {"m_u": 1e-4, "k_p_len": 1e6, "k_d_len": 1e5},
+        "integrator": integrator,
+    }))
+    .expect("stiff overrides");
+    sc.validate().expect("valid overrides");
+    sc
+}
+
+/// Up to `hops` hops of `sc` at the constant setting, in the simulator: hops flown,
+/// steps and f evaluations per hop, best µs per hop over [`ROUNDS`] repetitions, and
+/// the failure that ended the run if any.
+fn stiff_run(sc: &Scenario, hops: usize) -> serde_json::Value {
+    let mut best = f64::INFINITY;
+    let mut out = serde_json::Value::Null;
+    for _ in 0..ROUNDS {
+        let mut sim = Simulator::new(
+            sc.sim_config().expect("valid"),
+            sc.initial.y0,
+            sc.initial.xdot0,
+            NOMINAL_STANCE_TIME,
+        );
+        let (mut n, mut steps, mut evals, mut failure) = (0u32, 0u64, 0u64, None);
+        let start = Instant::now();
+        for (_, xdot_d) in sc.targets().iter().take(hops) {
+            sim.st.inputs.xdot_d = *xdot_d;
+            let mut rec = HopRecord::default();
+            let r = sim.hop(black_box(SETTING), &mut rec, &mut ());
+            n += 1;
+            steps += u64::from(rec.accepted_steps + rec.rejected_steps);
+            evals += u64::from(rec.f_evals);
+            if let Err(e) = r {
+                failure = Some(e.detail);
+                break;
+            }
+        }
+        let us = start.elapsed().as_secs_f64() * 1e6 / f64::from(n);
+        if us < best {
+            best = us;
+            out = serde_json::json!({
+                "hops": n, "steps_per_hop": steps as f64 / f64::from(n),
+                "f_evals_per_hop": evals as f64 / f64::from(n), "us_per_hop": us,
+                "failure": failure,
+            });
+        }
+    }
+    out
+}
+
 /// Hops, and steps (accepted + rejected) and evaluations of the vector field per hop,
 /// over the first [`ACCURACY_HOPS`] hops of `sc` at the constant setting, from the
 /// simulator's hop records.
@@ -299,7 +352,8 @@ fn main() {
     // The default ratios, atol = rtol / 10 and atol_fast = 10 rtol; for DOP853 also
     // atol_fast = rtol, which the fast coordinates need at its longer steps, and h_max
     // raised above the default 20 ms, which tells whether stability or accuracy limits
-    // its flight steps (docs/integrator.md, Alternatives measured).
+    // its flight steps (docs/integrator.md, Alternatives measured); Rodas5P, whose
+    // stability does not bound its steps, also with h_max raised.
     const H_MAX: f64 = 0.02;
     let rows = [1e-3f64, 1e-5, 1e-6, 1e-7, 3e-8, 1e-8]
         .map(|r| ("dopri5", r, 10.0, H_MAX))
@@ -307,7 +361,9 @@ fn main() {
         .chain([1e-4f64, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, H_MAX)))
         .chain([1e-8f64, 3e-9, 1e-9].map(|r| ("dop853", r, 1.0, H_MAX)))
         .chain([1e-6f64, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, 0.03)))
-        .chain([1e-6f64, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, 0.1)));
+        .chain([1e-6f64, 1e-7, 1e-8, 1e-9].map(|r| ("dop853", r, 10.0, 0.1)))
+        .chain([1e-4f64, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9].map(|r| ("rodas5p", r, 10.0, H_MAX)))
+        .chain([1e-6f64, 1e-8].map(|r| ("rodas5p", r, 10.0, 0.1)));
     for (method, rtol, fast_ratio, h_max) in rows {
         let mut tols = serde_json::json!({"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": (rtol * fast_ratio).min(1e-2)});
         if h_max != H_MAX {
@@ -368,6 +424,17 @@ fn main() {
         "default": by_phase(scenario("lateral_050", serde_json::Value::Null)),
         "previous_default": by_phase(scenario("lateral_050", previous_default())),
     });
+    let stiff_plant: Vec<_> = [
+        serde_json::json!({"method": "dop853"}),
+        serde_json::json!({"method": "rodas5p"}),
+        serde_json::json!({"method": "rodas5p", "h_max": 0.1}),
+    ]
+    .into_iter()
+    .map(|t| {
+        let run = stiff_run(&stiff_scenario(t.clone()), 20);
+        serde_json::json!({"integrator": t, "run": run})
+    })
+    .collect();
     let vector: Vec<_> = [8usize, 64, 512]
         .iter()
         .map(|&n| vector_scaling(n, seconds))
@@ -381,6 +448,7 @@ fn main() {
         "accuracy_reference": {"scenario": "lateral_050", "scenarios": ACCURACY_SCENARIOS, "hops": ACCURACY_HOPS, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12},
         "tolerance_sweep": sweep,
         "method_comparison": method_comparison,
+        "stiff_plant": stiff_plant,
     });
     println!("{out}");
 }

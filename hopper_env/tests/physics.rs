@@ -229,10 +229,15 @@ fn worst_stop_excess(sc: Scenario, setting: f64) -> f64 {
 /// stop's release, DOP853's long steps let it through the stop unseen by up to 2 mm on
 /// these runs, and with the setting at L_max (the leg grazing the stop) Dormand-Prince
 /// let it through by up to 8 µm at the default tolerances. The stop is now watched from
-/// its guard (docs/integrator.md, Event location).
+/// its guard (docs/integrator.md, Event location). Rodas5P at rtol 1e-7: 5.1e-9 m.
 #[test]
 fn leg_respects_the_stop_with_long_steps_and_a_grazing_leg() {
-    for (method, rtol) in [("dop853", 1e-5), ("dop853", 1e-7), ("dopri5", 3e-8)] {
+    for (method, rtol) in [
+        ("dop853", 1e-5),
+        ("dop853", 1e-7),
+        ("dopri5", 3e-8),
+        ("rodas5p", 1e-7),
+    ] {
         for name in ["lateral_050", "lateral_045"] {
             for setting in [0.27, 0.285] {
                 let sc = scenario_with(

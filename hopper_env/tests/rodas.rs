@@ -36,17 +36,115 @@ fn apexes(sc: Scenario, hops: usize) -> (Vec<f64>, f64) {
     (a, steps / hops as f64)
 }
 
+/// Largest apex difference of two runs.
+fn worst(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 #[test]
-fn explore() {
-    let tight = json!({"integrator": {"method": "dopri5", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}});
-    let (r, _) = apexes(scenario("lateral_050", tight), 20);
-    for rtol in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11] {
-        let (a, steps) = apexes(scenario("lateral_050", tols("rodas5p", rtol)), 20);
-        let worst = a
-            .iter()
-            .zip(&r)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        eprintln!("EXPLORE rtol {rtol:e}: {worst:e} m, {steps} steps/hop");
+fn rodas5p_agrees_with_dopri5_at_tight_tolerances() {
+    let tight = |m: &str| json!({"integrator": {"method": m, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}});
+    let (reference, _) = apexes(scenario("lateral_050", tight("dopri5")), 20);
+    let (a, steps) = apexes(scenario("lateral_050", tight("rodas5p")), 20);
+    let w = worst(&a, &reference);
+    // Measured: 5.6e-12 m (and 1.3e-10 m at rtol 1e-10, 1.5e-9 m at 1e-9): the bound is
+    // ten times the reference's own error scale (DOP853 and DOPRI5 part by 1.3e-11 m at
+    // these tolerances, hopper_env/tests/methods.rs), and a rtol-1e-10 run misses it.
+    assert!(w < 1e-10, "{w:e} m");
+    // Its steps are limited by accuracy here: many more than at the default tolerance.
+    assert!(steps > 200.0, "{steps} steps per hop");
+}
+
+#[test]
+fn events_land_on_the_analytic_times_with_rodas5p() {
+    // As for the explicit methods (hopper_env/tests/methods.rs): free fall to touch-down
+    // with the setting at L_max, then the ballistic ascent to the apex.
+    let tight = json!({"integrator": {"method": "rodas5p", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}});
+    let mut e = env(scenario("vertical", tight));
+    let p = e.config().plant.clone();
+    let y0 = e.observation().y_max;
+    let r = e.step(p.l_max).unwrap();
+    let t_fall = (2.0 * (y0 - p.d_hip - p.l_max) / p.g).sqrt();
+    assert!(
+        (r.info.t_descent - t_fall).abs() < 1e-12,
+        "{:e}",
+        r.info.t_descent - t_fall
+    );
+    let t_up = r.info.ydot_lo_plus / p.g;
+    assert!(
+        (r.info.t_ascent - t_up).abs() < 1e-12,
+        "{:e}",
+        r.info.t_ascent - t_up
+    );
+}
+
+#[test]
+fn rodas5p_snapshots_round_trip() {
+    let sc = scenario("lateral_050", json!({"integrator": {"method": "rodas5p"}}));
+    let mut e = env(sc.clone());
+    for _ in 0..5 {
+        e.step(0.27).unwrap();
     }
+    let text = HopperEnv::state_to_json(&e.snapshot());
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["sim"]["integrator"]["method"], json!("rodas5p"));
+    let restored = HopperEnv::state_from_json(&text).unwrap();
+    assert_eq!(restored, e.snapshot());
+    let mut twin = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+    twin.restore(&restored).unwrap();
+    for _ in 0..5 {
+        let (a, b) = (e.step(0.27).unwrap(), twin.step(0.27).unwrap());
+        assert_eq!(a.obs, b.obs);
+        assert_eq!(a.info.integrator_steps, b.info.integrator_steps);
+    }
+    // The method is the scenario's: a snapshot edited to another one is refused.
+    let mut v = v;
+    v["sim"]["integrator"]["method"] = json!("dop853");
+    let before = twin.snapshot();
+    let err = HopperEnv::state_from_json(&v.to_string())
+        .and_then(|s| twin.restore(&s))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("sim.integrator.method = dop853") && err.contains("rodas5p"),
+        "{err}"
+    );
+    assert_eq!(twin.snapshot(), before);
+}
+
+#[test]
+fn an_unknown_method_error_lists_rodas5p() {
+    let text = r#"{"name": "x", "profile": [{"hops": 1, "y_d": 0.5}],
+                   "overrides": {"integrator": {"method": "rodas4"}}}"#;
+    let err = Scenario::from_json(text).unwrap_err().to_string();
+    assert!(
+        err.contains("integrator.method") && err.contains("dopri5, dop853, rodas5p"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_stiff_plant_that_stops_dop853_flies_with_rodas5p() {
+    // Inside the documented ranges; DOP853 ends its first hop on the 10,000-step budget
+    // there (hopper_env/tests/limits.rs).
+    let stiff = |m: &str| {
+        json!({"plant": {"m_u": 1e-4, "k_p_len": 1e6, "k_d_len": 1e5},
+               "integrator": {"method": m}})
+    };
+    let mut e = env(scenario("vertical", stiff("dop853")));
+    let r = e.step(0.27).unwrap();
+    assert_eq!(
+        r.info.failure.as_deref(),
+        Some("integrator"),
+        "{:?}",
+        r.info
+    );
+    let (a, steps) = apexes(scenario("vertical", stiff("rodas5p")), 10);
+    // Measured (perf_core, 20 hops): 60.2 steps and 970 evaluations per hop; the
+    // explicit methods need more than 10,000.
+    assert!(steps < 150.0, "{steps} steps per hop");
+    assert!(a.iter().all(|y| y.is_finite() && *y > 0.3), "{a:?}");
 }
