@@ -11,10 +11,6 @@ fn scenario(name: &str, overrides: Value) -> Scenario {
     sc
 }
 
-fn tols(method: &str, rtol: f64) -> Value {
-    json!({"integrator": {"method": method, "rtol": rtol, "atol": rtol / 10.0, "atol_fast": rtol * 10.0}})
-}
-
 fn env(sc: Scenario) -> HopperEnv {
     let mut e = HopperEnv::new(sc, ActionMode::Metres).unwrap();
     e.reset(Some(0));
