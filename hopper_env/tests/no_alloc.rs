@@ -1,4 +1,4 @@
-//! A hop allocates nothing on the heap (docs/performance.md, Targets): the state, the
+//! A hop allocates nothing on the heap, with every method (docs/performance.md, Targets): the state, the
 //! stages and the event bookkeeping are fixed-size values on the stack. Counted with a
 //! global allocator that counts the allocations of the calling thread; the one place in
 //! the project with `unsafe`, because `GlobalAlloc` is an unsafe trait. This file holds a
@@ -56,7 +56,7 @@ fn env(name: &str, method: &str) -> HopperEnv {
 #[test]
 fn a_hop_allocates_nothing() {
     for name in ["vertical", "lateral_050", "lateral_045"] {
-        for method in ["dop853", "dopri5"] {
+        for method in ["dop853", "dopri5", "rodas5p"] {
             let mut e = env(name, method);
             let mut hops = 0;
             let before = allocations();
