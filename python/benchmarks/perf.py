@@ -472,6 +472,25 @@ def markdown(r: dict[str, Any]) -> str:
             f"{s.get('f_evals_per_hop', float('nan')):.0f} | {s['us_per_hop']:.1f} | "
             f"{devs} |"
         )
+    stiff = r["core"].get("stiff_plant")
+    if stiff:
+        lines += [
+            "",
+            "## A stiff plant (core)",
+            "",
+            "`vertical` with `plant.m_u = 1e-4, plant.k_p_len = 1e6, plant.k_d_len = 1e5` (inside the "
+            "documented ranges), up to 20 hops at the constant setting; best of 5 repetitions "
+            "(docs/integrator.md, Rodas5P in the core).",
+            "",
+            "| integrator | hops flown | steps per hop | f evaluations per hop | µs per hop | ended by |",
+            "|---|---|---|---|---|---|",
+        ]
+        for row in stiff:
+            run = row["run"]
+            lines.append(
+                f"| {json.dumps(row['integrator'])} | {run['hops']} | {run['steps_per_hop']:.1f} | "
+                f"{run['f_evals_per_hop']:.0f} | {run['us_per_hop']:,.0f} | {run['failure'] or '-'} |"
+            )
     methods = r.get("methods")
     if methods:
         lines += [
