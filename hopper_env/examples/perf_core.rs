@@ -435,7 +435,7 @@ fn main() {
         serde_json::json!({"integrator": t, "run": run})
     })
     .collect();
-    let vector: Vec<_> = [8usize, 64, 512]
+    let vector: Vec<_> = [8usize, 64, 512, 4096]
         .iter()
         .map(|&n| vector_scaling(n, seconds))
         .collect();

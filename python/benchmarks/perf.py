@@ -50,6 +50,8 @@ import scipy_reference  # noqa: E402
 
 SETTING = 0.27
 ROUNDS = 3
+#: Alternate rounds of the 1- and 2-thread vector envs: their ratio is the noisiest figure.
+VECTOR_ROUNDS = 5
 NUM_ENVS = (1, 8, 64, 512, 4096)
 THREADS = (1, 2)
 #: The core's default integrator (docs/integrator.md, Accuracy).
@@ -208,7 +210,7 @@ def vector_pair(scenario: str, num_envs: int, seconds: float) -> list[dict[str, 
         return hops
 
     rates: dict[int, list[float]] = {1: [], 2: []}
-    for _ in range(ROUNDS):
+    for _ in range(VECTOR_ROUNDS):
         rates[1].append(one_round(lambda: run(one), seconds))
         rates[2].append(one_round(lambda: run(two), seconds))
     snapshot = len(one.unwrapped.core.get_state(0))
