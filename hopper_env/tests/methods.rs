@@ -43,10 +43,10 @@ fn dop853_and_dopri5_agree_at_tight_tolerances() {
 }
 
 #[test]
-fn events_land_on_the_analytic_times_with_dop853() {
+fn events_land_on_the_analytic_times_with_every_method() {
     // Setting at L_max: free fall to touch-down, then the ballistic ascent to the apex;
     // at tight tolerances what is left is the event location (event_tol = 1e-12 s).
-    for method in ["dopri5", "dop853"] {
+    for method in ["dopri5", "dop853", "rodas5p"] {
         let tight = json!({"method": method, "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12});
         let mut e = env(scenario("vertical", tight));
         let p = e.config().plant.clone();

@@ -55,29 +55,6 @@ fn rodas5p_agrees_with_dopri5_at_tight_tolerances() {
 }
 
 #[test]
-fn events_land_on_the_analytic_times_with_rodas5p() {
-    // As for the explicit methods (hopper_env/tests/methods.rs): free fall to touch-down
-    // with the setting at L_max, then the ballistic ascent to the apex.
-    let tight = json!({"integrator": {"method": "rodas5p", "rtol": 1e-11, "atol": 1e-12, "atol_fast": 1e-12}});
-    let mut e = env(scenario("vertical", tight));
-    let p = e.config().plant.clone();
-    let y0 = e.observation().y_max;
-    let r = e.step(p.l_max).unwrap();
-    let t_fall = (2.0 * (y0 - p.d_hip - p.l_max) / p.g).sqrt();
-    assert!(
-        (r.info.t_descent - t_fall).abs() < 1e-12,
-        "{:e}",
-        r.info.t_descent - t_fall
-    );
-    let t_up = r.info.ydot_lo_plus / p.g;
-    assert!(
-        (r.info.t_ascent - t_up).abs() < 1e-12,
-        "{:e}",
-        r.info.t_ascent - t_up
-    );
-}
-
-#[test]
 fn rodas5p_snapshots_round_trip() {
     let sc = scenario("lateral_050", json!({"integrator": {"method": "rodas5p"}}));
     let mut e = env(sc.clone());
