@@ -1,14 +1,14 @@
 """Apex heights in closed loop against a run at rtol 1e-11, for every baseline on the
-paper's three scenarios (see docs/performance.md, Accuracy in closed loop).
+paper's three scenarios (see docs/integrator.md, Accuracy in closed loop).
 
 For each (scenario, baseline, integrator setting) the script runs seed 0 and reports
 the largest apex-height deviation from the same run with DOPRI5 at rtol 1e-11 (atol
 1e-12, atol_fast 1e-12) over the hops both runs flew, the first hop where the deviation
-exceeds 1e-7 m, and whether the two runs flew the same number of hops. A controller
-whose closed loop amplifies a small apex difference (an unstable or marginal
-return map, a setting on a clip boundary, a branch of the event sequence) turns the
-integrator's 1e-8 m into millimetres within a few hops, whatever the tolerance; the
-open-loop `fixed` setting shows the integrator's own error.
+exceeds 1e-7 m, and whether the two runs flew the same number of hops. It does so twice:
+through `gymnasium.make`, where the policies see the float32 observation, and in the core
+(`cargo run --release -p baselines --example closed_loop`, cargo on the PATH), where they
+see it in f64. A second reference, DOP853 at rtol 1e-12, tells the closed loops that
+amplify even the references' own difference from those that amplify the integrator's.
 
     python python/benchmarks/closed_loop_accuracy.py [--out results/perf]
 
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -97,6 +98,15 @@ def compare(flight: tuple[np.ndarray, int], ref: np.ndarray) -> dict[str, Any]:
     }
 
 
+def core_rows() -> list[dict[str, Any]]:
+    """The same comparison in the core, whose policies see the f64 observation
+    (`baselines/examples/closed_loop.rs`)."""
+    spec = json.dumps({"reference": REFERENCE, "settings": SETTINGS, "bound": BOUND})
+    cmd = ["cargo", "run", "--quiet", "--release", "-p", "baselines", "--example", "closed_loop", "--", spec]
+    done = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2])
+    return list(json.loads(done.stdout)["rows"])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/perf")
@@ -110,6 +120,8 @@ def main() -> None:
                 row[label] = compare(flown(sc, pol, setting), ref)
             rows.append(row)
             print(sc, pol, " ".join(f"{k}: {v['max_dev_m']:.1e}" for k, v in row.items() if isinstance(v, dict)))
+    print("the same in the core (cargo run --example closed_loop) ...", flush=True)
+    rows_core = core_rows()
     meta = {
         "measured": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         **versions("numpy", "gymnasium"),
@@ -121,8 +133,9 @@ def main() -> None:
     }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "closed_loop_accuracy.json").write_text(json.dumps({**meta, "rows": rows}, indent=2) + "\n")
-    (out / "closed_loop_accuracy.md").write_text(markdown(rows, meta))
+    data = {**meta, "rows": rows, "rows_core_f64": rows_core}
+    (out / "closed_loop_accuracy.json").write_text(json.dumps(data, indent=2) + "\n")
+    (out / "closed_loop_accuracy.md").write_text(markdown(rows, rows_core, meta))
     print(f"wrote {out}/closed_loop_accuracy.md and .json")
 
 
@@ -135,29 +148,25 @@ def _cell(c: dict[str, Any]) -> str:
     return text
 
 
-def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
+def held(c: dict[str, Any]) -> bool:
+    """Within the bound on every hop, and as many hops as the reference."""
+    return c["first_hop_over_bound"] is None and c["hops"] == c["reference_hops"]
+
+
+def table(rows: list[dict[str, Any]]) -> tuple[list[str], dict[str, int]]:
+    """The cells and the summary of one set of runs, and the runs each setting held."""
     labels = list(SETTINGS)
     lines = [
-        "# Apex heights in closed loop against DOPRI5 at rtol 1e-11",
-        "",
-        "Written by `python python/benchmarks/closed_loop_accuracy.py` (docs/performance.md,",
-        f"Accuracy in closed loop) on {meta['measured']}, hopper_env {meta['hopper_env']}, plant version",
-        f"{meta['plant_version']}, commit `{(meta['git_commit'] or 'unknown')[:12]}`. Seed 0; each cell is the",
-        "largest apex-height deviation (m) from the same controller's run with DOPRI5 at rtol 1e-11",
-        "(atol 1e-12, atol_fast 1e-12) over the hops both flew, with the first hop whose",
-        "deviation exceeds 1e-7 m, and the hop counts when a run fell at another hop than",
-        "the reference.",
-        "",
         "| scenario | policy | " + " | ".join(labels) + " |",
         "|---|---|" + "---|" * len(labels),
     ]
     for r in rows:
         lines.append(f"| {r['scenario']} | `{r['policy']}` | " + " | ".join(_cell(r[k]) for k in labels) + " |")
-    n_ok = {k: sum(1 for r in rows if r[k]["first_hop_over_bound"] is None) for k in labels}
+    n_ok = {k: sum(1 for r in rows if held(r[k])) for k in labels}
     lines += [
         "",
-        "Runs within 1e-7 m on every hop, and integrator steps per hop over all runs (accepted and "
-        "rejected; a failing hop counts its steps):",
+        "Runs within 1e-7 m on every hop (and as many hops as the reference), and integrator steps "
+        "per hop over all runs (accepted and rejected; a failing hop counts its steps):",
         "",
         "| setting | runs within 1e-7 m | steps per hop |",
         "|---|---|---|",
@@ -166,14 +175,47 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
             f"{sum(r[k]['steps'] for r in rows) / max(1, sum(r[k]['hops'] for r in rows)):.1f} |"
             for k in labels
         ),
+    ]
+    return lines, n_ok
+
+
+def markdown(rows: list[dict[str, Any]], rows_core: list[dict[str, Any]], meta: dict[str, Any]) -> str:
+    gym_lines, gym_ok = table(rows)
+    core_lines, core_ok = table(rows_core)
+    n = len(rows)
+    unsettled = ", ".join(f"`{r['policy']}` on {r['scenario']}" for r in rows_core if not held(r[SECOND_REFERENCE]))
+    lines = [
+        "# Apex heights in closed loop against DOPRI5 at rtol 1e-11",
         "",
-        f"The two references (DOPRI5 at rtol 1e-11 and DOP853 at rtol 1e-12) agree within 1e-7 m on "
-        f"{n_ok[SECOND_REFERENCE]} of {len(rows)} runs. A closed loop that amplifies a difference (an "
-        "unstable stretch of its return map, a setting on a clip bound) turns an integrator error of "
-        "1e-9 to 1e-8 m into millimetres, and the references' error of about 1e-11 m into less than "
-        "1e-7 m: holding 1e-7 m under every baseline takes an integrator about as accurate as the "
-        f"reference itself. The default holds {n_ok[DEFAULT]} of {len(rows)}, the default when issue 13 "
-        f"was filed {n_ok[ISSUE_DEFAULT]}.",
+        "Written by `python python/benchmarks/closed_loop_accuracy.py` (docs/integrator.md,",
+        f"Accuracy in closed loop) on {meta['measured']}, hopper_env {meta['hopper_env']}, plant version",
+        f"{meta['plant_version']}, commit `{(meta['git_commit'] or 'unknown')[:12]}`. Seed 0; each cell is the",
+        "largest apex-height deviation (m) from the same controller's run with DOPRI5 at rtol 1e-11",
+        "(atol 1e-12, atol_fast 1e-12) over the hops both flew, with the first hop whose",
+        "deviation exceeds 1e-7 m, and the hop counts when a run fell at another hop than",
+        "the reference. Two sets of the same runs: through `gymnasium.make`, where the policies",
+        "see the float32 observation, and in the core (`baselines/examples/closed_loop.rs`), where",
+        "they see it in f64.",
+        "",
+        f"In the core the default holds {core_ok[DEFAULT]} of {n} runs, the default when issue 13 was "
+        f"filed {core_ok[ISSUE_DEFAULT]}, and a second reference, DOP853 at rtol 1e-12, "
+        f"{core_ok[SECOND_REFERENCE]}: on the other {n - core_ok[SECOND_REFERENCE]} the two references "
+        "themselves part by more than 1e-7 m, so no integrator can hold the bound there against "
+        f"either. Those closed loops ({unsettled}) amplify a difference of 1e-11 m beyond 1e-7 "
+        "m, the literal `paper_2d` to centimetres: an unstable stretch of the return map. "
+        f"Through gymnasium the default holds {gym_ok[DEFAULT]} and the second reference "
+        f"{gym_ok[SECOND_REFERENCE]}: the float32 observation rounds a difference of 1e-11 m away "
+        "(the policy sees the same bits), but turns one of 1e-9 m into a step of a float32 unit "
+        "(about 6e-8 m at 0.5 m) whenever it straddles a rounding boundary, which the same loops "
+        "then amplify.",
+        "",
+        "## Through gymnasium (float32 observations)",
+        "",
+        *gym_lines,
+        "",
+        "## In the core (f64 observations)",
+        "",
+        *core_lines,
     ]
     return "\n".join(lines) + "\n"
 
