@@ -8,7 +8,7 @@ Open loop: for each (rtol, atol, atol_fast) of the grid, 150-hop runs at a const
 setting of 0.27 m (seed 0; `vertical` has 100 hops) of the paper's three scenarios, the
 largest apex deviation from DOPRI5 at rtol 1e-11, and the integrator steps per hop on
 `lateral_050`. Closed loop: for the default and the settings under 1e-8 m that need
-fewer steps than it, the number of the 45 runs of `closed_loop_accuracy.py` (every
+fewer steps than it, the number of the 45 runs of `closed_loop_accuracy.py` through gymnasium (every
 baseline on the three scenarios) that stay within 1e-7 m of that script's reference.
 """
 
@@ -90,7 +90,7 @@ def main() -> None:
         "docs/integrator.md, Accuracy). Open loop: largest apex deviation of 150-hop constant-setting "
         "runs of vertical, lateral_050 and lateral_045 from DOPRI5 at rtol 1e-11, steps per hop on "
         f"lateral_050; the {len(rows)} settings of the grid under {MARGIN:g} m, fewest steps first. "
-        "Closed loop: of the 45 runs of every baseline on the three scenarios, those within 1e-7 m "
+        "Closed loop: of the 45 runs of every baseline on the three scenarios through gymnasium, those within 1e-7 m "
         "of the reference (`closed_loop_accuracy.py`), for the default and the settings cheaper than it.",
         "",
         "| rtol | atol | atol_fast | steps per hop | open-loop deviation | closed-loop runs within 1e-7 m |",
