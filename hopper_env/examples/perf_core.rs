@@ -159,12 +159,21 @@ fn vector_env(num_envs: usize, threads: usize) -> VecHopperEnv {
     v
 }
 
-/// Hops/s of one timed round of about `seconds` on `v` (autoreset steps are not hops).
-fn vector_round(v: &mut VecHopperEnv, seconds: f64) -> f64 {
-    let actions = vec![SETTING; v.len()];
+/// Hops of one vector-env round (at least two steps; see [`vector_round`]).
+const VECTOR_ROUND_HOPS: usize = 8192;
+
+/// Hops/s of one round on `v`: a reset (seeds 0.., untimed), then `steps` steps, so
+/// that every env compared flies the same hops of its episodes (rounds of a fixed time
+/// would leave the faster env further into its episodes, among the costlier hops at
+/// speed). Autoreset steps are not hops.
+fn vector_round(v: &mut VecHopperEnv, steps: usize) -> f64 {
+    let n = v.len();
+    let seeds: Vec<Option<u64>> = (0..n as u64).map(Some).collect();
+    v.reset(&seeds, &vec![true; n]).expect("reset");
+    let actions = vec![SETTING; n];
     let start = Instant::now();
     let mut hops = 0usize;
-    while start.elapsed().as_secs_f64() < seconds {
+    for _ in 0..steps {
         let outs = v.step(black_box(&actions)).expect("step");
         hops += outs.iter().filter(|o| !o.autoreset).count();
     }
@@ -201,21 +210,22 @@ fn median(v: &[f64]) -> f64 {
 /// same on two, in alternate rounds; and the machine's ceiling for that workload, two
 /// threads each stepping its own `num_envs / 2`-env vector env on one thread (no
 /// sharing, no synchronisation) against the one-thread env, also in alternate rounds.
-fn vector_scaling(num_envs: usize, seconds: f64) -> serde_json::Value {
+fn vector_scaling(num_envs: usize) -> serde_json::Value {
+    let steps = (VECTOR_ROUND_HOPS / num_envs).max(2);
     let mut one = vector_env(num_envs, 1);
     let mut two = vector_env(num_envs, 2);
     let (r1, r2, ratios) = interleaved(
-        || vector_round(&mut one, seconds),
-        || vector_round(&mut two, seconds),
+        || vector_round(&mut one, steps),
+        || vector_round(&mut two, steps),
     );
     let mut halves = [vector_env(num_envs / 2, 1), vector_env(num_envs / 2, 1)];
     let (solo, pair, pair_ratios) = interleaved(
-        || vector_round(&mut one, seconds),
+        || vector_round(&mut one, steps),
         || {
             std::thread::scope(|s| {
                 let handles: Vec<_> = halves
                     .iter_mut()
-                    .map(|v| s.spawn(|| vector_round(v, seconds)))
+                    .map(|v| s.spawn(move || vector_round(v, steps)))
                     .collect();
                 handles
                     .into_iter()
@@ -437,7 +447,7 @@ fn main() {
     .collect();
     let vector: Vec<_> = [8usize, 64, 512, 4096]
         .iter()
-        .map(|&n| vector_scaling(n, seconds))
+        .map(|&n| vector_scaling(n))
         .collect();
     let out = serde_json::json!({
         "setting_m": SETTING,

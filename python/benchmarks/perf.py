@@ -191,28 +191,39 @@ def vector_env(scenario: str, num_envs: int, threads: int) -> Any:
     return envs
 
 
+#: Hops of one vector-env round: each round resets the env and steps it this many hops
+#: (at least two steps), so both envs of a pair do the same hops (see `vector_pair`).
+VECTOR_ROUND_HOPS = 8192
+
+
 def vector_pair(scenario: str, num_envs: int, seconds: float) -> list[dict[str, Any]]:
     """The vector env on one thread and on two, timed in alternate rounds so that a slow
     drift of the machine falls on both alike; each keeps its best round, and the
-    two-thread point also carries the per-round ratios two / one."""
+    two-thread point also carries the per-round ratios two / one. A round resets the env
+    (seed 0, untimed) and times a fixed number of steps, so that both envs fly the same
+    hops: rounds of a fixed time would leave the faster env further into its episodes,
+    among the costlier hops at speed. (`seconds` is unused: the work is fixed.)"""
+    del seconds
     before = rss_bytes()
     one = vector_env(scenario, num_envs, 1)
     grown = rss_bytes() - before
     two = vector_env(scenario, num_envs, 2)
     actions = np.full((num_envs, 1), SETTING, dtype=np.float32)
-    reps = max(1, 512 // num_envs)
+    steps = max(2, VECTOR_ROUND_HOPS // num_envs)
 
-    def run(envs: Any) -> int:
+    def timed(envs: Any) -> float:
+        envs.reset(seed=0)
         hops = 0
-        for _ in range(reps):
+        start = time.perf_counter()
+        for _ in range(steps):
             _, _, _, _, info = envs.step(actions)
             hops += int(info["_hop"].sum())  # autoreset steps are not hops
-        return hops
+        return hops / (time.perf_counter() - start)
 
     rates: dict[int, list[float]] = {1: [], 2: []}
     for _ in range(VECTOR_ROUNDS):
-        rates[1].append(one_round(lambda: run(one), seconds))
-        rates[2].append(one_round(lambda: run(two), seconds))
+        rates[1].append(timed(one))
+        rates[2].append(timed(two))
     snapshot = len(one.unwrapped.core.get_state(0))
     one.close()
     two.close()
@@ -221,6 +232,7 @@ def vector_pair(scenario: str, num_envs: int, seconds: float) -> list[dict[str, 
         {
             "num_envs": num_envs,
             "threads": th,
+            "steps_per_round": steps,
             "hops_per_s": max(rates[th]),
             "rss_growth_per_env_bytes": grown / num_envs,
             "snapshot_json_bytes": snapshot,
@@ -373,7 +385,8 @@ def markdown(r: dict[str, Any]) -> str:
         "",
         f"## Native vector env ({r['vector_scenario']})",
         "",
-        "Each row times the 1-thread and the 2-thread vector env in alternate rounds; the "
+        f"Each row times the 1-thread and the 2-thread vector env in alternate rounds, each round "
+        f"{VECTOR_ROUND_HOPS:,} hops from a reset (at least two steps), so that both fly the same hops; the "
         "hops/s are the best round of each, `2 / 1` their ratio, and `per round` the median "
         "(and range) of the ratios of rounds run side by side in time.",
         "",
@@ -402,7 +415,7 @@ def markdown(r: dict[str, Any]) -> str:
             "The same vector env in Rust alone (`perf_core`, no Python), and the machine's ceiling "
             "for it: two threads each stepping its own vector env of num_envs / 2 on one thread "
             "(no sharing, no synchronisation), against the 1-thread env. Both pairs in alternate "
-            "rounds:",
+            "rounds, each the same hops from a reset:",
             "",
             "| num_envs | 1 thread, hops/s | 2 threads, hops/s | 2 / 1 | per round | ceiling 2 / 1 "
             "| ceiling per round | share of ceiling |",
