@@ -87,38 +87,43 @@ fn an_unknown_method_is_an_error_naming_the_field_and_the_methods() {
     assert!(
         err.contains("integrator.method")
             && err.contains("'rk4'")
-            && err.contains("dopri5, dop853"),
+            && err.contains("dopri5, dop853, rodas5p"),
         "{err}"
     );
 }
 
 #[test]
-fn dop853_snapshots_round_trip_and_a_method_mismatch_is_refused() {
-    let sc = scenario("lateral_050", json!({"method": "dop853"}));
-    let mut e = env(sc.clone());
-    for _ in 0..5 {
-        e.step(0.27).unwrap();
+fn snapshots_round_trip_and_a_method_mismatch_is_refused() {
+    for (method, other) in [("dop853", "dopri5"), ("rodas5p", "dop853")] {
+        let sc = scenario("lateral_050", json!({"method": method}));
+        let mut e = env(sc.clone());
+        for _ in 0..5 {
+            e.step(0.27).unwrap();
+        }
+        let text = HopperEnv::state_to_json(&e.snapshot());
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["sim"]["integrator"]["method"], json!(method));
+        let mut twin = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+        twin.restore(&HopperEnv::state_from_json(&text).unwrap())
+            .unwrap();
+        for _ in 0..5 {
+            let (a, b) = (e.step(0.27).unwrap(), twin.step(0.27).unwrap());
+            assert_eq!(a.obs, b.obs, "{method}");
+            assert_eq!(a.info.integrator_steps, b.info.integrator_steps);
+        }
+        // The method is the scenario's: a snapshot edited to another one is refused.
+        v["sim"]["integrator"]["method"] = json!(other);
+        let before = twin.snapshot();
+        let err = HopperEnv::state_from_json(&v.to_string())
+            .and_then(|s| twin.restore(&s))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("sim.integrator.method = {other}")) && err.contains(method),
+            "{err}"
+        );
+        assert_eq!(twin.snapshot(), before);
     }
-    let text = HopperEnv::state_to_json(&e.snapshot());
-    let mut twin = HopperEnv::new(sc, ActionMode::Metres).unwrap();
-    twin.restore(&HopperEnv::state_from_json(&text).unwrap())
-        .unwrap();
-    for _ in 0..5 {
-        assert_eq!(e.step(0.27).unwrap().obs, twin.step(0.27).unwrap().obs);
-    }
-    // The method is the scenario's: a snapshot edited to another one is refused.
-    let mut v: Value = serde_json::from_str(&text).unwrap();
-    v["sim"]["integrator"]["method"] = json!("dopri5");
-    let before = twin.snapshot();
-    let err = HopperEnv::state_from_json(&v.to_string())
-        .and_then(|s| twin.restore(&s))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("sim.integrator.method = dopri5") && err.contains("dop853"),
-        "{err}"
-    );
-    assert_eq!(twin.snapshot(), before);
 }
 
 #[test]

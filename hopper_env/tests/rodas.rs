@@ -55,51 +55,6 @@ fn rodas5p_agrees_with_dopri5_at_tight_tolerances() {
 }
 
 #[test]
-fn rodas5p_snapshots_round_trip() {
-    let sc = scenario("lateral_050", json!({"integrator": {"method": "rodas5p"}}));
-    let mut e = env(sc.clone());
-    for _ in 0..5 {
-        e.step(0.27).unwrap();
-    }
-    let text = HopperEnv::state_to_json(&e.snapshot());
-    let v: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(v["sim"]["integrator"]["method"], json!("rodas5p"));
-    let restored = HopperEnv::state_from_json(&text).unwrap();
-    assert_eq!(restored, e.snapshot());
-    let mut twin = HopperEnv::new(sc, ActionMode::Metres).unwrap();
-    twin.restore(&restored).unwrap();
-    for _ in 0..5 {
-        let (a, b) = (e.step(0.27).unwrap(), twin.step(0.27).unwrap());
-        assert_eq!(a.obs, b.obs);
-        assert_eq!(a.info.integrator_steps, b.info.integrator_steps);
-    }
-    // The method is the scenario's: a snapshot edited to another one is refused.
-    let mut v = v;
-    v["sim"]["integrator"]["method"] = json!("dop853");
-    let before = twin.snapshot();
-    let err = HopperEnv::state_from_json(&v.to_string())
-        .and_then(|s| twin.restore(&s))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("sim.integrator.method = dop853") && err.contains("rodas5p"),
-        "{err}"
-    );
-    assert_eq!(twin.snapshot(), before);
-}
-
-#[test]
-fn an_unknown_method_error_lists_rodas5p() {
-    let text = r#"{"name": "x", "profile": [{"hops": 1, "y_d": 0.5}],
-                   "overrides": {"integrator": {"method": "rodas4"}}}"#;
-    let err = Scenario::from_json(text).unwrap_err().to_string();
-    assert!(
-        err.contains("integrator.method") && err.contains("dopri5, dop853, rodas5p"),
-        "{err}"
-    );
-}
-
-#[test]
 fn the_stiff_plant_that_stops_dop853_flies_with_rodas5p() {
     // Inside the documented ranges; DOP853 ends its first hop on the 10,000-step budget
     // there (hopper_env/tests/limits.rs).
