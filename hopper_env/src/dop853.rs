@@ -5,7 +5,7 @@
 
 use nalgebra::SVector;
 
-use crate::integrator::{Controller, Dopri5Options, StepError, StepSize};
+use crate::integrator::{step_size_stepper, Controller, StepError, StepSize};
 
 /// One accepted DOP853 step: its ends and the stages that the dense output needs.
 /// The dense output itself costs three more evaluations of the vector field, so it is
@@ -241,24 +241,9 @@ const D6_13: f64 = 96.32455395918828;
 const D6_14: f64 = -39.17726167561544;
 const D6_15: f64 = -149.72683625798564;
 
+step_size_stepper!(Dop853);
+
 impl Dop853 {
-    /// A stepper with the options `opts`.
-    pub fn new(opts: &Dopri5Options) -> Self {
-        Self {
-            s: StepSize::new(opts),
-        }
-    }
-
-    /// A stepper in the step-size state `s` (a restored snapshot).
-    pub fn from_step_size(s: StepSize) -> Self {
-        Self { s }
-    }
-
-    /// Its tolerances, step bounds and step-size state.
-    pub fn step_size(&self) -> &StepSize {
-        &self.s
-    }
-
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
     /// smaller steps until the local error is within tolerance.
     /// Returns the step and the number of rejected attempts.
@@ -517,7 +502,7 @@ impl<const N: usize> Dop853Step<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::H_FLOOR;
+    use crate::integrator::{Dopri5Options, H_FLOOR};
     use nalgebra::Vector2;
 
     /// y' = y cos t, y(0) = 1: y = exp(sin t).

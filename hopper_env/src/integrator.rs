@@ -320,24 +320,35 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
-impl Dopri5 {
-    /// A stepper with the options `opts`.
-    pub fn new(opts: &Dopri5Options) -> Self {
-        Self {
-            s: StepSize::new(opts),
+/// The constructors and the accessor of a stepper whose whole state is a [`StepSize`]
+/// in a field `s` (each method differs only in its stages and constants).
+macro_rules! step_size_stepper {
+    ($stepper:ty) => {
+        impl $stepper {
+            /// A stepper with the options `opts`.
+            pub fn new(opts: &$crate::integrator::Dopri5Options) -> Self {
+                Self {
+                    s: $crate::integrator::StepSize::new(opts),
+                }
+            }
+
+            /// A stepper in the step-size state `s` (a restored snapshot).
+            pub fn from_step_size(s: $crate::integrator::StepSize) -> Self {
+                Self { s }
+            }
+
+            /// Its tolerances, step bounds and step-size state.
+            pub fn step_size(&self) -> &$crate::integrator::StepSize {
+                &self.s
+            }
         }
-    }
+    };
+}
+pub(crate) use step_size_stepper;
 
-    /// A stepper in the step-size state `s` (a restored snapshot).
-    pub fn from_step_size(s: StepSize) -> Self {
-        Self { s }
-    }
+step_size_stepper!(Dopri5);
 
-    /// Its tolerances, step bounds and step-size state.
-    pub fn step_size(&self) -> &StepSize {
-        &self.s
-    }
-
+impl Dopri5 {
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
     /// smaller steps until the local error is within tolerance.
     /// Returns the step and the number of rejected attempts.

@@ -8,7 +8,7 @@
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
-use crate::integrator::{Controller, Dopri5Options, StepError, StepSize};
+use crate::integrator::{step_size_stepper, Controller, StepError, StepSize};
 
 /// One accepted Rodas5P step with its dense output (built from the stages, so free).
 #[derive(Clone, Copy, Debug)]
@@ -174,24 +174,9 @@ where
     jac
 }
 
+step_size_stepper!(Rodas5p);
+
 impl Rodas5p {
-    /// A stepper with the options `opts`.
-    pub fn new(opts: &Dopri5Options) -> Self {
-        Self {
-            s: StepSize::new(opts),
-        }
-    }
-
-    /// A stepper in the step-size state `s` (a restored snapshot).
-    pub fn from_step_size(s: StepSize) -> Self {
-        Self { s }
-    }
-
-    /// Its tolerances, step bounds and step-size state.
-    pub fn step_size(&self) -> &StepSize {
-        &self.s
-    }
-
     /// Takes one accepted step from `(t, y)` whose derivative is `f0`, retrying with
     /// smaller steps until the local error is within tolerance; the Jacobian at `y` is
     /// formed once and serves every trial. Returns the step and the number of rejected
@@ -325,6 +310,7 @@ impl Rodas5p {
 mod tests {
     use super::*;
     use crate::dop853::Dop853;
+    use crate::integrator::Dopri5Options;
     use nalgebra::Vector2;
 
     /// Van der Pol with mu = 1 (smooth, nonlinear, not stiff), from (2, 0).
