@@ -66,6 +66,8 @@ pub struct VecHopperEnv {
     /// Threads beyond the caller's, kept from step to step.
     pool: WorkerPool<()>,
     shares: Arc<Shares>,
+    /// The stepped sub-environments with their indices, to be put back in order.
+    order: Vec<(usize, Box<Slot>)>,
 }
 
 /// One hop, recording the path (starting at the current apex) when asked.
@@ -185,6 +187,7 @@ impl VecHopperEnv {
                 todo: StealQueues::new(threads, num_envs.div_ceil(threads)),
                 done: Mutex::new(Vec::with_capacity(num_envs)),
             }),
+            order: Vec::with_capacity(num_envs),
         })
     }
 
@@ -386,15 +389,19 @@ impl VecHopperEnv {
         }
         let mut done = self.shares.done.lock().unwrap_or_else(|e| e.into_inner());
         lost |= done.len() != n;
-        // Back in order, each moved once; `outs` keeps its length and capacity.
-        done.sort_unstable_by_key(|d| d.0);
+        // Each output moves once, to its place; only the boxes (16 bytes with their
+        // index) are sorted back into order. `outs` keeps its length, the buffers
+        // their capacity.
         for (i, slot, out) in done.drain(..) {
-            self.slots.push(slot);
             if let Some(o) = self.outs.get_mut(i) {
                 *o = out;
             }
+            self.order.push((i, slot));
         }
         drop(done);
+        self.order.sort_unstable_by_key(|&(i, _)| i);
+        self.slots
+            .extend(self.order.drain(..).map(|(_, slot)| slot));
         if lost {
             return Err(HopperError::Invalid {
                 field: "threads".into(),
