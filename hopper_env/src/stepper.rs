@@ -106,20 +106,28 @@ pub trait RkStepper<const N: usize>: Copy {
     fn into_state(self) -> StepperState;
 }
 
-impl<const N: usize> AcceptedStep<N> for DenseStep<N> {
-    fn start(&self) -> f64 {
-        self.t0
-    }
-    fn size(&self) -> f64 {
-        self.h
-    }
-    fn end_state(&self) -> &SVector<f64, N> {
-        &self.y1
-    }
-    fn end_derivative(&self) -> &SVector<f64, N> {
-        &self.f1
-    }
+/// Every method's accepted step keeps its start `t0`, length `h`, end state `y1` and the
+/// derivative there `f1` under these names.
+macro_rules! accepted_step {
+    ($($step:ident),+) => {$(
+        impl<const N: usize> AcceptedStep<N> for $step<N> {
+            fn start(&self) -> f64 {
+                self.t0
+            }
+            fn size(&self) -> f64 {
+                self.h
+            }
+            fn end_state(&self) -> &SVector<f64, N> {
+                &self.y1
+            }
+            fn end_derivative(&self) -> &SVector<f64, N> {
+                &self.f1
+            }
+        }
+    )+};
 }
+
+accepted_step!(DenseStep, Dop853Step, Rodas5pStep);
 
 impl<const N: usize> Interpolant<N> for DenseStep<N> {
     #[inline]
@@ -161,21 +169,6 @@ impl<const N: usize> RkStepper<N> for Dopri5 {
     }
 }
 
-impl<const N: usize> AcceptedStep<N> for Dop853Step<N> {
-    fn start(&self) -> f64 {
-        self.t0
-    }
-    fn size(&self) -> f64 {
-        self.h
-    }
-    fn end_state(&self) -> &SVector<f64, N> {
-        &self.y1
-    }
-    fn end_derivative(&self) -> &SVector<f64, N> {
-        &self.f1
-    }
-}
-
 impl<const N: usize> Interpolant<N> for Dop853Dense<N> {
     #[inline]
     fn at_fraction(&self, theta: f64) -> SVector<f64, N> {
@@ -212,21 +205,6 @@ impl<const N: usize> RkStepper<N> for Dop853 {
 
     fn into_state(self) -> StepperState {
         StepperState::Dop853(self)
-    }
-}
-
-impl<const N: usize> AcceptedStep<N> for Rodas5pStep<N> {
-    fn start(&self) -> f64 {
-        self.t0
-    }
-    fn size(&self) -> f64 {
-        self.h
-    }
-    fn end_state(&self) -> &SVector<f64, N> {
-        &self.y1
-    }
-    fn end_derivative(&self) -> &SVector<f64, N> {
-        &self.f1
     }
 }
 
@@ -291,10 +269,15 @@ pub enum StepperState {
 impl StepperState {
     /// A fresh stepper of `method` with the options `opts`.
     pub fn new(method: Method, opts: &Dopri5Options) -> Self {
+        Self::with_step_size(method, StepSize::new(opts))
+    }
+
+    /// A stepper of `method` in the step-size state `s`.
+    fn with_step_size(method: Method, s: StepSize) -> Self {
         match method {
-            Method::Dopri5 => Self::Dopri5(Dopri5::new(opts)),
-            Method::Dop853 => Self::Dop853(Dop853::new(opts)),
-            Method::Rodas5p => Self::Rodas5p(Rodas5p::new(opts)),
+            Method::Dopri5 => Self::Dopri5(Dopri5::from_step_size(s)),
+            Method::Dop853 => Self::Dop853(Dop853::from_step_size(s)),
+            Method::Rodas5p => Self::Rodas5p(Rodas5p::from_step_size(s)),
         }
     }
 
@@ -376,11 +359,6 @@ impl From<StepperRepr> for StepperState {
             atol_fast: r.atol_fast,
             first_step: None,
         };
-        let s = StepSize::from_parts(&o, r.h, r.err_old);
-        match r.method {
-            Method::Dopri5 => Self::Dopri5(Dopri5::from_step_size(s)),
-            Method::Dop853 => Self::Dop853(Dop853::from_step_size(s)),
-            Method::Rodas5p => Self::Rodas5p(Rodas5p::from_step_size(s)),
-        }
+        Self::with_step_size(r.method, StepSize::from_parts(&o, r.h, r.err_old))
     }
 }
