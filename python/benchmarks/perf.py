@@ -196,14 +196,13 @@ def vector_env(scenario: str, num_envs: int, threads: int) -> Any:
 VECTOR_ROUND_HOPS = 8192
 
 
-def vector_pair(scenario: str, num_envs: int, seconds: float) -> list[dict[str, Any]]:
+def vector_pair(scenario: str, num_envs: int) -> list[dict[str, Any]]:
     """The vector env on one thread and on two, timed in alternate rounds so that a slow
     drift of the machine falls on both alike; each keeps its best round, and the
     two-thread point also carries the per-round ratios two / one. A round resets the env
     (seed 0, untimed) and times a fixed number of steps, so that both envs fly the same
     hops: rounds of a fixed time would leave the faster env further into its episodes,
-    among the costlier hops at speed. (`seconds` is unused: the work is fixed.)"""
-    del seconds
+    among the costlier hops at speed."""
     before = rss_bytes()
     one = vector_env(scenario, num_envs, 1)
     grown = rss_bytes() - before
@@ -561,7 +560,7 @@ def main() -> None:
     print("vector env ...", flush=True)
     r["vector_scenario"] = args.vector_scenario
     steal0 = cpu_steal_ticks()
-    r["vector"] = [p for n in NUM_ENVS for p in vector_pair(args.vector_scenario, n, args.seconds)]
+    r["vector"] = [p for n in NUM_ENVS for p in vector_pair(args.vector_scenario, n)]
     steal1 = cpu_steal_ticks()
     r["vector_cpu_steal_fraction"] = (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1])
     print("scipy reference ...", flush=True)

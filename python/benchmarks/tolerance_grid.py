@@ -53,15 +53,13 @@ def open_loop(integrator: dict[str, Any], scenario: str) -> tuple[np.ndarray, fl
     return np.array(ys), steps / len(ys)
 
 
-def closed_loop_held(integrator: dict[str, Any]) -> int:
-    """Runs of every baseline on the three scenarios within 1e-7 m of the reference."""
-    held = 0
-    for sc in closed_loop_accuracy.SCENARIOS:
-        for pol in baselines.NAMES:
-            ref = closed_loop_accuracy.apexes(sc, pol, closed_loop_accuracy.REFERENCE)
-            run = closed_loop_accuracy.compare(closed_loop_accuracy.flown(sc, pol, integrator), ref)
-            held += run["first_hop_over_bound"] is None
-    return held
+def closed_loop_held(integrator: dict[str, Any], references: dict[tuple[str, str], np.ndarray]) -> int:
+    """Runs of every baseline on the three scenarios within 1e-7 m of their `references`
+    (as `closed_loop_accuracy.held` judges them)."""
+    return sum(
+        closed_loop_accuracy.held(closed_loop_accuracy.compare(closed_loop_accuracy.flown(sc, pol, integrator), ref))
+        for (sc, pol), ref in references.items()
+    )
 
 
 def main() -> None:
@@ -82,6 +80,12 @@ def main() -> None:
         rows.append((steps, dev, tols))
     rows.sort(key=lambda r: r[0])
     default_steps = next(r[0] for r in rows if r[2] == DEFAULT)
+    # The closed-loop references, flown once for every setting judged against them.
+    closed_refs = {
+        (sc, pol): closed_loop_accuracy.apexes(sc, pol, closed_loop_accuracy.REFERENCE)
+        for sc in closed_loop_accuracy.SCENARIOS
+        for pol in baselines.NAMES
+    }
     cheaper = [r for r in rows if r[1] < MARGIN and r[0] < default_steps]
     lines = [
         "# DOP853 tolerance grid",
@@ -100,7 +104,7 @@ def main() -> None:
         if dev >= MARGIN:
             continue
         judged = tols == DEFAULT or any(tols == c[2] for c in cheaper)
-        held = f"{closed_loop_held(tols)} of 45" if judged else "-"
+        held = f"{closed_loop_held(tols, closed_refs)} of 45" if judged else "-"
         mark = " (default)" if tols == DEFAULT else ""
         cells = (f"{tols['rtol']:g}{mark}", f"{tols['atol']:g}", f"{tols['atol_fast']:g}", f"{steps:.1f}")
         lines.append("| " + " | ".join(cells) + f" | {dev:.1e} m | {held} |")
