@@ -1,0 +1,252 @@
+"""Can any foot placement hold the speed hop by hop under a period-2 height controller?
+(docs/model.md, Foot placement; issue 9's per-hop ramp figure.)
+
+The plant's placement rule adds ``k_i_xdot * z`` to the foot offset x_f, where z is the
+integral state carried in the snapshot (``EnvState.sim.inputs.xdot_err_sum``). Setting
+z in a snapshot before a hop therefore shifts that hop's x_f by any constant we like,
+which is the one thing a foot-placement loop chooses per hop: where the foot lands.
+This script uses that knob as an oracle. At each apex, after the height controller has
+chosen its setting, it flies copies of the environment with extra offsets and keeps the
+one nearest 0 whose next apex speed lies within ``band`` of the hop's target:
+
+- if the loop's own placement (extra offset 0) already lands within the band, it is kept;
+- otherwise the oracle flies a grid of extra offsets (``GRID``, -40 to +40 mm), takes the
+  in-band one nearest 0 that does not fail, and bisects toward 0 for the band's edge;
+- if no grid offset lands in the band, it takes the surviving one whose speed is nearest
+  the target; if every offset fails, the hop is flown with offset 0 (and fails).
+
+The loop's own integral state is carried on as the plant would carry it (the sum of the
+apex speed errors, clamped), so the extra offset is the oracle's alone. ``band = inf``
+never intervenes and reproduces ``speed_loop.run`` bit for bit; ``band = 0`` is the
+deadbeat placement, every hop on target.
+
+The greedy oracle is not the only strategy a placement could follow, but it is the
+least intervention that meets the band hop by hop, and its record (where it fails, the
+offsets it needs) shows what the per-hop criterion asks of the gait.
+
+    python python/benchmarks/placement_oracle.py --md results/speed/placement_oracle.md \
+        --json results/speed/placement_oracle.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import speed_loop  # noqa: E402
+
+import hopper_env  # noqa: E402
+from hopper_env import baselines  # noqa: E402
+
+#: The controllers whose per-hop ramp figure misses 0.03 m/s (results/speed/speed_loop.md).
+CONTROLLERS = ("paper_1d", "paper_1d_measured_apex", "paper_2d_kinematic_symmetric_lo")
+#: Bands (m/s) on each hop's apex-speed error: deadbeat, issue 9's ramp figure, and looser.
+BANDS = (0.0, 0.03, 0.1)
+#: Extra foot offsets the oracle flies when the loop's own misses the band, m.
+GRID = np.linspace(-0.04, 0.04, 33)
+#: Bisection steps from the in-band grid offset toward 0 (the edge to about 1e-9 m).
+REFINE_STEPS = 25
+
+
+def _with_offset(state: str, z: float) -> str:
+    snap = json.loads(state)
+    snap["sim"]["inputs"]["xdot_err_sum"] = z
+    return json.dumps(snap)
+
+
+def run(
+    scenario: str, controller: str, band: float, max_hops: int | None = None, control: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """One episode with the oracle's per-hop offsets (`control`: overrides of the plant's
+    loops, as ``speed_loop.run`` takes them); the record ``speed_loop.figures`` reads, plus
+    each hop's extra offset (m), setting (m), apex height (m) and apex pitch (rad)."""
+    env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides={"control": control} if control else None)
+    core = env.unwrapped
+    gains = core.config["control"]
+    k_i, clip = float(gains["k_i_xdot"]), float(gains["x_f_i_clip"])
+    if k_i <= 0.0:
+        raise ValueError(f"control.k_i_xdot = {k_i}: the oracle shifts x_f through the integral term, needs > 0")
+    policy = baselines.make(controller)
+    policy.reset()
+    obs, _ = env.reset(seed=0)
+    z_loop = 0.0
+    speeds: list[float] = []
+    targets: list[float] = []
+    offsets: list[float] = []
+    settings: list[float] = []
+    heights: list[float] = []
+    pitches: list[float] = []
+    failure = ""
+    while max_hops is None or len(speeds) < max_hops:
+        action = float(policy(obs))
+        state = core.get_state()
+
+        def fly(
+            extra: float, state: str = state, z_loop: float = z_loop, action: float = action
+        ) -> tuple[float, dict[str, Any]]:
+            """Next apex speed with `extra` m added to x_f (nan if the hop fails)."""
+            core.set_state(_with_offset(state, z_loop + extra / k_i))
+            _, _, terminated, _, info = env.step(action)
+            return (math.nan if terminated else float(info["speed"])), info
+
+        extra = 0.0
+        if band != math.inf:
+            v0, info0 = fly(0.0)
+            target = float(info0["target_speed"])
+            if math.isnan(v0) or abs(v0 - target) > band:
+                extra = _choose(fly, target, band)
+        core.set_state(_with_offset(state, z_loop + extra / k_i))
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated:
+            failure = f"{info['failure']} at hop {len(speeds) + 1}"
+            break
+        # The plant's own integral update (docs/model.md, Integral term), without the oracle's share.
+        z_loop = float(np.clip(z_loop + info["speed"] - info["target_speed"], -clip / k_i, clip / k_i))
+        speeds.append(float(info["speed"]))
+        targets.append(float(info["target_speed"]))
+        offsets.append(extra)
+        settings.append(float(info["setting"]))
+        heights.append(float(info["apex_height"]))
+        pitches.append(float(core.observation64()[2]))
+        if truncated:
+            break
+    sc = hopper_env.load_scenario(scenario)
+    env.close()
+    return {
+        "speeds": speeds,
+        "targets": targets,
+        "offsets": offsets,
+        "settings": settings,
+        "apex_heights": heights,
+        "apex_pitches": pitches,
+        "failure": failure,
+        "ramp_hops": int(sc["profile"][0]["hops"]),
+        "skip": int(sc.get("skip_hops", 0)),
+    }
+
+
+def _choose(fly: Any, target: float, band: float) -> float:
+    """The extra offset nearest 0 whose hop lands within `band` of `target` (see the docstring)."""
+    speeds = np.array([fly(float(x))[0] for x in GRID])
+    alive = ~np.isnan(speeds)
+    inside = alive & (np.abs(speeds - target) <= band)
+    if inside.any():
+        x_in, x_out = float(GRID[np.argmin(np.where(inside, np.abs(GRID), np.inf))]), 0.0
+        for _ in range(REFINE_STEPS):
+            mid = 0.5 * (x_in + x_out)
+            v = fly(mid)[0]
+            if not math.isnan(v) and abs(v - target) <= band:
+                x_in = mid
+            else:
+                x_out = mid
+        return x_in
+    # A band narrower than the grid's steps (the deadbeat band 0): bisect the crossing nearest 0.
+    err = speeds - target
+    crossings = [i for i in range(len(GRID) - 1) if alive[i] and alive[i + 1] and err[i] * err[i + 1] < 0.0]
+    if crossings:
+        i = min(crossings, key=lambda j: abs(GRID[j] + GRID[j + 1]))
+        lo, hi, e_lo = float(GRID[i]), float(GRID[i + 1]), float(err[i])
+        for _ in range(REFINE_STEPS + 15):
+            mid = 0.5 * (lo + hi)
+            v = fly(mid)[0]
+            if math.isnan(v):
+                break
+            if (v - target) * e_lo > 0.0:
+                lo, e_lo = mid, v - target
+            else:
+                hi = mid
+        v_hi = fly(hi)[0]
+        return hi if not math.isnan(v_hi) and abs(v_hi - target) < abs(e_lo) else lo
+    if alive.any():
+        return float(GRID[np.argmin(np.where(alive, np.abs(err), np.inf))])
+    return 0.0
+
+
+def summary(r: dict[str, Any]) -> dict[str, Any]:
+    """``speed_loop.figures`` of the run, plus the largest extra offset and the hops flown."""
+    f = speed_loop.figures(r)
+    f["hops"] = len(r["speeds"])
+    f["max_offset_mm"] = 1e3 * max((abs(x) for x in r["offsets"]), default=0.0)
+    f["interventions"] = sum(1 for x in r["offsets"] if x != 0.0)
+    return f
+
+
+def table(res: dict[str, dict[str, Any]]) -> list[str]:
+    lines = [
+        "| scenario | controller | band | hops flown | end | held | ramp, per hop (lag) | ramp, stride "
+        "| hops moved | largest offset (mm) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, f in res.items():
+        sc, ctl, band = key.split("/")
+        held = "-" if math.isnan(f["held"]) else f"{f['held']:+.4f}"
+        ramp = "-" if math.isnan(f["ramp"]) else f"{f['ramp']:.4f} ({f['lag']})"
+        stride = "-" if math.isnan(f["stride"]) else f"{f['stride']:.4f}"
+        lines.append(
+            f"| {sc} | `{ctl}` | {band} | {f['hops']} | {f['failure'] or '-'} | {held} | {ramp} | {stride} "
+            f"| {f['interventions']} | {f['max_offset_mm']:.1f} |"
+        )
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--controller", action="append", default=[], help="controllers (default: the three that miss)")
+    ap.add_argument("--band", action="append", type=float, default=[], help="bands in m/s (default: 0, 0.03, 0.1)")
+    ap.add_argument("--json", help="write the figures and per-hop records to this file")
+    ap.add_argument("--md", help="write the table, with how it was made, to this markdown file")
+    a = ap.parse_args()
+    controllers = tuple(a.controller) or CONTROLLERS
+    bands = tuple(a.band) or (math.inf,) + BANDS
+    res: dict[str, dict[str, Any]] = {}
+    records: dict[str, dict[str, Any]] = {}
+    for sc in speed_loop.SCENARIOS:
+        for ctl in controllers:
+            for band in bands:
+                key = f"{sc}/{ctl}/{'none' if band == math.inf else band}"
+                r = run(sc, ctl, band)
+                res[key] = summary(r)
+                records[key] = r
+                print(" ".join(table({key: res[key]})[-1:]), flush=True)
+    cmd = "python python/benchmarks/placement_oracle.py" + "".join(
+        f" --{k} {v}" for k, v in (("md", a.md), ("json", a.json)) if v
+    )
+    if a.json:
+        with open(a.json, "w") as fh:
+            meta = {
+                "command": cmd,
+                "hopper_env": hopper_env.__version__,
+                "python": platform.python_version(),
+                "numpy": np.__version__,
+                "seed": 0,
+                "grid_m": [float(x) for x in GRID],
+            }
+            json.dump({"meta": meta, "figures": res, "runs": records}, fh, indent=1)
+    if a.md:
+        head = [
+            "# Foot-placement oracle: the per-hop speed under the period-2 height controllers",
+            "",
+            f"Written by `{cmd}` (hopper_env {hopper_env.__version__}, seed 0; method in the script's docstring "
+            "and docs/model.md, Foot placement). At each apex the oracle adds to the loop's foot offset the "
+            "extra offset nearest 0 (within -40 ... +40 mm) whose hop lands within `band` m/s of the target "
+            "speed, found by flying copies of the environment; `none` is the loop alone (as in "
+            "`speed_loop.md`), `0` the deadbeat placement. Figures as in `speed_loop.md` (m/s): `held` "
+            "over hops 121-150, the ramp figures over hops 6-120 (none for a run that fell before hop 120). "
+            "`hops moved`: hops the oracle changed; `largest offset`: its largest extra offset.",
+            "",
+        ]
+        with open(a.md, "w") as fh:
+            fh.write("\n".join(head + table(res)) + "\n")
+
+
+if __name__ == "__main__":
+    main()
