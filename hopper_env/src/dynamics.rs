@@ -133,13 +133,18 @@ pub struct LoopInputs {
     pub l_set: f64,
     /// Target forward speed, m/s.
     pub xdot_d: f64,
-    /// Duration of the previous stance T_s, s.
+    /// Stance time T_s the neutral point plans with, s: the previous stance's duration,
+    /// while descending corrected for the setting change (`ControlGains::k_ts_l`).
     pub t_stance_prev: f64,
     /// Integral state of the foot placement: the sum of the forward-speed errors
     /// `xdot - xdot_d` at the apexes of the hops so far, m/s (see docs/model.md, Foot placement).
     /// Absent in snapshots of plant version 1, where it reads as 0.
     #[serde(default)]
     pub xdot_err_sum: f64,
+    /// Setting of the previous hop, m: None before the first hop, and in snapshots of
+    /// plant version 2 and earlier (docs/model.md, Foot placement).
+    #[serde(default)]
+    pub l_set_prev: Option<f64>,
 }
 
 /// Forces and accelerations at one state.

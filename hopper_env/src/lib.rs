@@ -7,8 +7,9 @@
 /// Version of the plant's physics (equations of motion, events, low-level loops,
 /// parameter defaults): bumped whenever a change alters simulated trajectories.
 /// Results from different plant versions are not comparable. Version 2: the foot
-/// placement's integral speed term and c_N = 0.80 (see docs/model.md, Foot placement).
-pub const PLANT_VERSION: u32 = 2;
+/// placement's integral speed term and c_N = 0.80. Version 3: the neutral point's
+/// setting feedforward k_ts_l and k_v,att = 20 (see docs/model.md, Foot placement).
+pub const PLANT_VERSION: u32 = 3;
 
 pub mod action;
 pub mod dop853;

@@ -23,6 +23,13 @@ pub const L_MAX_DEFAULT: f64 = 0.285;
 /// placement, for the search that chose it).
 pub const K_I_XDOT_DEFAULT: f64 = 0.0075;
 
+/// Default stance-time slope of the neutral point's setting feedforward k_ts_l, s/m
+/// (see docs/model.md, Foot placement, for the search that chose it).
+pub const K_TS_L_DEFAULT: f64 = 0.6;
+
+/// Default stance attitude damping k_v,att, N m s/rad (see docs/model.md, Foot placement).
+pub const K_V_ATT_DEFAULT: f64 = 20.0;
+
 /// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
 pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
     if value.is_finite() && value >= lo && value <= hi {
@@ -208,6 +215,10 @@ pub struct ControlGains {
     pub k_i_xdot: f64,
     /// Bound on the integral term's foot offset |k_i_xdot * sum|, m (anti-windup).
     pub x_f_i_clip: f64,
+    /// Stance-time slope of the setting feedforward k_ts_l, s/m (used by `tuned`): while
+    /// descending, the neutral point plans with T_s + k_ts_l (l_set - l_set of the previous
+    /// hop); 0 gives plant version 2's rule.
+    pub k_ts_l: f64,
     /// Foot offset clip: |x_f| <= x_f_clip * L.
     pub x_f_clip: f64,
     /// Stance attitude servo stiffness k_p,att, N m/rad.
@@ -230,9 +241,10 @@ impl Default for ControlGains {
             k_phidot: -0.14,
             k_i_xdot: K_I_XDOT_DEFAULT,
             x_f_i_clip: 0.05,
+            k_ts_l: K_TS_L_DEFAULT,
             x_f_clip: 0.8,
             k_p_att: 100.0,
-            k_v_att: 10.0,
+            k_v_att: K_V_ATT_DEFAULT,
             hip_torque_enabled: true,
         }
     }
@@ -249,6 +261,7 @@ impl ControlGains {
         check_range("control.k_phidot", self.k_phidot, -10.0, 10.0)?;
         check_range("control.k_i_xdot", self.k_i_xdot, 0.0, 0.5)?;
         check_range("control.x_f_i_clip", self.x_f_i_clip, 0.0, 0.5)?;
+        check_range("control.k_ts_l", self.k_ts_l, -10.0, 10.0)?;
         check_range("control.x_f_clip", self.x_f_clip, 0.0, 0.99)?;
         check_range("control.k_p_att", self.k_p_att, 0.0, 1e5)?;
         check_range("control.k_v_att", self.k_v_att, 0.0, 1e4)?;

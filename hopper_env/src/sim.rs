@@ -9,7 +9,7 @@ use crate::dynamics::{
     State, PHI, PHID, STATE_DIM, STATE_NAMES, XD, XFD, Y, YD, YF, YFD,
 };
 use crate::integrator::StepError;
-use crate::params::SimConfig;
+use crate::params::{FootPlacement, SimConfig};
 use crate::roots::illinois;
 use crate::stepper::{AcceptedStep, Interpolant, RkStepper, StepperState};
 
@@ -391,6 +391,7 @@ impl Simulator {
                 xdot_d: 0.0,
                 t_stance_prev,
                 xdot_err_sum: 0.0,
+                l_set_prev: None,
             },
             integrator: integ,
         };
@@ -748,6 +749,7 @@ impl Simulator {
             ..Default::default()
         };
         self.st.phase = Phase::Descent;
+        self.plan_stance_time(l_set);
         self.st.inputs.l_set = l_set;
         self.settle_stop();
         let t_hop = self.st.t;
@@ -843,6 +845,19 @@ impl Simulator {
             self.st.phase = Phase::Descent;
         }
         self.settle_stop();
+    }
+
+    /// The stance time the neutral point plans with for the coming touch-down: the last
+    /// stance's, plus k_ts_l times the setting's change from the previous hop (a longer
+    /// setting lengthens the stance; docs/model.md, Foot placement). Lift-off puts the
+    /// measured duration back.
+    fn plan_stance_time(&mut self, l_set: f64) {
+        let g = &self.cfg.control;
+        let inp = &mut self.st.inputs;
+        if let (FootPlacement::Tuned, Some(prev)) = (g.placement, inp.l_set_prev) {
+            inp.t_stance_prev = (inp.t_stance_prev + g.k_ts_l * (l_set - prev)).max(0.0);
+        }
+        inp.l_set_prev = Some(l_set);
     }
 
     /// Adds the hop's speed error at its apex to the foot placement's integral state,

@@ -48,17 +48,18 @@ fn deviation(name: &str, integrator: serde_json::Value) -> f64 {
 #[test]
 fn default_holds_apex_heights_within_1e_8_m_of_dopri5_at_rtol_1e_11() {
     for name in ["vertical", "lateral_050", "lateral_045"] {
-        // Measured: 7.0e-10, 8.0e-9, 8.0e-9 m (docs/integrator.md, Accuracy): the
-        // constraint of 1e-7 m held ten times over.
+        // Measured on plant version 3: 7.0e-10, 5.4e-9, 5.4e-9 m (docs/integrator.md,
+        // Accuracy): the constraint of 1e-7 m held ten times over.
         let default = deviation(name, serde_json::Value::Null);
         assert!(default < 1e-8, "{name}, default: {default:e} m");
     }
 }
 
 #[test]
-fn dopri5_holds_1e_7_m_at_rtol_3e_8_and_misses_it_at_1e_7() {
+fn dopri5_holds_1e_7_m_at_rtol_3e_8_and_misses_it_at_3e_7() {
     for name in ["vertical", "lateral_050", "lateral_045"] {
-        // Measured: 4.4e-8, 7.9e-8, 7.9e-8 m at rtol 3e-8 (the previous default).
+        // Measured: 4.1e-8, 6.0e-8, 6.0e-8 m at rtol 3e-8 (the previous default), and
+        // 2.1e-7, 3.6e-7, 3.6e-7 m at rtol 3e-7 (plant version 3).
         let dopri5 = deviation(
             name,
             serde_json::json!({"method": "dopri5", "rtol": 3e-8, "atol": 3e-9, "atol_fast": 3e-7}),
@@ -67,8 +68,8 @@ fn dopri5_holds_1e_7_m_at_rtol_3e_8_and_misses_it_at_1e_7() {
         // Looser, it misses, so the test can tell tolerances apart.
         let loose = deviation(
             name,
-            serde_json::json!({"method": "dopri5", "rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}),
+            serde_json::json!({"method": "dopri5", "rtol": 3e-7, "atol": 3e-8, "atol_fast": 3e-6}),
         );
-        assert!(loose > 1e-7, "{name}, dopri5 at rtol 1e-7: {loose:e} m");
+        assert!(loose > 1e-7, "{name}, dopri5 at rtol 3e-7: {loose:e} m");
     }
 }

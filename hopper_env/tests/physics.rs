@@ -385,7 +385,7 @@ fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
             name,
             // Version 1's rule under the tolerances the fixture was recorded with.
             serde_json::json!({
-                "control": {"c_n": 0.85, "k_i_xdot": 0.0},
+                "control": {"c_n": 0.85, "k_i_xdot": 0.0, "k_ts_l": 0.0, "k_v_att": 10.0},
                 "integrator": {"method": "dopri5", "rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}
             }),
         );
@@ -404,6 +404,86 @@ fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
     // The default rule does differ.
     let v = speeds(Scenario::builtin("lateral_050").unwrap());
     assert_ne!(v[149].0.to_bits(), bits(&fixture["runs"][0]["speed"])[149]);
+}
+
+#[test]
+fn no_setting_feedforward_and_the_old_damping_reproduce_plant_version_2_bit_for_bit() {
+    let text = include_str!("data/plant_v2_lateral_alternating.json");
+    let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
+    let bits = |v: &serde_json::Value| -> Vec<u64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|h| u64::from_str_radix(h.as_str().unwrap(), 16).unwrap())
+            .collect()
+    };
+    let fly = |name: &str, control: serde_json::Value| {
+        let sc = scenario_with(name, serde_json::json!({ "control": control }));
+        let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+        env.reset(Some(0));
+        let (mut ys, mut vs) = (Vec::new(), Vec::new());
+        for k in 0..150 {
+            let r = env.step(if k % 2 == 0 { 0.285 } else { 0.263 }).unwrap();
+            ys.push(r.info.apex_height.to_bits());
+            vs.push(r.info.speed.to_bits());
+        }
+        (ys, vs)
+    };
+    for run in fixture["runs"].as_array().unwrap() {
+        let name = run["scenario"].as_str().unwrap();
+        let (ys, vs) = fly(name, serde_json::json!({"k_ts_l": 0.0, "k_v_att": 10.0}));
+        assert_eq!(ys, bits(&run["apex_height"]), "{name}: apex heights");
+        assert_eq!(vs, bits(&run["speed"]), "{name}: apex speeds");
+        // The feedforward alone changes the alternating run from its second hop on.
+        let (_, vs_ff) = fly(name, serde_json::json!({"k_v_att": 10.0}));
+        assert_eq!(
+            vs_ff[0], vs[0],
+            "{name}: the first hop has no previous setting"
+        );
+        assert_ne!(
+            vs_ff[1], vs[1],
+            "{name}: the second hop plans with the setting change"
+        );
+    }
+}
+
+#[test]
+fn setting_feedforward_plans_the_stance_time_and_lift_off_restores_it() {
+    let sc = Scenario::builtin("lateral_050").unwrap();
+    let k_ts_l = hopper_env::ControlGains::default().k_ts_l;
+    let mut env = env_of(sc);
+    assert_eq!(env.simulator().st.inputs.l_set_prev, None);
+    let mut last = 0.0;
+    for k in 0..6 {
+        let l = if k % 2 == 0 { 0.285 } else { 0.263 };
+        last = env.step(l).unwrap().info.t_stance;
+        // At the apex the input is the measured stance again, and the setting is kept.
+        let inp = env.simulator().st.inputs;
+        assert_eq!(inp.t_stance_prev.to_bits(), last.to_bits());
+        assert_eq!(inp.l_set_prev, Some(l));
+    }
+    // The coming hop (0.285 after 0.263) plans with T_s + k_ts_l * 0.022: the same hop
+    // from a state that already holds that T_s and no setting change flies the same bits.
+    let snap = serde_json::to_value(env.snapshot()).unwrap();
+    let planned = last + k_ts_l * (0.285 - 0.263);
+    let mut edited = snap.clone();
+    edited["sim"]["inputs"]["t_stance_prev"] = serde_json::json!(planned);
+    edited["sim"]["inputs"]["l_set_prev"] = serde_json::json!(0.285);
+    let reference = env.step(0.285).unwrap();
+    env.restore(&serde_json::from_value(edited).unwrap())
+        .unwrap();
+    let same = env.step(0.285).unwrap();
+    assert_eq!(same.info.speed.to_bits(), reference.info.speed.to_bits());
+    // A snapshot without the field (plant version 2) reads as no previous setting.
+    let mut old = snap;
+    old["sim"]["inputs"]
+        .as_object_mut()
+        .unwrap()
+        .remove("l_set_prev");
+    env.restore(&serde_json::from_value(old).unwrap()).unwrap();
+    assert_eq!(env.simulator().st.inputs.l_set_prev, None);
+    let first = env.step(0.285).unwrap();
+    assert_ne!(first.info.speed.to_bits(), reference.info.speed.to_bits());
 }
 
 #[test]

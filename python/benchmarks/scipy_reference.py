@@ -32,6 +32,7 @@ class Model:
     xdot_d: float = 0.0
     t_stance_prev: float = 0.15
     xdot_err_sum: float = 0.0
+    l_set_prev: float | None = None
     p: dict[str, float] = field(init=False)
     c: dict[str, Any] = field(init=False)
 
@@ -193,7 +194,10 @@ class ScipyHopper:
     def hop(self, l_set: float, xdot_d: float) -> float:
         """Applies `l_set` at the current apex; returns the next apex height."""
         m, p, c = self.m, self.m.p, self.m.c
-        m.l_set, m.xdot_d = l_set, xdot_d
+        if c["placement"] == "tuned" and m.l_set_prev is not None:
+            # The neutral point plans with the stance time corrected for the setting change.
+            m.t_stance_prev = max(m.t_stance_prev + c["k_ts_l"] * (l_set - m.l_set_prev), 0.0)
+        m.l_set, m.l_set_prev, m.xdot_d = l_set, l_set, xdot_d
         phase = "descent"
         self._settle_stop()
         t_td = self.t
