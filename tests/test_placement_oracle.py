@@ -1,8 +1,10 @@
 """The foot-placement oracle (python/benchmarks/placement_oracle.py; docs/model.md, Foot
 placement): its knob moves the hop's speed, it reproduces the loop when it does not
-intervene, and the finding the speed-loop figures rest on: under the literal period-2
-1D controller on lateral_050, holding each hop's speed within 0.03 m/s loses the gait
-before the ramp ends, while on lateral_045 it can be held exactly."""
+intervene, and the findings plant version 3's loop rests on: with version 2's gains,
+holding each hop's speed within 0.03 m/s under the literal period-2 1D controller loses
+the gait on lateral_050 before the ramp ends; with version 3's attitude damping the
+deadbeat placement holds it, and its offsets are the stance-time correction that
+k_ts_l makes."""
 
 from __future__ import annotations
 
@@ -16,6 +18,10 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "benchmarks"))
 import placement_oracle  # noqa: E402
 import speed_loop  # noqa: E402
+
+
+V2 = placement_oracle.LOOPS["v2"][0]
+DAMPED = placement_oracle.LOOPS[placement_oracle.FIT_LOOP][0]
 
 
 def test_without_a_band_the_oracle_is_the_loop_bit_for_bit() -> None:
@@ -36,14 +42,26 @@ def test_the_deadbeat_oracle_puts_every_hop_on_its_target_speed() -> None:
     assert abs(step[-1]) > 2.0 * abs(step[0]) > 0.0
 
 
-def test_holding_each_hop_within_the_band_loses_the_literal_1d_gait_on_lateral_050() -> None:
-    r = placement_oracle.run("lateral_050", "paper_1d", speed_loop.RAMP_TOL)
+def test_with_version_2_gains_holding_each_hop_loses_the_literal_1d_gait_on_lateral_050() -> None:
+    r = placement_oracle.run("lateral_050", "paper_1d", speed_loop.RAMP_TOL, control=V2)
     assert r["failure"], "the per-hop band held to the end: the finding in docs/model.md is out of date"
     assert len(r["speeds"]) < r["ramp_hops"]
     err = np.abs(np.array(r["speeds"]) - np.array(r["targets"]))[: len(r["speeds"]) - 5]
     assert err.max() <= speed_loop.RAMP_TOL + 1e-9
     # The offsets it needed grew to the edge of the oracle's range.
     assert max(abs(x) for x in r["offsets"]) >= 0.9 * placement_oracle.GRID[-1]
+
+
+def test_with_the_damping_the_deadbeat_offsets_are_the_stance_time_correction() -> None:
+    r = placement_oracle.run("lateral_050", "paper_1d", 0.0, max_hops=60, control=DAMPED)
+    assert not r["failure"]
+    err = np.abs(np.array(r["speeds"]) - np.array(r["targets"]))
+    assert err.max() < 1e-6
+    # The default k_ts_l (0.65 s/m, from the search) is near the slope these offsets imply.
+    k_ts_l, rms = placement_oracle.fit([r], c_n=0.8)
+    assert 0.45 < k_ts_l < 0.75, k_ts_l
+    assert rms < 1e-3
+    assert max(abs(x) for x in r["offsets"]) < 0.01
 
 
 def test_the_oracle_needs_the_integral_term() -> None:

@@ -39,12 +39,13 @@ def test_every_baseline_that_lasts_holds_the_speed(figures: dict, scenario: str)
         if f["failure"]:
             continue
         judged += 1
-        assert abs(f["held"]) <= speed_loop.HELD_TOL, f"{ctl}: held {f['held']:+.4f} m/s"
-        # The speed over a stride tracks the ramp for all but the 2D variant with both
-        # the kinematic rate and the symmetric lift-off angle (0.034 m/s on lateral_050).
-        if ctl != "paper_2d_kinematic_symmetric_lo":
-            assert f["stride"] <= speed_loop.RAMP_TOL, f"{ctl}: stride {f['stride']:.4f} m/s"
-    assert judged >= 10
+        # Issue 9 asks 0.02 held and 0.03 along the ramp; plant version 3 measures at most
+        # 0.0050 held, 0.0153 per hop and 0.0047 over a stride (results/speed/speed_loop.md).
+        assert abs(f["held"]) <= 0.01, f"{ctl}: held {f['held']:+.4f} m/s"
+        assert f["ramp"] <= 0.02, f"{ctl}: ramp per hop {f['ramp']:.4f} m/s"
+        assert f["stride"] <= 0.008, f"{ctl}: stride {f['stride']:.4f} m/s"
+    # Only the literal paper_2d and its symmetric-angle reading slip, on lateral_050.
+    assert judged >= 13
 
 
 @pytest.mark.parametrize("scenario", speed_loop.SCENARIOS)
@@ -52,12 +53,24 @@ def test_steady_controllers_track_the_ramp_hop_by_hop(figures: dict, scenario: s
     for ctl in STEADY:
         f = figures[f"{scenario}/{ctl}"]
         assert not f["failure"], f"{ctl}: {f['failure']}"
-        assert f["ramp"] <= 0.01, f"{ctl}: ramp {f['ramp']:.4f} m/s"
+        assert f["ramp"] <= 0.004, f"{ctl}: ramp {f['ramp']:.4f} m/s"
         # Without an alternation the two ramp figures agree.
         assert math.isclose(f["ramp"], f["stride"], abs_tol=1e-3)
 
 
-def test_the_period_2_literal_1d_loop_alternates_speed_but_not_its_stride(figures: dict) -> None:
+def test_the_period_2_literal_1d_loop_keeps_its_speed_hop_by_hop(figures: dict) -> None:
+    """Its apex still alternates (docs/baselines.md), but the setting feedforward plans each
+    stance for the setting it gets, so the speed no longer alternates with it."""
+    r = speed_loop.run("lateral_050", "paper_1d", {})
+    h = r["apex_heights"][100:120]
+    assert min(abs(a - b) for a, b in zip(h, h[1:])) > 0.015
     f = figures["lateral_050/paper_1d"]
     assert not f["failure"]
-    assert f["ramp"] > 0.03 > 0.01 > f["stride"]
+    assert f["ramp"] <= 0.02 and f["stride"] <= 0.002
+
+
+def test_without_the_feedforward_and_the_damping_the_speed_alternates() -> None:
+    """Plant version 2's gains (k_ts_l = 0, k_v_att = 10): the per-hop figure misses 0.03."""
+    f = speed_loop.figures(speed_loop.run("lateral_050", "paper_1d", {"k_ts_l": 0.0, "k_v_att": 10.0}))
+    assert not f["failure"]
+    assert f["ramp"] > speed_loop.RAMP_TOL > 0.01 > f["stride"]

@@ -1,5 +1,5 @@
-"""Can any foot placement hold the speed hop by hop under a period-2 height controller?
-(docs/model.md, Foot placement; issue 9's per-hop ramp figure.)
+"""Can a foot placement hold the speed hop by hop under a period-2 height controller,
+and what must it add to the neutral point? (docs/model.md, Foot placement; issue 9.)
 
 The plant's placement rule adds ``k_i_xdot * z`` to the foot offset x_f, where z is the
 integral state carried in the snapshot (``EnvState.sim.inputs.xdot_err_sum``). Setting
@@ -12,17 +12,22 @@ one nearest 0 whose next apex speed lies within ``band`` of the hop's target:
 - if the loop's own placement (extra offset 0) already lands within the band, it is kept;
 - otherwise the oracle flies a grid of extra offsets (``GRID``, -40 to +40 mm), takes the
   in-band one nearest 0 that does not fail, and bisects toward 0 for the band's edge;
-- if no grid offset lands in the band, it takes the surviving one whose speed is nearest
-  the target; if every offset fails, the hop is flown with offset 0 (and fails).
+- if no grid offset lands in the band, it bisects the crossing of the target nearest 0
+  (the deadbeat band 0), else takes the surviving offset whose speed is nearest the
+  target; if every offset fails, the hop is flown with offset 0 (and fails).
 
 The loop's own integral state is carried on as the plant would carry it (the sum of the
 apex speed errors, clamped), so the extra offset is the oracle's alone. ``band = inf``
 never intervenes and reproduces ``speed_loop.run`` bit for bit; ``band = 0`` is the
 deadbeat placement, every hop on target.
 
-The greedy oracle is not the only strategy a placement could follow, but it is the
-least intervention that meets the band hop by hop, and its record (where it fails, the
-offsets it needs) shows what the per-hop criterion asks of the gait.
+It runs the three controllers whose speed alternated under plant version 2 with three
+sets of loop gains (``LOOPS``): version 2's (no setting feedforward, k_v,att = 10), whose
+gait no placement holds hop by hop on lateral_050; version 2's with the attitude damping
+of version 3 (k_v,att = 20), whose gait the oracle holds; and version 3's defaults, which
+hold it without the oracle. ``fit`` reads the deadbeat offsets of the second set as the
+neutral point's stance-time correction c_N xdot k_ts_l (l_set - l_set,prev) / 2 and
+returns the least-squares k_ts_l, the value the default is checked against.
 
     python python/benchmarks/placement_oracle.py --md results/speed/placement_oracle.md \
         --json results/speed/placement_oracle.json
@@ -47,10 +52,19 @@ import speed_loop  # noqa: E402
 import hopper_env  # noqa: E402
 from hopper_env import baselines  # noqa: E402
 
-#: The controllers whose per-hop ramp figure misses 0.03 m/s (results/speed/speed_loop.md).
+#: The controllers whose per-hop ramp figure missed 0.03 m/s under plant version 2.
 CONTROLLERS = ("paper_1d", "paper_1d_measured_apex", "paper_2d_kinematic_symmetric_lo")
-#: Bands (m/s) on each hop's apex-speed error: deadbeat, issue 9's ramp figure, and looser.
-BANDS = (0.0, 0.03, 0.1)
+#: Bands (m/s) on each hop's apex-speed error: none (the loop alone), deadbeat, issue 9's
+#: ramp figure, and looser.
+BANDS = (math.inf, 0.0, 0.03, 0.1)
+#: Loop gains flown (control overrides) and the bands each is flown with.
+LOOPS: dict[str, tuple[dict[str, float], tuple[float, ...]]] = {
+    "v2": ({"k_ts_l": 0.0, "k_v_att": 10.0}, BANDS),
+    "v2, k_v_att 20": ({"k_ts_l": 0.0, "k_v_att": 20.0}, BANDS[:3]),
+    "v3": ({}, (math.inf,)),
+}
+#: The loop whose deadbeat offsets `fit` reads.
+FIT_LOOP = "v2, k_v_att 20"
 #: Extra foot offsets the oracle flies when the loop's own misses the band, m.
 GRID = np.linspace(-0.04, 0.04, 33)
 #: Bisection steps from the in-band grid offset toward 0 (the edge to about 1e-9 m).
@@ -182,41 +196,65 @@ def summary(r: dict[str, Any]) -> dict[str, Any]:
 
 def table(res: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
-        "| scenario | controller | band | hops flown | end | held | ramp, per hop (lag) | ramp, stride "
-        "| hops moved | largest offset (mm) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| loop gains | scenario | controller | band | hops flown | end | held | ramp, per hop (lag) "
+        "| ramp, stride | hops moved | largest offset (mm) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, f in res.items():
-        sc, ctl, band = key.split("/")
+        loop, sc, ctl, band = key.split("/")
         held = "-" if math.isnan(f["held"]) else f"{f['held']:+.4f}"
         ramp = "-" if math.isnan(f["ramp"]) else f"{f['ramp']:.4f} ({f['lag']})"
         stride = "-" if math.isnan(f["stride"]) else f"{f['stride']:.4f}"
         lines.append(
-            f"| {sc} | `{ctl}` | {band} | {f['hops']} | {f['failure'] or '-'} | {held} | {ramp} | {stride} "
+            f"| {loop} | {sc} | `{ctl}` | {band} | {f['hops']} | {f['failure'] or '-'} | {held} | {ramp} | {stride} "
             f"| {f['interventions']} | {f['max_offset_mm']:.1f} |"
         )
     return lines
 
 
+def fit(records: list[dict[str, Any]], c_n: float, skip: int = 6) -> tuple[float, float]:
+    """Least-squares k_ts_l (s/m) and the rms residual (m) of deadbeat offsets read as
+    c_N xdot k_ts_l (l_set - l_set,prev) / 2, xdot the apex speed before the hop."""
+    x: list[float] = []
+    y: list[float] = []
+    for r in records:
+        v, a, o = r["speeds"], r["settings"], r["offsets"]
+        for k in range(max(skip, 1), len(o)):
+            x.append(0.5 * c_n * v[k - 1] * (a[k] - a[k - 1]))
+            y.append(o[k])
+    xs, ys = np.array(x), np.array(y)
+    k_ts_l = float(xs @ ys / (xs @ xs))
+    return k_ts_l, float(np.sqrt(np.mean((ys - k_ts_l * xs) ** 2)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--controller", action="append", default=[], help="controllers (default: the three that miss)")
-    ap.add_argument("--band", action="append", type=float, default=[], help="bands in m/s (default: 0, 0.03, 0.1)")
     ap.add_argument("--json", help="write the figures and per-hop records to this file")
-    ap.add_argument("--md", help="write the table, with how it was made, to this markdown file")
+    ap.add_argument("--md", help="write the tables, with how they were made, to this markdown file")
     a = ap.parse_args()
-    controllers = tuple(a.controller) or CONTROLLERS
-    bands = tuple(a.band) or (math.inf,) + BANDS
     res: dict[str, dict[str, Any]] = {}
     records: dict[str, dict[str, Any]] = {}
-    for sc in speed_loop.SCENARIOS:
-        for ctl in controllers:
-            for band in bands:
-                key = f"{sc}/{ctl}/{'none' if band == math.inf else band}"
-                r = run(sc, ctl, band)
-                res[key] = summary(r)
-                records[key] = r
-                print(" ".join(table({key: res[key]})[-1:]), flush=True)
+    for loop, (control, bands) in LOOPS.items():
+        for sc in speed_loop.SCENARIOS:
+            for ctl in CONTROLLERS:
+                for band in bands:
+                    key = f"{loop}/{sc}/{ctl}/{'none' if band == math.inf else band}"
+                    r = run(sc, ctl, band, control=control)
+                    res[key] = summary(r)
+                    records[key] = r
+                    print(table({key: res[key]})[-1], flush=True)
+    defaults = gym.make(hopper_env.ENV_ID).unwrapped.config["control"]
+    c_n, default = float(defaults["c_n"]), float(defaults["k_ts_l"])
+    deadbeat = [
+        r for k, r in records.items() if k.startswith(FIT_LOOP + "/") and k.endswith("/0.0") and not r["failure"]
+    ]
+    k_ts_l, rms = fit(deadbeat, c_n)
+    fit_line = (
+        f"Fit of the deadbeat offsets of `{FIT_LOOP}` ({len(deadbeat)} runs, hops 7-150) as c_N xdot k_ts_l "
+        f"(l_set - l_set,prev) / 2: k_ts_l = {k_ts_l:.3f} s/m, rms residual {1e3 * rms:.2f} mm "
+        f"(the default is {default} s/m)."
+    )
+    print(fit_line)
     cmd = "python python/benchmarks/placement_oracle.py" + "".join(
         f" --{k} {v}" for k, v in (("md", a.md), ("json", a.json)) if v
     )
@@ -225,27 +263,32 @@ def main() -> None:
             meta = {
                 "command": cmd,
                 "hopper_env": hopper_env.__version__,
+                "plant_version": hopper_env.PLANT_VERSION,
                 "python": platform.python_version(),
                 "numpy": np.__version__,
                 "seed": 0,
                 "grid_m": [float(x) for x in GRID],
+                "loops": {k: v[0] for k, v in LOOPS.items()},
+                "fit": {"loop": FIT_LOOP, "k_ts_l": k_ts_l, "rms_m": rms, "runs": len(deadbeat)},
             }
             json.dump({"meta": meta, "figures": res, "runs": records}, fh, indent=1)
     if a.md:
         head = [
             "# Foot-placement oracle: the per-hop speed under the period-2 height controllers",
             "",
-            f"Written by `{cmd}` (hopper_env {hopper_env.__version__}, seed 0; method in the script's docstring "
-            "and docs/model.md, Foot placement). At each apex the oracle adds to the loop's foot offset the "
-            "extra offset nearest 0 (within -40 ... +40 mm) whose hop lands within `band` m/s of the target "
-            "speed, found by flying copies of the environment; `none` is the loop alone (as in "
-            "`speed_loop.md`), `0` the deadbeat placement. Figures as in `speed_loop.md` (m/s): `held` "
-            "over hops 121-150, the ramp figures over hops 6-120 (none for a run that fell before hop 120). "
-            "`hops moved`: hops the oracle changed; `largest offset`: its largest extra offset.",
+            f"Written by `{cmd}` (hopper_env {hopper_env.__version__}, plant version {hopper_env.PLANT_VERSION}, "
+            "seed 0; method in the script's docstring and docs/model.md, Foot placement). At each apex the "
+            "oracle adds to the loop's foot offset the extra offset nearest 0 (within -40 ... +40 mm) whose hop "
+            "lands within `band` m/s of the target speed, found by flying copies of the environment; `none` is "
+            "the loop alone (as in `speed_loop.md`), `0` the deadbeat placement. Loop gains: `v2` is plant "
+            "version 2's (k_ts_l = 0, k_v_att = 10), `v2, k_v_att 20` the same with version 3's attitude "
+            "damping, `v3` the defaults. Figures as in `speed_loop.md` (m/s): `held` over hops 121-150, the ramp "
+            "figures over hops 6-120 (none for a run that fell before hop 120). `hops moved`: hops the oracle "
+            "changed; `largest offset`: its largest extra offset.",
             "",
         ]
         with open(a.md, "w") as fh:
-            fh.write("\n".join(head + table(res)) + "\n")
+            fh.write("\n".join(head + table(res) + ["", fit_line]) + "\n")
 
 
 if __name__ == "__main__":

@@ -58,15 +58,45 @@ HELD_TOL = 0.02
 RAMP_TOL = 0.03
 
 
+class JitterSetting:
+    """A tuning workload for the setting feedforward, not a height controller: settings
+    that alternate hop to hop with a random amplitude, as a period-2 controller's do,
+    ``0.27 + 0.012 (-1)^k u_k + 0.004 n_k`` m (u uniform on [0, 1], n standard normal,
+    the env clipping to its action box), drawn from its own seed."""
+
+    needs_env = False
+
+    def __init__(self, seed: int) -> None:
+        self.seed = seed
+        self.reset()
+
+    def reset(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+        self.k = 0
+
+    def __call__(self, obs: Any) -> float:
+        self.k += 1
+        sign = 1.0 if self.k % 2 else -1.0
+        return float(0.27 + 0.012 * sign * self.rng.uniform() + 0.004 * self.rng.standard_normal())
+
+
+def policy_of(name: str) -> Any:
+    """A registered baseline, or ``jitter:<seed>`` for the tuning workload."""
+    if name.startswith("jitter:"):
+        return JitterSetting(int(name.split(":", 1)[1]))
+    return baselines.make(name)
+
+
 def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, Any]:
-    """One episode; returns the per-hop speeds and targets and where it ended."""
+    """One episode; returns the per-hop speeds, targets and apex heights and where it ended."""
     overrides = {"control": control} if control else None
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
-    policy = baselines.make(controller)
+    policy = policy_of(controller)
     policy.reset()
     obs, _ = env.reset(seed=0)
     speeds: list[float] = []
     targets: list[float] = []
+    heights: list[float] = []
     failure = ""
     while True:
         action = policy(obs, env=env) if policy.needs_env else policy(obs)
@@ -77,6 +107,7 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
             break
         speeds.append(float(info["speed"]))
         targets.append(float(info["target_speed"]))
+        heights.append(float(info["apex_height"]))
         if truncated:
             break
     sc = hopper_env.load_scenario(scenario)
@@ -84,6 +115,7 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
     return {
         "speeds": speeds,
         "targets": targets,
+        "apex_heights": heights,
         "failure": failure,
         "ramp_hops": int(sc["profile"][0]["hops"]),
         "skip": int(sc.get("skip_hops", 0)),
@@ -197,17 +229,62 @@ def search(base: dict[str, Any]) -> None:
         print(f"  {row[0]:.3f}  c_n={row[1]}  k_i_xdot={row[2]}")
 
 
+#: The feedforward grid: attitude damping k_v_att (N m s/rad) x stance-time slope k_ts_l
+#: (s/m), flown with `fixed`, `oracle` and the jitter workload on its tuning seeds (never
+#: the scored seed 0; speed figures are judged per hop).
+GRID_K_V_ATT = (10.0, 15.0, 20.0, 25.0, 30.0)
+GRID_K_TS_L = (0.0, 0.3, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8)
+TUNING_SEEDS = (1001, 1002, 1003)
+
+
+def search_feedforward(base: dict[str, Any]) -> None:
+    """Grid over (k_v_att, k_ts_l). A point is admissible when every run of the workload
+    survives every search scenario; the default is the admissible point with the smallest
+    worst figure relative to its tolerance (``held`` and the per-hop ramp) on the two
+    lateral scenarios."""
+    workload = ("fixed", "oracle") + tuple(f"jitter:{s}" for s in TUNING_SEEDS)
+    ok = []
+    for k_v, k_ts in itertools.product(GRID_K_V_ATT, GRID_K_TS_L):
+        ctl = dict(base, k_v_att=k_v, k_ts_l=k_ts)
+        worst, alive, jitter = 0.0, True, []
+        for sc in SEARCH_SCENARIOS:
+            for c in workload:
+                f = figures(run(sc, c, ctl))
+                alive &= not f["failure"]
+                if sc in SCENARIOS and not f["failure"]:
+                    worst = max(worst, abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL)
+                    if c.startswith("jitter"):
+                        jitter.append(f["ramp"])
+        score = worst if alive else math.inf
+        mean_j = float(np.mean(jitter)) if jitter else math.nan
+        print(
+            f"k_v_att={k_v:5.1f} k_ts_l={k_ts:.2f} survives={alive!s:5s} worst/tol={score:.3f} "
+            f"jitter ramp mean={mean_j:.4f}",
+            flush=True,
+        )
+        if alive:
+            ok.append((score, k_v, k_ts))
+    ok.sort()
+    print("\nadmissible (worst/tol, k_v_att, k_ts_l), best first:")
+    for row in ok[:8]:
+        print(f"  {row[0]:.3f}  k_v_att={row[1]}  k_ts_l={row[2]}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--control", action="append", default=[], help="a control override key=value (repeatable)")
     ap.add_argument("--controller", action="append", default=[], help="controllers to run (default: every baseline)")
-    ap.add_argument("--search", action="store_true", help="run the gain grid instead")
+    ap.add_argument("--search", action="store_true", help="run the (c_n, k_i_xdot) grid instead")
+    ap.add_argument("--search-feedforward", action="store_true", help="run the (k_v_att, k_ts_l) grid instead")
     ap.add_argument("--json", help="write the figures to this file")
     ap.add_argument("--md", help="write the table, with how it was made, to this markdown file")
     a = ap.parse_args()
     control = parse_control(a.control)
     if a.search:
         search(control)
+        return
+    if a.search_feedforward:
+        search_feedforward(control)
         return
     res = measure(control, tuple(a.controller) or CONTROLLERS)
     show(res)

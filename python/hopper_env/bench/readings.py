@@ -225,11 +225,14 @@ def why_table_iv(tables: dict[str, list[dict[str, Any]]], maps: dict[str, Any]) 
     )
     i_s = [r for r in t2 if r["plant_reading"] == "i_s_02"]
     i_s_worst = max((r["failure_hop"] for r in i_s if r["falls"]), default=None)
-    i_s_text = (
-        f"with I_s = 0.2 kg m² every one of them fails (the last at hop {i_s_worst})"
-        if i_s and all(r["falls"] for r in i_s) and i_s_worst is not None
-        else "I_s = 0.2 kg m² is in table 2"
-    )
+    i_s_fell = [r for r in i_s if r["falls"]]
+    if i_s and len(i_s_fell) == len(i_s) and i_s_worst is not None:
+        i_s_text = f"with I_s = 0.2 kg m² every one of them fails (the last at hop {i_s_worst})"
+    elif i_s_fell:
+        first = min(r["failure_hop"] for r in i_s_fell)
+        i_s_text = f"with I_s = 0.2 kg m² {len(i_s_fell)} of its {len(i_s)} runs fail (the first at hop {first})"
+    else:
+        i_s_text = "I_s = 0.2 kg m² loses no run"
     one_d = ("paper_1d", "paper_1d_fixed_point", "paper_1d_measured_apex", "exact_td_1d")
     flown = [r for r in t1 + t2 if r["scenario"].startswith("lateral_050") and not r["falls"]]
     best = min((r for r in flown if r["policy"] in one_d), key=lambda r: r["mean_abs_error_cm"])
