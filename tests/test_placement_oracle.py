@@ -19,7 +19,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "benchma
 import placement_oracle  # noqa: E402
 import speed_loop  # noqa: E402
 
-
 V2 = placement_oracle.LOOPS["v2"][0]
 DAMPED = placement_oracle.LOOPS[placement_oracle.FIT_LOOP][0]
 

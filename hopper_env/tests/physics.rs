@@ -368,17 +368,19 @@ fn lateral_scenarios_track_the_speed_ramp_and_hold() {
     }
 }
 
+/// A fixture's list of f64 bit patterns in hex.
+fn hex_bits(v: &serde_json::Value) -> Vec<u64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|h| u64::from_str_radix(h.as_str().unwrap(), 16).unwrap())
+        .collect()
+}
+
 #[test]
 fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
     let text = include_str!("data/plant_v1_lateral.json");
     let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
-    let bits = |v: &serde_json::Value| -> Vec<u64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|h| u64::from_str_radix(h.as_str().unwrap(), 16).unwrap())
-            .collect()
-    };
     for run in fixture["runs"].as_array().unwrap() {
         let name = run["scenario"].as_str().unwrap();
         let sc = scenario_with(
@@ -397,26 +399,22 @@ fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
             ys.push(r.info.apex_height.to_bits());
             vs.push(r.info.speed.to_bits());
         }
-        assert_eq!(ys, bits(&run["apex_height"]), "{name}: apex heights");
-        assert_eq!(vs, bits(&run["speed"]), "{name}: apex speeds");
+        assert_eq!(ys, hex_bits(&run["apex_height"]), "{name}: apex heights");
+        assert_eq!(vs, hex_bits(&run["speed"]), "{name}: apex speeds");
         assert_eq!(env.simulator().st.inputs.xdot_err_sum, 0.0);
     }
     // The default rule does differ.
     let v = speeds(Scenario::builtin("lateral_050").unwrap());
-    assert_ne!(v[149].0.to_bits(), bits(&fixture["runs"][0]["speed"])[149]);
+    assert_ne!(
+        v[149].0.to_bits(),
+        hex_bits(&fixture["runs"][0]["speed"])[149]
+    );
 }
 
 #[test]
 fn no_setting_feedforward_and_the_old_damping_reproduce_plant_version_2_bit_for_bit() {
     let text = include_str!("data/plant_v2_lateral_alternating.json");
     let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
-    let bits = |v: &serde_json::Value| -> Vec<u64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|h| u64::from_str_radix(h.as_str().unwrap(), 16).unwrap())
-            .collect()
-    };
     let fly = |name: &str, control: serde_json::Value| {
         let sc = scenario_with(name, serde_json::json!({ "control": control }));
         let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
@@ -432,8 +430,8 @@ fn no_setting_feedforward_and_the_old_damping_reproduce_plant_version_2_bit_for_
     for run in fixture["runs"].as_array().unwrap() {
         let name = run["scenario"].as_str().unwrap();
         let (ys, vs) = fly(name, serde_json::json!({"k_ts_l": 0.0, "k_v_att": 10.0}));
-        assert_eq!(ys, bits(&run["apex_height"]), "{name}: apex heights");
-        assert_eq!(vs, bits(&run["speed"]), "{name}: apex speeds");
+        assert_eq!(ys, hex_bits(&run["apex_height"]), "{name}: apex heights");
+        assert_eq!(vs, hex_bits(&run["speed"]), "{name}: apex speeds");
         // The feedforward alone changes the alternating run from its second hop on.
         let (_, vs_ff) = fly(name, serde_json::json!({"k_v_att": 10.0}));
         assert_eq!(

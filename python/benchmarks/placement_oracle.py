@@ -133,19 +133,17 @@ def run(
         pitches.append(float(core.observation64()[2]))
         if truncated:
             break
-    sc = hopper_env.load_scenario(scenario)
     env.close()
-    return {
-        "speeds": speeds,
-        "targets": targets,
-        "offsets": offsets,
-        "settings": settings,
-        "apex_heights": heights,
-        "apex_pitches": pitches,
-        "failure": failure,
-        "ramp_hops": int(sc["profile"][0]["hops"]),
-        "skip": int(sc.get("skip_hops", 0)),
-    }
+    return speed_loop.record(
+        scenario,
+        failure,
+        speeds=speeds,
+        targets=targets,
+        offsets=offsets,
+        settings=settings,
+        apex_heights=heights,
+        apex_pitches=pitches,
+    )
 
 
 def _choose(fly: Any, target: float, band: float) -> float:

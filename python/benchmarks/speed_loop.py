@@ -110,12 +110,16 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
         heights.append(float(info["apex_height"]))
         if truncated:
             break
-    sc = hopper_env.load_scenario(scenario)
     env.close()
+    return record(scenario, failure, speeds=speeds, targets=targets, apex_heights=heights)
+
+
+def record(scenario: str, failure: str, **series: list[float]) -> dict[str, Any]:
+    """A run's per-hop `series` with where it ended and the scenario's ramp length and
+    skipped hops, the record ``figures`` reads."""
+    sc = hopper_env.load_scenario(scenario)
     return {
-        "speeds": speeds,
-        "targets": targets,
-        "apex_heights": heights,
+        **series,
         "failure": failure,
         "ramp_hops": int(sc["profile"][0]["hops"]),
         "skip": int(sc.get("skip_hops", 0)),
