@@ -300,7 +300,8 @@ def main() -> None:
             "# Forward-speed tracking of every baseline",
             "",
             f"Written by `python python/benchmarks/speed_loop.py --md {a.md}` (hopper_env "
-            f"{hopper_env.__version__}, seed 0; definitions in the script's docstring and docs/model.md, "
+            f"{hopper_env.__version__}, plant version {hopper_env.PLANT_VERSION}, seed 0; definitions in the "
+            "script's docstring and docs/model.md, "
             "Foot placement). Speeds in m/s: `held` is the mean signed error over hops 121-150; the ramp "
             "figures are mean absolute errors over hops 6-120 against the lagged target, of each hop's "
             "apex speed (`per hop`) and of the mean over the hop and the one before (`stride`). "
