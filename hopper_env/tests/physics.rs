@@ -377,6 +377,20 @@ fn hex_bits(v: &serde_json::Value) -> Vec<u64> {
         .collect()
 }
 
+/// Apex heights and apex speeds (f64 bits) of 150 hops from seed 0, the setting of hop
+/// k (from 0) given by `setting`, as the fixtures were recorded; the env after them.
+fn fixture_run(sc: Scenario, setting: impl Fn(usize) -> f64) -> (Vec<u64>, Vec<u64>, HopperEnv) {
+    let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
+    env.reset(Some(0));
+    let (mut ys, mut vs) = (Vec::new(), Vec::new());
+    for k in 0..150 {
+        let r = env.step(setting(k)).unwrap();
+        ys.push(r.info.apex_height.to_bits());
+        vs.push(r.info.speed.to_bits());
+    }
+    (ys, vs, env)
+}
+
 #[test]
 fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
     let text = include_str!("data/plant_v1_lateral.json");
@@ -391,14 +405,7 @@ fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
                 "integrator": {"method": "dopri5", "rtol": 1e-7, "atol": 1e-8, "atol_fast": 1e-6}
             }),
         );
-        let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
-        env.reset(Some(0));
-        let (mut ys, mut vs) = (Vec::new(), Vec::new());
-        for _ in 0..150 {
-            let r = env.step(0.27).unwrap();
-            ys.push(r.info.apex_height.to_bits());
-            vs.push(r.info.speed.to_bits());
-        }
+        let (ys, vs, env) = fixture_run(sc, |_| 0.27);
         assert_eq!(ys, hex_bits(&run["apex_height"]), "{name}: apex heights");
         assert_eq!(vs, hex_bits(&run["speed"]), "{name}: apex speeds");
         assert_eq!(env.simulator().st.inputs.xdot_err_sum, 0.0);
@@ -417,14 +424,7 @@ fn no_setting_feedforward_and_the_old_damping_reproduce_plant_version_2_bit_for_
     let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
     let fly = |name: &str, control: serde_json::Value| {
         let sc = scenario_with(name, serde_json::json!({ "control": control }));
-        let mut env = HopperEnv::new(sc, ActionMode::Metres).unwrap();
-        env.reset(Some(0));
-        let (mut ys, mut vs) = (Vec::new(), Vec::new());
-        for k in 0..150 {
-            let r = env.step(if k % 2 == 0 { 0.285 } else { 0.263 }).unwrap();
-            ys.push(r.info.apex_height.to_bits());
-            vs.push(r.info.speed.to_bits());
-        }
+        let (ys, vs, _) = fixture_run(sc, |k| if k % 2 == 0 { 0.285 } else { 0.263 });
         (ys, vs)
     };
     for run in fixture["runs"].as_array().unwrap() {
