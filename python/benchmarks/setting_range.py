@@ -11,11 +11,10 @@ import glob
 import json
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
+import speed_loop
 
 import hopper_env
-from hopper_env import baselines
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Constant settings tried (m), and the seeds of each scenario.
@@ -28,33 +27,12 @@ def scenarios() -> list[str]:
     return sorted(glob.glob(str(ROOT / "configs" / "*.json")))
 
 
-def fly(scenario: str, seed: int, setting: float | None) -> tuple[list[float], str]:
-    """One episode at a constant `setting` (None: `exact_td_1d`); its settings and failure."""
-    env = gym.make(hopper_env.ENV_ID, scenario=scenario)
-    policy = baselines.make("exact_td_1d")
-    policy.reset()
-    obs, _ = env.reset(seed=seed)
-    used: list[float] = []
-    failure = ""
-    while True:
-        action = setting if setting is not None else float(policy(obs))
-        obs, _, terminated, truncated, info = env.step(action)
-        used.append(float(info["setting"]))
-        if terminated:
-            failure = str(info["failure"])
-            break
-        if truncated:
-            break
-    env.close()
-    return used, failure
-
-
 def main() -> None:
     files = scenarios()
     per: dict[str, tuple[float, float]] = {}
     every: list[float] = []
     for f in files:
-        used = [s for seed in POLICY_SEEDS for s in fly(f, seed, None)[0]]
+        used = [s for seed in POLICY_SEEDS for s in speed_loop.run(f, "exact_td_1d", {}, seed)["settings"]]
         per[Path(f).stem] = (min(used), max(used))
         every += used
     print("exact_td_1d settings, seeds 0-4, m:")
@@ -64,7 +42,9 @@ def main() -> None:
     print(f"  all: [{min(every):.3f}, {max(every):.3f}], 1st-99th percentile [{p1:.3f}, {p99:.3f}]")
     survives = {}
     for c in CONSTANTS:
-        fails = [Path(f).stem for f in files for s in CONSTANT_SEEDS if fly(f, s, float(c))[1]]
+        fails = [
+            Path(f).stem for f in files for s in CONSTANT_SEEDS if speed_loop.run(f, f"constant:{c}", {}, s)["failure"]
+        ]
         survives[float(c)] = fails
         print(f"constant {c:.4f} m: {'survives all' if not fails else 'falls on ' + ', '.join(sorted(set(fails)))}")
     ok = [c for c, fails in survives.items() if not fails]

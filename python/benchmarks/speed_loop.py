@@ -80,28 +80,49 @@ class JitterSetting:
         return float(0.27 + 0.012 * sign * self.rng.uniform() + 0.004 * self.rng.standard_normal())
 
 
+class ConstantSetting:
+    """The same setting (m) at every hop."""
+
+    needs_env = False
+
+    def __init__(self, setting: float) -> None:
+        self.setting = setting
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, obs: Any) -> float:
+        return self.setting
+
+
 def policy_of(name: str) -> Any:
-    """A registered baseline, or ``jitter:<seed>`` for the tuning workload."""
+    """A registered baseline, ``jitter:<seed>`` for the tuning workload, or
+    ``constant:<setting in m>``."""
     if name.startswith("jitter:"):
         return JitterSetting(int(name.split(":", 1)[1]))
+    if name.startswith("constant:"):
+        return ConstantSetting(float(name.split(":", 1)[1]))
     return baselines.make(name)
 
 
-def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, Any]:
-    """One episode; returns the per-hop speeds, targets and apex heights and where it ended."""
+def run(scenario: str, controller: str, control: dict[str, Any], seed: int = 0) -> dict[str, Any]:
+    """One episode; returns the per-hop speeds, targets, apex heights and settings and
+    where it ended."""
     overrides = {"control": control} if control else None
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides=overrides)
     policy = policy_of(controller)
     policy.reset()
-    obs, _ = env.reset(seed=0)
+    obs, _ = env.reset(seed=seed)
     speeds: list[float] = []
     targets: list[float] = []
     heights: list[float] = []
+    settings: list[float] = []
     failure = ""
     while True:
         action = policy(obs, env=env) if policy.needs_env else policy(obs)
         # A float, as the harness passes it (python/hopper_env/bench/episode.py).
         obs, _, terminated, truncated, info = env.step(float(action))
+        settings.append(float(info["setting"]))
         if terminated:
             failure = f"{info['failure']} at hop {len(speeds) + 1}"
             break
@@ -111,7 +132,7 @@ def run(scenario: str, controller: str, control: dict[str, Any]) -> dict[str, An
         if truncated:
             break
     env.close()
-    return record(scenario, failure, speeds=speeds, targets=targets, apex_heights=heights)
+    return record(scenario, failure, speeds=speeds, targets=targets, apex_heights=heights, settings=settings)
 
 
 def record(scenario: str, failure: str, **series: list[float]) -> dict[str, Any]:
