@@ -57,7 +57,7 @@ def test_with_the_damping_the_deadbeat_offsets_are_the_stance_time_correction() 
     err = np.abs(np.array(r["speeds"]) - np.array(r["targets"]))
     assert err.max() < 1e-6
     # The default k_ts_l (0.65 s/m, from the search) is near the slope these offsets imply.
-    k_ts_l, rms = placement_oracle.fit([r], c_n=0.8)
+    k_ts_l, rms = placement_oracle.fit([r], c_n=placement_oracle.default_gains()["c_n"])
     assert 0.45 < k_ts_l < 0.75, k_ts_l
     assert rms < 1e-3
     assert max(abs(x) for x in r["offsets"]) < 0.01

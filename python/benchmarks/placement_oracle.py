@@ -210,6 +210,14 @@ def table(res: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def default_gains() -> dict[str, Any]:
+    """The plant's default loop gains (the configuration's `control` section)."""
+    env = gym.make(hopper_env.ENV_ID)
+    gains: dict[str, Any] = env.unwrapped.config["control"]
+    env.close()
+    return gains
+
+
 def fit(records: list[dict[str, Any]], c_n: float, skip: int = 6) -> tuple[float, float]:
     """Least-squares k_ts_l (s/m) and the rms residual (m) of deadbeat offsets read as
     c_N xdot k_ts_l (l_set - l_set,prev) / 2, xdot the apex speed before the hop."""
@@ -241,7 +249,7 @@ def main() -> None:
                     res[key] = summary(r)
                     records[key] = r
                     print(table({key: res[key]})[-1], flush=True)
-    defaults = gym.make(hopper_env.ENV_ID).unwrapped.config["control"]
+    defaults = default_gains()
     c_n, default = float(defaults["c_n"]), float(defaults["k_ts_l"])
     deadbeat = [
         r for k, r in records.items() if k.startswith(FIT_LOOP + "/") and k.endswith("/0.0") and not r["failure"]
