@@ -222,6 +222,30 @@ GRID_K_I = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.02, 0.03)
 SEARCH_SCENARIOS = SCENARIOS + ("configs/lateral_050_adiabatic.json", "configs/lateral_045_adiabatic.json")
 
 
+def grid_point(ctl: dict[str, Any], workload: tuple[str, ...]) -> tuple[bool, float, list[tuple[str, dict[str, Any]]]]:
+    """Flies `workload` on every search scenario under the loop gains `ctl`: whether every
+    run survives, the worst figure relative to its tolerance (``held`` and the per-hop
+    ramp) over the lateral runs that last, and those runs' figures with their controller."""
+    worst, alive = 0.0, True
+    lasting: list[tuple[str, dict[str, Any]]] = []
+    for sc in SEARCH_SCENARIOS:
+        for c in workload:
+            f = figures(run(sc, c, ctl))
+            alive &= not f["failure"]
+            if sc in SCENARIOS and not f["failure"]:
+                worst = max(worst, abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL)
+                lasting.append((c, f))
+    return alive, worst, lasting
+
+
+def print_best(ok: list[tuple[float, float, float]], names: tuple[str, str]) -> None:
+    """The admissible points (worst/tol, first gain, second gain), best first."""
+    ok.sort()
+    print(f"\nadmissible (worst/tol, {names[0]}, {names[1]}), best first:")
+    for row in ok[:8]:
+        print(f"  {row[0]:.3f}  {names[0]}={row[1]}  {names[1]}={row[2]}")
+
+
 def search(base: dict[str, Any]) -> None:
     """Grid over (c_n, k_i_xdot) with ``fixed`` and ``oracle``. A point is admissible when
     both controllers survive every search scenario at k_i_xdot and at twice it (a gain
@@ -231,14 +255,7 @@ def search(base: dict[str, Any]) -> None:
     survived: dict[tuple[float, float], bool] = {}
     score: dict[tuple[float, float], float] = {}
     for c_n, k_i in itertools.product(GRID_C_N, GRID_K_I):
-        ctl = dict(base, c_n=c_n, k_i_xdot=k_i)
-        worst, alive = 0.0, True
-        for sc in SEARCH_SCENARIOS:
-            for c in ("fixed", "oracle"):
-                f = figures(run(sc, c, ctl))
-                alive &= not f["failure"]
-                if sc in SCENARIOS and not f["failure"]:
-                    worst = max(worst, abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL)
+        alive, worst, _ = grid_point(dict(base, c_n=c_n, k_i_xdot=k_i), ("fixed", "oracle"))
         survived[(c_n, k_i)] = alive
         score[(c_n, k_i)] = worst if alive else math.inf
         print(f"c_n={c_n:.3f} k_i_xdot={k_i:.4f} survives={alive!s:5s} worst/tol={score[(c_n, k_i)]:.3f}", flush=True)
@@ -248,10 +265,7 @@ def search(base: dict[str, Any]) -> None:
         margin = bool(doubled) and survived.get((c_n, doubled[0]), False) if k_i > 0 else False
         if worst < math.inf and margin:
             ok.append((worst, c_n, k_i))
-    ok.sort()
-    print("\nadmissible (worst/tol, c_n, k_i_xdot), best first:")
-    for row in ok[:8]:
-        print(f"  {row[0]:.3f}  c_n={row[1]}  k_i_xdot={row[2]}")
+    print_best(ok, ("c_n", "k_i_xdot"))
 
 
 #: The feedforward grid: attitude damping k_v_att (N m s/rad) x stance-time slope k_ts_l
@@ -270,16 +284,8 @@ def search_feedforward(base: dict[str, Any]) -> None:
     workload = ("fixed", "oracle") + tuple(f"jitter:{s}" for s in TUNING_SEEDS)
     ok = []
     for k_v, k_ts in itertools.product(GRID_K_V_ATT, GRID_K_TS_L):
-        ctl = dict(base, k_v_att=k_v, k_ts_l=k_ts)
-        worst, alive, jitter = 0.0, True, []
-        for sc in SEARCH_SCENARIOS:
-            for c in workload:
-                f = figures(run(sc, c, ctl))
-                alive &= not f["failure"]
-                if sc in SCENARIOS and not f["failure"]:
-                    worst = max(worst, abs(f["held"]) / HELD_TOL, f["ramp"] / RAMP_TOL)
-                    if c.startswith("jitter"):
-                        jitter.append(f["ramp"])
+        alive, worst, lasting = grid_point(dict(base, k_v_att=k_v, k_ts_l=k_ts), workload)
+        jitter = [f["ramp"] for c, f in lasting if c.startswith("jitter")]
         score = worst if alive else math.inf
         mean_j = float(np.mean(jitter)) if jitter else math.nan
         print(
@@ -289,10 +295,7 @@ def search_feedforward(base: dict[str, Any]) -> None:
         )
         if alive:
             ok.append((score, k_v, k_ts))
-    ok.sort()
-    print("\nadmissible (worst/tol, k_v_att, k_ts_l), best first:")
-    for row in ok[:8]:
-        print(f"  {row[0]:.3f}  k_v_att={row[1]}  k_ts_l={row[2]}")
+    print_best(ok, ("k_v_att", "k_ts_l"))
 
 
 def main() -> None:
