@@ -106,20 +106,24 @@ def run(
 
         def fly(
             extra: float, state: str = state, z_loop: float = z_loop, action: float = action
-        ) -> tuple[float, dict[str, Any]]:
-            """Next apex speed with `extra` m added to x_f (nan if the hop fails)."""
+        ) -> tuple[float, tuple[Any, ...]]:
+            """Next apex speed with `extra` m added to x_f (nan if the hop fails), and the
+            step's result; the env is left after that hop."""
             core.set_state(_with_offset(state, z_loop + extra / k_i))
-            _, _, terminated, _, info = env.step(action)
-            return (math.nan if terminated else float(info["speed"])), info
+            result = env.step(action)
+            return (math.nan if result[2] else float(result[4]["speed"])), result
 
         extra = 0.0
-        if band != math.inf:
-            v0, info0 = fly(0.0)
-            target = float(info0["target_speed"])
+        if band == math.inf:
+            result = fly(0.0)[1]
+        else:
+            v0, result = fly(0.0)
+            target = float(result[4]["target_speed"])
             if math.isnan(v0) or abs(v0 - target) > band:
                 extra = _choose(fly, target, band)
-        core.set_state(_with_offset(state, z_loop + extra / k_i))
-        obs, _, terminated, truncated, info = env.step(action)
+                # The trials left the env elsewhere: fly the chosen hop.
+                result = fly(extra)[1]
+        obs, _, terminated, truncated, info = result
         if terminated:
             failure = f"{info['failure']} at hop {len(speeds) + 1}"
             break
