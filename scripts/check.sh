@@ -1,12 +1,23 @@
 #!/usr/bin/env bash
 # Every test of the project: Rust formatting, lints and tests, the Python package built
-# and installed with its test, rl and ray extras, Python lint, format and types, pytest, the stub
+# and installed with its locked test, rl and ray extras, Python lint, format and types, pytest, the stub
 # check, and a scoring gate.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
-python3 -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
-python3 -m pip install --quiet ".[test,rl,ray]"
+# The tools and test dependencies come at the exact versions of the lock for this Python
+# (requirements/test-py311.txt for CPython 3.11), so the same commit gives the same verdict
+# on any day; the package itself is built with the locked maturin and adds nothing to them.
+py="$(python3 -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')"
+lock="requirements/test-py${py/./}.txt"
+if [ ! -f "$lock" ]; then
+    echo "check.sh: no lock for Python $py ($lock); the committed lock is for 3.11: run with Python 3.11, or make one with 'bash scripts/lock.sh $py' (CONTRIBUTING.md, The test lock)" >&2
+    exit 2
+fi
+python3 -m pip install --quiet "$(grep -E '^pip==' "$lock")"
+python3 -m pip install --quiet -r "$lock"
+python3 -m pip install --quiet --no-deps --no-build-isolation .
+python3 scripts/lock_check.py "$lock"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace --release

@@ -61,8 +61,10 @@ def sweep(policy: str, target: float = 0.50, p_0: Sequence[float] = P0_GRID) -> 
 def touchdown_force_ratio(s: Sweep) -> NDArray[np.float64]:
     """A_p P_0 L_max / (L_td* m_s g) at each fixed point (nominal geometry and masses)."""
     plant = _nominal_plant()
-    l_td = np.array([m.fixed_point[1] for m in s.maps])
-    return plant["a_p"] * np.array(s.p_0) * plant["l_max"] / (l_td * plant["m_s"] * plant["g"])
+    # dtype given, so that numpy's stubs type the quotient as float64 rather than Any.
+    l_td = np.array([m.fixed_point[1] for m in s.maps], dtype=np.float64)
+    p_0 = np.array(s.p_0, dtype=np.float64)
+    return plant["a_p"] * p_0 * plant["l_max"] / (l_td * plant["m_s"] * plant["g"])
 
 
 def _nominal_plant() -> dict[str, float]:
