@@ -21,8 +21,8 @@ python3 scripts/lock_check.py "$lock"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace --release
-ruff check python tests examples
-ruff format --check python tests examples
+ruff check python tests examples scripts
+ruff format --check python tests examples scripts
 mypy python/hopper_env
 python3 -m mypy.stubtest hopper_env._core --allowlist python/stubtest_allowlist.txt
 # CI gates on tracking error: a faithful and an ideal controller on a short run.
