@@ -10,7 +10,7 @@ import pytest
 
 from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
-from hopper_env.bench.report import metrics_table
+from hopper_env.bench.reports import metrics_table
 
 CTRL = '''
 class Normalized:

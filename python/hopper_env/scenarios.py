@@ -87,3 +87,17 @@ def scenario_json(scenario: ScenarioLike, overrides: Mapping[str, Any] | None = 
     except ValueError as e:
         raise ValueError(f"scenario values must be finite numbers: {e}") from None
     return _core.validate_scenario(text)
+
+
+def resolve_scenario(spec: str | Mapping[str, Any]) -> tuple[str, str]:
+    """(name, validated JSON text) of a builtin name, a path to a JSON file or a
+    scenario dict (a sweep's variant), for the harness: a bad one is its one-line
+    ``HarnessError`` naming the scenario (docs/harness.md)."""
+    from .bench.errors import HarnessError
+
+    try:
+        text = scenario_json(spec)
+    except (ValueError, TypeError, OSError) as e:
+        name = spec.get("name", "?") if isinstance(spec, Mapping) else spec
+        raise HarnessError(f"scenario '{name}': {e}") from None
+    return str(json.loads(text)["name"]), text

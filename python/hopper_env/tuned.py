@@ -34,14 +34,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
+# The seed rule lives in bench/seeds.py; its constants stay importable from here.
+from .bench.seeds import SCORED_SEEDS as SCORED_SEEDS
+from .bench.seeds import TRAIN_SEED_MIN as TRAIN_SEED_MIN
 
-#: Seeds the leaderboard and the harness score on; tuning never uses them.
-SCORED_SEEDS = range(0, 100)
-#: Smallest training seed ``hopper-bench tune`` accepts.
-TRAIN_SEED_MIN = 100
-#: The leg-setting range of the shipped scenarios (docs/environment.md, Action), m.
-L_SET_MIN = 0.15
-L_SET_MAX = 0.285
+#: The leg-setting range of the shipped scenarios (docs/environment.md, Action), m: the
+#: core's action box in metres on the nominal plant of ``vertical``.
+L_SET_MIN, L_SET_MAX = _core.Env(_core.builtin_scenario("vertical"), "metres").action_bounds()
 #: Reference apex height of the feedforward terms, m.
 Y_REF = 0.5
 #: Format tag of a tuned parameter file.

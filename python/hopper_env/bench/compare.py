@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.extras import require
 
 #: Defaults of the tolerances and the test level.
 TOL_ABS_CM = 0.05
@@ -308,10 +309,7 @@ def _wilcoxon(changes: Sequence[float], alpha: float) -> tuple[float | None, str
     need = min_seeds(alpha)
     if len(nonzero) < need:
         return None, f"skipped: {len(nonzero)} seeds changed, the test needs {need}"
-    try:
-        from scipy.stats import wilcoxon  # type: ignore[import-untyped,unused-ignore]
-    except ImportError:
-        raise HarnessError("the paired test over seeds needs scipy: pip install 'hopper_env[ci]'") from None
+    wilcoxon = require("the paired test over seeds needs scipy", "ci", "scipy.stats").wilcoxon
     with warnings.catch_warnings():
         # Ties and zeros switch scipy to the normal approximation with a warning.
         warnings.simplefilter("ignore")
@@ -385,7 +383,7 @@ def plan_score(base: Run, scenarios: Sequence[str] | None, seeds: Sequence[int] 
     the plant and every scenario's hash must equal the baseline's, and the baseline
     must hold every cell. Scenarios and seeds default to the baseline's."""
     from hopper_env import _core
-    from hopper_env.bench.scenario import resolve_scenario
+    from hopper_env.scenarios import resolve_scenario
 
     for r in base.records:
         if r.get("plant_version") != _core.PLANT_VERSION:

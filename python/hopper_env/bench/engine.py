@@ -15,6 +15,7 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from hopper_env.bench import extras
 from hopper_env.bench.episode import RunResult, run_episode
 from hopper_env.bench.errors import HarnessError
 
@@ -45,17 +46,22 @@ def run_many(
     (None: no limit); `action_mode` is ``--action-mode`` (None: each policy's own, else
     metres). With `model_knows_plant` the model baselines are told each scenario's plant
     overrides. `address` is the Ray cluster's (None: a local Ray instance)."""
-    bar = _progress(len(jobs), progress)
+    bar = run_bar(len(jobs), progress)
     results: list[RunResult | None] = [None] * len(jobs)
     kw = {"timeout_s": timeout_s, "action_mode": action_mode, "model_knows_plant": model_knows_plant}
     try:
         for i, r in iter_engine(engine, jobs, workers, address, **kw):
             results[i] = r
-            bar(1)
+            bar.update(1)
     finally:
-        bar(0, close=True)
+        bar.close()
     assert all(r is not None for r in results)
     return results  # type: ignore[return-value]
+
+
+def run_bar(total: int, enabled: bool) -> Any:
+    """The progress bar of `total` episodes (none for a single one)."""
+    return extras.progress(total, enabled and total >= 2, "run")
 
 
 def iter_engine(
@@ -127,21 +133,3 @@ def _kill_workers(pool: ProcessPoolExecutor) -> None:
         return
     for p in list((getattr(pool, "_processes", None) or {}).values()):
         p.kill()
-
-
-def _progress(total: int, enabled: bool) -> Callable[..., None]:
-    if not enabled or total < 2:
-        return lambda n, close=False: None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return lambda n, close=False: None
-    bar = tqdm(total=total, unit="run", leave=False)
-
-    def update(n: int, close: bool = False) -> None:
-        if n:
-            bar.update(n)
-        if close:
-            bar.close()
-
-    return update

@@ -13,8 +13,9 @@ from typing import Any
 
 from hopper_env.bench.episode import RunResult, run_episode
 from hopper_env.bench.errors import HarnessError
-
-MISSING = "--engine ray needs the ray extra: pip install 'hopper_env[ray]'"
+from hopper_env.bench.evaluator import Evaluator
+from hopper_env.bench.extras import require
+from hopper_env.bench.policies import describe
 
 #: Tries of a task after its first failure (an exception or a lost worker).
 RETRIES = 1
@@ -22,11 +23,7 @@ RETRIES = 1
 
 def import_ray() -> Any:
     """The ray module, or a HarnessError naming the extra."""
-    try:
-        import ray
-    except ImportError:
-        raise HarnessError(MISSING) from None
-    return ray
+    return require("--engine ray needs the ray extra", "ray", "ray")
 
 
 @contextlib.contextmanager
@@ -107,8 +104,6 @@ def iter_results(
 def _reason(e: BaseException) -> str:
     """A failed task's cause on one line: the policy's own error for a task that raised,
     else what Ray says (a lost worker or node)."""
-    from hopper_env.bench.policies import describe
-
     cause = getattr(e, "cause", None)
     if isinstance(cause, HarnessError):
         return str(cause)
@@ -119,8 +114,6 @@ def _reason(e: BaseException) -> str:
 
 
 def _score_chunk(family: str, scenarios: list[str], seeds: list[int], params: Any, cwd: str) -> Any:
-    from hopper_env.bench.tune import Evaluator
-
     if os.path.isdir(cwd):
         os.chdir(cwd)
     ev = Evaluator(family, scenarios, seeds, len(params))
@@ -131,7 +124,7 @@ def _score_chunk(family: str, scenarios: list[str], seeds: list[int], params: An
 
 
 class RayEvaluator:
-    """``tune.Evaluator`` on Ray: each generation's candidates split into one task per
+    """``evaluator.Evaluator`` on Ray: each generation's candidates split into one task per
     worker, each a batched rollout of its share. A sub-environment's episode does not
     depend on the others of its batch, so the scores are the local engine's bits."""
 
@@ -144,8 +137,6 @@ class RayEvaluator:
         address: str | None = None,
         workers: int | None = None,
     ) -> None:
-        from hopper_env.bench.tune import Evaluator
-
         # The scenarios' names and hashes, and an early error for a bad one, from a
         # one-candidate evaluator in the driver.
         meta = Evaluator(family_name, scenarios, seeds, 1)

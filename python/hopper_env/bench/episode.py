@@ -16,7 +16,8 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
 from hopper_env.bench.policies import as_setting, describe, resolve_policy
 from hopper_env.bench.provenance import scenario_hash
-from hopper_env.bench.scenario import resolve_scenario
+from hopper_env.scenarios import resolve_scenario
+from hopper_env.bench.seeds import check_held_out
 
 if TYPE_CHECKING:
     from hopper_env import PneumaticHopperEnv
@@ -147,7 +148,7 @@ def run_episode(
         model_plant = _model_plant(text, policy_spec) if model_knows_plant else None
         policy = resolve_policy(policy_spec, model_plant)
         mode = policy_action_mode(policy, policy_spec, action_mode)
-        check_not_trained_on(policy, policy_spec, seed)
+        check_held_out(policy, policy_spec, [seed])
         env = _make_env(text, mode, policy_spec, env_kwargs(policy, policy_spec, mode))
         obs, _ = env.reset(seed=seed)
         if hasattr(policy, "reset"):
@@ -181,17 +182,6 @@ def _model_plant(text: str, policy_spec: str) -> dict[str, Any] | None:
         return None
     plant = (json.loads(text).get("overrides") or {}).get("plant") or {}
     return dict(plant)
-
-
-def check_not_trained_on(policy: Any, policy_spec: str, seed: int) -> None:
-    """A policy that lists its training seeds (``train_seeds``, as tuned and learned
-    policies do) is never scored on one of them (docs/harness.md, Tuned controllers,
-    Learned controllers)."""
-    if seed in getattr(policy, "train_seeds", ()):
-        raise HarnessError(
-            f"policy {policy_spec} was tuned or trained on seed {seed}; seeds a policy was tuned, trained or "
-            "selected on are never scored (score on seeds 0-99, tune and train on 100 and above)"
-        )
 
 
 def _make_env(

@@ -1,7 +1,7 @@
 """The harness in one import: run scenarios x policies x seeds and score them.
 
 Each concern lives in its own module; this one gathers their public names:
-policy loading (``policies``), scenario resolution (``scenario``), the episode loop
+policy loading (``policies``), scenario resolution (``hopper_env.scenarios``), the episode loop
 (``episode``), the metrics (``metrics``), provenance (``provenance``), file writing
 (``output``) and the local process pool (``engine``).
 """
@@ -15,7 +15,7 @@ from hopper_env.bench.metrics import LOST_HOP_CAP_CM, compute_metrics
 from hopper_env.bench.output import atomic_write, rows_to_csv, summary_record, write_results
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.provenance import git_commit, package_version, scenario_hash
-from hopper_env.bench.scenario import resolve_scenario
+from hopper_env.scenarios import resolve_scenario
 
 __all__ = [
     "CSV_COLUMNS",

@@ -20,8 +20,8 @@ import numpy as np
 
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import LEADERBOARD_FILES
-from hopper_env.bench.report import fmt, seeds_text
+from hopper_env.bench.reports import fmt
+from hopper_env.bench.seeds import check_held_out, seeds_text
 from hopper_env.bench.stats import bootstrap_ci
 
 #: The scenarios of the leaderboard, in column order (docs/harness.md, Leaderboard).
@@ -33,7 +33,7 @@ MIN_SEEDS = 5
 #: The bootstrap's resampling seed (fixed, so that the table regenerates to the bit).
 BOOTSTRAP_SEED = 20261213
 #: The files ``leaderboard`` writes into ``--out`` (with ``summary.json``).
-FILES = LEADERBOARD_FILES
+FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
 
 
 def shipped_policies(root: Path) -> list[str]:
@@ -54,11 +54,34 @@ def check_seeds(seeds: Sequence[int], policies: Sequence[Any], specs: Sequence[s
     if len(set(seeds)) < MIN_SEEDS or len(set(seeds)) != len(seeds):
         raise HarnessError(f"the leaderboard needs at least {MIN_SEEDS} distinct seeds, got {list(seeds)}")
     for policy, spec in zip(policies, specs):
-        used = sorted(set(seeds) & set(getattr(policy, "train_seeds", ())))
-        if used:
-            raise HarnessError(
-                f"policy {spec} was trained or tuned on seed(s) {used}; the leaderboard scores held-out seeds only"
-            )
+        check_held_out(policy, spec, seeds, "the leaderboard")
+
+
+def metadata(
+    seeds: Sequence[int], scenarios: Sequence[str], texts: Mapping[str, str], specs: Sequence[str], command: str
+) -> dict[str, Any]:
+    """The board's provenance: versions, seeds, each scenario's hash (of its JSON
+    `texts`), the policies, the command that makes it and the bootstrap's settings."""
+    from hopper_env import _core
+    from hopper_env.bench import stats
+    from hopper_env.bench.provenance import git_commit, package_version, scenario_hash, versions
+
+    return {
+        "package_version": package_version(),
+        "plant_version": _core.PLANT_VERSION,
+        "git_commit": git_commit(),
+        "versions": versions("numpy", "scipy", "gymnasium"),
+        "seeds": list(seeds),
+        "scenarios": {sc: scenario_hash(texts[sc]) for sc in scenarios},
+        "policies": list(specs),
+        "command": command,
+        "bootstrap": {
+            "confidence": stats.CONFIDENCE,
+            "n_resamples": stats.N_RESAMPLES,
+            "method": stats.METHOD,
+            "seed": BOOTSTRAP_SEED,
+        },
+    }
 
 
 def bootstrap_interval(values: Sequence[float]) -> tuple[float, float]:

@@ -26,25 +26,17 @@ from typing import Any
 from hopper_env import _core
 from hopper_env.bench.episode import CSV_COLUMNS, RunResult
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
 from hopper_env.bench.provenance import git_commit, package_version
 
-#: What ``hopper-bench leaderboard`` writes beside ``summary.json`` (bench/leaderboard.py).
-LEADERBOARD_FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
-
-#: What the harness writes into ``--out``; anything else there is the user's and makes
-#: the harness refuse the directory rather than replace it.
-MANAGED_FILES = frozenset(
-    {
-        "summary.json",
-        "table.md",
-        "table_iv.md",
-        *(f"{s}.png" for s in REPRODUCE_SCENARIOS),
-        *READINGS_FILES,
-        *LEADERBOARD_FILES,
-    }
-)
+#: What ``write_results`` writes into ``--out`` beside its extra files; each command
+#: names all it writes (bench/commands/common.py), and anything else there is the
+#: user's and makes the harness refuse the directory rather than replace it.
+RUN_FILES = frozenset({"summary.json", "table.md"})
+#: The per-hop CSVs' directory.
 MANAGED_DIR = "csv"
+
+#: Refuses an ``--out`` holding files its writer did not write (``check_written_by``).
+OutCheck = Callable[[Path], None]
 
 
 def _umask() -> int:
@@ -149,11 +141,15 @@ def summary_json(records: Sequence[dict[str, Any]]) -> str:
 
 
 def write_results(
-    results: Sequence[RunResult], out: Path, extra: Mapping[str, str | bytes] | None = None
+    results: Sequence[RunResult],
+    out: Path,
+    extra: Mapping[str, str | bytes] | None = None,
+    check: OutCheck | None = None,
 ) -> dict[str, Any]:
-    """Publishes the CSVs, ``summary.json`` and the `extra` files as `out`; the summary."""
+    """Publishes the CSVs, ``summary.json`` and the `extra` files as `out`; the summary.
+    `check` as for ``publish``."""
     files, summary = result_files(results)
-    publish(out, {**files, **(extra or {})})
+    publish(out, {**files, **(extra or {})}, check)
     return summary
 
 
@@ -166,10 +162,10 @@ def lock_path(out: Path) -> Path:
 
 
 @contextlib.contextmanager
-def locked(out: Path, check: Callable[[Path], None] | None = None) -> Iterator[None]:
+def locked(out: Path, check: OutCheck | None = None) -> Iterator[None]:
     """Holds the lock of `out`; a second writer gets a HarnessError naming the holder's pid.
     `check` refuses an `out` holding files the command did not write (default: those
-    of ``run`` and ``reproduce``).
+    of ``write_results`` without extra files).
 
     The lock is an flock on the lock file, so that a writer that died (even by SIGKILL)
     leaves no lock behind, only a file that the next writer takes over.
@@ -201,7 +197,7 @@ def locked(out: Path, check: Callable[[Path], None] | None = None) -> Iterator[N
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         _recover(out)
-        (check or _check_ours)(out)
+        (check or writes(RUN_FILES))(out)
         yield
     finally:
         with contextlib.suppress(FileNotFoundError):
@@ -256,17 +252,24 @@ def check_written_by(out: Path, files: AbstractSet[str], dirs: Mapping[str, str]
             )
 
 
-def _check_ours(out: Path) -> None:
-    """The files of ``run``, ``reproduce`` and ``leaderboard``."""
-    check_written_by(out, MANAGED_FILES, {MANAGED_DIR: ".csv"})
+def writes(files: Iterable[str]) -> OutCheck:
+    """The check of a writer of `files` and per-hop CSVs under ``csv/``."""
+    names = frozenset(files)
+
+    def check(out: Path) -> None:
+        check_written_by(out, names, {MANAGED_DIR: ".csv"})
+
+    return check
 
 
-def publish(out: Path, files: Mapping[str, str | bytes]) -> None:
+def publish(out: Path, files: Mapping[str, str | bytes], check: OutCheck | None = None) -> None:
     """Makes `out` hold exactly `files` (relative path -> content), all at once.
+    `check` refuses an `out` holding what its writer did not write (default: anything
+    but `files`, ``summary.json``, ``table.md`` and ``csv/``).
 
     The caller holds ``locked(out)``.
     """
-    _check_ours(out)
+    (check or writes(RUN_FILES | {f for f in files if "/" not in f}))(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     new = out.parent / f".{out.name}.new-{os.getpid()}"
     shutil.rmtree(new, ignore_errors=True)

@@ -7,7 +7,7 @@ import math
 from collections.abc import Sequence
 
 from hopper_env.bench.episode import RunResult
-from hopper_env.bench.report import fmt
+from hopper_env.bench.reports import fmt
 
 _STYLE = {
     "paper_1d": ("tab:blue", "o"),

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.extras import require_rl
 
 
 def resolve_policy(spec: str, model_plant: Mapping[str, Any] | None = None) -> Callable[..., float]:
@@ -86,8 +87,6 @@ def _learned(path: str) -> Callable[..., float]:
 
 def _sb3(path: str) -> Callable[..., float]:
     """An SB3 model, loaded once per process (docs/harness.md, Learned controllers)."""
-    from hopper_env.bench.train import require_rl
-
     require_rl("--policy sb3:PATH")
     from hopper_env import sb3
 

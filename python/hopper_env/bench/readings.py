@@ -22,7 +22,7 @@ from hopper_env.bench.paper import (
     READING_ROWS,
     READING_SCENARIOS,
 )
-from hopper_env.bench.report import fmt
+from hopper_env.bench.reports import fmt
 
 #: The columns of ``readings.csv``, one line per (table, policy, scenario).
 CSV_FIELDS = (

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.seeds import parse_seeds
 
 FORMAT = "hopper_env.sweep/1"
 
@@ -207,10 +208,8 @@ def _names(v: Any, where: str) -> tuple[str, ...]:
 
 def _seeds(v: Any, where: str) -> tuple[int, ...]:
     if isinstance(v, str):
-        from hopper_env.bench.cli import _parse_seeds
-
         try:
-            return tuple(_parse_seeds(v))
+            return tuple(parse_seeds(v))
         except ValueError:
             raise _fail(where, f"must be like 0,1,2 or 0-9, got '{v}'") from None
     if not isinstance(v, list) or not v:
@@ -453,7 +452,7 @@ def _variant(base: Mapping[str, Any], coords: Sequence[tuple[Axis, Value]], nomi
 
 
 def _expand(grids: Sequence[Grid]) -> tuple[list[Cell], list[Point]]:
-    from hopper_env.bench.scenario import resolve_scenario
+    from hopper_env.scenarios import resolve_scenario
 
     cells: list[Cell] = []
     points: list[Point] = []

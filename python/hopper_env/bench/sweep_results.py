@@ -20,9 +20,11 @@ import numpy as np
 
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.extras import require
 from hopper_env.bench.output import atomic_write, check_written_by, path_part, strict_json
 from hopper_env.bench.provenance import git_commit, versions
-from hopper_env.bench.report import fmt, seeds_text
+from hopper_env.bench.reports import fmt
+from hopper_env.bench.seeds import seeds_text
 from hopper_env.bench.stats import CONFIDENCE, METHOD, N_RESAMPLES, bootstrap_ci
 from hopper_env.bench.sweep import Cell, Sweep, Value, value_text
 
@@ -159,10 +161,7 @@ class Store:
 
 def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The summary: provenance and one row per variant x policy, in cell order."""
-    try:
-        import scipy  # noqa: F401
-    except ImportError:
-        raise HarnessError("sweep's bootstrap intervals need scipy: pip install 'hopper_env[ci]'") from None
+    require("sweep's bootstrap intervals need scipy", "ci", "scipy")
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for r in records:
         groups.setdefault((r["variant"], r["policy"]), []).append(r)

@@ -25,19 +25,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hopper_env.bench import extras
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.extras import require_rl
+from hopper_env.bench.leaderboard import SCENARIOS as LEADERBOARD_SCENARIOS
 from hopper_env.bench.output import atomic_write
 from hopper_env.bench.provenance import git_commit, scenario_hash, versions
-from hopper_env.bench.scenario import resolve_scenario
+from hopper_env.scenarios import resolve_scenario
+from hopper_env.bench.seeds import check_training_seeds
 
 if TYPE_CHECKING:
     from hopper_env.learned import EnvSpec
 
-#: The extra that brings stable-baselines3 and torch.
-RL_EXTRA_HINT = "pip install 'hopper_env[rl]'"
 ALGOS = ("ppo", "sac")
 #: Default training and evaluation scenarios: the leaderboard's.
-DEFAULT_SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertical_mismatch", "random_targets")
+DEFAULT_SCENARIOS = LEADERBOARD_SCENARIOS
 #: Evaluation seeds: from the scored range 0-99 but above the leaderboard's 0-9, so
 #: that the held-out leaderboard seeds are never seen, in training or in selection.
 DEFAULT_EVAL_SEEDS = (90, 91, 92, 93, 94)
@@ -76,19 +78,6 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 }
 
 
-def require_rl(what: str) -> None:
-    """A HarnessError naming the extra when stable-baselines3 or torch is missing."""
-    try:
-        import stable_baselines3  # noqa: F401
-        import torch  # noqa: F401
-    except ImportError:
-        raise RLMissing(f"{what} needs stable-baselines3 and torch: {RL_EXTRA_HINT}") from None
-
-
-class RLMissing(HarnessError):
-    """The ``[rl]`` extra is not installed."""
-
-
 @dataclasses.dataclass
 class TrainConfig:
     algo: str = "ppo"
@@ -111,15 +100,11 @@ class TrainConfig:
 
 
 def check(cfg: TrainConfig) -> None:
-    from hopper_env import tuned
+    from hopper_env.tuned import L_SET_MAX, L_SET_MIN
 
     if cfg.algo not in ALGOS:
         raise HarnessError(f"--algo must be one of {', '.join(ALGOS)}, got '{cfg.algo}'")
-    if cfg.seed < tuned.TRAIN_SEED_MIN:
-        raise HarnessError(
-            f"--seed must be >= {tuned.TRAIN_SEED_MIN}: seeds {tuned.SCORED_SEEDS.start}-"
-            f"{tuned.SCORED_SEEDS.stop - 1} are the scored ones, never trained on (got {cfg.seed})"
-        )
+    check_training_seeds([cfg.seed], "--seed", "trained")
     if cfg.timesteps < 1:
         raise HarnessError(f"--timesteps must be at least 1, got {cfg.timesteps}")
     if cfg.n_envs < len(cfg.scenarios):
@@ -131,8 +116,10 @@ def check(cfg: TrainConfig) -> None:
         raise HarnessError("--eval-seeds must list at least one seed, none twice")
     if cfg.action not in ("residual", "normalized"):
         raise HarnessError(f"--action must be residual or normalized, got '{cfg.action}'")
-    if not (math.isfinite(cfg.residual_scale) and 0 < cfg.residual_scale <= 0.135):
-        raise HarnessError(f"--residual-scale must be in (0, 0.135] m, got {cfg.residual_scale}")
+    # At most the width of the setting range (docs/environment.md, Action), to the um.
+    width = round(L_SET_MAX - L_SET_MIN, 6)
+    if not (math.isfinite(cfg.residual_scale) and 0 < cfg.residual_scale <= width):
+        raise HarnessError(f"--residual-scale must be in (0, {width:g}] m, got {cfg.residual_scale}")
     if cfg.fall_penalty is not None and not (math.isfinite(cfg.fall_penalty) and 0 <= cfg.fall_penalty <= 1e6):
         raise HarnessError(f"--fall-penalty must be in [0, 1e6], got {cfg.fall_penalty}")
     if not (math.isfinite(cfg.reward_scale) and cfg.reward_scale > 0):
@@ -192,20 +179,54 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     the ``train.json`` document."""
     check(cfg)
     require_rl("train")
+    from hopper_env.bench.episode import run_episode
+
+    out = Path(cfg.out)
+    run = _setup(cfg, out)
+    baseline = {
+        name: evaluate_spec(name, run.eval_scenarios, cfg.eval_seeds, run_episode)
+        for name in ("exact_td_1d", "oracle")
+    }
+    learnt = _learn(cfg, run, out)
+    doc = _document(cfg, run, learnt, baseline)
+    atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    atomic_write(out / "learning_curve.csv", curve_csv(learnt.curve, run.eval_scenarios))
+    try:
+        png = curve_png(learnt.curve, run.eval_scenarios, baseline, cfg.algo.upper())
+        atomic_write(out / "learning_curve.png", png)
+    except ImportError:
+        pass
+    return doc
+
+
+@dataclasses.dataclass
+class _Run:
+    """What a training run sets up before it learns."""
+
+    named: list[tuple[str, dict[str, Any]]]
+    eval_scenarios: list[str]
+    spec: EnvSpec
+    venv: Any
+    model: Any
+    hyper: dict[str, Any]
+    lost_hop_cost: float
+    train_seeds: list[int]
+
+
+def _setup(cfg: TrainConfig, out: Path) -> _Run:
+    """The scenarios, the normalised vector env and the SB3 model, seeded with
+    ``cfg.seed`` in this order (same seed, same bits)."""
     import torch
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from hopper_env import learned, sb3
-    from hopper_env.bench.episode import run_episode
+    from hopper_env import sb3
 
     eval_scenarios = list(cfg.eval_scenarios or cfg.scenarios)
     named = [train_scenario(s, cfg.fall_penalty) for s in cfg.scenarios]
     for s in eval_scenarios:
         resolve_scenario(s)
-    out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.torch_threads)
     set_random_seed(cfg.seed)
@@ -218,11 +239,29 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     cls = SAC if cfg.algo == "sac" else PPO
     model = cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **hyper)
     train_seeds = list(range(cfg.seed, cfg.seed + cfg.n_envs))
-    selection_seeds = list(cfg.eval_seeds) if cfg.keep == "best" else []
+    return _Run(named, eval_scenarios, spec, venv, model, hyper, lost_hop_cost, train_seeds)
 
-    baseline = {
-        name: evaluate_spec(name, eval_scenarios, cfg.eval_seeds, run_episode) for name in ("exact_td_1d", "oracle")
-    }
+
+@dataclasses.dataclass
+class _Learnt:
+    curve: list[dict[str, Any]]
+    best: dict[str, Any]
+    final_seeds: list[int]
+    wall: float
+    eval_time: float
+    load_start: tuple[float, float, float]
+    load_end: tuple[float, float, float]
+
+
+def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
+    """Learns for ``cfg.timesteps``, evaluating every ``cfg.eval_every`` steps, and
+    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip``."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from hopper_env import learned, sb3
+
+    model, venv = run.model, run.venv
+    selection_seeds = list(cfg.eval_seeds) if cfg.keep == "best" else []
     curve: list[dict[str, Any]] = []
     best: dict[str, Any] = {"mean_cm": math.inf}
     tmp = Path(tempfile.mkdtemp(prefix=".train-", dir=out))
@@ -231,13 +270,13 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     load_start = os.getloadavg()
 
     def header_extra(steps: int) -> dict[str, Any]:
-        return {"train_seeds": train_seeds, "timesteps": steps, "scenarios": [n for n, _ in named]}
+        return {"train_seeds": run.train_seeds, "timesteps": steps, "scenarios": [n for n, _ in run.named]}
 
     def do_eval(steps: int) -> None:
         te = time.monotonic()
         path = tmp / f"actor_{steps}.npz"
-        sb3.export_actor(model, path, spec, venv, extra=header_extra(steps))
-        res = evaluate(path, eval_scenarios, cfg.eval_seeds)
+        sb3.export_actor(model, path, run.spec, venv, extra=header_extra(steps))
+        res = evaluate(path, run.eval_scenarios, cfg.eval_seeds)
         row = {"timesteps": steps, "wall_s": round(time.monotonic() - t0, 3), **res}
         curve.append(row)
         if cfg.keep == "last" or res["mean_cm"] < best["mean_cm"] or not math.isfinite(best["mean_cm"]):
@@ -247,7 +286,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         eval_time[0] += time.monotonic() - te
         bar.set_postfix(eval_cm=f"{res['mean_cm']:.3f}", best_cm=f"{best['mean_cm']:.3f}")
 
-    bar = _bar(cfg.timesteps, cfg.progress)
+    bar = extras.progress(cfg.timesteps, cfg.progress, "step", "train")
 
     class Progress(BaseCallback):  # type: ignore[misc,unused-ignore]
         def __init__(self) -> None:
@@ -261,7 +300,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                 do_eval(self.num_timesteps)
             return True
 
-    final_seeds = sorted(set(train_seeds) | set(selection_seeds))
+    final_seeds = sorted(set(run.train_seeds) | set(selection_seeds))
     try:
         model.learn(total_timesteps=cfg.timesteps, callback=Progress())
         if not curve or curve[-1]["timesteps"] != model.num_timesteps:
@@ -277,75 +316,53 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         bar.close()
         venv.close()
         shutil.rmtree(tmp, ignore_errors=True)
+    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end)
 
-    doc: dict[str, Any] = {
+
+def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, Any]) -> dict[str, Any]:
+    """``train.json``: what was trained, how, the kept actor's scores and provenance."""
+    best, curve, wall = learnt.best, learnt.curve, learnt.wall
+    return {
         "format": "hopper_env.train/1",
         "algorithm": cfg.algo.upper(),
-        "hyperparameters": hyper,
-        "timesteps": int(model.num_timesteps),
+        "hyperparameters": run.hyper,
+        "timesteps": int(run.model.num_timesteps),
         "kept": {"rule": cfg.keep, "timesteps": best["timesteps"], "eval_mean_cm": best["mean_cm"]},
         "seed": cfg.seed,
         "n_envs": cfg.n_envs,
-        "train_seeds": final_seeds,
-        "env_seeds": train_seeds,
+        "train_seeds": learnt.final_seeds,
+        "env_seeds": run.train_seeds,
         "eval_seeds": list(cfg.eval_seeds),
         "eval_every": cfg.eval_every,
-        "scenarios": [n for n, _ in named],
-        "scenario_hashes": {n: scenario_hash(json.dumps(sc)) for n, sc in named},
-        "eval_scenarios": eval_scenarios,
-        "env": spec.to_json(),
+        "scenarios": [n for n, _ in run.named],
+        "scenario_hashes": {n: scenario_hash(json.dumps(sc)) for n, sc in run.named},
+        "eval_scenarios": run.eval_scenarios,
+        "env": run.spec.to_json(),
         "obs_norm": best["obs_norm"],
-        "lost_hop_cost": lost_hop_cost,
+        "lost_hop_cost": run.lost_hop_cost,
         "fall_penalty": cfg.fall_penalty,
         "reward_scale": cfg.reward_scale,
         "eval_final": {k: v for k, v in curve[-1].items() if k != "wall_s"},
         "eval_kept": {k: best[k] for k in ("mean_cm", "per_scenario_cm", "falls")},
         "eval_baselines": baseline,
         "wall_time_s": round(wall, 3),
-        "eval_time_s": round(eval_time[0], 3),
-        "steps_per_s": round(model.num_timesteps / max(wall - eval_time[0], 1e-9), 1),
+        "eval_time_s": round(learnt.eval_time, 3),
+        "steps_per_s": round(run.model.num_timesteps / max(wall - learnt.eval_time, 1e-9), 1),
         "machine": {
             "cpus": os.cpu_count(),
             "torch_threads": cfg.torch_threads,
-            "loadavg_start": [round(x, 2) for x in load_start],
-            "loadavg_end": [round(x, 2) for x in load_end],
+            "loadavg_start": [round(x, 2) for x in learnt.load_start],
+            "loadavg_end": [round(x, 2) for x in learnt.load_end],
         },
         "versions": versions("stable-baselines3", "torch", "numpy", "gymnasium"),
         "git_commit": git_commit(),
     }
-    atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    atomic_write(out / "learning_curve.csv", curve_csv(curve, eval_scenarios))
-    try:
-        atomic_write(out / "learning_curve.png", curve_png(curve, eval_scenarios, baseline, cfg.algo.upper()))
-    except ImportError:
-        pass
-    return doc
 
 
 def _weights(path: Path) -> list[tuple[Any, Any]]:
     with np.load(path, allow_pickle=False) as z:
         n = sum(1 for k in z.files if k.startswith("w"))
         return [(z[f"w{i}"], z[f"b{i}"]) for i in range(n)]
-
-
-def _bar(total: int, enabled: bool) -> Any:
-    class Null:
-        def update(self, n: int) -> None:
-            pass
-
-        def set_postfix(self, **kw: Any) -> None:
-            pass
-
-        def close(self) -> None:
-            pass
-
-    if not enabled:
-        return Null()
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return Null()
-    return tqdm(total=total, unit="step", desc="train", leave=False)
 
 
 def curve_csv(curve: Sequence[dict[str, Any]], scenarios: Sequence[str]) -> str:

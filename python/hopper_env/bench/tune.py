@@ -13,115 +13,26 @@ import dataclasses
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from hopper_env.bench import extras
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.metrics import compute_metrics
+from hopper_env.bench.evaluator import Evaluator
+from hopper_env.bench.extras import require
 from hopper_env.bench.output import atomic_write
-from hopper_env.bench.provenance import git_commit, scenario_hash, versions
-from hopper_env.bench.scenario import resolve_scenario
-
-#: Setting given to sub-environments whose episode has ended (their action is not used
-#: for the cost), m.
-_IDLE_SETTING = 0.27
+from hopper_env.bench.provenance import git_commit, versions
+from hopper_env.bench.seeds import check_training_seeds
 
 
 @dataclasses.dataclass
 class TuneResult:
     document: dict[str, Any]
     curve: list[dict[str, float]]
-
-
-class Evaluator:
-    """Mean tracking scores of many candidates on fixed scenarios and training seeds,
-    one vector environment per scenario, reused across generations."""
-
-    def __init__(self, family_name: str, scenarios: Sequence[str], seeds: Sequence[int], popsize: int) -> None:
-        from hopper_env import VectorPneumaticHopperEnv, tuned
-
-        self.family = tuned.family(family_name)
-        self.seeds = list(seeds)
-        self.popsize = popsize
-        self.cells: list[tuple[str, str, int, int]] = []  # name, hash, skip, scheduled hops
-        self._envs = []
-        for spec in scenarios:
-            name, text = resolve_scenario(spec)
-            sc = json.loads(text)
-            venv = VectorPneumaticHopperEnv(popsize * len(self.seeds), scenario=sc, action_mode="metres")
-            self._envs.append(venv)
-            hops = len(venv.core.targets(0))
-            self.cells.append((name, scenario_hash(text), int(sc.get("skip_hops", 0)), hops))
-
-    def scores(self, params: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Tracking score (cm) of each candidate (rows of `params`), shape
-        (candidates, scenarios, seeds)."""
-        from hopper_env import tuned
-
-        p = np.asarray(params, dtype=np.float64)
-        if p.shape[0] != self.popsize:
-            raise ValueError(f"{p.shape[0]} candidates for an evaluator of popsize {self.popsize}")
-        s = len(self.seeds)
-        rows = np.repeat(p, s, axis=0)
-        out = np.empty((self.popsize, len(self._envs), s))
-        for c, (venv, (_, _, skip, hops)) in enumerate(zip(self._envs, self.cells)):
-            ctrl = tuned.BatchController(self.family, rows)
-            scores = rollout(venv, ctrl, self.seeds * self.popsize, skip, hops)
-            out[:, c, :] = np.asarray(scores).reshape(self.popsize, s)
-        return out
-
-    def close(self) -> None:
-        for v in self._envs:
-            v.close()
-
-
-def rollout(venv: Any, ctrl: Any, seeds: Sequence[int], skip: int, hops: int) -> list[float]:
-    """One episode in every sub-environment of `venv` (sub-environment i on seed
-    ``seeds[i]``) under the batch controller `ctrl`; the tracking score of each."""
-    n = venv.num_envs
-    obs, _ = venv.reset(seed=list(seeds))
-    ctrl.reset()
-    done = np.zeros(n, dtype=bool)
-    rows: list[list[dict[str, Any]]] = [[] for _ in range(n)]
-    while not done.all():
-        act = ctrl.act(obs)
-        act[done] = _IDLE_SETTING
-        obs, _r, term, trunc, info = venv.step(act)
-        live = np.flatnonzero(~done)
-        for i in live:
-            rows[i].append(
-                {
-                    "error": float(info["error"][i]),
-                    "target_height": float(info["target_height"][i]),
-                    "speed": float(info["speed"][i]),
-                    "target_speed": float(info["target_speed"][i]),
-                    "failure": str(info["failure"][i]),
-                }
-            )
-        done[live] |= term[live] | trunc[live]
-    out = []
-    for r in rows:
-        score = compute_metrics(r, skip, total_hops=hops)["tracking_score_cm"]
-        out.append(math.inf if score is None else float(score))
-    return out
-
-
-def check_train_seeds(seeds: Sequence[int]) -> None:
-    from hopper_env import tuned
-
-    low = sorted(s for s in seeds if s < tuned.TRAIN_SEED_MIN)
-    if low:
-        raise HarnessError(
-            f"--train-seeds must be >= {tuned.TRAIN_SEED_MIN}: seeds "
-            f"{tuned.SCORED_SEEDS.start}-{tuned.SCORED_SEEDS.stop - 1} are the scored ones, "
-            f"never tuned on (got {', '.join(map(str, low))})"
-        )
-    if len(set(seeds)) != len(seeds):
-        raise HarnessError("--train-seeds lists a seed twice")
 
 
 def tune(
@@ -140,11 +51,57 @@ def tune(
     """Runs CMA-ES and returns the parameter document and the per-generation curve.
     On ``engine="ray"`` each generation's candidates are Ray tasks (`address`: the
     cluster, None for a local instance of `workers` CPUs); the document is the same."""
+    cma = require("tune needs the cma package", "tune", "cma")
+    _check(train_seeds, generations, popsize, sigma0, cma_seed, engine, address)
+    ev = _evaluator(engine, family_name, scenarios, train_seeds, popsize, address, workers)
+    fam = ev.family
+    opts = {"popsize": popsize, "seed": cma_seed, "maxiter": generations, "verbose": -9, "tolx": 0, "tolfun": 0}
+    es = cma.CMAEvolutionStrategy([0.0] * len(fam.params), sigma0, opts)
+    t0 = time.monotonic()
     try:
-        import cma
-    except ImportError:
-        raise HarnessError("tune needs the cma package: pip install 'hopper_env[tune]'") from None
-    check_train_seeds(train_seeds)
+        search = _search(es, ev, generations, popsize, progress)
+    finally:
+        ev.close()
+    wall = time.monotonic() - t0
+    doc: dict[str, Any] = {
+        "format": "hopper_env.tuned/1",
+        "family": fam.name,
+        "law": fam.summary,
+        "base": fam.base,
+        "parameters": fam.to_params(search.best_x),
+        "objective": "mean tracking_score_cm over scenarios x train_seeds (docs/ci.md, Tracking score)",
+        "best_score_cm": search.best_f,
+        "best_cells_cm": {
+            name: dict(zip(map(str, ev.seeds), (float(v) for v in search.best_cells[c])))
+            for c, (name, _, _, _) in enumerate(ev.cells)
+        },
+        "scenarios": [name for name, _, _, _ in ev.cells],
+        "scenario_hashes": {name: h for name, h, _, _ in ev.cells},
+        "train_seeds": list(ev.seeds),
+        "generations": generations,
+        "popsize": popsize,
+        "cma_seed": cma_seed,
+        "sigma0": sigma0,
+        "x0": dict(zip(fam.params, fam.x0)),
+        "scale": dict(zip(fam.params, fam.scale)),
+        "best_per_generation_cm": [c["best_cm"] for c in search.curve],
+        "wall_time_s": round(wall, 3),
+        "versions": versions("cma", "numpy", "gymnasium"),
+        "git_commit": git_commit(),
+    }
+    return TuneResult(doc, search.curve)
+
+
+def _check(
+    train_seeds: Sequence[int],
+    generations: int,
+    popsize: int,
+    sigma0: float,
+    cma_seed: int,
+    engine: str,
+    address: str | None,
+) -> None:
+    check_training_seeds(train_seeds, "--train-seeds", "tuned")
     if generations < 1:
         raise HarnessError(f"--generations must be at least 1, got {generations}")
     if popsize < 2:
@@ -157,29 +114,48 @@ def tune(
         raise HarnessError(f"unknown engine '{engine}'; known: local, ray")
     if engine == "local" and address is not None:
         raise HarnessError("--address is for --engine ray")
-    ev: Any
+
+
+def _evaluator(
+    engine: str,
+    family_name: str,
+    scenarios: Sequence[str],
+    train_seeds: Sequence[int],
+    popsize: int,
+    address: str | None,
+    workers: int | None,
+) -> Any:
+    """The evaluator of `engine`: the local one, or the Ray engine's around it."""
     try:
         if engine == "ray":
             from hopper_env.bench.engine_ray import RayEvaluator
 
-            ev = RayEvaluator(family_name, scenarios, train_seeds, popsize, address, workers)
-        else:
-            ev = Evaluator(family_name, scenarios, train_seeds, popsize)
+            return RayEvaluator(family_name, scenarios, train_seeds, popsize, address, workers)
+        return Evaluator(family_name, scenarios, train_seeds, popsize)
     except ValueError as e:
         raise HarnessError(str(e)) from None
-    fam = ev.family
-    opts = {"popsize": popsize, "seed": cma_seed, "maxiter": generations, "verbose": -9, "tolx": 0, "tolfun": 0}
-    es = cma.CMAEvolutionStrategy([0.0] * len(fam.params), sigma0, opts)
-    bar = _bar(generations, progress)
+
+
+@dataclasses.dataclass
+class _Search:
+    best_x: list[float]
+    best_f: float
+    best_cells: NDArray[np.float64]
+    curve: list[dict[str, float]]
+
+
+def _search(es: Any, ev: Any, generations: int, popsize: int, progress: bool) -> _Search:
+    """The CMA-ES loop: `generations` of ask, score on `ev`, tell; the best candidate
+    seen and the per-generation curve."""
+    bar = extras.progress(generations, progress, "gen", "tune")
     curve: list[dict[str, float]] = []
     best_x: list[float] | None = None
     best_f = math.inf
     best_cells: NDArray[np.float64] | None = None
-    t0 = time.monotonic()
     try:
         for g in range(1, generations + 1):
             xs = es.ask()
-            params = np.array([list(fam.to_params(x).values()) for x in xs])
+            params = np.array([list(ev.family.to_params(x).values()) for x in xs])
             cells = ev.scores(params)
             f = cells.reshape(popsize, -1).mean(axis=1)
             es.tell(xs, [float(v) for v in f])
@@ -196,58 +172,12 @@ def tune(
                     "sigma": float(es.sigma),
                 }
             )
-            bar(best_f)
+            bar.set_postfix(best_cm=f"{best_f:.4f}")
+            bar.update(1)
     finally:
-        bar(None)
-        ev.close()
-    wall = time.monotonic() - t0
+        bar.close()
     assert best_x is not None and best_cells is not None
-    doc: dict[str, Any] = {
-        "format": "hopper_env.tuned/1",
-        "family": fam.name,
-        "law": fam.summary,
-        "base": fam.base,
-        "parameters": fam.to_params(best_x),
-        "objective": "mean tracking_score_cm over scenarios x train_seeds (docs/ci.md, Tracking score)",
-        "best_score_cm": best_f,
-        "best_cells_cm": {
-            name: dict(zip(map(str, ev.seeds), (float(v) for v in best_cells[c])))
-            for c, (name, _, _, _) in enumerate(ev.cells)
-        },
-        "scenarios": [name for name, _, _, _ in ev.cells],
-        "scenario_hashes": {name: h for name, h, _, _ in ev.cells},
-        "train_seeds": list(ev.seeds),
-        "generations": generations,
-        "popsize": popsize,
-        "cma_seed": cma_seed,
-        "sigma0": sigma0,
-        "x0": dict(zip(fam.params, fam.x0)),
-        "scale": dict(zip(fam.params, fam.scale)),
-        "best_per_generation_cm": [c["best_cm"] for c in curve],
-        "wall_time_s": round(wall, 3),
-        "versions": versions("cma", "numpy", "gymnasium"),
-        "git_commit": git_commit(),
-    }
-    return TuneResult(doc, curve)
-
-
-def _bar(total: int, enabled: bool) -> Callable[[float | None], None]:
-    if not enabled:
-        return lambda best: None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return lambda best: None
-    bar = tqdm(total=total, unit="gen", desc="tune", leave=False)
-
-    def update(best: float | None) -> None:
-        if best is None:
-            bar.close()
-            return
-        bar.set_postfix(best_cm=f"{best:.4f}")
-        bar.update(1)
-
-    return update
+    return _Search(best_x, best_f, best_cells, curve)
 
 
 def curve_csv(curve: Sequence[dict[str, float]]) -> str:

@@ -1,0 +1,58 @@
+"""``hopper-bench leaderboard``: every shipped policy (and any ``--policy``) x the
+scenarios x held-out seeds, ranked, into ``--out`` (docs/harness.md, Leaderboard)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from hopper_env.bench import leaderboard as lb
+from hopper_env.bench.commands.common import check_out, preflight, warn_clipped
+from hopper_env.bench.engine import run_many
+from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.extras import require
+from hopper_env.bench.output import locked, publish, result_files
+from hopper_env.bench.reports import fmt
+from hopper_env.scenarios import resolve_scenario
+
+
+def main(args: argparse.Namespace) -> int:
+    require("leaderboard needs scipy and matplotlib", "ci", "matplotlib", "scipy")
+    specs = ([] if args.no_shipped else lb.shipped_policies(Path("."))) + list(args.policy or [])
+    specs = list(dict.fromkeys(specs))
+    if not specs:
+        raise HarnessError("leaderboard has no policy: give --policy, or drop --no-shipped")
+    scenarios = list(dict.fromkeys(args.scenario or lb.SCENARIOS))
+    texts = {sc: resolve_scenario(sc)[1] for sc in scenarios}
+    policies = [preflight(s) for s in specs]
+    lb.check_seeds(args.seeds, policies, specs)
+    jobs = [(sc, spec, seed) for spec in specs for sc in scenarios for seed in args.seeds]
+    out = Path(args.out)
+    with locked(out, check_out):
+        results = run_many(
+            jobs,
+            workers=args.workers,
+            progress=not args.quiet,
+            timeout_s=args.timeout_s,
+            engine=args.engine,
+            address=args.address,
+        )
+        table = lb.cells(results)
+        ranks = lb.ranking(table, scenarios)
+        command = lb.command_line(args.policy or [], args.no_shipped, args.scenario, args.seeds)
+        meta = lb.metadata(args.seeds, scenarios, texts, specs, command)
+        files, _ = result_files(results, per_hop=False)
+        files.update(
+            {
+                "leaderboard.md": lb.markdown(table, ranks, scenarios, meta),
+                "leaderboard.json": lb.leaderboard_json(table, ranks, meta),
+                "leaderboard.png": lb.figure(table, ranks, scenarios),
+            }
+        )
+        publish(out, files, check_out)
+    warn_clipped(results)
+    for r in ranks[:5]:
+        print(f"{r['rank']}. {r['policy']}: {fmt(r['overall_score_cm'])} cm, falls {r['falls']}")
+    grid = f"{len(specs)} policies x {len(scenarios)} scenarios x {len(args.seeds)} seeds"
+    print(f"wrote {out}: {', '.join(lb.FILES)}, summary.json ({grid})")
+    return 0

@@ -1,0 +1,54 @@
+"""``hopper-bench reproduce``: the paper's experiments, the readings table and the
+stability figure into ``results/paper/`` (docs/harness.md, Reproduce)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from hopper_env import _core
+from hopper_env.bench import plots, readings, stability_figure
+from hopper_env.bench.commands.common import MANAGED_FILES, check_out
+from hopper_env.bench.engine import Job, run_many
+from hopper_env.bench.extras import require
+from hopper_env.bench.output import MANAGED_DIR, csv_name, locked, rows_to_csv, strict_json, write_results
+from hopper_env.bench.paper import PLOT_TITLES, REPRODUCE_POLICIES, REPRODUCE_SCENARIOS
+from hopper_env.bench.provenance import package_version
+from hopper_env.bench.reports import table_iv
+
+
+def main(args: argparse.Namespace) -> int:
+    require("reproduce draws PNG plots and needs matplotlib", "plot", "matplotlib")
+    out = Path(args.out)
+    policies = list(REPRODUCE_POLICIES)
+    jobs: list[Job] = [(sc, pol, 0) for sc in REPRODUCE_SCENARIOS for pol in policies]
+    # The readings table's runs beyond those (same seed, same bits, so not run twice).
+    jobs += [j for j in readings.reading_jobs() if j not in jobs]
+    plant_jobs = readings.plant_jobs()
+    with locked(out, check_out):
+        results = run_many(jobs, workers=args.workers, progress=not args.quiet)
+        plant_results = run_many(plant_jobs, workers=args.workers, progress=not args.quiet, model_knows_plant=True)
+        main = results[: len(policies) * len(REPRODUCE_SCENARIOS)]
+        tables = readings.build(results, plant_results)
+        sweeps = [stability_figure.sweep(p) for p in stability_figure.POLICIES]
+        extra: dict[str, str | bytes] = {
+            "table_iv.md": table_iv(main) + "\n" + readings.why_table_iv(tables, stability_figure.stability_maps(sweeps)),
+            "readings.md": readings.readings_md(tables),
+            "readings.json": readings.readings_json(
+                strict_json(tables), {"package_version": package_version(), "plant_version": _core.PLANT_VERSION}
+            ),
+            "readings.csv": readings.readings_csv(tables),
+            "stability.png": stability_figure.figure(sweeps),
+            "stability.md": stability_figure.stability_md(stability_figure.summary_lines(sweeps)),
+        }
+        for sc in REPRODUCE_SCENARIOS:
+            runs = [r for r in main if r.scenario == sc]
+            extra[f"{sc}.png"] = plots.apex_plot(runs, title=PLOT_TITLES[sc])
+        # summary.json holds the six policies of Table IV; the readings' runs are in
+        # readings.json, their per-hop rows under csv/ beside the others.
+        extra.update(
+            {f"{MANAGED_DIR}/{csv_name(r)}": rows_to_csv(r.rows) for r in results[len(main) :] + plant_results}
+        )
+        write_results(main, out, extra=extra, check=check_out)
+    print(f"wrote {out}: " + ", ".join(sorted(n for n in MANAGED_FILES if (out / n).exists())) + ", csv/")
+    return 0

@@ -1,0 +1,38 @@
+"""``hopper-bench tune``: CMA-ES over a controller family's parameters on training
+seeds (bench/tune.py; docs/harness.md, Tuned controllers)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from hopper_env.bench import tune
+from hopper_env.bench.errors import HarnessError
+
+
+def main(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.suffix != ".json":
+        raise HarnessError(f"--out must name a .json file, got {out}")
+    result = tune.tune(
+        args.family,
+        args.scenario,
+        args.train_seeds,
+        args.generations,
+        args.popsize,
+        cma_seed=args.cma_seed,
+        sigma0=args.sigma0,
+        progress=not args.quiet,
+        engine=args.engine,
+        address=args.address,
+        workers=args.workers,
+    )
+    written = tune.write_outputs(result, out)
+    doc = result.document
+    params = ", ".join(f"{k} = {v:.6g}" for k, v in doc["parameters"].items())
+    print(
+        f"{doc['family']}: mean tracking score {doc['best_score_cm']:.4f} cm on {', '.join(doc['scenarios'])} "
+        f"x train seeds {','.join(map(str, doc['train_seeds']))} in {doc['wall_time_s']:.1f} s; {params}"
+    )
+    print(f"wrote {', '.join(map(str, written))}")
+    return 0

@@ -1,0 +1,79 @@
+"""The benchmark's seed rule in one place (docs/harness.md, Tuned controllers, Seeds):
+seeds 0-99 are scored, never tuned or trained on; tuning and training use 100 and up.
+
+Parsing and printing the ``--seeds`` form, and one check for each side of the rule.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from hopper_env.bench.errors import HarnessError
+
+#: Seeds the leaderboard and the harness score on; tuning and training never use them.
+SCORED_SEEDS = range(0, 100)
+#: Smallest seed ``hopper-bench tune`` and ``train`` accept.
+TRAIN_SEED_MIN = 100
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds written as ``--seeds`` takes them (``0,1,2``, ``0-9``, mixed); a ValueError
+    for anything else, an empty list or a negative seed included."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        if "-" in part[1:]:
+            a, b = part.split("-", 1)
+            lo, hi = int(a), int(b)
+            if hi < lo:
+                raise ValueError(part)
+            seeds.extend(range(lo, hi + 1))
+        else:
+            seeds.append(int(part))
+    if not seeds or any(s < 0 for s in seeds):
+        raise ValueError(text)
+    return seeds
+
+
+def seeds_text(seeds: Sequence[int]) -> str:
+    """Seeds as the ``--seeds`` flag takes them: a range when they run on by one
+    (three or more), else comma-separated in their order."""
+    s = list(seeds)
+    if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
+        return f"{s[0]}-{s[-1]}"
+    return ",".join(map(str, s))
+
+
+def check_training_seeds(seeds: Sequence[int], flag: str, verb: str) -> None:
+    """Seeds to tune or train on (`flag` names them, `verb` is "tuned" or "trained"):
+    none of them scored, none twice."""
+    low = sorted(s for s in seeds if s < TRAIN_SEED_MIN)
+    if low:
+        raise HarnessError(
+            f"{flag} must be >= {TRAIN_SEED_MIN}: seeds {SCORED_SEEDS.start}-{SCORED_SEEDS.stop - 1} "
+            f"are the scored ones, never {verb} on (got {', '.join(map(str, low))})"
+        )
+    if len(set(seeds)) != len(seeds):
+        raise HarnessError(f"{flag} lists a seed twice")
+
+
+def check_held_out(policy: Any, policy_spec: str, seeds: Iterable[int], where: str = "") -> None:
+    """Seeds to score `policy` on: none of those it lists as its ``train_seeds`` (tuned
+    and learned policies do). `where` names the scorer in the error ("the leaderboard");
+    empty, the error is the episode's."""
+    trained = set(getattr(policy, "train_seeds", ()))
+    used = [s for s in dict.fromkeys(seeds) if s in trained]
+    if not used:
+        return
+    if where:
+        raise HarnessError(
+            f"policy {policy_spec} was trained or tuned on seed(s) {sorted(used)}; {where} scores held-out seeds only"
+        )
+    raise HarnessError(
+        f"policy {policy_spec} was tuned or trained on seed {used[0]}; seeds a policy was tuned, trained or "
+        f"selected on are never scored (score on seeds {SCORED_SEEDS.start}-{SCORED_SEEDS.stop - 1}, "
+        f"tune and train on {TRAIN_SEED_MIN} and above)"
+    )
