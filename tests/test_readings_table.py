@@ -12,9 +12,9 @@ import pytest
 
 from hopper_env.bench import readings
 from hopper_env.bench.cli import main
+from hopper_env.bench.commands.common import MANAGED_FILES
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.episode import RunResult
-from hopper_env.bench.commands.common import MANAGED_FILES
 from hopper_env.bench.paper import READINGS_FILES
 
 

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
+
 # The seed rule lives in bench/seeds.py; its constants stay importable from here.
 from .bench.seeds import SCORED_SEEDS as SCORED_SEEDS
 from .bench.seeds import TRAIN_SEED_MIN as TRAIN_SEED_MIN

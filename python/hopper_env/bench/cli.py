@@ -19,6 +19,7 @@ from typing import Any
 
 from hopper_env.bench.commands import flags
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.seeds import TRAIN_SEED_MIN
 
 #: Per-episode time limit of ``score`` (s): far beyond any scenario's run time (a few
 #: seconds), so that only a hanging policy meets it.
@@ -91,14 +92,16 @@ def _score(sub: Any) -> None:
 
 
 def _tune(sub: Any) -> None:
-    from hopper_env.bench.seeds import TRAIN_SEED_MIN
     from hopper_env.tuned import FAMILIES
 
     t = sub.add_parser("tune", help="CMA-ES over a controller family's parameters on training seeds")
     t.add_argument("--family", required=True, choices=sorted(FAMILIES))
     t.add_argument("--scenario", action="append", required=True, help="repeatable; the cost is the mean over all")
     t.add_argument(
-        "--train-seeds", type=flags.seeds, required=True, help=f"e.g. 100-103; each >= {TRAIN_SEED_MIN} (0-99 are scored)"
+        "--train-seeds",
+        type=flags.seeds,
+        required=True,
+        help=f"e.g. 100-103; each >= {TRAIN_SEED_MIN} (0-99 are scored)",
     )
     t.add_argument("--generations", type=flags.integer, default=30)
     t.add_argument("--popsize", type=flags.integer, default=12)
@@ -128,7 +131,9 @@ def _leaderboard(sub: Any) -> None:
     lbp.add_argument("--out", default="results/leaderboard")
     lbp.add_argument("--workers", type=int, default=None)
     lbp.add_argument("--quiet", action="store_true")
-    lbp.add_argument("--timeout-s", type=flags.timeout, default=SCORE_TIMEOUT_S, help="per episode (default %(default)g)")
+    lbp.add_argument(
+        "--timeout-s", type=flags.timeout, default=SCORE_TIMEOUT_S, help="per episode (default %(default)g)"
+    )
     flags.add_engine_flags(lbp)
 
 
@@ -143,14 +148,19 @@ def _train(sub: Any) -> None:
         help="repeatable; sub-environments are split over them (default: the six leaderboard scenarios)",
     )
     tr_.add_argument(
-        "--timesteps", type=flags.integer, default=tr.DEFAULT_TIMESTEPS, help=f"hops in all (default {tr.DEFAULT_TIMESTEPS})"
+        "--timesteps",
+        type=flags.integer,
+        default=tr.DEFAULT_TIMESTEPS,
+        help=f"hops in all (default {tr.DEFAULT_TIMESTEPS})",
     )
     tr_.add_argument(
         "--seed", type=flags.integer, default=100, help=f"training seed >= {TRAIN_SEED_MIN}; env i gets seed + i (100)"
     )
     tr_.add_argument("--n-envs", type=flags.integer, default=12, help="sub-environments (default 12)")
     tr_.add_argument("--out", required=True, help="output directory")
-    tr_.add_argument("--eval-every", type=flags.integer, default=None, help="steps between evaluations (default: a tenth)")
+    tr_.add_argument(
+        "--eval-every", type=flags.integer, default=None, help="steps between evaluations (default: a tenth)"
+    )
     tr_.add_argument(
         "--eval-seeds",
         type=flags.seeds,
@@ -206,8 +216,6 @@ def build_parser() -> argparse.ArgumentParser:
     for add in (_run, _sweep, _reproduce, _score, _tune, _leaderboard, _train, _compare):
         add(sub)
     return p
-
-
 
 
 def main(argv: Sequence[str] | None = None) -> int:

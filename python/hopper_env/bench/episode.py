@@ -16,8 +16,8 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
 from hopper_env.bench.policies import as_setting, describe, resolve_policy
 from hopper_env.bench.provenance import scenario_hash
-from hopper_env.scenarios import resolve_scenario
 from hopper_env.bench.seeds import check_held_out
+from hopper_env.scenarios import resolve_scenario
 
 if TYPE_CHECKING:
     from hopper_env import PneumaticHopperEnv

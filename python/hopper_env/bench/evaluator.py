@@ -24,7 +24,6 @@ from hopper_env.scenarios import resolve_scenario
 _IDLE_SETTING = 0.27
 
 
-
 class Evaluator:
     """Mean tracking scores of many candidates on fixed scenarios and training seeds,
     one vector environment per scenario, reused across generations."""

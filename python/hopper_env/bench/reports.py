@@ -29,8 +29,6 @@ from hopper_env.bench.paper import PAPER_TABLE_IV, TABLE_IV_CONTROLLERS, TABLE_I
 # --- Tables for people ---------------------------------------------------------------
 
 
-
-
 def fmt(v: Any, nd: int = 3) -> str:
     """A number with `nd` decimals, or a dash for a missing or non-finite one."""
     if v is None or (isinstance(v, float) and not math.isfinite(v)):

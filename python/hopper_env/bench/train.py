@@ -31,8 +31,8 @@ from hopper_env.bench.extras import require_rl
 from hopper_env.bench.leaderboard import SCENARIOS as LEADERBOARD_SCENARIOS
 from hopper_env.bench.output import atomic_write
 from hopper_env.bench.provenance import git_commit, scenario_hash, versions
-from hopper_env.scenarios import resolve_scenario
 from hopper_env.bench.seeds import check_training_seeds
+from hopper_env.scenarios import resolve_scenario
 
 if TYPE_CHECKING:
     from hopper_env.learned import EnvSpec
@@ -184,8 +184,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     out = Path(cfg.out)
     run = _setup(cfg, out)
     baseline = {
-        name: evaluate_spec(name, run.eval_scenarios, cfg.eval_seeds, run_episode)
-        for name in ("exact_td_1d", "oracle")
+        name: evaluate_spec(name, run.eval_scenarios, cfg.eval_seeds, run_episode) for name in ("exact_td_1d", "oracle")
     }
     learnt = _learn(cfg, run, out)
     doc = _document(cfg, run, learnt, baseline)

@@ -1,8 +1,8 @@
 """``hopper-bench tune``: CMA-ES over a controller family's parameters on training seeds.
 
-A generation is one batched rollout per scenario: a vector environment of
-popsize x seeds sub-environments, row j running candidate j // seeds on training seed
-j % seeds. A candidate's cost is its mean tracking score (docs/ci.md, Tracking score)
+A generation is one batched rollout per scenario (bench/evaluator.py): a vector
+environment of popsize x seeds sub-environments, row j running candidate j // seeds on
+training seed j % seeds. A candidate's cost is its mean tracking score (docs/ci.md, Tracking score)
 over the scenario x seed cells, computed by the harness's own ``compute_metrics``.
 See docs/harness.md, Tuned controllers.
 """

@@ -15,7 +15,9 @@ def seeds(text: str) -> list[int]:
     try:
         return parse_seeds(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"seeds must be non-negative integers like 0,1,2 or 0-9, got '{text}'") from None
+        raise argparse.ArgumentTypeError(
+            f"seeds must be non-negative integers like 0,1,2 or 0-9, got '{text}'"
+        ) from None
 
 
 def timeout(text: str) -> float:
@@ -100,12 +102,3 @@ def add_action_mode_flag(p: argparse.ArgumentParser) -> None:
         default=None,
         help="units of the policy's output, for a policy without an action_mode attribute (default: metres)",
     )
-
-
-class _OneLineParser(argparse.ArgumentParser):
-    """Usage errors as one line and exit code 2."""
-
-    def error(self, message: str) -> Any:
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-

@@ -28,11 +28,12 @@ def main(args: argparse.Namespace) -> int:
     with locked(out, check_out):
         results = run_many(jobs, workers=args.workers, progress=not args.quiet)
         plant_results = run_many(plant_jobs, workers=args.workers, progress=not args.quiet, model_knows_plant=True)
-        main = results[: len(policies) * len(REPRODUCE_SCENARIOS)]
+        table_runs = results[: len(policies) * len(REPRODUCE_SCENARIOS)]
         tables = readings.build(results, plant_results)
         sweeps = [stability_figure.sweep(p) for p in stability_figure.POLICIES]
+        why = readings.why_table_iv(tables, stability_figure.stability_maps(sweeps))
         extra: dict[str, str | bytes] = {
-            "table_iv.md": table_iv(main) + "\n" + readings.why_table_iv(tables, stability_figure.stability_maps(sweeps)),
+            "table_iv.md": table_iv(table_runs) + "\n" + why,
             "readings.md": readings.readings_md(tables),
             "readings.json": readings.readings_json(
                 strict_json(tables), {"package_version": package_version(), "plant_version": _core.PLANT_VERSION}
@@ -42,13 +43,13 @@ def main(args: argparse.Namespace) -> int:
             "stability.md": stability_figure.stability_md(stability_figure.summary_lines(sweeps)),
         }
         for sc in REPRODUCE_SCENARIOS:
-            runs = [r for r in main if r.scenario == sc]
+            runs = [r for r in table_runs if r.scenario == sc]
             extra[f"{sc}.png"] = plots.apex_plot(runs, title=PLOT_TITLES[sc])
         # summary.json holds the six policies of Table IV; the readings' runs are in
         # readings.json, their per-hop rows under csv/ beside the others.
         extra.update(
-            {f"{MANAGED_DIR}/{csv_name(r)}": rows_to_csv(r.rows) for r in results[len(main) :] + plant_results}
+            {f"{MANAGED_DIR}/{csv_name(r)}": rows_to_csv(r.rows) for r in results[len(table_runs) :] + plant_results}
         )
-        write_results(main, out, extra=extra, check=check_out)
+        write_results(table_runs, out, extra=extra, check=check_out)
     print(f"wrote {out}: " + ", ".join(sorted(n for n in MANAGED_FILES if (out / n).exists())) + ", csv/")
     return 0
