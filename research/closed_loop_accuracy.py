@@ -10,7 +10,7 @@ through `gymnasium.make`, where the policies see the float32 observation, and in
 see it in f64. A second reference, DOP853 at rtol 1e-12, tells the closed loops that
 amplify even the references' own difference from those that amplify the integrator's.
 
-    python python/benchmarks/closed_loop_accuracy.py [--out results/perf]
+    python -m research.closed_loop_accuracy [--out results/perf]
 
 Writes ``closed_loop_accuracy.json`` and ``closed_loop_accuracy.md`` into ``--out``.
 """
@@ -103,7 +103,7 @@ def core_rows() -> list[dict[str, Any]]:
     (`baselines/examples/closed_loop.rs`)."""
     spec = json.dumps({"reference": REFERENCE, "settings": SETTINGS, "bound": BOUND})
     cmd = ["cargo", "run", "--quiet", "--release", "-p", "baselines", "--example", "closed_loop", "--", spec]
-    done = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2])
+    done = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
     return list(json.loads(done.stdout)["rows"])
 
 
@@ -187,7 +187,7 @@ def markdown(rows: list[dict[str, Any]], rows_core: list[dict[str, Any]], meta: 
     lines = [
         "# Apex heights in closed loop against DOPRI5 at rtol 1e-11",
         "",
-        "Written by `python python/benchmarks/closed_loop_accuracy.py` (docs/integrator.md,",
+        "Written by `python -m research.closed_loop_accuracy` (docs/integrator.md,",
         f"Accuracy in closed loop) on {meta['measured']}, hopper_env {meta['hopper_env']}, plant version",
         f"{meta['plant_version']}, commit `{(meta['git_commit'] or 'unknown')[:12]}`. Seed 0; each cell is the",
         "largest apex-height deviation (m) from the same controller's run with DOPRI5 at rtol 1e-11",

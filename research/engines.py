@@ -1,7 +1,7 @@
 """Cells per second of a sweep against workers, the local pool and Ray side by side
 (docs/harness.md, Engines; docs/performance.md).
 
-    python python/benchmarks/engines.py [--cells 480] [--repeats 3] [--out results/perf]
+    python -m research.engines [--cells 480] [--repeats 3] [--out results/perf]
 
 The grid is ``vertical`` (100 hops) with paper_1d on seeds 0..cells-1 under sensor
 noise, so that every cell is a distinct episode of the same cost. For each worker
@@ -81,7 +81,7 @@ def main() -> None:
     for r in rows:
         r["cells_per_s"] = args.cells / r["wall_s"]
     doc = {
-        "benchmark": "python/benchmarks/engines.py",
+        "benchmark": "research/engines.py",
         "cells": args.cells,
         "cell": "vertical (100 hops) with sensor noise, paper_1d, one seed a cell",
         "repeats": args.repeats,
@@ -102,7 +102,7 @@ def main() -> None:
     lines = [
         "# Engines: cells per second against workers",
         "",
-        f"`python python/benchmarks/engines.py` (docs/harness.md, Engines): {args.cells} cells, each "
+        f"`python -m research.engines` (docs/harness.md, Engines): {args.cells} cells, each "
         f"{doc['cell']}; best of {args.repeats}. The same cells on each engine (the scores are checked "
         "equal). The local pool's wall time includes spawning its worker processes, which each "
         "command pays (with 1 worker the cells run in the calling process, no pool); Ray's excludes "

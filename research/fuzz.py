@@ -1,7 +1,7 @@
 """Long fuzz run of the environment: random scenarios (parameters inside their
 documented ranges, see docs/model.md, Parameters) x random actions, for N minutes.
 
-    python python/benchmarks/fuzz.py --minutes 10 [--seed 0]
+    python -m research.fuzz --minutes 10 [--seed 0]
 
 Each case checks what tests/test_properties.py checks (observations in the
 observation space, finite rewards, every snapshot restores and replays bit for bit,

@@ -1,10 +1,10 @@
 """Steps and vector-field evaluations per hop that other integration methods need for
 the accuracy constraint of docs/integrator.md, Accuracy (apex heights within 1e-7 m of a
 core run at rtol 1e-11), measured on the independent scipy model of
-``scipy_reference.py`` (the same plant, so the counts carry over to the core; its times
+``tests/reference/scipy_reference.py`` (the same plant, so the counts carry over to the core; its times
 do not, and are not reported).
 
-    python python/benchmarks/methods.py [--hops 20] [--out results/perf/methods.json]
+    python -m research.methods [--hops 20] [--out results/perf/methods.json]
 
 For each scipy method (RK45 = Dormand-Prince 5(4) as the core's, DOP853, and the stiff
 Radau and BDF with finite-difference Jacobians) and each rtol of a sweep (atol = rtol / 10,
@@ -29,9 +29,7 @@ from typing import Any
 import numpy as np
 
 import hopper_env
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import scipy_reference  # noqa: E402
+from tests.reference import scipy_reference
 
 SETTING = 0.27
 METHODS = ("RK45", "DOP853", "Radau", "BDF")

@@ -4,7 +4,7 @@
 Run from the repository root after building the release extension into a venv
 (``pip install ".[test]"``); cargo must be on the PATH for the core figures:
 
-    python python/benchmarks/perf.py [--seconds 1.0] [--out results/perf]
+    python -m research.perf [--seconds 1.0] [--out results/perf]
 
 What it measures (constant setting 0.27 m throughout, every figure the best of a few
 timed rounds, so a disturbance by other load shows as a lower figure, never a higher one):
@@ -21,7 +21,7 @@ timed rounds, so a disturbance by other load shows as a lower figure, never a hi
 - the native vector env against ``num_envs`` 1, 8, 64, 512, 4096 and threads 1 and 2,
   with the resident memory per sub-environment (RSS growth from building and resetting
   the vector env, divided by ``num_envs``) and the size of one serialised snapshot;
-- the independent ``scipy.integrate.solve_ivp`` reference (``scipy_reference.py``)
+- the independent ``scipy.integrate.solve_ivp`` reference (``tests/reference/scipy_reference.py``)
   side by side with the core through the binding, at the same tolerances, each with its
   largest apex deviation from a core run at rtol 1e-11 (so the accuracy of both is shown,
   not assumed).
@@ -44,9 +44,7 @@ import gymnasium as gym
 import numpy as np
 
 import hopper_env
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import scipy_reference  # noqa: E402
+from tests.reference import scipy_reference
 
 SETTING = 0.27
 ROUNDS = 3
@@ -320,7 +318,7 @@ def markdown(r: dict[str, Any]) -> str:
     lines = [
         "# Performance figures",
         "",
-        "Written by `python python/benchmarks/perf.py`; targets and methods in docs/performance.md.",
+        "Written by `python -m research.perf`; targets and methods in docs/performance.md.",
         "",
         f"Measured {m['date_utc']} on {m['cpu']}, {m['cores']} cores, {m['platform']}; {m['rustc']}, "
         f"Python {m['python']}, numpy {m['numpy']}, gymnasium {m['gymnasium']}; hopper_env {m['hopper_env']} "
@@ -511,7 +509,7 @@ def markdown(r: dict[str, Any]) -> str:
             "",
             f"## Other methods (scipy, same plant, first {methods['hops']} hops of {methods['scenario']})",
             "",
-            "From `python python/benchmarks/methods.py` (`methods.json`): work per hop and the largest apex "
+            "From `python -m research.methods` (`methods.json`): work per hop and the largest apex "
             "deviation from the core at rtol 1e-11; runs where scipy's stop handling chattered are left out. "
             "Discussion: docs/integrator.md, Alternatives measured.",
             "",

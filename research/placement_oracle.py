@@ -29,7 +29,7 @@ hold it without the oracle. ``fit`` reads the deadbeat offsets of the second set
 neutral point's stance-time correction c_N xdot k_ts_l (l_set - l_set,prev) / 2 and
 returns the least-squares k_ts_l, the value the default is checked against.
 
-    python python/benchmarks/placement_oracle.py --md results/speed/placement_oracle.md \
+    python -m research.placement_oracle --md results/speed/placement_oracle.md \
         --json results/speed/placement_oracle.json
 """
 
@@ -46,11 +46,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import speed_loop  # noqa: E402
-
-import hopper_env  # noqa: E402
-from hopper_env import baselines  # noqa: E402
+import hopper_env
+from hopper_env import baselines
+from research import speed_loop
 
 #: The controllers whose per-hop ramp figure missed 0.03 m/s under plant version 2.
 CONTROLLERS = ("paper_1d", "paper_1d_measured_apex", "paper_2d_kinematic_symmetric_lo")
@@ -265,7 +263,7 @@ def main() -> None:
         f"(the default is {default} s/m)."
     )
     print(fit_line)
-    cmd = "python python/benchmarks/placement_oracle.py" + "".join(
+    cmd = "python -m research.placement_oracle" + "".join(
         f" --{k} {v}" for k, v in (("md", a.md), ("json", a.json)) if v
     )
     if a.json:

@@ -2,7 +2,7 @@
 normalized centre and scale): the range of settings `exact_td_1d` uses over every
 shipped scenario, and the constant settings that survive every shipped scenario.
 
-    python python/benchmarks/setting_range.py
+    python -m research.setting_range
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import json
 from pathlib import Path
 
 import numpy as np
-import speed_loop
 
 import hopper_env
+from research import speed_loop
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 #: Constant settings tried (m), and the seeds of each scenario.
 CONSTANTS = np.round(np.arange(0.2780, 0.2851, 0.0005), 4)
 CONSTANT_SEEDS = (0, 1)

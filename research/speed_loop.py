@@ -25,9 +25,14 @@ A controller that fails before the end of the ramp (hop 120) gets no figures; on
 fails in the held part gets ``held`` over the hops it survived (reported with the hop
 it fell at).
 
-    python python/benchmarks/speed_loop.py                # the defaults, every controller
-    python python/benchmarks/speed_loop.py --control c_n=0.85 --control k_i_xdot=0
-    python python/benchmarks/speed_loop.py --search      # the grid that chose the defaults
+    python -m research.speed_loop                        # the defaults, every controller
+    python -m research.speed_loop --control c_n=0.85 --control k_i_xdot=0
+    python -m research.speed_loop --search               # the grid that chose c_n, k_i_xdot
+    python -m research.speed_loop --search-feedforward   # the grid that chose k_v_att, k_ts_l
+
+Each search prints its grid and writes the same lines to
+``results/speed/speed_loop_search.txt`` / ``speed_loop_search_feedforward.txt``
+(``--out`` another file).
 
 The search runs the ``fixed`` (0.27 m) and ``oracle`` controllers, which bracket what
 the height controllers do to the apex, over a grid of (``c_n``, ``k_i_xdot``) on both
@@ -40,6 +45,7 @@ import argparse
 import itertools
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -49,6 +55,8 @@ import hopper_env
 from hopper_env import baselines
 
 SCENARIOS = ("lateral_050", "lateral_045")
+#: Where the searches write their lines (research/README.md).
+RESULTS = Path("results/speed")
 #: Every registered baseline (the literal controllers, their readings, the references).
 CONTROLLERS = baselines.NAMES
 #: Largest lag (hops) allowed between the ramp's target and the speed that follows it.
@@ -238,34 +246,43 @@ def grid_point(ctl: dict[str, Any], workload: tuple[str, ...]) -> tuple[bool, fl
     return alive, worst, lasting
 
 
-def print_best(ok: list[tuple[float, float, float]], names: tuple[str, str]) -> None:
+def say(lines: list[str], line: str) -> None:
+    """Prints `line` as it comes (a search takes minutes) and keeps it for the file."""
+    print(line, flush=True)
+    lines.append(line)
+
+
+def print_best(lines: list[str], ok: list[tuple[float, float, float]], names: tuple[str, str]) -> None:
     """The admissible points (worst/tol, first gain, second gain), best first."""
     ok.sort()
-    print(f"\nadmissible (worst/tol, {names[0]}, {names[1]}), best first:")
+    say(lines, f"\nadmissible (worst/tol, {names[0]}, {names[1]}), best first:")
     for row in ok[:8]:
-        print(f"  {row[0]:.3f}  {names[0]}={row[1]}  {names[1]}={row[2]}")
+        say(lines, f"  {row[0]:.3f}  {names[0]}={row[1]}  {names[1]}={row[2]}")
 
 
-def search(base: dict[str, Any]) -> None:
+def search(base: dict[str, Any]) -> list[str]:
     """Grid over (c_n, k_i_xdot) with ``fixed`` and ``oracle``. A point is admissible when
     both controllers survive every search scenario at k_i_xdot and at twice it (a gain
     margin of 2 on the integral loop, whose instability is a slow speed oscillation
     growing over 10-20 hops); the default is the admissible point with the smallest
-    worst figure relative to its tolerance on the two lateral scenarios."""
+    worst figure relative to its tolerance on the two lateral scenarios. Returns the
+    lines it printed."""
+    lines: list[str] = []
     survived: dict[tuple[float, float], bool] = {}
     score: dict[tuple[float, float], float] = {}
     for c_n, k_i in itertools.product(GRID_C_N, GRID_K_I):
         alive, worst, _ = grid_point(dict(base, c_n=c_n, k_i_xdot=k_i), ("fixed", "oracle"))
         survived[(c_n, k_i)] = alive
         score[(c_n, k_i)] = worst if alive else math.inf
-        print(f"c_n={c_n:.3f} k_i_xdot={k_i:.4f} survives={alive!s:5s} worst/tol={score[(c_n, k_i)]:.3f}", flush=True)
+        say(lines, f"c_n={c_n:.3f} k_i_xdot={k_i:.4f} survives={alive!s:5s} worst/tol={score[(c_n, k_i)]:.3f}")
     ok = []
     for (c_n, k_i), worst in score.items():
         doubled = [k for k in GRID_K_I if k >= 2 * k_i - 1e-12]
         margin = bool(doubled) and survived.get((c_n, doubled[0]), False) if k_i > 0 else False
         if worst < math.inf and margin:
             ok.append((worst, c_n, k_i))
-    print_best(ok, ("c_n", "k_i_xdot"))
+    print_best(lines, ok, ("c_n", "k_i_xdot"))
+    return lines
 
 
 #: The feedforward grid: attitude damping k_v_att (N m s/rad) x stance-time slope k_ts_l
@@ -276,26 +293,28 @@ GRID_K_TS_L = (0.0, 0.3, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8)
 TUNING_SEEDS = (1001, 1002, 1003)
 
 
-def search_feedforward(base: dict[str, Any]) -> None:
+def search_feedforward(base: dict[str, Any]) -> list[str]:
     """Grid over (k_v_att, k_ts_l). A point is admissible when every run of the workload
     survives every search scenario; the default is the admissible point with the smallest
     worst figure relative to its tolerance (``held`` and the per-hop ramp) on the two
-    lateral scenarios."""
+    lateral scenarios. Returns the lines it printed."""
     workload = ("fixed", "oracle") + tuple(f"jitter:{s}" for s in TUNING_SEEDS)
+    lines: list[str] = []
     ok = []
     for k_v, k_ts in itertools.product(GRID_K_V_ATT, GRID_K_TS_L):
         alive, worst, lasting = grid_point(dict(base, k_v_att=k_v, k_ts_l=k_ts), workload)
         jitter = [f["ramp"] for c, f in lasting if c.startswith("jitter")]
         score = worst if alive else math.inf
         mean_j = float(np.mean(jitter)) if jitter else math.nan
-        print(
+        say(
+            lines,
             f"k_v_att={k_v:5.1f} k_ts_l={k_ts:.2f} survives={alive!s:5s} worst/tol={score:.3f} "
             f"jitter ramp mean={mean_j:.4f}",
-            flush=True,
         )
         if alive:
             ok.append((score, k_v, k_ts))
-    print_best(ok, ("k_v_att", "k_ts_l"))
+    print_best(lines, ok, ("k_v_att", "k_ts_l"))
+    return lines
 
 
 def main() -> None:
@@ -306,13 +325,15 @@ def main() -> None:
     ap.add_argument("--search-feedforward", action="store_true", help="run the (k_v_att, k_ts_l) grid instead")
     ap.add_argument("--json", help="write the figures to this file")
     ap.add_argument("--md", help="write the table, with how it was made, to this markdown file")
+    ap.add_argument("--out", help="with a search: write its lines to this file instead of results/speed/")
     a = ap.parse_args()
     control = parse_control(a.control)
-    if a.search:
-        search(control)
-        return
-    if a.search_feedforward:
-        search_feedforward(control)
+    if a.search or a.search_feedforward:
+        lines = search(control) if a.search else search_feedforward(control)
+        name = "speed_loop_search.txt" if a.search else "speed_loop_search_feedforward.txt"
+        out = Path(a.out) if a.out else RESULTS / name
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text("\n".join(lines) + "\n")
         return
     res = measure(control, tuple(a.controller) or CONTROLLERS)
     show(res)
@@ -323,7 +344,7 @@ def main() -> None:
         head = [
             "# Forward-speed tracking of every baseline",
             "",
-            f"Written by `python python/benchmarks/speed_loop.py --md {a.md}` (hopper_env "
+            f"Written by `python -m research.speed_loop --md {a.md}` (hopper_env "
             f"{hopper_env.__version__}, plant version {hopper_env.PLANT_VERSION}, seed 0; definitions in the "
             "script's docstring and docs/model.md, "
             "Foot placement). Speeds in m/s: `held` is the mean signed error over hops 121-150; the ramp "

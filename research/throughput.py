@@ -9,7 +9,7 @@
 
 Run after building the release extension (``pip install .``):
 
-    python python/benchmarks/throughput.py [--scenario lateral_050] [--seconds 3]
+    python -m research.throughput [--scenario lateral_050] [--seconds 3]
 
 A constant setting keeps the episode running (0.27 m on the default scenarios);
 every episode end is followed by a reset, which counts as no hop.

@@ -2,7 +2,7 @@
 constraint with the default's margin, and how they fare in closed loop (see
 docs/integrator.md, Accuracy).
 
-    python python/benchmarks/tolerance_grid.py [--out results/perf/tolerance_grid.md]
+    python -m research.tolerance_grid [--out results/perf/tolerance_grid.md]
 
 Open loop: for each (rtol, atol, atol_fast) of the grid, 150-hop runs at a constant
 setting of 0.27 m (seed 0; `vertical` has 100 hops) of the paper's three scenarios, the
@@ -25,9 +25,7 @@ import numpy as np
 
 import hopper_env
 from hopper_env import baselines
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import closed_loop_accuracy  # noqa: E402
+from research import closed_loop_accuracy
 
 SCENARIOS = ("vertical", "lateral_050", "lateral_045")
 RTOLS = (1e-4, 1e-5, 1e-6)
@@ -90,7 +88,7 @@ def main() -> None:
     lines = [
         "# DOP853 tolerance grid",
         "",
-        f"Written by `python python/benchmarks/tolerance_grid.py` (hopper_env {hopper_env.__version__}; "
+        f"Written by `python -m research.tolerance_grid` (hopper_env {hopper_env.__version__}; "
         "docs/integrator.md, Accuracy). Open loop: largest apex deviation of 150-hop constant-setting "
         "runs of vertical, lateral_050 and lateral_045 from DOPRI5 at rtol 1e-11, steps per hop on "
         f"lateral_050; the {len(rows)} settings of the grid under {MARGIN:g} m, fewest steps first. "

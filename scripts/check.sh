@@ -21,14 +21,14 @@ python3 scripts/lock_check.py "$lock"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace --release
-ruff check python tests examples
-ruff format --check python tests examples
-mypy python/hopper_env
+ruff check python tests examples research
+ruff format --check python tests examples research
+mypy
 python3 -m mypy.stubtest hopper_env._core --allowlist python/stubtest_allowlist.txt
 # CI gates on tracking error: a faithful and an ideal controller on a short run.
 hopper-bench score --scenario vertical_short --policy paper_1d --max-abs-error-cm 3.0
 hopper-bench score --scenario vertical_short --policy oracle --max-abs-error-cm 0.05
-# The README's "Use in CI" job, the command of examples/ci/*.yml on the shipped baseline;
+# The "Use in CI" job of docs/ci.md, the command of examples/ci/*.yml on the shipped baseline;
 # its reports go to the repository root as in CI, checked, then removed.
 ci_summary="$(mktemp)"
 trap 'rm -f hopper-bench.xml hopper-bench.json "$ci_summary"' EXIT

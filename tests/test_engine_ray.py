@@ -36,19 +36,14 @@ def local_ray(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
     # the environment of the process that starts the local instance) and here.
     mods = tmp_path_factory.mktemp("policies")
     (mods / "kills_worker.py").write_text("import os\n\ndef policy(obs):\n    os._exit(3)\n")
-    old = os.environ.get("PYTHONPATH")
-    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(mods), old) if p)
-    sys.path.insert(0, str(mods))
-    try:
-        ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
-    finally:
-        if old is None:
-            del os.environ["PYTHONPATH"]
-        else:
-            os.environ["PYTHONPATH"] = old
-    yield
-    ray.shutdown()
-    sys.path.remove(str(mods))
+    # A module-scoped fixture has no `monkeypatch`; its context undoes both on exit.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.syspath_prepend(str(mods))
+        with pytest.MonkeyPatch.context() as env:
+            env.setenv("PYTHONPATH", os.pathsep.join(p for p in (str(mods), os.environ.get("PYTHONPATH")) if p))
+            ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+        yield
+        ray.shutdown()
 
 
 def files(d: Path) -> dict[str, bytes]:

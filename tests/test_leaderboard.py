@@ -22,14 +22,13 @@ def board(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """fixed, exact_td_1d and a policy that bottoms out on its first hop."""
     mod = tmp_path_factory.mktemp("mod")
     (mod / "lb_faller.py").write_text("def policy(obs):\n    return 0.15\n")
-    sys.path.insert(0, str(mod))
     out = tmp_path_factory.mktemp("lb") / "board"
     policies = ["--policy", "fixed", "--policy", "exact_td_1d", "--policy", "lb_faller:policy"]
-    try:
+    # A module-scoped fixture has no `monkeypatch`; its context undoes the path on exit.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.syspath_prepend(str(mod))
         argv = ["leaderboard", "--no-shipped", *policies, *GRID, "--seeds", SEEDS, "--workers", "1", "--quiet"]
         assert main([*argv, "--out", str(out)]) == 0
-    finally:
-        sys.path.remove(str(mod))
     return out
 
 

@@ -1,4 +1,4 @@
-"""The foot-placement oracle (python/benchmarks/placement_oracle.py; docs/model.md, Foot
+"""The foot-placement oracle (research/placement_oracle.py; docs/model.md, Foot
 placement): its knob moves the hop's speed, it reproduces the loop when it does not
 intervene, and the findings plant version 3's loop rests on: with version 2's gains,
 holding each hop's speed within 0.03 m/s under the literal period-2 1D controller loses
@@ -15,9 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "benchmarks"))
-import placement_oracle  # noqa: E402
-import speed_loop  # noqa: E402
+from research import placement_oracle, speed_loop
 
 V2 = placement_oracle.LOOPS["v2"][0]
 DAMPED = placement_oracle.LOOPS[placement_oracle.FIT_LOOP][0]

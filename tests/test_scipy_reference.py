@@ -1,5 +1,5 @@
 """Physics against an independent implementation: the plant of docs/model.md written
-again from the specification with scipy's solve_ivp (python/benchmarks/
+again from the specification with scipy's solve_ivp (tests/reference/
 scipy_reference.py) must give the same apex heights as the Rust core."""
 
 from __future__ import annotations
@@ -9,8 +9,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "benchmarks"))
-import scipy_reference  # noqa: E402
+from tests.reference import scipy_reference
 
 RUNNING = {
     "name": "running",

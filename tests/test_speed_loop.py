@@ -1,4 +1,4 @@
-"""The plant's forward-speed loop under every baseline (python/benchmarks/speed_loop.py;
+"""The plant's forward-speed loop under every baseline (research/speed_loop.py;
 docs/model.md, Foot placement): the figures issue 9 asks for, and the two ramp
 figures that tell a hop-to-hop alternation from a loop that does not track."""
 
@@ -10,8 +10,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "benchmarks"))
-import speed_loop  # noqa: E402
+from research import speed_loop
 
 #: Height controllers whose apex does not alternate hop to hop on these scenarios.
 STEADY = (

@@ -3,7 +3,7 @@ docs/model.md, written from the model description (not from the Rust code), used
 
 - as a physics cross-check (``tests/test_scipy_reference.py``): the apex heights of the
   Rust simulator and of this implementation agree;
-- as the speed reference of docs/performance.md (``python python/benchmarks/scipy_reference.py``):
+- as the speed reference of docs/performance.md (``python -m tests.reference.scipy_reference``):
   hops per second of both, side by side in one run.
 
 Needs scipy (``pip install ".[test]"`` brings it).
@@ -165,7 +165,7 @@ class ScipyHopper:
         else:
             self.stop = self.m.flight(self.s, False)[1] >= 0.0
 
-    #: The solve_ivp method; benchmarks/methods.py measures others on the same plant.
+    #: The solve_ivp method; research/methods.py measures others on the same plant.
     method = "RK45"
 
     def _record(self, sol: Any) -> None:
