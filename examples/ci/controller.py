@@ -1,8 +1,8 @@
 """The controller a team develops, scored in CI against examples/ci/baseline/.
 
 Replace `policy` with yours: any callable of the float32 observation that returns the
-leg setting in metres (or a class instantiated with no arguments; see the README's
-"Harness" section). It starts as the paper's 1-D model law, the controller the shipped
+leg setting in metres (or a class instantiated with no arguments; see docs/harness.md,
+At a glance). It starts as the paper's 1-D model law, the controller the shipped
 baseline was recorded with, so the example passes with a change of exactly zero; every
 change you make is then measured against it.
 """

@@ -1,5 +1,5 @@
 # Score a controller against a committed baseline on every push and pull request.
-# Copy to .github/workflows/controller-score.yml (README, "Use in CI"). The job fails
+# Copy to .github/workflows/controller-score.yml (docs/ci.md, "Use in CI"). The job fails
 # when the controller's tracking score is worse than the baseline's beyond the tolerance
 # or the paired test over seeds; the JUnit report shows every scenario x seed.
 name: controller score

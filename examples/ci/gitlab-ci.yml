@@ -1,5 +1,5 @@
 # Score a controller against a committed baseline in every pipeline.
-# Copy into .gitlab-ci.yml (README, "Use in CI"). The job fails when the controller's
+# Copy into .gitlab-ci.yml (docs/ci.md, "Use in CI"). The job fails when the controller's
 # tracking score is worse than the baseline's beyond the tolerance or the paired test
 # over seeds; GitLab shows the JUnit report in the merge request and the pipeline's
 # "Tests" tab.

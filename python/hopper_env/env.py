@@ -272,10 +272,9 @@ class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.fl
     `AsyncVectorEnv`, a spawned scorer) does not know the ids: import it there, or
     give the module with the id, `gym.make("hopper_env:hopper_env/PneumaticHopper-v1")`.
 
-    - `scenario`: one of `hopper_env.builtin_scenarios()` (`vertical`, `lateral_050`,
-      `lateral_045`, `vertical_short`, `vertical_noisy`, `vertical_mismatch`,
-      `random_targets`, and the Table IV readings `lateral_050_gauge` etc.), a path to a
-      scenario JSON file, or a dict in the same format.
+    - `scenario`: a name of `hopper_env.builtin_scenarios()` (each described in
+      docs/environment.md, Scenarios), a path to a scenario JSON file, or a dict in the
+      same format.
     - `overrides`: `{"plant": {...}, "control": {...}, "integrator": {...}}`,
       merged parameter by parameter into the scenario's `overrides`. Unknown sections
       or parameters and out-of-range values raise `ValueError` naming them.
