@@ -58,17 +58,37 @@ def test_the_pages_exist_and_link_somewhere() -> None:
     assert sum(len(links(p)) for p in PAGES) >= 30
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
-def test_every_relative_link_resolves(page: Path) -> None:
-    broken = []
+def broken(page: Path) -> list[str]:
+    """`page`'s relative links that resolve to no file, or to no heading of a Markdown file."""
+    out = []
     for target in links(page):
         path, _, anchor = target.partition("#")
         dest = (page.parent / path).resolve() if path else page
         if not dest.exists():
-            broken.append(f"{target}: no file {dest.relative_to(ROOT) if dest.is_relative_to(ROOT) else dest}")
+            out.append(f"{target}: no such file")
         elif anchor and dest.suffix == ".md" and anchor not in anchors(dest):
-            broken.append(f"{target}: no heading with anchor #{anchor} in {dest.relative_to(ROOT)}")
-    assert not broken, f"{page.relative_to(ROOT)}: " + "; ".join(broken)
+            out.append(f"{target}: no heading with anchor #{anchor}")
+    return out
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_relative_link_resolves(page: Path) -> None:
+    assert not broken(page), f"{page.relative_to(ROOT)}: " + "; ".join(broken(page))
+
+
+def test_a_missing_file_or_heading_is_found_and_code_is_no_link(tmp_path: Path) -> None:
+    (tmp_path / "b.md").write_text("# Title\n\n## Some `code` here\n")
+    page = tmp_path / "a.md"
+    page.write_text(
+        "[ok](b.md) [ok](b.md#some-code-here) [ok](#local) [web](https://example.invalid/x)\n"
+        "[gone](c.md) [no heading](b.md#nothing) [self](#nowhere)\n\n## Local\n\n"
+        "`[not a link](d.md)`\n\n```\n[not a link](e.md)\n```\n"
+    )
+    assert broken(page) == [
+        "c.md: no such file",
+        "b.md#nothing: no heading with anchor #nothing",
+        "#nowhere: no heading with anchor #nowhere",
+    ]
 
 
 @pytest.mark.parametrize(
