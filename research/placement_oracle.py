@@ -39,8 +39,6 @@ import argparse
 import json
 import math
 import platform
-import sys
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym

@@ -9,8 +9,6 @@ k_ts_l makes."""
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -31,7 +31,9 @@ def test_the_builtins_are_the_scenario_files() -> None:
 def test_the_scenario_table_of_the_docs_names_each_builtin_once() -> None:
     table = scenario_table()
     assert len(table) == len(set(table)), f"named twice: {sorted({n for n in table if table.count(n) > 1})}"
-    assert set(table) == set(BUILTIN), f"missing: {sorted(set(BUILTIN) - set(table))}, unknown: {sorted(set(table) - set(BUILTIN))}"
+    assert set(table) == set(BUILTIN), (
+        f"missing: {sorted(set(BUILTIN) - set(table))}, unknown: {sorted(set(table) - set(BUILTIN))}"
+    )
 
 
 def test_the_env_docstring_lists_no_scenario_of_its_own() -> None:

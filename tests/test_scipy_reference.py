@@ -4,9 +4,6 @@ scipy_reference.py) must give the same apex heights as the Rust core."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
 from tests.reference import scipy_reference

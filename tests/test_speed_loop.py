@@ -5,8 +5,6 @@ figures that tell a hop-to-hop alternation from a loop that does not track."""
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
