@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import platform
 import time
@@ -52,7 +53,7 @@ def main() -> None:
     # that both see the same share of a machine that other processes load unevenly.
     for workers in (1, 2):
         t0 = time.perf_counter()
-        ray.init(num_cpus=workers, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+        ray.init(num_cpus=workers, include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
         start = time.perf_counter() - t0
         walls: dict[str, list[float]] = {"local": [], "ray": []}
         try:
@@ -122,11 +123,11 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        start = "–" if r["start_s"] is None else f"{r['start_s']:.2f}"
+        start_s = "–" if r["start_s"] is None else f"{r['start_s']:.2f}"
         lines.append(
             f"| {r['engine']} | {r['workers']} | {r['wall_s']:.2f} | {', '.join(f'{w:.2f}' for w in r['walls_s'])} "
             f"| {r['cells_per_s']:.1f} "
-            f"| {r['cells_per_s'] / one[r['engine']]:.2f} | {start} |"
+            f"| {r['cells_per_s'] / one[r['engine']]:.2f} | {start_s} |"
         )
     (out / "engines.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -32,7 +32,7 @@ def log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
 
 
 def random_scenario(rng: np.random.Generator) -> dict[str, Any]:
-    sc = json.loads(_core.builtin_scenario(str(rng.choice(BUILTINS))))
+    sc: dict[str, Any] = json.loads(_core.builtin_scenario(str(rng.choice(BUILTINS))))
     sc["profile"] = [
         {"hops": int(rng.integers(1, 6)), "y_d": float(rng.uniform(0.34, 5.0)), "xdot_d": float(rng.uniform(-5, 5))}
         for _ in range(int(rng.integers(1, 4)))
@@ -85,7 +85,7 @@ def run_case(seed: int, stats: dict[str, Any]) -> None:
             stats["slowest"] = (dt, seed, info["integrator_steps"], info["failure"])
         obs2, reward2, *_ = twin.step(a)
         check(env.observation_space.contains(obs), seed, "observation outside the space", stats)
-        check(bool(np.isfinite(reward)), seed, "non-finite reward", stats)
+        check(bool(np.isfinite(float(reward))), seed, "non-finite reward", stats)
         check(obs.tobytes() == obs2.tobytes() and reward == reward2, seed, "restored replay differs", stats)
         if info["failure"]:
             stats["failures"][info["failure"]] += 1

@@ -51,9 +51,9 @@ class CountingHopper(scipy_reference.ScipyHopper):
 
 def run(method: str, scenario: str, hops: int, rtol: float, reference: list[float]) -> dict[str, Any]:
     env = hopper_env.PneumaticHopperEnv(scenario=scenario)
-    cfg = json.loads(env.unwrapped.core.config_json())
-    sc = json.loads(env.unwrapped.core.scenario_json())
-    targets = env.unwrapped.targets
+    cfg = json.loads(env.core.config_json())
+    sc = json.loads(env.core.scenario_json())
+    targets = env.targets
     atol = np.full(10, rtol / 10)
     atol[[3, 4, 7, 8, 9]] = rtol * 10
     h = CountingHopper(method, cfg, sc["initial"]["y0"], rtol, atol, sc["initial"]["xdot0"])
@@ -71,9 +71,9 @@ def flight_eigenvalues(scenario: str, hops: int = 5) -> list[list[float]]:
     """Eigenvalues (real, imaginary; 1/s) of the free-flight Jacobian at the apex after
     `hops` hops of a constant setting, the leg released to that setting; by real part."""
     env = hopper_env.PneumaticHopperEnv(scenario=scenario)
-    cfg = json.loads(env.unwrapped.core.config_json())
-    sc = json.loads(env.unwrapped.core.scenario_json())
-    targets = env.unwrapped.targets
+    cfg = json.loads(env.core.config_json())
+    sc = json.loads(env.core.scenario_json())
+    targets = env.targets
     h = scipy_reference.ScipyHopper(cfg, sc["initial"]["y0"], 1e-10, 1e-11, sc["initial"]["xdot0"])
     for k in range(hops):
         h.hop(SETTING, float(targets[k][1]))

@@ -39,7 +39,7 @@ import argparse
 import json
 import math
 import platform
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -80,7 +80,7 @@ def run(
     loops, as ``speed_loop.run`` takes them); the record ``speed_loop.figures`` reads, plus
     each hop's extra offset (m), setting (m), apex height (m) and apex pitch (rad)."""
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides={"control": control} if control else None)
-    core = env.unwrapped
+    core = cast(hopper_env.PneumaticHopperEnv, env.unwrapped)
     gains = core.config["control"]
     k_i, clip = float(gains["k_i_xdot"]), float(gains["x_f_i_clip"])
     if k_i <= 0.0:
@@ -213,7 +213,7 @@ def table(res: dict[str, dict[str, Any]]) -> list[str]:
 def default_gains() -> dict[str, Any]:
     """The plant's default loop gains (the configuration's `control` section)."""
     env = gym.make(hopper_env.ENV_ID)
-    gains: dict[str, Any] = env.unwrapped.config["control"]
+    gains: dict[str, Any] = cast(hopper_env.PneumaticHopperEnv, env.unwrapped).config["control"]
     env.close()
     return gains
 

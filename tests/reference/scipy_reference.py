@@ -131,7 +131,7 @@ class Model:
         relx, rely = hx - s[0], hy - s[1]
         cr = relx * uy - rely * ux
         j = ldot / (1 / p["m_s"] + cr * cr / p["i_s"] + 1 / p["m_u"])
-        out = s.copy()
+        out: np.ndarray = s.copy()
         out[5] -= j * ux / p["m_s"]
         out[6] -= j * uy / p["m_s"]
         out[7] += -j * cr / p["i_s"]
@@ -227,7 +227,11 @@ class ScipyHopper:
                 evs.append(_event(lambda t, s: p["l_max"] - m.kin(s)[4]))
             if phase == "ascent":
                 evs.append(_event(lambda t, s: s[6]))  # apex
-            i, t, s = self._solve(lambda t, s, stop=stop: m.flight(s, stop)[0], evs)
+
+            def rhs(t: float, s: np.ndarray, stop: bool = stop) -> np.ndarray:
+                return m.flight(s, stop)[0]
+
+            i, t, s = self._solve(rhs, evs)
             self.t = t
             if i == 0:
                 s = s.copy()
@@ -263,7 +267,7 @@ def run_rust(
         tols["method"] = method
     env = hopper_env.PneumaticHopperEnv(scenario=scenario, overrides={"integrator": tols})
     env.reset(seed=0)
-    core = env.unwrapped.core
+    core = env.core
     t0 = time.perf_counter()
     ys = []
     for _ in range(hops):
@@ -280,9 +284,9 @@ def run_scipy(
     import hopper_env
 
     env = hopper_env.PneumaticHopperEnv(scenario=scenario)
-    cfg = json.loads(env.unwrapped.core.config_json())
-    sc = json.loads(env.unwrapped.core.scenario_json())
-    targets = env.unwrapped.targets
+    cfg = json.loads(env.core.config_json())
+    sc = json.loads(env.core.scenario_json())
+    targets = env.targets
     atol_vec = np.full(10, atol)
     atol_vec[[3, 4, 7, 8, 9]] = atol if atol_fast is None else atol_fast
     h = ScipyHopper(cfg, sc["initial"]["y0"], rtol, atol_vec, sc["initial"]["xdot0"])
