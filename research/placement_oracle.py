@@ -29,7 +29,7 @@ hold it without the oracle. ``fit`` reads the deadbeat offsets of the second set
 neutral point's stance-time correction c_N xdot k_ts_l (l_set - l_set,prev) / 2 and
 returns the least-squares k_ts_l, the value the default is checked against.
 
-    python python/benchmarks/placement_oracle.py --md results/speed/placement_oracle.md \
+    python -m research.placement_oracle --md results/speed/placement_oracle.md \
         --json results/speed/placement_oracle.json
 """
 
@@ -39,18 +39,14 @@ import argparse
 import json
 import math
 import platform
-import sys
-from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import speed_loop  # noqa: E402
-
-import hopper_env  # noqa: E402
-from hopper_env import baselines  # noqa: E402
+import hopper_env
+from hopper_env import baselines
+from research import speed_loop
 
 #: The controllers whose per-hop ramp figure missed 0.03 m/s under plant version 2.
 CONTROLLERS = ("paper_1d", "paper_1d_measured_apex", "paper_2d_kinematic_symmetric_lo")
@@ -84,7 +80,7 @@ def run(
     loops, as ``speed_loop.run`` takes them); the record ``speed_loop.figures`` reads, plus
     each hop's extra offset (m), setting (m), apex height (m) and apex pitch (rad)."""
     env = gym.make(hopper_env.ENV_ID, scenario=scenario, overrides={"control": control} if control else None)
-    core = env.unwrapped
+    core = cast(hopper_env.PneumaticHopperEnv, env.unwrapped)
     gains = core.config["control"]
     k_i, clip = float(gains["k_i_xdot"]), float(gains["x_f_i_clip"])
     if k_i <= 0.0:
@@ -217,7 +213,7 @@ def table(res: dict[str, dict[str, Any]]) -> list[str]:
 def default_gains() -> dict[str, Any]:
     """The plant's default loop gains (the configuration's `control` section)."""
     env = gym.make(hopper_env.ENV_ID)
-    gains: dict[str, Any] = env.unwrapped.config["control"]
+    gains: dict[str, Any] = cast(hopper_env.PneumaticHopperEnv, env.unwrapped).config["control"]
     env.close()
     return gains
 
@@ -265,7 +261,7 @@ def main() -> None:
         f"(the default is {default} s/m)."
     )
     print(fit_line)
-    cmd = "python python/benchmarks/placement_oracle.py" + "".join(
+    cmd = "python -m research.placement_oracle" + "".join(
         f" --{k} {v}" for k, v in (("md", a.md), ("json", a.json)) if v
     )
     if a.json:

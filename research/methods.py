@@ -1,10 +1,10 @@
 """Steps and vector-field evaluations per hop that other integration methods need for
 the accuracy constraint of docs/integrator.md, Accuracy (apex heights within 1e-7 m of a
 core run at rtol 1e-11), measured on the independent scipy model of
-``scipy_reference.py`` (the same plant, so the counts carry over to the core; its times
+``tests/reference/scipy_reference.py`` (the same plant, so the counts carry over to the core; its times
 do not, and are not reported).
 
-    python python/benchmarks/methods.py [--hops 20] [--out results/perf/methods.json]
+    python -m research.methods [--hops 20] [--out results/perf/methods.json]
 
 For each scipy method (RK45 = Dormand-Prince 5(4) as the core's, DOP853, and the stiff
 Radau and BDF with finite-difference Jacobians) and each rtol of a sweep (atol = rtol / 10,
@@ -22,16 +22,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import hopper_env
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import scipy_reference  # noqa: E402
+from tests.reference import scipy_reference
 
 SETTING = 0.27
 METHODS = ("RK45", "DOP853", "Radau", "BDF")
@@ -54,9 +51,9 @@ class CountingHopper(scipy_reference.ScipyHopper):
 
 def run(method: str, scenario: str, hops: int, rtol: float, reference: list[float]) -> dict[str, Any]:
     env = hopper_env.PneumaticHopperEnv(scenario=scenario)
-    cfg = json.loads(env.unwrapped.core.config_json())
-    sc = json.loads(env.unwrapped.core.scenario_json())
-    targets = env.unwrapped.targets
+    cfg = json.loads(env.core.config_json())
+    sc = json.loads(env.core.scenario_json())
+    targets = env.targets
     atol = np.full(10, rtol / 10)
     atol[[3, 4, 7, 8, 9]] = rtol * 10
     h = CountingHopper(method, cfg, sc["initial"]["y0"], rtol, atol, sc["initial"]["xdot0"])
@@ -74,9 +71,9 @@ def flight_eigenvalues(scenario: str, hops: int = 5) -> list[list[float]]:
     """Eigenvalues (real, imaginary; 1/s) of the free-flight Jacobian at the apex after
     `hops` hops of a constant setting, the leg released to that setting; by real part."""
     env = hopper_env.PneumaticHopperEnv(scenario=scenario)
-    cfg = json.loads(env.unwrapped.core.config_json())
-    sc = json.loads(env.unwrapped.core.scenario_json())
-    targets = env.unwrapped.targets
+    cfg = json.loads(env.core.config_json())
+    sc = json.loads(env.core.scenario_json())
+    targets = env.targets
     h = scipy_reference.ScipyHopper(cfg, sc["initial"]["y0"], 1e-10, 1e-11, sc["initial"]["xdot0"])
     for k in range(hops):
         h.hop(SETTING, float(targets[k][1]))

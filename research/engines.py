@@ -1,7 +1,7 @@
 """Cells per second of a sweep against workers, the local pool and Ray side by side
 (docs/harness.md, Engines; docs/performance.md).
 
-    python python/benchmarks/engines.py [--cells 480] [--repeats 3] [--out results/perf]
+    python -m research.engines [--cells 480] [--repeats 3] [--out results/perf]
 
 The grid is ``vertical`` (100 hops) with paper_1d on seeds 0..cells-1 under sensor
 noise, so that every cell is a distinct episode of the same cost. For each worker
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import platform
 import time
@@ -52,7 +53,7 @@ def main() -> None:
     # that both see the same share of a machine that other processes load unevenly.
     for workers in (1, 2):
         t0 = time.perf_counter()
-        ray.init(num_cpus=workers, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+        ray.init(num_cpus=workers, include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
         start = time.perf_counter() - t0
         walls: dict[str, list[float]] = {"local": [], "ray": []}
         try:
@@ -81,7 +82,7 @@ def main() -> None:
     for r in rows:
         r["cells_per_s"] = args.cells / r["wall_s"]
     doc = {
-        "benchmark": "python/benchmarks/engines.py",
+        "benchmark": "research/engines.py",
         "cells": args.cells,
         "cell": "vertical (100 hops) with sensor noise, paper_1d, one seed a cell",
         "repeats": args.repeats,
@@ -102,7 +103,7 @@ def main() -> None:
     lines = [
         "# Engines: cells per second against workers",
         "",
-        f"`python python/benchmarks/engines.py` (docs/harness.md, Engines): {args.cells} cells, each "
+        f"`python -m research.engines` (docs/harness.md, Engines): {args.cells} cells, each "
         f"{doc['cell']}; best of {args.repeats}. The same cells on each engine (the scores are checked "
         "equal). The local pool's wall time includes spawning its worker processes, which each "
         "command pays (with 1 worker the cells run in the calling process, no pool); Ray's excludes "
@@ -122,11 +123,11 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        start = "–" if r["start_s"] is None else f"{r['start_s']:.2f}"
+        start_s = "–" if r["start_s"] is None else f"{r['start_s']:.2f}"
         lines.append(
             f"| {r['engine']} | {r['workers']} | {r['wall_s']:.2f} | {', '.join(f'{w:.2f}' for w in r['walls_s'])} "
             f"| {r['cells_per_s']:.1f} "
-            f"| {r['cells_per_s'] / one[r['engine']]:.2f} | {start} |"
+            f"| {r['cells_per_s'] / one[r['engine']]:.2f} | {start_s} |"
         )
     (out / "engines.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
