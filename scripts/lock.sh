@@ -18,7 +18,7 @@ trap 'rm -rf "$tools"' EXIT
 python3 -m venv "$tools/venv"
 "$tools/venv/bin/python" -m pip install --quiet "uv==$uv_version"
 "$tools/venv/bin/uv" pip compile pyproject.toml requirements/tools.in \
-    --extra test --extra rl --extra ray --extra plot --extra progress \
+    --extra test --extra rl --extra ray --extra plot --extra progress --extra docs \
     --python-version "$py" --python-platform x86_64-manylinux_2_28 \
     --custom-compile-command "bash scripts/lock.sh${1:+ $1}" \
     --quiet -o "$out"

@@ -3,33 +3,24 @@
 
 from __future__ import annotations
 
-import inspect
 import re
 
 import numpy as np
 
 import hopper_env
 from conftest import SHORT
-from hopper_env import _core
+from hopper_env import _core, doc_tables
 from hopper_env.env import PneumaticHopperEnv
 
 
 def _section(title: str) -> str:
-    doc = inspect.getdoc(PneumaticHopperEnv) or ""
-    m = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## |\Z)", doc, re.M | re.S)
-    assert m, f"no '## {title}' section in the docstring"
-    return m.group(1)
+    return doc_tables.section(title)
 
 
 def _table(title: str) -> list[list[str]]:
-    """The rows of the markdown table in a docstring section, without header and rule."""
-    rows = [
-        [c.strip() for c in line.strip().strip("|").split("|")]
-        for line in _section(title).splitlines()
-        if line.strip().startswith("|")
-    ]
-    assert len(rows) > 2 and set(rows[1][0]) == {"-"}, f"no table in '## {title}'"
-    return rows[2:]
+    """The rows of the markdown table in a docstring section, without header and rule
+    (the reader the documentation site's environment cards use too)."""
+    return doc_tables.table(title)
 
 
 def _name(cell: str) -> str:

@@ -1,0 +1,83 @@
+"""The documentation site builds with warnings as errors (mkdocs.yml; docs/install.md, The
+documentation site), with its generated pages: the CLI reference from the parser, the
+environment cards from the docstring tables test_schema.py checks, the API reference."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from hopper_env import OBS_NAMES, doc_tables
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _hooks() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("mkdocs_hooks", REPO / "scripts" / "mkdocs_hooks.py")
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("site")
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_the_cli_page_holds_every_commands_help(site: Path) -> None:
+    page = (site / "cli" / "index.html").read_text()
+    hooks = _hooks()
+    commands = hooks.cli_commands(hooks.cli_help(["--help"]))
+    assert {"run", "score", "reproduce", "leaderboard", "compare"} <= set(commands)
+    for cmd in commands:
+        assert f'id="{cmd}"' in page, cmd
+    assert "--max-abs-error-cm" in page and "usage: hopper-bench reproduce" in page
+
+
+@pytest.mark.parametrize("slug", ["pneumatic-hopper-v0", "pneumatic-hopper-v1"])
+def test_each_env_id_has_a_card_with_the_checked_tables_and_a_frame(site: Path, slug: str) -> None:
+    page = (site / "envs" / slug / "index.html").read_text()
+    for title in ("Action Space", "Observation Space", "Rewards", "Starting State", "Episode End", "Arguments"):
+        assert title in page, title
+    for name in OBS_NAMES:
+        assert f"<code>{name}</code>" in page, name
+    for row in doc_tables.table("Info"):
+        assert row[-1].split()[0] in page, row
+    assert "Leaderboard" in page and "<code>oracle</code>" in page
+    assert (site / "envs" / f"{slug}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"env_version={slug[-1]}" in page
+
+
+def test_the_api_reference_comes_from_the_docstrings(site: Path) -> None:
+    env = (site / "api" / "env" / "index.html").read_text()
+    assert "PneumaticHopperEnv" in env and "Hopping-height control of a planar pneumatic one-legged hopper" in env
+    assert "VectorPneumaticHopperEnv" in (site / "api" / "vector" / "index.html").read_text()
+    assert "make" in (site / "api" / "baselines" / "index.html").read_text()
+    assert "run_episode" in (site / "api" / "harness" / "index.html").read_text()
+
+
+def test_links_outside_docs_point_to_the_repository_and_missing_files_are_reported() -> None:
+    hooks = _hooks()
+    md = (
+        "[readme](../README.md#set-up) [perf](../results/perf/perf.md) [in](model.md#apex) "
+        "[gone](../no_such_file.md) [web](https://example.org/x)\n```\n[code](../nope.md)\n```\n"
+    )
+    text, missing = hooks.outside_links(md, "install.md", REPO / "docs", "https://example.invalid/hopper_env")
+    assert "(https://example.invalid/hopper_env/blob/main/README.md#set-up)" in text
+    assert "(https://example.invalid/hopper_env/blob/main/results/perf/perf.md)" in text
+    assert "(model.md#apex)" in text and "(https://example.org/x)" in text and "[code](../nope.md)" in text
+    assert missing == ["../no_such_file.md"]
