@@ -19,6 +19,7 @@ import json
 import logging
 import os
 import re
+import warnings
 from importlib import metadata
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -135,7 +136,7 @@ def leaderboard_rows() -> str:
     ]
     head = ["rank", "policy", "overall score (cm)", "falls", "clipped actions"]
     return (
-        f"The top {LEADERBOARD_ROWS} of [`results/leaderboard/leaderboard.md`](../../results/leaderboard/leaderboard.md)"
+        f"The top {LEADERBOARD_ROWS} of [the leaderboard](../../results/leaderboard/leaderboard.md)"
         f" (`{data['command']}`, seeds {data['seeds'][0]}-{data['seeds'][-1]}, plant version"
         f" {data['plant_version']}); the tracking score and its cap are defined in [CI scoring](../ci.md).\n\n"
         + _table_md(head, rows)
@@ -231,8 +232,13 @@ def on_files(files: Files, config: MkDocsConfig) -> Files:
     files.append(File.generated(config, "cli.md", content=cli_page()))
     for env_id, version in ENV_IDS.items():
         slug = env_slug(env_id)
-        files.append(File.generated(config, f"envs/{slug}.png", content=frame_png(env_id)))
-        files.append(File.generated(config, f"envs/{slug}.md", content=env_card(env_id, version, f"{slug}.png")))
+        with warnings.catch_warnings():
+            # Gymnasium's "v0 is out of date": the v0 card is meant.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            png = frame_png(env_id)
+            card = env_card(env_id, version, f"{slug}.png")
+        files.append(File.generated(config, f"envs/{slug}.png", content=png))
+        files.append(File.generated(config, f"envs/{slug}.md", content=card))
     return files
 
 
