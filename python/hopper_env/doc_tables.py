@@ -17,7 +17,7 @@ def sections() -> list[tuple[str, str]]:
     from .env import PneumaticHopperEnv
 
     doc = inspect.getdoc(PneumaticHopperEnv) or ""
-    return [(m.group(1), m.group(2)) for m in re.finditer(r"^## (.+)\n(.*?)(?=^## |\Z)", doc, re.M | re.S)]
+    return [(m.group(1), m.group(2)) for m in re.finditer(r"^## ([^\n]+)\n(.*?)(?=^## |\Z)", doc, re.M | re.S)]
 
 
 def section(title: str) -> str:
