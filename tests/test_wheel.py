@@ -86,7 +86,7 @@ def test_the_wheel_installs_and_runs_without_rust(minor: str, wheel: Path, tmp_p
     score = subprocess.run(
         [bench, "score", "--scenario", "vertical_short", "--policy", "oracle", "--max-abs-error-cm", "0.05"], **run
     )
-    assert score.stdout.startswith("PASS vertical_short"), score.stdout
+    assert score.stdout.startswith("PASS: oracle on vertical_short"), score.stdout
     subprocess.run([bench, "reproduce", "--out", "paper", "--quiet"], **run)
     got, want = tmp_path / "paper", REPO / "results" / "paper"
     for name in REPRODUCED:
@@ -106,7 +106,7 @@ def test_release_workflow_builds_with_the_local_command_and_the_locked_maturin()
     release = (REPO / "examples" / "ci" / "release.yml").read_text()
     assert f'maturin build {BUILD_FLAGS} --out "$out"\n' in script
     linux = re.findall(r"os: (ubuntu[^,]*), target: (\w+), args: \"([^\"]*)\"", release)
-    assert sorted(t for _, t in linux) == ["aarch64", "x86_64"]
+    assert sorted(t for _, t, _ in linux) == ["aarch64", "x86_64"]
     assert all(args == f"{BUILD_FLAGS} --out dist" for _, _, args in linux)
     maturin = _pinned("maturin").split("==")[1]
     assert release.count(f'maturin-version: "{maturin}"') == 2
