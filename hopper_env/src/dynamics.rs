@@ -198,6 +198,12 @@ impl<'a> Dynamics<'a> {
             }
         };
         let lim = g.x_f_clip * l;
+        // The integrator also evaluates trial states that have blown up; a NaN or negative
+        // leg length there would make `clamp` panic. NaN passes on instead, so the step is
+        // rejected or the hop ends as `non_finite` (docs/integrator.md, Limits and failures).
+        if !(lim >= 0.0) {
+            return f64::NAN;
+        }
         x_f.clamp(-lim, lim)
     }
 
@@ -410,4 +416,44 @@ pub fn momentum(p: &PlantParams, s: &State) -> Vector2<f64> {
         p.m_s * s[XD] + p.m_u * s[XFD],
         p.m_s * s[YD] + p.m_u * s[YFD],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{ControlGains, PlantParams};
+
+    /// A trial state with a non-finite hip or foot (the integrator tries such states
+    /// after a blow-up) gives a non-finite derivative instead of a panic; found by
+    /// tests/test_properties.py.
+    #[test]
+    fn a_non_finite_trial_state_gives_nan_not_a_panic() {
+        let plant = PlantParams::default();
+        let gains = ControlGains::default();
+        let inputs = LoopInputs {
+            l_set: 0.27,
+            xdot_d: 0.5,
+            t_stance_prev: 0.1,
+            xdot_err_sum: 0.0,
+            l_set_prev: None,
+        };
+        let dynamics = Dynamics {
+            plant: &plant,
+            gains: &gains,
+            mode: Mode::Flight { stop: false },
+            inputs,
+        };
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut s = State::zeros();
+            s[Y] = 0.8;
+            s[YF] = bad;
+            let (d, _) = dynamics.eval(&s);
+            assert!(d.iter().any(|v| !v.is_finite()), "{d:?}");
+        }
+        // A foot above the hip: the leg length is finite, the offset still bounded.
+        let mut s = State::zeros();
+        s[Y] = 0.8;
+        s[YF] = 0.55;
+        assert!(dynamics.theta_d(&s, 0.25).is_finite());
+    }
 }
