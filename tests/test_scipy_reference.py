@@ -19,7 +19,13 @@ RUNNING = {
 }
 
 
-@pytest.mark.parametrize("scenario, setting", [("vertical", 0.27), ("vertical", 0.25), (RUNNING, 0.27)])
+#: The gauge reading: 501 kPa absolute in the chamber, 101 kPa behind the piston.
+BACKED = {**RUNNING, "name": "backed", "overrides": {"plant": {"p_0": 5.01e5, "p_back": 1.01e5}}}
+
+
+@pytest.mark.parametrize(
+    "scenario, setting", [("vertical", 0.27), ("vertical", 0.25), (RUNNING, 0.27), (BACKED, 0.25)]
+)
 def test_apex_heights_agree_with_the_scipy_implementation(scenario: object, setting: float) -> None:
     rtol, atol = 1e-9, 1e-10
     ours, _ = scipy_reference.run_rust(scenario, setting, 8, rtol, atol)

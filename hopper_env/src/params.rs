@@ -78,8 +78,11 @@ pub struct PlantParams {
     pub l_bottom: f64,
     /// Piston area A_p, m^2.
     pub a_p: f64,
-    /// Nominal chamber pressure P_0 at L = L_max, Pa.
+    /// Nominal chamber pressure P_0 at L = L_max, Pa (absolute).
     pub p_0: f64,
+    /// Pressure behind the piston p_back, Pa (absolute); 0 is the paper's Eq. 1. It
+    /// subtracts A_p p_back from the spring force (docs/model.md, Air spring).
+    pub p_back: f64,
     /// Polytropic exponent of the air spring: 1 isothermal (Eq. 1), 1.4 adiabatic.
     pub n_poly: f64,
     /// Viscous leg friction mu_k, N/(m/s).
@@ -108,6 +111,7 @@ impl Default for PlantParams {
             l_bottom: 0.08,
             a_p: 4.91e-4,
             p_0: 4.0e5,
+            p_back: 0.0,
             n_poly: 1.0,
             mu_k: 5.0,
             k_p_len: 1300.0,
@@ -125,28 +129,34 @@ impl PlantParams {
         self.a_p * self.p_0 * self.l_max
     }
 
-    /// Air-spring force F_air(L) = A_p P_0 (L_max / L)^n_poly, N (extending).
+    /// Air-spring force F_air(L) = A_p (P_0 (L_max / L)^n_poly - p_back), N (extending).
     #[inline]
     pub fn air_force(&self, l: f64) -> f64 {
         let ratio = self.l_max / l;
         let base = self.a_p * self.p_0;
-        if self.n_poly == 1.0 {
+        let chamber = if self.n_poly == 1.0 {
             base * ratio
         } else {
             base * ratio.powf(self.n_poly)
-        }
+        };
+        // With p_back = 0 this subtracts a zero, which IEEE 754 leaves exact for every
+        // chamber value but -0.0 (never reached: the chamber term is positive), so the
+        // default force is the paper's Eq. 1 bit for bit (docs/model.md, Air spring).
+        chamber - self.a_p * self.p_back
     }
 
     /// Potential energy of the air spring relative to L = L_max, J (minus the integral
     /// of F_air from L_max to L).
     pub fn air_potential(&self, l: f64) -> f64 {
         let base = self.a_p * self.p_0;
-        if self.n_poly == 1.0 {
+        let chamber = if self.n_poly == 1.0 {
             -base * self.l_max * (l / self.l_max).ln()
         } else {
             let n = self.n_poly;
             -base * self.l_max / (1.0 - n) * ((l / self.l_max).powf(1.0 - n) - 1.0)
-        }
+        };
+        // The back pressure's constant force -A_p p_back has potential A_p p_back (L - L_max).
+        chamber + self.a_p * self.p_back * (l - self.l_max)
     }
 
     /// Total mass m_s + m_u, kg.
@@ -165,6 +175,8 @@ impl PlantParams {
         check_range("plant.l_bottom", self.l_bottom, 1e-4, self.l_max * 0.99)?;
         check_range("plant.a_p", self.a_p, 1e-7, 1.0)?;
         check_range("plant.p_0", self.p_0, 1.0, 1e8)?;
+        // p_back above P_0 would pull the leg in at L_max.
+        check_range("plant.p_back", self.p_back, 0.0, self.p_0)?;
         check_range("plant.n_poly", self.n_poly, 1.0, 2.0)?;
         check_range("plant.mu_k", self.mu_k, 0.0, 1e4)?;
         check_range("plant.k_p_len", self.k_p_len, 1.0, 1e6)?;

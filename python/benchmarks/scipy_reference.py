@@ -104,7 +104,9 @@ class Model:
         x, y, phi, xf, yf, xd, yd, phid, xfd, yfd = s
         sp, cp, hx, hy, length, ux, uy, rdx, rdy, ldot, thetadot = self.kin(s)
         tau = c["k_p_att"] * phi + c["k_v_att"] * phid if c["hip_torque_enabled"] else 0.0
-        f_ax = p["a_p"] * p["p_0"] * (p["l_max"] / length) ** p["n_poly"] - p["mu_k"] * ldot
+        # The chamber's pressure less the back pressure on the piston (docs/model.md, Air spring).
+        f_air = p["a_p"] * (p["p_0"] * (p["l_max"] / length) ** p["n_poly"] - p["p_back"])
+        f_ax = f_air - p["mu_k"] * ldot
         bx, by = f_ax * ux - tau / length * uy, f_ax * uy + tau / length * ux
         relx, rely = hx - x, hy - y
         ds = np.array(

@@ -65,7 +65,7 @@ PLANT_READING_POLICIES = (
 #: The plant and profile readings (``configs/<lateral scenario>_<reading>.json``), in
 #: table order, with what each changes.
 PLANT_READINGS = {
-    "gauge": "P_0 read as gauge: p_0 = 501 kPa absolute",
+    "gauge": "P_0 read as gauge: p_0 = 501 kPa absolute, p_back = 101 kPa",
     "adiabatic": "adiabatic air spring: n_poly = 1.4",
     "i_s_02": "body inertia I_s = 0.2 kg m^2",
     "i_s_06": "body inertia I_s = 0.6 kg m^2",
