@@ -34,12 +34,15 @@ where
     if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
         return Err(ModelError::NonFinite);
     }
-    let resid = |l: f64| match phi(l) {
-        Ok(v) => Ok(v - l),
-        Err(ModelError::AboveRange { .. } | ModelError::SingularOnDescent { .. }) => {
-            Ok(f64::INFINITY)
+    let resid = |l: f64| {
+        crate::stats::record_map_eval();
+        match phi(l) {
+            Ok(v) => Ok(v - l),
+            Err(ModelError::AboveRange { .. } | ModelError::SingularOnDescent { .. }) => {
+                Ok(f64::INFINITY)
+            }
+            Err(e) => Err(e),
         }
-        Err(e) => Err(e),
     };
     let fa = resid(lo)?;
     if fa <= 0.0 {

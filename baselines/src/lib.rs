@@ -30,6 +30,7 @@ pub mod paper;
 pub mod readings;
 pub mod residual;
 pub mod stability;
+pub mod stats;
 
 pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
 pub use exact::{ExactTd1d, ExactTd2d};

@@ -18,11 +18,15 @@
 //! The integrator steps forward in `s = -ydot` (from `-ydot_lo-` up to `-ydot_td`),
 //! because `hopper_env`'s `Dopri5` takes positive steps only.
 
+use std::cell::Cell;
+
 use hopper_env::integrator::{self, SpanError, SpanOptions, StepError};
 use hopper_env::params::L_MAX_DEFAULT;
 use hopper_env::PlantParams;
 use nalgebra::{SVector, Vector1, Vector2};
 use serde::{Deserialize, Serialize};
+
+use crate::stats;
 
 /// Lower end of the leg-setting range the policies return (the env's default action
 /// box is `[L_SET_MIN, L_MAX_DEFAULT]`); one constant with the core's.
@@ -393,7 +397,20 @@ where
         first_step_atol: tol.atol,
         max_steps: tol.max_steps,
     };
-    integrator::integrate(f, (s0, s1), y0, &opts, check).map_err(|e| match e {
+    // Counted for results/paper/convergence.md (crate::stats); counting leaves every
+    // value the integration computes unchanged.
+    let (steps, evals) = (Cell::new(0u32), Cell::new(0u32));
+    let counted_f = |s: f64, y: &SVector<f64, N>| {
+        evals.set(evals.get() + 1);
+        f(s, y)
+    };
+    let counted_check = |s: f64, y: &SVector<f64, N>| {
+        steps.set(steps.get() + 1);
+        check(s, y)
+    };
+    let out = integrator::integrate(&counted_f, (s0, s1), y0, &opts, counted_check);
+    stats::record_integration(steps.get(), evals.get());
+    out.map_err(|e| match e {
         SpanError::BadSpan => ModelError::NonFinite,
         SpanError::NonFiniteStart => ModelError::Singular,
         SpanError::Step { error, s, y } => on_descent(s, &y).unwrap_or(error.into()),
