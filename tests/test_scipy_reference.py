@@ -24,7 +24,7 @@ BACKED = {**RUNNING, "name": "backed", "overrides": {"plant": {"p_0": 5.01e5, "p
 
 
 @pytest.mark.parametrize(
-    "scenario, setting", [("vertical", 0.27), ("vertical", 0.25), (RUNNING, 0.27), (BACKED, 0.25)]
+    "scenario, setting", [("vertical", 0.27), ("vertical", 0.25), (RUNNING, 0.27), (BACKED, 0.275)]
 )
 def test_apex_heights_agree_with_the_scipy_implementation(scenario: object, setting: float) -> None:
     rtol, atol = 1e-9, 1e-10

@@ -8,7 +8,7 @@
 //! time from one `Instant` around `act`. The counts are deterministic; the times are
 //! this machine's under its load at the time (written into the file).
 //!
-//! `cargo run --release -p baselines --example convergence -- results/paper/convergence`
+//! `cargo run --release -p baselines --example convergence -- results/convergence/convergence`
 //! writes `<stem>.md` and `<stem>.json` (docs/baselines.md, Convergence and timing).
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -115,13 +115,17 @@ fn q4(v: &Value) -> [String; 4] {
 fn main() {
     let stem = std::env::args()
         .nth(1)
-        .unwrap_or_else(|| "results/paper/convergence".into());
+        .unwrap_or_else(|| "results/convergence/convergence".into());
     let load = std::fs::read_to_string("/proc/loadavg")
         .ok()
         .and_then(|s| s.split_whitespace().next().map(str::to_string))
         .unwrap_or_else(|| "unknown".into());
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
-    let policies: Vec<&str> = NAMES.iter().copied().filter(|n| is_model_baseline(n)).collect();
+    let policies: Vec<&str> = NAMES
+        .iter()
+        .copied()
+        .filter(|n| is_model_baseline(n))
+        .collect();
     let mut rows = Vec::new();
     let mut md = String::new();
     let _ = writeln!(md, "# Convergence and timing of the model solves\n");
@@ -161,10 +165,7 @@ fn main() {
         }
         let refs: Vec<&Decision> = all.iter().collect();
         let total = summary(&refs);
-        for (scenario, s, end) in per_scenario
-            .into_iter()
-            .chain([("all three", total, None)])
-        {
+        for (scenario, s, end) in per_scenario.into_iter().chain([("all three", total, None)]) {
             let share = if s["one_integration_decisions"].as_u64() == Some(0) {
                 "-".to_string()
             } else {

@@ -32,11 +32,17 @@ fn back_pressure_shifts_the_force_by_a_p_p_back() {
             // One rounding of the subtraction in the force, one here: within 2 ulp of the
             // larger operand.
             let ulp = base.air_force(l) * f64::EPSILON;
-            assert!((d - shift).abs() <= 2.0 * ulp, "L = {l}: shift {d} vs {shift}");
+            assert!(
+                (d - shift).abs() <= 2.0 * ulp,
+                "L = {l}: shift {d} vs {shift}"
+            );
         }
         // The static force at L_max is A_p (P_0 - p_back).
         let f_max = backed.air_force(backed.l_max);
-        assert!((f_max - backed.a_p * (backed.p_0 - P_ATM)).abs() < 1e-9, "{f_max}");
+        assert!(
+            (f_max - backed.a_p * (backed.p_0 - P_ATM)).abs() < 1e-9,
+            "{f_max}"
+        );
     }
 }
 
@@ -68,7 +74,11 @@ fn back_pressure_potential_is_minus_the_integral_of_the_force() {
     let h = 1e-6;
     for l in lengths() {
         let slope = (p.air_potential(l + h) - p.air_potential(l - h)) / (2.0 * h);
-        assert!((slope + p.air_force(l)).abs() < 1e-5, "L = {l}: {slope} vs {}", p.air_force(l));
+        assert!(
+            (slope + p.air_force(l)).abs() < 1e-5,
+            "L = {l}: {slope} vs {}",
+            p.air_force(l)
+        );
     }
 }
 
@@ -80,7 +90,10 @@ fn back_pressure_is_validated_with_its_range() {
             ..PlantParams::default()
         };
         let msg = p.validate().unwrap_err().to_string();
-        assert!(msg.contains("plant.p_back") && msg.contains("[0, 400000]"), "{msg}");
+        assert!(
+            msg.contains("plant.p_back") && msg.contains("[0, 400000]"),
+            "{msg}"
+        );
     }
     let ok = PlantParams {
         p_back: P_ATM,

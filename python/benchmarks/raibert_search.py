@@ -117,7 +117,7 @@ def main() -> None:
         "",
         f"Written by `{cmd}` (hopper_env {hopper_env.__version__}, plant version {hopper_env.PLANT_VERSION}, "
         "seed 0; the rule and the criterion in the script's docstring and docs/model.md, Foot placement). "
-        "The plain rule x_f = s xdot T_s / 2 + k_xdot (xdot - xdot_d) (s = 1: `placement = \"raibert\"`; the "
+        'The plain rule x_f = s xdot T_s / 2 + k_xdot (xdot - xdot_d) (s = 1: `placement = "raibert"`; the '
         f"form used here reproduces it bit for bit at s = 1: {'yes' if same else 'NO'}), with the stance "
         "attitude servo's gains. Searched region, the union of "
         + " and ".join(
@@ -143,7 +143,8 @@ def main() -> None:
         "",
         "All points:",
         "",
-        "| s | k_xdot | k_p_att | k_v_att | holds | stopped at | end | hops | target there, m/s | held | ramp, per hop |",
+        "| s | k_xdot | k_p_att | k_v_att | holds | stopped at | end | hops | target there, m/s | held "
+        "| ramp, per hop |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:

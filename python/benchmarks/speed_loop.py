@@ -80,6 +80,24 @@ class JitterSetting:
         return float(0.27 + 0.012 * sign * self.rng.uniform() + 0.004 * self.rng.standard_normal())
 
 
+class NeutralSetting:
+    """A workload that stands in for no controller: each hop's setting drawn
+    independently, uniform on [``lo``, ``hi``] m, from its own seed (issue 23: no plant
+    parameter chosen on a workload that imitates one contestant)."""
+
+    needs_env = False
+
+    def __init__(self, seed: int, lo: float, hi: float) -> None:
+        self.seed, self.lo, self.hi = seed, lo, hi
+        self.reset()
+
+    def reset(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+
+    def __call__(self, obs: Any) -> float:
+        return float(self.rng.uniform(self.lo, self.hi))
+
+
 class ConstantSetting:
     """The same setting (m) at every hop."""
 
@@ -96,10 +114,13 @@ class ConstantSetting:
 
 
 def policy_of(name: str) -> Any:
-    """A registered baseline, ``jitter:<seed>`` for the tuning workload, or
-    ``constant:<setting in m>``."""
+    """A registered baseline, ``jitter:<seed>`` for the tuning workload,
+    ``neutral:<seed>:<lo>:<hi>`` for the neutral one, or ``constant:<setting in m>``."""
     if name.startswith("jitter:"):
         return JitterSetting(int(name.split(":", 1)[1]))
+    if name.startswith("neutral:"):
+        _, seed, lo, hi = name.split(":")
+        return NeutralSetting(int(seed), float(lo), float(hi))
     if name.startswith("constant:"):
         return ConstantSetting(float(name.split(":", 1)[1]))
     return baselines.make(name)

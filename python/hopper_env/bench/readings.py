@@ -267,7 +267,8 @@ def why_table_iv(tables: dict[str, list[dict[str, Any]]], maps: dict[str, Any]) 
         f"lift-off angle (`paper_2d_kinematic_symmetric_lo_fixed_point`) "
         f"{_pair(t1, 'paper_2d_kinematic_symmetric_lo_fixed_point')}.",
         f"4. **The plant the paper leaves open moves the rest** (models told the plant): P_0 read as "
-        f"gauge (501 kPa absolute, 101 kPa behind the piston) gives `paper_1d` {_pair(t2, 'paper_1d', '_gauge')}, `paper_1d_fixed_point` "
+        f"gauge (501 kPa absolute, 101 kPa behind the piston) gives `paper_1d` {_pair(t2, 'paper_1d', '_gauge')}, "
+        f"`paper_1d_fixed_point` "
         f"{_pair(t2, 'paper_1d_fixed_point', '_gauge')}, `exact_td_1d` {_pair(t2, 'exact_td_1d', '_gauge')}; "
         f"an adiabatic spring gives `paper_1d` {_pair(t2, 'paper_1d', '_adiabatic')}; {i_s_text}.",
         "",
