@@ -1,6 +1,6 @@
 # The documentation site over docs/ (docs/install.md, The documentation site):
 #   pip install ".[docs]" && mkdocs build --strict      # into site/
-# tests/test_docs.py builds it with warnings as errors. The CLI reference and the
+# tests/repo/test_docs.py builds it with warnings as errors. The CLI reference and the
 # environment cards are generated at build time (scripts/mkdocs_hooks.py); the API
 # reference comes from the docstrings (mkdocstrings).
 site_name: hopper_env

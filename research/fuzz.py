@@ -3,7 +3,7 @@ documented ranges, see docs/model.md, Parameters) x random actions, for N minute
 
     python -m research.fuzz --minutes 10 [--seed 0]
 
-Each case checks what tests/test_properties.py checks (observations in the
+Each case checks what tests/env/test_properties.py checks (observations in the
 observation space, finite rewards, every snapshot restores and replays bit for bit,
 no exception but the documented refusals) and prints cases, steps, failures by reason,
 the slowest hop, and any violation with the case seed that reproduces it. Exit status

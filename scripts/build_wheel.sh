@@ -4,7 +4,7 @@
 # later, linked by zig (the ziglang package, requirements/tools.in) against old glibc
 # symbols and checked by maturin's auditwheel, so that it carries the manylinux_2_28 tag
 # (docs/install.md, The wheel). The builtin scenarios are compiled into the extension.
-# examples/ci/release.yml runs the same maturin command on Linux (tests/test_wheel.py
+# examples/ci/release.yml runs the same maturin command on Linux (tests/repo/test_wheel.py
 # compares them).
 #
 #   bash scripts/build_wheel.sh          # into dist/

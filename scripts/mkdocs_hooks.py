@@ -4,7 +4,7 @@
   go stale: the CLI reference (`hopper-bench <command> --help`, from the argparse parser
   behind the `hopper-bench` entry point) and one card per environment id in Gymnasium's
   layout (the sections and tables of the `PneumaticHopperEnv` docstring, which
-  tests/test_schema.py checks, a rendered frame, the leaderboard's top rows).
+  tests/env/test_schema.py checks, a rendered frame, the leaderboard's top rows).
 - Links to files outside docs/ (README.md, results/, source files) point to the file in
   the repository (`repo_url`), after checking that the file exists: a link to a missing
   file fails `mkdocs build --strict` like a broken link inside the site, which MkDocs

@@ -2,7 +2,7 @@
 
 Usage: python scripts/quickstart.py [README.md]
 
-Run against an installed wheel by tests/test_wheel.py and by examples/ci/release.yml's
+Run against an installed wheel by tests/repo/test_wheel.py and by examples/ci/release.yml's
 install test (docs/install.md, The wheel), so that the snippet users copy is the one that
 is tested. Exits 1 when the README has no such block.
 """

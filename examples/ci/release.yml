@@ -2,9 +2,9 @@
 # install each wheel on its own platform and run the quick start and a score there.
 # Copy to .github/workflows/release.yml (docs/install.md, Wheels for other platforms).
 # NOT RUN HERE: this project's CI is `bash scripts/check.sh` on one Linux machine, which
-# builds and tests the Linux x86_64 wheel only (scripts/build_wheel.sh, tests/test_wheel.py).
+# builds and tests the Linux x86_64 wheel only (scripts/build_wheel.sh, tests/repo/test_wheel.py).
 # The Linux build runs the command of scripts/build_wheel.sh, with the lock's maturin
-# (requirements/test-py311.txt); tests/test_wheel.py checks both.
+# (requirements/test-py311.txt); tests/repo/test_wheel.py checks both.
 name: release wheels
 
 on:

@@ -425,7 +425,7 @@ mod tests {
 
     /// A trial state with a non-finite hip or foot (the integrator tries such states
     /// after a blow-up) gives a non-finite derivative instead of a panic; found by
-    /// tests/test_properties.py.
+    /// tests/env/test_properties.py.
     #[test]
     fn a_non_finite_trial_state_gives_nan_not_a_panic() {
         let plant = PlantParams::default();

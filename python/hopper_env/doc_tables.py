@@ -1,6 +1,6 @@
 """The sections and tables of the environment's docstring (``PneumaticHopperEnv``).
 
-One reader for both places that use them: tests/test_schema.py checks the tables against
+One reader for both places that use them: tests/env/test_schema.py checks the tables against
 the core's layout tables, and the documentation site's environment cards
 (scripts/mkdocs_hooks.py) are built from them, so a card shows what the tests check
 (docs/install.md, The documentation site).

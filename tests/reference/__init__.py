@@ -1,1 +1,1 @@
-"""Reference implementations the tests check the core against (tests/test_scipy_reference.py)."""
+"""Reference implementations the tests check the core against (tests/env/test_scipy_reference.py)."""

@@ -1,7 +1,7 @@
 """An independent, plain ``scipy.integrate.solve_ivp`` implementation of the plant of
 docs/model.md, written from the model description (not from the Rust code), used two ways:
 
-- as a physics cross-check (``tests/test_scipy_reference.py``): the apex heights of the
+- as a physics cross-check (``tests/env/test_scipy_reference.py``): the apex heights of the
   Rust simulator and of this implementation agree;
 - as the speed reference of docs/performance.md (``python -m tests.reference.scipy_reference``):
   hops per second of both, side by side in one run.

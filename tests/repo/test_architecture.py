@@ -7,7 +7,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "python" / "hopper_env"
+PACKAGE = Path(__file__).resolve().parents[2] / "python" / "hopper_env"
 #: Most lines of bench/cli.py: the parser entries and the dispatch, no command's body.
 CLI_MAX_LINES = 250
 #: Most lines of any function or method in the package.

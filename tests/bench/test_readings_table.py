@@ -83,7 +83,7 @@ def test_a_real_short_run_goes_into_the_table_unchanged() -> None:
 
 
 def test_plant_jobs_name_the_configs_scenarios() -> None:
-    root = Path(__file__).resolve().parents[1] / "configs"
+    root = Path(__file__).resolve().parents[2] / "configs"
     for sc, _, _ in readings.plant_jobs():
         assert (root / f"{sc}.json").is_file(), sc
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import hopper_env
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BUILTIN = hopper_env.builtin_scenarios()
 
 

@@ -14,7 +14,7 @@ import pytest
 
 from hopper_env import OBS_NAMES, doc_tables
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _hooks() -> ModuleType:

@@ -15,7 +15,7 @@ from hopper_env import PLANT_VERSION, PneumaticHopperEnv
 from hopper_env.bench import compare, harness
 from hopper_env.bench.cli import main
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 WORSE = (
     "from hopper_env import baselines\n_b = baselines.make('paper_1d')\ndef policy(obs):\n    return _b(obs) + 0.02\n"
 )

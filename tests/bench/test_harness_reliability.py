@@ -18,7 +18,7 @@ from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
 from hopper_env.bench.errors import HarnessError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def bench(*args: str, path: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess[str]:

@@ -169,7 +169,7 @@ def test_grids_inherit_the_top_level_and_add_policies(tmp_path: Path) -> None:
 
 
 def test_the_shipped_robustness_sweep_is_valid() -> None:
-    sw = sweep_mod.load(Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "robustness.json")
+    sw = sweep_mod.load(Path(__file__).resolve().parents[2] / "configs" / "sweeps" / "robustness.json")
     assert [g.name for g in sw.grids] == ["random_targets", "lateral_050"]
     assert all(len(sw.variants()) for g in sw.grids)
     axes = {a for _, _, a, _, _ in sw.points}

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 LOCK = REPO / "requirements" / "test-py311.txt"
 #: The flags of scripts/build_wheel.sh's maturin command, also release.yml's Linux args.
 BUILD_FLAGS = "--release --zig --compatibility manylinux_2_28 --auditwheel check"

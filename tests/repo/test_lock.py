@@ -14,7 +14,7 @@ from types import ModuleType
 import tomllib
 from packaging.requirements import Requirement
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 LOCK = REPO / "requirements" / "test-py311.txt"
 CHECK = REPO / "scripts" / "check.sh"
 LOCK_SH = REPO / "scripts" / "lock.sh"

@@ -13,7 +13,7 @@ from hopper_env.bench.cli import main
 
 SEEDS = "0-4"
 GRID = ["--scenario", "vertical_short", "--scenario", "vertical_noisy"]
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

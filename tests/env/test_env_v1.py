@@ -28,7 +28,7 @@ from hopper_env.env import (
     NORMALIZED_SCALE_BELOW_V1,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _a(x: float) -> np.ndarray:

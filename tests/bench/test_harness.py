@@ -131,7 +131,7 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path: Path) -> None:
 
 
 def test_the_example_controller_runs_through_the_harness() -> None:
-    examples = Path(__file__).resolve().parents[1] / "python" / "examples"
+    examples = Path(__file__).resolve().parents[2] / "python" / "examples"
     env = dict(__import__("os").environ, PYTHONPATH=str(examples))
     p = subprocess.run(
         [

@@ -26,7 +26,7 @@ TINY: dict[str, Any] = {
         {"path": "noise", "scale": True, "of": {"height": 0.002, "rate": 0.02}, "values": [0, 2]},
     ],
 }
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
