@@ -18,7 +18,8 @@
 //! The integrator steps forward in `s = -ydot` (from `-ydot_lo-` up to `-ydot_td`),
 //! because `hopper_env`'s `Dopri5` takes positive steps only.
 
-use hopper_env::integrator::{self, SpanError, SpanOptions, StepError};
+use hopper_env::integrator::span::{self, SpanError, SpanOptions};
+use hopper_env::integrator::StepError;
 use hopper_env::params::L_MAX_DEFAULT;
 use hopper_env::PlantParams;
 use nalgebra::{SVector, Vector1, Vector2};
@@ -365,7 +366,7 @@ fn stance_check(s: f64, l: f64, accel: f64, l_stop: f64) -> Option<ModelError> {
 }
 
 /// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with
-/// [`hopper_env::integrator::integrate`]. `rtol`/`atol` go to `Dopri5`; the initial step
+/// [`hopper_env::integrator::span::integrate`]. `rtol`/`atol` go to `Dopri5`; the initial step
 /// is chosen from the first component with the caller's unscaled `tol` (Hairer's
 /// heuristic), so that the 1-state and 2-state models start alike. `check(s, y)`
 /// returning an error ends the integration with it. Only for the stance models
@@ -393,7 +394,7 @@ where
         first_step_atol: tol.atol,
         max_steps: tol.max_steps,
     };
-    integrator::integrate(f, (s0, s1), y0, &opts, check).map_err(|e| match e {
+    span::integrate(f, (s0, s1), y0, &opts, check).map_err(|e| match e {
         SpanError::BadSpan => ModelError::NonFinite,
         SpanError::NonFiniteStart => ModelError::Singular,
         SpanError::Step { error, s, y } => on_descent(s, &y).unwrap_or(error.into()),

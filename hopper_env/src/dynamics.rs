@@ -37,6 +37,11 @@ pub const XFD: usize = 8;
 /// Index of the foot vertical speed ydot_f, m/s.
 pub const YFD: usize = 9;
 
+/// The light, fast coordinates (foot position and velocity, body pitch rate) that the
+/// integrator holds to `integrator.atol_fast` rather than `atol` (see
+/// [`crate::integrator::IntegratorOptions::atol_fast`]).
+pub const FAST_COMPONENTS: [usize; 5] = [XF, YF, PHID, XFD, YFD];
+
 #[inline]
 fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     a.x * b.y - a.y * b.x

@@ -19,19 +19,6 @@ pub use crate::action::{ActionMode, BasePolicy, EnvVersion};
 pub use crate::options::EnvOptions;
 pub use crate::reward::{reward, Reward};
 
-/// Where an episode stands.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Status {
-    /// `reset` not called yet.
-    NotReset,
-    /// Hops remain.
-    Running,
-    /// Ended by a failure (its reason).
-    Terminated(String),
-    /// Ended at the hop limit.
-    Truncated,
-}
-
 pub use crate::info::StepInfo;
 
 /// What one hop returns.
@@ -70,7 +57,7 @@ struct EpisodeState {
     base_action: f64,
 }
 
-pub use crate::snapshot::EnvState;
+pub use crate::snapshot::{EnvState, Status};
 
 /// The per-hop environment: one [`HopperEnv::step`] is one hop from apex to apex.
 #[derive(Clone)]

@@ -77,3 +77,31 @@ pub enum HopperError {
     #[error("invalid state snapshot: {0}")]
     BadSnapshot(String),
 }
+
+/// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
+pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(HopperError::OutOfRange {
+            field: field.to_string(),
+            value,
+            lo,
+            hi,
+        })
+    }
+}
+
+/// Checks `lo <= value <= hi` for a count, naming `field` in the error.
+pub(crate) fn check_count(field: &str, value: u32, lo: u32, hi: u32) -> Result<(), HopperError> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(HopperError::OutOfRange {
+            field: field.to_string(),
+            value: value as f64,
+            lo: lo as f64,
+            hi: hi as f64,
+        })
+    }
+}

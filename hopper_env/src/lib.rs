@@ -12,7 +12,6 @@
 pub const PLANT_VERSION: u32 = 3;
 
 pub mod action;
-pub mod dop853;
 pub mod dynamics;
 pub mod env;
 pub mod error;
@@ -22,12 +21,10 @@ pub mod observation;
 pub mod options;
 pub mod params;
 pub mod reward;
-pub mod rodas;
 pub mod roots;
 pub mod scenario;
 pub mod sim;
 pub mod snapshot;
-pub mod stepper;
 pub mod strict_json;
 pub mod vec_env;
 pub mod worker_pool;
@@ -35,11 +32,9 @@ pub mod worker_pool;
 pub use action::{ActionMode, BasePolicy, EnvVersion};
 pub use env::{HopperEnv, StepInfo, StepResult};
 pub use error::HopperError;
+pub use integrator::{IntegratorOptions, Method};
 pub use observation::Observation;
 pub use options::EnvOptions;
-pub use params::{
-    ControlGains, FootPlacement, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT,
-    L_SET_MIN,
-};
+pub use params::{ControlGains, FootPlacement, PlantParams, SimConfig, L_MAX_DEFAULT, L_SET_MIN};
 pub use scenario::Scenario;
 pub use sim::{FailureReason, HopRecord, Simulator};

@@ -1,4 +1,5 @@
-//! Plant parameters, low-level controller gains and integrator options.
+//! Plant parameters, low-level controller gains, and the configuration that holds them
+//! with the integrator's options ([`crate::integrator::IntegratorOptions`]).
 //!
 //! Every struct deserialises with unknown keys rejected and missing keys taken from the
 //! defaults (docs/model.md, Parameters: the paper's Table III), and has a `validate()` whose error
@@ -6,10 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::{PHID, XF, XFD, YF, YFD};
-use crate::error::HopperError;
-use crate::integrator::Dopri5Options;
-use crate::stepper::Method;
+use crate::error::{check_range, HopperError};
+use crate::integrator::IntegratorOptions;
 
 /// Lower end of the leg setting's range, m: the default lower bound of the action box
 /// and the baselines' lower clamp (see docs/environment.md, Action).
@@ -29,34 +28,6 @@ pub const K_TS_L_DEFAULT: f64 = 0.65;
 
 /// Default stance attitude damping k_v,att, N m s/rad (see docs/model.md, Foot placement).
 pub const K_V_ATT_DEFAULT: f64 = 20.0;
-
-/// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.
-pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), HopperError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(HopperError::OutOfRange {
-            field: field.to_string(),
-            value,
-            lo,
-            hi,
-        })
-    }
-}
-
-/// Checks `lo <= value <= hi` for a count, naming `field` in the error.
-fn check_count(field: &str, value: u32, lo: u32, hi: u32) -> Result<(), HopperError> {
-    if (lo..=hi).contains(&value) {
-        Ok(())
-    } else {
-        Err(HopperError::OutOfRange {
-            field: field.to_string(),
-            value: value as f64,
-            lo: lo as f64,
-            hi: hi as f64,
-        })
-    }
-}
 
 /// Physical parameters of the hopper (SI units).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -269,112 +240,6 @@ impl ControlGains {
     }
 }
 
-/// Options of the integrator and of the hang guards.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct IntegratorOptions {
-    /// The Runge-Kutta method (docs/integrator.md, Method).
-    pub method: Method,
-    /// Relative tolerance of the local error.
-    pub rtol: f64,
-    /// Absolute tolerance of the local error (state units).
-    pub atol: f64,
-    /// Absolute tolerance of the light, fast coordinates (foot position and velocity,
-    /// body pitch rate). Their local errors hardly reach the apex height, and holding
-    /// them to `atol` cost a third more steps on lateral runs for no change there; the
-    /// 100-fold tightening test guards the choice.
-    pub atol_fast: f64,
-    /// Largest step, s.
-    pub h_max: f64,
-    /// Smallest step before the integrator gives up, s.
-    pub h_min: f64,
-    /// Event times are located to this accuracy, s.
-    pub event_tol: f64,
-    /// A phase longer than this (simulated) is an integrator failure, s.
-    pub max_phase_time: f64,
-    /// A phase taking more accepted + rejected steps than this is an integrator failure.
-    pub max_phase_steps: u32,
-    /// A hop with more transitions (events) than this is an integrator failure: the
-    /// guards are chattering.
-    pub max_transitions: u32,
-    /// The work budget of one hop: accepted + rejected steps + transitions, over all
-    /// its phases. A hop that needs more is an integrator failure; the range's top,
-    /// [`MAX_HOP_STEPS_LIMIT`], keeps any hop well under 0.1 s (see docs/integrator.md,
-    /// Limits).
-    pub max_hop_steps: u32,
-}
-
-/// Default of [`IntegratorOptions::max_hop_steps`]: about 40 times the work of the
-/// costliest hop of the shipped scenarios (253 steps).
-pub const MAX_HOP_STEPS_DEFAULT: u32 = 10_000;
-/// Highest allowed [`IntegratorOptions::max_hop_steps`]: at the costliest steps seen
-/// in fuzzing (about 6 us each on a loaded machine), about 0.1 s a hop.
-pub const MAX_HOP_STEPS_LIMIT: u32 = 20_000;
-
-impl Default for IntegratorOptions {
-    fn default() -> Self {
-        Self {
-            // The cheapest method of the measured sweep, at the loosest tolerances
-            // that hold the accuracy constraint ten times over (docs/integrator.md,
-            // Accuracy).
-            method: Method::Dop853,
-            rtol: 1e-6,
-            atol: 1e-7,
-            atol_fast: 1e-5,
-            h_max: 0.02,
-            h_min: 1e-13,
-            event_tol: 1e-12,
-            max_phase_time: 5.0,
-            max_phase_steps: 100_000,
-            max_transitions: 10_000,
-            max_hop_steps: MAX_HOP_STEPS_DEFAULT,
-        }
-    }
-}
-
-impl IntegratorOptions {
-    /// The stepper options: these tolerances and step bounds, with the light, fast
-    /// coordinates (foot position and velocity, body pitch rate) held to `atol_fast`.
-    pub fn dopri5(&self) -> Dopri5Options {
-        Dopri5Options::new(self.rtol, self.atol, self.h_max, self.h_min)
-            .with_fast_components(&[XF, YF, PHID, XFD, YFD], self.atol_fast)
-    }
-
-    /// Checks every field against its allowed range (the error names it).
-    pub fn validate(&self) -> Result<(), HopperError> {
-        check_range("integrator.rtol", self.rtol, 1e-15, 1e-2)?;
-        check_range("integrator.atol", self.atol, 1e-16, 1e-2)?;
-        check_range("integrator.atol_fast", self.atol_fast, 1e-16, 1e-2)?;
-        check_range("integrator.h_max", self.h_max, 1e-6, 1.0)?;
-        check_range("integrator.h_min", self.h_min, 1e-16, 1e-6)?;
-        check_range("integrator.event_tol", self.event_tol, 1e-15, 1e-9)?;
-        check_range(
-            "integrator.max_phase_time",
-            self.max_phase_time,
-            0.01,
-            1000.0,
-        )?;
-        check_count(
-            "integrator.max_phase_steps",
-            self.max_phase_steps,
-            10,
-            10_000_000,
-        )?;
-        check_count(
-            "integrator.max_transitions",
-            self.max_transitions,
-            10,
-            1_000_000,
-        )?;
-        check_count(
-            "integrator.max_hop_steps",
-            self.max_hop_steps,
-            10,
-            MAX_HOP_STEPS_LIMIT,
-        )
-    }
-}
-
 /// Everything the hybrid simulator needs besides the state.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -399,19 +264,6 @@ impl SimConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn transition_limit_is_validated_with_its_range() {
-        let mut o = IntegratorOptions::default();
-        assert_eq!(o.max_transitions, 10_000);
-        assert!(o.validate().is_ok());
-        o.max_transitions = 5;
-        let msg = o.validate().unwrap_err().to_string();
-        assert!(
-            msg.contains("integrator.max_transitions") && msg.contains("[10, 1000000]"),
-            "{msg}"
-        );
-    }
 
     #[test]
     fn integral_gains_are_validated_with_their_ranges() {

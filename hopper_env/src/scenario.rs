@@ -5,10 +5,10 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+use crate::error::check_range;
 use crate::error::HopperError;
-use crate::params::{
-    check_range, ControlGains, IntegratorOptions, PlantParams, SimConfig, L_MAX_DEFAULT, L_SET_MIN,
-};
+use crate::integrator::IntegratorOptions;
+use crate::params::{ControlGains, PlantParams, SimConfig, L_MAX_DEFAULT, L_SET_MIN};
 use crate::strict_json::from_str_named;
 
 /// Drop state of the first apex: body at rest (vertically) at `y0`, level, leg at L_max.

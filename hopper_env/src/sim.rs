@@ -6,12 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
     project_to_stop, stop_impact, touchdown_map, Dynamics, Forces, Kinematics, LoopInputs, Mode,
-    State, PHI, PHID, STATE_DIM, STATE_NAMES, XD, XFD, Y, YD, YF, YFD,
+    State, FAST_COMPONENTS, PHI, PHID, STATE_DIM, STATE_NAMES, XD, XFD, Y, YD, YF, YFD,
 };
+use crate::integrator::stepper::{AcceptedStep, Interpolant, RkStepper, StepperState};
 use crate::integrator::StepError;
 use crate::params::{FootPlacement, SimConfig};
 use crate::roots::illinois;
-use crate::stepper::{AcceptedStep, Interpolant, RkStepper, StepperState};
 
 /// Flight is split at the apex: before it the setting is L_max, after it the action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -219,7 +219,7 @@ const EVENT_MAX_ITER: u32 = 200;
 
 /// State of the body at a transition, in the quantities of the paper's Table II.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Snapshot {
+pub struct TransitionState {
     /// Time, s.
     pub t: f64,
     /// Body c.m. x, m.
@@ -242,7 +242,7 @@ pub struct Snapshot {
     pub thetadot: f64,
 }
 
-impl Snapshot {
+impl TransitionState {
     fn of(cfg: &SimConfig, t: f64, s: &State) -> Self {
         let k = Kinematics::of(&cfg.plant, s);
         Self {
@@ -264,15 +264,15 @@ impl Snapshot {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct HopRecord {
     /// Apex at which the hop started.
-    pub start: Snapshot,
+    pub start: TransitionState,
     /// Touch-down (just before the foot stops; body rates are unchanged by it).
-    pub touchdown: Snapshot,
+    pub touchdown: TransitionState,
     /// Lift-off just before the stop impact (`lo-`).
-    pub liftoff_minus: Snapshot,
+    pub liftoff_minus: TransitionState,
     /// Lift-off just after the stop impact (`lo+`).
-    pub liftoff_plus: Snapshot,
+    pub liftoff_plus: TransitionState,
     /// Apex at which the hop ended.
-    pub apex: Snapshot,
+    pub apex: TransitionState,
     /// Apex to touch-down, s.
     pub t_descent: f64,
     /// Touch-down to lift-off, s.
@@ -380,7 +380,10 @@ impl Simulator {
         s[XD] = xdot0;
         s[YF] = y0 - p.d_hip - p.l_max;
         s[XFD] = xdot0;
-        let integ = StepperState::new(cfg.integrator.method, &cfg.integrator.dopri5());
+        let integ = StepperState::new(
+            cfg.integrator.method,
+            &cfg.integrator.stepper_options(&FAST_COMPONENTS),
+        );
         let st = SimState {
             t: 0.0,
             s,
@@ -745,7 +748,7 @@ impl Simulator {
         obs: &mut O,
     ) -> Result<(), Failure> {
         *rec = HopRecord {
-            start: Snapshot::of(&self.cfg, self.st.t, &self.st.s),
+            start: TransitionState::of(&self.cfg, self.st.t, &self.st.s),
             ..Default::default()
         };
         self.st.phase = Phase::Descent;
@@ -771,7 +774,7 @@ impl Simulator {
             self.st.s = ye;
             match ev {
                 Event::Apex => {
-                    rec.apex = Snapshot::of(&self.cfg, te, &ye);
+                    rec.apex = TransitionState::of(&self.cfg, te, &ye);
                     rec.t_ascent = te - rec.liftoff_minus.t;
                     self.integrate_speed_error();
                     return Ok(());
@@ -814,7 +817,7 @@ impl Simulator {
     /// of `t_descent` (s): the foot stops and stance begins.
     fn touch_down(&mut self, rec: &mut HopRecord, t_descent: f64, ye: &State) {
         let p = &self.cfg.plant;
-        rec.touchdown = Snapshot::of(&self.cfg, self.st.t, ye);
+        rec.touchdown = TransitionState::of(&self.cfg, self.st.t, ye);
         rec.touchdown_energy_loss = 0.5 * p.m_u * (ye[XFD] * ye[XFD] + ye[YFD] * ye[YFD]);
         rec.t_descent = t_descent;
         self.st.s = touchdown_map(ye);
@@ -827,7 +830,7 @@ impl Simulator {
     fn lift_off(&mut self, rec: &mut HopRecord, unloaded: bool, ye: &State) {
         let p = &self.cfg.plant;
         let te = self.st.t;
-        rec.liftoff_minus = Snapshot::of(&self.cfg, te, ye);
+        rec.liftoff_minus = TransitionState::of(&self.cfg, te, ye);
         rec.t_stance = te - rec.touchdown.t;
         self.st.inputs.t_stance_prev = rec.t_stance;
         if unloaded {
@@ -835,7 +838,7 @@ impl Simulator {
         } else {
             self.st.s = stop_impact(p, ye);
         }
-        rec.liftoff_plus = Snapshot::of(&self.cfg, te, &self.st.s);
+        rec.liftoff_plus = TransitionState::of(&self.cfg, te, &self.st.s);
         if !unloaded || ye[YD] > 0.0 {
             // Rising after stance: the setting returns to L_max until the apex.
             self.st.phase = Phase::Ascent;

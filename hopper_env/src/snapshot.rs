@@ -6,18 +6,31 @@
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::STATE_NAMES;
-use crate::env::Status;
+use crate::dynamics::{FAST_COMPONENTS, STATE_NAMES};
+use crate::error::check_range;
 use crate::error::HopperError;
 use crate::integrator::{ERR_OLD_INITIAL, H_FLOOR};
 use crate::observation::{Observation, OBS_FIELDS};
-use crate::params::{check_range, SimConfig};
+use crate::params::SimConfig;
 use crate::scenario::Scenario;
 use crate::sim::{FailureReason, Phase, SimState};
 
 /// Largest simulated time a snapshot may hold, s: far beyond any episode of
 /// [`crate::scenario::MAX_TOTAL_HOPS`] hops, well before steps stop advancing time.
 pub const MAX_SNAPSHOT_TIME: f64 = 1e9;
+
+/// Where an episode stands (part of its snapshot, [`EnvState::status`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Status {
+    /// `reset` not called yet.
+    NotReset,
+    /// Hops remain.
+    Running,
+    /// Ended by a failure (its reason).
+    Terminated(String),
+    /// Ended at the hop limit.
+    Truncated,
+}
 
 /// Everything that changes during an episode: restoring it continues bit for bit. This
 /// is the snapshot's (serialised) form; the environment keeps the simulator state in
@@ -190,7 +203,7 @@ impl EnvState {
                 mine_m.as_str()
             )));
         }
-        let mine = cfg.integrator.dopri5();
+        let mine = cfg.integrator.stepper_options(&FAST_COMPONENTS);
         let theirs = sim.integrator.options();
         for (field, a, b) in [
             ("rtol", theirs.rtol, mine.rtol),

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use hopper_env::env::{ActionMode, HopperEnv};
-use hopper_env::params::MAX_HOP_STEPS_DEFAULT;
+use hopper_env::integrator::MAX_HOP_STEPS_DEFAULT;
 use hopper_env::scenario::{Scenario, MAX_TOTAL_HOPS};
 use hopper_env::HopperError;
 

@@ -4,11 +4,11 @@
 //! solution of order 4, stiffly accurate and L-stable, with a dense output of order 4
 //! from the stages (see docs/integrator.md, Rodas5P). Its stability does not bound the
 //! step on the stiff linear modes of the flight phase, which limit the explicit methods.
-//! The step-size state and options are those of [`Dopri5`](crate::integrator::Dopri5).
+//! The step-size state and options are the integrator's ([`StepSize`]).
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
-use crate::integrator::{step_size_stepper, Controller, StepError, StepSize};
+use super::{step_size_stepper, Controller, StepError, StepSize};
 
 /// One accepted Rodas5P step with its dense output (built from the stages, so free).
 #[derive(Clone, Copy, Debug)]
@@ -43,7 +43,7 @@ impl<const N: usize> Rodas5pStep<N> {
 }
 
 /// Adaptive Rodas5P stepper: the tolerances and step-size state of
-/// [`Dopri5`](crate::integrator::Dopri5) ([`StepSize`]) with its own controller.
+/// [`Dopri5`](super::dopri5::Dopri5) ([`StepSize`]) with its own controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rodas5p {
     s: StepSize,
@@ -309,7 +309,7 @@ impl Rodas5p {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dop853::Dop853;
+    use crate::integrator::dop853::Dop853;
     use crate::integrator::Dopri5Options;
     use nalgebra::Vector2;
 

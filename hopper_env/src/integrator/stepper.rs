@@ -6,56 +6,10 @@
 use nalgebra::{Const, DimMin, SVector};
 use serde::{Deserialize, Serialize};
 
-use crate::dop853::{Dop853, Dop853Dense, Dop853Step};
-use crate::integrator::{DenseStep, Dopri5, Dopri5Options, StepError, StepSize};
-use crate::rodas::{Rodas5p, Rodas5pStep};
-
-/// The integration method of the simulator.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", try_from = "String")]
-pub enum Method {
-    /// Dormand-Prince 5(4), 6 evaluations a step, dense output of order 4 for free.
-    #[default]
-    Dopri5,
-    /// Hairer's DOP853, 12 evaluations a step, dense output of order 7 for 3 more.
-    Dop853,
-    /// Steinebach's Rodas5P, a linearly implicit (Rosenbrock) 5(4) method: a
-    /// difference Jacobian (N evaluations) and 8 evaluations a step, dense output of
-    /// order 4 for free.
-    Rodas5p,
-}
-
-impl Method {
-    /// Every method, in the order of this enum.
-    pub const ALL: [Method; 3] = [Method::Dopri5, Method::Dop853, Method::Rodas5p];
-
-    /// The method's name in `integrator.method`.
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            Method::Dopri5 => "dopri5",
-            Method::Dop853 => "dop853",
-            Method::Rodas5p => "rodas5p",
-        }
-    }
-}
-
-impl TryFrom<String> for Method {
-    type Error = String;
-
-    // serde's own message for an unknown variant names neither the field nor, through
-    // the scenario's merged section, where it came from.
-    fn try_from(s: String) -> Result<Self, String> {
-        Method::ALL
-            .into_iter()
-            .find(|m| m.as_str() == s)
-            .ok_or_else(|| {
-                format!(
-                    "integrator.method = '{s}' is not a method; allowed: {}",
-                    Method::ALL.map(Method::as_str).join(", ")
-                )
-            })
-    }
-}
+use super::dop853::{self, Dop853, Dop853Dense, Dop853Step};
+use super::dopri5::{DenseStep, Dopri5};
+use super::rodas5p::{self, Rodas5p, Rodas5pStep};
+use super::{Dopri5Options, Method, StepError, StepSize};
 
 /// An accepted step as the simulator uses it: its ends and the derivative at the end.
 pub trait AcceptedStep<const N: usize>: Copy {
@@ -179,8 +133,8 @@ impl<const N: usize> Interpolant<N> for Dop853Dense<N> {
 impl<const N: usize> RkStepper<N> for Dop853 {
     type Step = Dop853Step<N>;
     type Dense = Dop853Dense<N>;
-    const EVALS_PER_STEP: u32 = crate::dop853::EVALS_PER_STEP;
-    const EVALS_PER_DENSE: u32 = crate::dop853::EVALS_PER_DENSE;
+    const EVALS_PER_STEP: u32 = dop853::EVALS_PER_STEP;
+    const EVALS_PER_DENSE: u32 = dop853::EVALS_PER_DENSE;
 
     #[inline]
     fn step<F>(
@@ -222,7 +176,7 @@ where
 {
     type Step = Rodas5pStep<N>;
     type Dense = Rodas5pStep<N>;
-    const EVALS_PER_STEP: u32 = crate::rodas::evals_per_step(N);
+    const EVALS_PER_STEP: u32 = rodas5p::evals_per_step(N);
     const EVALS_PER_DENSE: u32 = 0;
 
     #[inline]

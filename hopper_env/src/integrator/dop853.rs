@@ -1,11 +1,11 @@
 //! Hairer's DOP853: the explicit Runge-Kutta method of order 8 of Dormand & Prince
 //! with the 5th- and 3rd-order error estimators and the 7th-order dense output of
 //! Hairer, Norsett & Wanner, "Solving ODEs I", code dop853.f (see docs/integrator.md,
-//! Method). The step-size state and options are those of [`Dopri5`](crate::integrator::Dopri5).
+//! Method). The step-size state and options are the integrator's ([`StepSize`]).
 
 use nalgebra::SVector;
 
-use crate::integrator::{step_size_stepper, Controller, StepError, StepSize};
+use super::{step_size_stepper, Controller, StepError, StepSize};
 
 /// One accepted DOP853 step: its ends and the stages that the dense output needs.
 /// The dense output itself costs three more evaluations of the vector field, so it is
@@ -50,7 +50,7 @@ impl<const N: usize> Dop853Dense<N> {
 }
 
 /// Adaptive DOP853 stepper: the tolerances and step-size state of
-/// [`Dopri5`](crate::integrator::Dopri5) ([`StepSize`]), with DOP853's controller
+/// [`Dopri5`](super::dopri5::Dopri5) ([`StepSize`]), with DOP853's controller
 /// exponents.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dop853 {
