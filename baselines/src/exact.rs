@@ -9,7 +9,7 @@ use crate::model::{
     stance_setting_1d, stance_setting_2d, ModelError, ModelParams, ThetadotRule, Tolerance,
 };
 use crate::paper::require_finite;
-use crate::Policy;
+use crate::policy::Policy;
 
 /// The fixed point is accepted when the setting used for the touch-down height and the
 /// one the integration returns differ by at most this, m.

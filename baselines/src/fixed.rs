@@ -2,7 +2,7 @@
 
 use hopper_env::Observation;
 
-use crate::Policy;
+use crate::policy::Policy;
 
 /// Always returns the same setting, name `"fixed"`. The default is 0.27 m, the setting
 /// with which a lateral check held its speed ramp (docs/baselines.md, fixed).
@@ -27,11 +27,11 @@ impl Fixed {
     }
 
     /// A setting checked to be finite and within `[lo, hi]` metres.
-    pub fn checked(setting: f64, lo: f64, hi: f64) -> Result<Self, crate::BaselineError> {
+    pub fn checked(setting: f64, lo: f64, hi: f64) -> Result<Self, crate::policy::BaselineError> {
         if setting.is_finite() && (lo..=hi).contains(&setting) {
             Ok(Self { setting })
         } else {
-            Err(crate::BaselineError::BadSetting { setting, lo, hi })
+            Err(crate::policy::BaselineError::BadSetting { setting, lo, hi })
         }
     }
 

@@ -6,7 +6,7 @@ use hopper_env::env::Status;
 use hopper_env::roots::illinois;
 use hopper_env::HopperEnv;
 
-use crate::BaselineError;
+use crate::policy::BaselineError;
 use std::convert::Infallible;
 
 /// Registry name of the oracle (it acts on the environment, not on an observation).

@@ -6,7 +6,7 @@ use crate::angles::paper_angle_from_spec;
 use crate::model::{
     stance_setting_1d, stance_setting_2d, ModelError, ModelParams, ThetadotRule, Tolerance,
 };
-use crate::Policy;
+use crate::policy::Policy;
 
 /// `Err(NonFinite)` unless every value is finite (`f64::max` would swallow a NaN under
 /// a square root, so inputs are checked up front).

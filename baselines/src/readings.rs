@@ -31,7 +31,7 @@ use crate::model::{
     stance_setting_1d, stance_setting_2d, ModelError, ModelParams, ThetadotRule, Tolerance,
 };
 use crate::paper::require_finite;
-use crate::Policy;
+use crate::policy::Policy;
 
 /// Where the current apex `y_max^k` comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

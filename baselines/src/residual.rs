@@ -10,7 +10,9 @@ use hopper_env::env::HopperEnv;
 use hopper_env::vec_env::VecHopperEnv;
 use hopper_env::{HopperError, Observation, PlantParams};
 
-use crate::{make, BaselineError, Policy, NAMES, ORACLE_NAME};
+use crate::oracle::ORACLE_NAME;
+use crate::policy::{BaselineError, Policy};
+use crate::registry::{make, NAMES};
 
 /// A baseline of [`NAMES`] on the nominal plant, as a residual base.
 pub struct ResidualBase {

@@ -38,7 +38,7 @@ use hopper_env::scenario::{Initial, Noise, Segment};
 use hopper_env::{HopperEnv, HopperError, Observation, PlantParams, Scenario};
 use nalgebra::{Matrix2, Vector2};
 
-use crate::Policy;
+use crate::policy::Policy;
 
 /// Names of the return map's state components, in order (m both).
 pub const STATE_NAMES: [&str; 2] = ["y_max", "l_td"];
