@@ -1,5 +1,5 @@
 //! Accepted and rejected integrator steps per hop with a constant setting (a profiling
-//! aid for the step-size control). `cargo run --release --example step_stats -- NAME`
+//! aid for the step-size control). `cargo run --release -p hopper_env --example step_stats -- NAME`
 use hopper_env::sim::{HopRecord, Simulator, NOMINAL_STANCE_TIME};
 use hopper_env::Scenario;
 
