@@ -241,6 +241,109 @@ const D6_13: f64 = 96.32455395918828;
 const D6_14: f64 = -39.17726167561544;
 const D6_15: f64 = -149.72683625798564;
 
+/// One trial of DOP853 (dop853.f's tableau, unrolled): from `(t, y)` with first stage
+/// `k0` and size `h`, the 8th-order solution, the 5th- and 3rd-order error estimates
+/// (unscaled, before the factor h) and the stages the dense output keeps.
+#[inline]
+fn trial<const N: usize, F>(
+    f: &F,
+    t: f64,
+    y: &SVector<f64, N>,
+    k0: SVector<f64, N>,
+    h: f64,
+) -> Trial<N>
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    let k1 = f(t + C1 * h, &(y + (k0 * A1_0) * h));
+    let k2 = f(t + C2 * h, &(y + (k0 * A2_0 + k1 * A2_1) * h));
+    let k3 = f(t + C3 * h, &(y + (k0 * A3_0 + k2 * A3_2) * h));
+    let k4 = f(t + C4 * h, &(y + (k0 * A4_0 + k2 * A4_2 + k3 * A4_3) * h));
+    let k5 = f(t + C5 * h, &(y + (k0 * A5_0 + k3 * A5_3 + k4 * A5_4) * h));
+    let k6 = f(
+        t + C6 * h,
+        &(y + (k0 * A6_0 + k3 * A6_3 + k4 * A6_4 + k5 * A6_5) * h),
+    );
+    let k7 = f(
+        t + C7 * h,
+        &(y + (k0 * A7_0 + k3 * A7_3 + k4 * A7_4 + k5 * A7_5 + k6 * A7_6) * h),
+    );
+    let k8 = f(
+        t + C8 * h,
+        &(y + (k0 * A8_0 + k3 * A8_3 + k4 * A8_4 + k5 * A8_5 + k6 * A8_6 + k7 * A8_7) * h),
+    );
+    let k9 = f(
+        t + C9 * h,
+        &(y + (k0 * A9_0 + k3 * A9_3 + k4 * A9_4 + k5 * A9_5 + k6 * A9_6 + k7 * A9_7 + k8 * A9_8)
+            * h),
+    );
+    let k10 = f(
+        t + C10 * h,
+        &(y + (k0 * A10_0
+            + k3 * A10_3
+            + k4 * A10_4
+            + k5 * A10_5
+            + k6 * A10_6
+            + k7 * A10_7
+            + k8 * A10_8
+            + k9 * A10_9)
+            * h),
+    );
+    let k11 = f(
+        t + C11 * h,
+        &(y + (k0 * A11_0
+            + k3 * A11_3
+            + k4 * A11_4
+            + k5 * A11_5
+            + k6 * A11_6
+            + k7 * A11_7
+            + k8 * A11_8
+            + k9 * A11_9
+            + k10 * A11_10)
+            * h),
+    );
+    let y1 = y
+        + (k0 * A12_0
+            + k5 * A12_5
+            + k6 * A12_6
+            + k7 * A12_7
+            + k8 * A12_8
+            + k9 * A12_9
+            + k10 * A12_10
+            + k11 * A12_11)
+            * h;
+    let e5 = k0 * E5_0
+        + k5 * E5_5
+        + k6 * E5_6
+        + k7 * E5_7
+        + k8 * E5_8
+        + k9 * E5_9
+        + k10 * E5_10
+        + k11 * E5_11;
+    let e3 = k0 * E3_0
+        + k5 * E3_5
+        + k6 * E3_6
+        + k7 * E3_7
+        + k8 * E3_8
+        + k9 * E3_9
+        + k10 * E3_10
+        + k11 * E3_11;
+    Trial {
+        y1,
+        e5,
+        e3,
+        k: [k0, k5, k6, k7, k8, k9, k10, k11],
+    }
+}
+
+/// What [`trial`] gives: the solution, the error estimates and stages 1, 6 to 12.
+struct Trial<const N: usize> {
+    y1: SVector<f64, N>,
+    e5: SVector<f64, N>,
+    e3: SVector<f64, N>,
+    k: [SVector<f64, N>; 8],
+}
+
 step_size_stepper!(Dop853);
 
 impl Dop853 {
@@ -263,85 +366,7 @@ impl Dop853 {
         loop {
             self.s.check_trial(t, h)?;
             let k0 = *f0;
-            let k1 = f(t + C1 * h, &(y + (k0 * A1_0) * h));
-            let k2 = f(t + C2 * h, &(y + (k0 * A2_0 + k1 * A2_1) * h));
-            let k3 = f(t + C3 * h, &(y + (k0 * A3_0 + k2 * A3_2) * h));
-            let k4 = f(t + C4 * h, &(y + (k0 * A4_0 + k2 * A4_2 + k3 * A4_3) * h));
-            let k5 = f(t + C5 * h, &(y + (k0 * A5_0 + k3 * A5_3 + k4 * A5_4) * h));
-            let k6 = f(
-                t + C6 * h,
-                &(y + (k0 * A6_0 + k3 * A6_3 + k4 * A6_4 + k5 * A6_5) * h),
-            );
-            let k7 = f(
-                t + C7 * h,
-                &(y + (k0 * A7_0 + k3 * A7_3 + k4 * A7_4 + k5 * A7_5 + k6 * A7_6) * h),
-            );
-            let k8 = f(
-                t + C8 * h,
-                &(y + (k0 * A8_0 + k3 * A8_3 + k4 * A8_4 + k5 * A8_5 + k6 * A8_6 + k7 * A8_7) * h),
-            );
-            let k9 = f(
-                t + C9 * h,
-                &(y + (k0 * A9_0
-                    + k3 * A9_3
-                    + k4 * A9_4
-                    + k5 * A9_5
-                    + k6 * A9_6
-                    + k7 * A9_7
-                    + k8 * A9_8)
-                    * h),
-            );
-            let k10 = f(
-                t + C10 * h,
-                &(y + (k0 * A10_0
-                    + k3 * A10_3
-                    + k4 * A10_4
-                    + k5 * A10_5
-                    + k6 * A10_6
-                    + k7 * A10_7
-                    + k8 * A10_8
-                    + k9 * A10_9)
-                    * h),
-            );
-            let k11 = f(
-                t + C11 * h,
-                &(y + (k0 * A11_0
-                    + k3 * A11_3
-                    + k4 * A11_4
-                    + k5 * A11_5
-                    + k6 * A11_6
-                    + k7 * A11_7
-                    + k8 * A11_8
-                    + k9 * A11_9
-                    + k10 * A11_10)
-                    * h),
-            );
-            let y1 = y
-                + (k0 * A12_0
-                    + k5 * A12_5
-                    + k6 * A12_6
-                    + k7 * A12_7
-                    + k8 * A12_8
-                    + k9 * A12_9
-                    + k10 * A12_10
-                    + k11 * A12_11)
-                    * h;
-            let e5 = k0 * E5_0
-                + k5 * E5_5
-                + k6 * E5_6
-                + k7 * E5_7
-                + k8 * E5_8
-                + k9 * E5_9
-                + k10 * E5_10
-                + k11 * E5_11;
-            let e3 = k0 * E3_0
-                + k5 * E3_5
-                + k6 * E3_6
-                + k7 * E3_7
-                + k8 * E3_8
-                + k9 * E3_9
-                + k10 * E3_10
-                + k11 * E3_11;
+            let Trial { y1, e5, e3, k } = trial(f, t, y, k0, h);
             let (mut sum5, mut sum3) = (0.0, 0.0);
             for i in 0..N {
                 let sc = self.s.scale(i, y[i], y1[i]);
@@ -375,7 +400,7 @@ impl Dop853 {
                         y0: *y,
                         y1,
                         f1: k12,
-                        k: [k0, k5, k6, k7, k8, k9, k10, k11],
+                        k,
                     },
                     rejected,
                 ));
@@ -392,9 +417,10 @@ impl<const N: usize> Dop853Step<N> {
         self.t0 + self.h
     }
 
-    /// The step's 7th-order interpolant: three more evaluations of `f`, the vector
-    /// field the step was taken with.
-    pub fn dense<F>(&self, f: &F) -> Dop853Dense<N>
+    /// Stages 13 to 15 (dop853.f's tableau, unrolled), which only the dense output
+    /// uses.
+    #[inline]
+    fn dense_stages<F>(&self, f: &F) -> [SVector<f64, N>; 3]
     where
         F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     {
@@ -437,6 +463,19 @@ impl<const N: usize> Dop853Step<N> {
                 + k14 * A15_14)
                 * h),
         );
+        [k13, k14, k15]
+    }
+
+    /// The step's 7th-order interpolant: three more evaluations of `f`, the vector
+    /// field the step was taken with.
+    pub fn dense<F>(&self, f: &F) -> Dop853Dense<N>
+    where
+        F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    {
+        let (t0, h, y0) = (self.t0, self.h, &self.y0);
+        let [k0, k5, k6, k7, k8, k9, k10, k11] = self.k;
+        let k12 = self.f1;
+        let [k13, k14, k15] = self.dense_stages(f);
         let dy = self.y1 - y0;
         let r3 = (k0 * D3_0
             + k5 * D3_5
