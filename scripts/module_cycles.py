@@ -109,10 +109,11 @@ def main(argv: list[str]) -> int:
     for src in srcs:
         edges = graph(pathlib.Path(src))
         if top:
-            head = lambda m: m.split("::")[0]  # noqa: E731
             folded: dict[str, set[str]] = {}
             for m, deps in edges.items():
-                folded.setdefault(head(m), set()).update(head(d) for d in deps if head(d) != head(m))
+                h = m.split("::")[0]
+                folded.setdefault(h, set()).update(d.split("::")[0] for d in deps)
+                folded[h].discard(h)
             edges = folded
         print(f"== {src}")
         for m in sorted(edges):
