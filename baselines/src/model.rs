@@ -20,7 +20,8 @@
 
 use std::cell::Cell;
 
-use hopper_env::integrator::{self, SpanError, SpanOptions, StepError};
+use hopper_env::integrator::span::{self, SpanError, SpanOptions};
+use hopper_env::integrator::StepError;
 use hopper_env::params::L_MAX_DEFAULT;
 use hopper_env::PlantParams;
 use nalgebra::{SVector, Vector1, Vector2};
@@ -369,7 +370,7 @@ fn stance_check(s: f64, l: f64, accel: f64, l_stop: f64) -> Option<ModelError> {
 }
 
 /// Integrates `dy/ds = f(s, y)` from `s0` to `s1 >= s0` with
-/// [`hopper_env::integrator::integrate`]. `rtol`/`atol` go to `Dopri5`; the initial step
+/// [`hopper_env::integrator::span::integrate`]. `rtol`/`atol` go to `Dopri5`; the initial step
 /// is chosen from the first component with the caller's unscaled `tol` (Hairer's
 /// heuristic), so that the 1-state and 2-state models start alike. `check(s, y)`
 /// returning an error ends the integration with it. Only for the stance models
@@ -408,7 +409,7 @@ where
         steps.set(steps.get() + 1);
         check(s, y)
     };
-    let out = integrator::integrate(&counted_f, (s0, s1), y0, &opts, counted_check);
+    let out = span::integrate(&counted_f, (s0, s1), y0, &opts, counted_check);
     stats::record_integration(steps.get(), evals.get());
     out.map_err(|e| match e {
         SpanError::BadSpan => ModelError::NonFinite,

@@ -1,4 +1,4 @@
-//! Core figures for `python/benchmarks/perf.py` (docs/performance.md), printed as one
+//! Core figures for `research/perf.py` (docs/performance.md), printed as one
 //! JSON object: hops/s and integrator steps per hop on one thread (constant setting
 //! 0.27 m, best of several timed rounds), and the tolerance sweep of docs/integrator.md,
 //! Accuracy: the largest apex-height deviation of a 150-hop `lateral_050` run from the
