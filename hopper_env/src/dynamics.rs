@@ -206,7 +206,7 @@ impl<'a> Dynamics<'a> {
         // The integrator also evaluates trial states that have blown up; a NaN or negative
         // leg length there would make `clamp` panic. NaN passes on instead, so the step is
         // rejected or the hop ends as `non_finite` (docs/integrator.md, Limits and failures).
-        if !(lim >= 0.0) {
+        if lim.is_nan() || lim < 0.0 {
             return f64::NAN;
         }
         x_f.clamp(-lim, lim)

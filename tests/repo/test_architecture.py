@@ -5,6 +5,9 @@ is over 100 lines. Read with the stdlib ``ast`` module; nothing is imported."""
 from __future__ import annotations
 
 import ast
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "python" / "hopper_env"
@@ -112,3 +115,68 @@ def test_no_function_is_over_100_lines() -> None:
                 if n > FUNCTION_MAX_LINES:
                     long.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {node.name} ({n} lines)")
     assert not long, "split these: " + "; ".join(long)
+
+
+# The Rust side: the three crates' module graphs (scripts/module_cycles.py) and their
+# library functions' lengths (docs/harness.md, Modules; CONTRIBUTING.md, Rules).
+REPO = Path(__file__).resolve().parents[2]
+RUST_SOURCES = ("hopper_env/src", "baselines/src", "python/src")
+#: DOP853's unrolled tableau stages are one function by nature (docs/integrator.md).
+RUST_LONG_ALLOWED = {("hopper_env/src/integrator/dop853.rs", "trial")}
+RUST_FN = re.compile(r"^\s*(?:pub(?:\([\w:]+\))?\s+)?(?:const\s+)?fn\s+(\w+)")
+
+
+def rust_function_lengths(path: Path) -> dict[str, int]:
+    """Lines of each function before the file's `#[cfg(test)]` module, by brace depth."""
+    text = path.read_text().split("#[cfg(test)]")[0]
+    lines = text.splitlines()
+    out: dict[str, int] = {}
+    i = 0
+    while i < len(lines):
+        m = RUST_FN.match(lines[i])
+        if not m:
+            i += 1
+            continue
+        depth, j, opened = 0, i, False
+        while j < len(lines):
+            code = lines[j].split("//")[0]
+            depth += code.count("{") - code.count("}")
+            opened = opened or "{" in code
+            if opened and depth <= 0 or (not opened and code.rstrip().endswith(";")):
+                break
+            j += 1
+        out[m.group(1)] = max(out.get(m.group(1), 0), j - i + 1)
+        i = j + 1
+    return out
+
+
+def test_the_rust_crates_have_no_module_cycle() -> None:
+    r = subprocess.run([sys.executable, "scripts/module_cycles.py"], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_the_cycle_checker_finds_a_cycle(tmp_path: Path) -> None:
+    (tmp_path / "lib.rs").write_text("mod a;\nmod b;\n")
+    (tmp_path / "a.rs").write_text("use crate::b::B;\npub struct A;\n")
+    (tmp_path / "b.rs").write_text("use crate::a::A;\npub struct B;\n")
+    r = subprocess.run(
+        [sys.executable, "scripts/module_cycles.py", str(tmp_path)], cwd=REPO, capture_output=True, text=True
+    )
+    assert r.returncode == 1, r.stdout + r.stderr
+
+
+def test_no_rust_library_function_is_over_100_lines() -> None:
+    long = []
+    for src in RUST_SOURCES:
+        for path in sorted((REPO / src).rglob("*.rs")):
+            rel = str(path.relative_to(REPO))
+            for name, n in rust_function_lengths(path).items():
+                if n > FUNCTION_MAX_LINES and (rel, name) not in RUST_LONG_ALLOWED:
+                    long.append(f"{rel}::{name} ({n} lines)")
+    assert not long, long
+
+
+def test_the_rust_length_scan_measures_a_function(tmp_path: Path) -> None:
+    p = tmp_path / "probe.rs"
+    p.write_text("pub fn f() {\n" + "    let x = 1;\n" * 120 + "}\nfn g() {}\n")
+    assert rust_function_lengths(p) == {"f": 122, "g": 1}
