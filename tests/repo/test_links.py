@@ -4,6 +4,7 @@ into a Markdown file to one of its headings, by GitHub's slug rules."""
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from pathlib import Path
 
@@ -15,6 +16,23 @@ PAGES = sorted(
 )
 FENCE = re.compile(r"^(```|~~~).*?^\1", re.M | re.S)
 CODE_SPAN = re.compile(r"(`+).+?\1", re.S)
+
+
+def _generated_pages() -> set[Path]:
+    """The docs pages the site generates at build time (scripts/mkdocs_hooks.py: the CLI
+    page and one card per env id): not in the repository, so a link to one is checked by
+    `mkdocs build --strict` (tests/repo/test_docs.py), not here."""
+    from hopper_env.registration import ENV_IDS
+
+    spec = importlib.util.spec_from_file_location("mkdocs_hooks", ROOT / "scripts" / "mkdocs_hooks.py")
+    assert spec is not None and spec.loader is not None
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    docs = ROOT / "docs"
+    return {docs / "cli.md"} | {docs / "envs" / f"{hooks.env_slug(e)}.md" for e in ENV_IDS}
+
+
+GENERATED = _generated_pages()
 #: An inline link or image, `[text](target)` or `[text](target "title")`.
 LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 
@@ -64,6 +82,8 @@ def broken(page: Path) -> list[str]:
     for target in links(page):
         path, _, anchor = target.partition("#")
         dest = (page.parent / path).resolve() if path else page
+        if dest in GENERATED:
+            continue
         if not dest.exists():
             out.append(f"{target}: no such file")
         elif anchor and dest.suffix == ".md" and anchor not in anchors(dest):
