@@ -74,6 +74,19 @@ def test_tracking_score_charges_every_lost_hop() -> None:
     assert early["hops_lost"] == 4 and early["tracking_score_cm"] == pytest.approx(harness.LOST_HOP_CAP_CM)
 
 
+def test_a_flown_hop_never_costs_more_than_a_lost_one() -> None:
+    # Issue 22 case 9: a 2.5 m target on a valid scenario; `fixed` flies every hop with
+    # errors near 2 m, each capped at the lost-hop charge, so it cannot rank below a
+    # policy that falls at once (which scores exactly the charge).
+    sc = json.loads((REPO / "configs" / "vertical_short.json").read_text())
+    sc["profile"] = [{"hops": 30, "y_d": 2.5, "xdot_d": 0.0}]
+    flew = harness.run_episode(sc, "fixed", 0).metrics
+    assert flew["falls"] == 0 and flew["max_abs_error_cm"] > harness.LOST_HOP_CAP_CM
+    assert flew["tracking_score_cm"] <= harness.LOST_HOP_CAP_CM
+    fell_at_once = harness.compute_metrics([row(0.0, "fall")], skip=0, total_hops=30)
+    assert fell_at_once["tracking_score_cm"] == pytest.approx(harness.LOST_HOP_CAP_CM)
+
+
 def test_a_run_that_falls_ranks_below_one_that_survives(ctrl: Path) -> None:
     # The paper's law for 8 hops, then a setting that bottoms out.
     (ctrl / "ci_late_fall.py").write_text(

@@ -120,3 +120,29 @@ def test_random_vector_runs_keep_every_guarantee(sc: dict[str, Any], actions: li
         obs, rewards, _, _, _ = venv.step(np.array([a, 0.27]))
         assert venv.observation_space.contains(obs), obs
         assert np.isfinite(rewards).all()
+
+
+@PROFILE
+@given(sc=scenarios(), actions=ACTIONS, seed=st.integers(0, 2**32 - 1), skip=st.integers(0, 3))
+def test_a_fall_never_scores_better_than_flying_on(sc: dict[str, Any], actions: list[float], seed: int, skip: int) -> None:
+    # docs/ci.md, Tracking score: each flown hop's error is capped at the charge of a lost
+    # hop, so cutting an episode short by a fall at any hop never lowers its score, on any
+    # valid scenario (targets up to 5 m here) under any policy.
+    from hopper_env.bench.metrics import compute_metrics
+
+    env = make_env(sc, "metres")
+    if env is None:
+        return
+    env.reset(seed=seed)
+    rows: list[dict[str, Any]] = []
+    while True:
+        _, _, terminated, truncated, info = env.step(float(actions[len(rows) % len(actions)]))
+        rows.append({k: info[k] for k in ("error", "target_height", "speed", "target_speed")})
+        rows[-1]["failure"] = info["failure"] or ""
+        if terminated or truncated:
+            break
+    hops = len(env.targets)
+    flown = compute_metrics(rows, skip, hops)["tracking_score_cm"]
+    for k in range(len(rows)):
+        fell = compute_metrics([*rows[:k], {**rows[k], "failure": "fall"}], skip, hops)["tracking_score_cm"]
+        assert flown is None or fell >= flown, (k, fell, flown)

@@ -396,6 +396,14 @@ impl Scenario {
                 message: "must hold at least one segment".into(),
             });
         }
+        // The name is written into reports (JUnit XML cannot hold most control
+        // characters) and terminals: docs/harness.md, Guarantees (issue 22).
+        if self.name.chars().any(char::is_control) {
+            return Err(HopperError::Invalid {
+                field: "name".into(),
+                message: "must not hold control characters (U+0000-U+001F, U+007F-U+009F)".into(),
+            });
+        }
         let floor = l_max + cfg.plant.d_hip;
         check_range("initial.y0", self.initial.y0, floor, 10.0)?;
         check_range("initial.xdot0", self.initial.xdot0, -5.0, 5.0)?;
@@ -480,5 +488,20 @@ mod plant_override_tests {
         assert!(e.to_string().contains("overrides.plant.mass"), "{e}");
         let e = plant_with_overrides(&over(serde_json::json!({"m_s": -1.0}))).unwrap_err();
         assert!(e.to_string().contains("plant.m_s"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod name_tests {
+    use super::*;
+
+    #[test]
+    fn a_name_with_a_control_character_is_refused() {
+        let mut sc = Scenario::builtin("vertical_short").unwrap();
+        sc.name = "bell\u{7}".into();
+        let e = sc.validate().unwrap_err();
+        assert!(e.to_string().contains("name"), "{e}");
+        sc.name = "../odd name+plant.m_s=x1.2".into();
+        sc.validate().unwrap();
     }
 }

@@ -23,7 +23,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import strict_json
 from ._core import OBS_DIM
+from .bench.seeds import seed_set
 
 #: Format tag of an exported actor.
 FILE_FORMAT = "hopper_env.learned/2"
@@ -154,7 +156,7 @@ class Actor:
         self.env_version = self.env.env_version
         self.residual_base = self.env.residual_base
         self.residual_scale = self.env.residual_scale
-        self.train_seeds = frozenset(int(s) for s in header.get("train_seeds", ()))
+        self.train_seeds = seed_set(header.get("train_seeds", []), "train_seeds")
 
     def action(self, obs: NDArray[Any]) -> NDArray[np.float64]:
         """Deterministic actions of the training action space, shape (n, 1)."""
@@ -189,23 +191,71 @@ def save(path: str | Path, header: Mapping[str, Any], weights: Sequence[tuple[ND
         np.savez(f, **arrays)  # type: ignore[arg-type]
 
 
+#: Largest uncompressed entry of an actor file read (docs/harness.md, Learned
+#: controllers): far above an MLP of a few hundred units a layer (64 x 64 float32 is
+#: 16 KiB), far below what a hostile file could make numpy allocate.
+ENTRY_BYTES_MAX = 64 * 2**20
+
+
+class _Npz:
+    """An ``.npz`` file read entry by entry: only the entries asked for are
+    decompressed, each bounded by `ENTRY_BYTES_MAX` and by its own ``.npy`` header
+    (checked before anything is allocated); never a pickle."""
+
+    def __init__(self, p: Path) -> None:
+        import zipfile
+
+        self.p = p
+        try:
+            self._zip = zipfile.ZipFile(p)
+        except OSError as e:
+            raise ValueError(f"cannot read learned actor file {p}: {e.strerror or e}") from None
+        except zipfile.BadZipFile:
+            raise ValueError(f"learned actor file {p} is not a numpy .npz file (not a zip archive)") from None
+        self.files = {n[: -len(".npy")] for n in self._zip.namelist() if n.endswith(".npy")}
+
+    def __getitem__(self, key: str) -> NDArray[Any]:
+        import io
+        import zipfile
+
+        if key not in self.files:
+            raise KeyError(key)
+        info = self._zip.getinfo(f"{key}.npy")
+        if info.file_size > ENTRY_BYTES_MAX:
+            raise ValueError(f"entry '{key}' is {info.file_size} bytes, more than {ENTRY_BYTES_MAX}")
+        try:
+            data = io.BytesIO(self._zip.read(info))
+            version = np.lib.format.read_magic(data)
+            shape, _, dtype = np.lib.format._read_array_header(data, version)  # type: ignore[attr-defined]
+            if dtype.hasobject or math.prod(shape) * dtype.itemsize > len(data.getbuffer()) - data.tell():
+                raise ValueError(f"entry '{key}' has a malformed header ({dtype}, shape {shape})")
+            data.seek(0)
+            return np.asarray(np.lib.format.read_array(data, allow_pickle=False))
+        except (zipfile.BadZipFile, EOFError, OSError) as e:
+            raise ValueError(f"entry '{key}' cannot be read: {e}") from None
+
+    def close(self) -> None:
+        self._zip.close()
+
+
 def load(path: str | Path) -> Actor:
     """The actor of an exported ``.npz`` file. A missing or malformed file is a
     ValueError naming the file and the field."""
     p = Path(path)
+    z = _Npz(p)
     try:
-        with np.load(p, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except OSError as e:
-        raise ValueError(f"cannot read learned actor file {p}: {e.strerror or e}") from None
-    except ValueError as e:
-        raise ValueError(f"learned actor file {p} is not a numpy .npz file: {e}") from None
-    if "header" not in arrays:
+        return _load(p, z)
+    finally:
+        z.close()
+
+
+def _load(p: Path, arrays: _Npz) -> Actor:
+    if "header" not in arrays.files:
         raise ValueError(f"learned actor file {p} has no 'header' entry")
     try:
-        header = json.loads(str(arrays["header"]))
-    except json.JSONDecodeError as e:
-        raise ValueError(f"learned actor file {p}: the header is not JSON: {e}") from None
+        header = strict_json.loads(str(arrays["header"]))
+    except ValueError as e:
+        raise ValueError(f"learned actor file {p}: the header is not strict JSON: {e}") from None
     if isinstance(header, dict) and header.get("format") in OLD_FILE_FORMATS:
         raise ValueError(
             f"{p} is a learned actor of the old format '{header['format']}' (a residual the policy computed "

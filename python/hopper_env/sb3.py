@@ -262,7 +262,8 @@ class SB3Policy:
     needs_env = False
 
     def __init__(self, path: str | Path) -> None:
-        import json
+        from . import strict_json
+        from .bench.seeds import seed_set
 
         p = Path(path)
         key = str(p.resolve())
@@ -272,7 +273,12 @@ class SB3Policy:
         meta: dict[str, Any] = {}
         train_json = p.with_name("train.json")
         if train_json.is_file():
-            meta = json.loads(train_json.read_text())
+            try:
+                meta = strict_json.loads(train_json.read_text())
+            except ValueError as e:
+                raise ValueError(f"{train_json} is not strict JSON: {e}") from None
+            if not isinstance(meta, dict):
+                raise ValueError(f"{train_json} must hold a JSON object")
         self._norm = learned.ObsNorm(meta.get("obs_norm"))
         if "mapping" in meta and "env" not in meta:
             raise ValueError(
@@ -287,7 +293,10 @@ class SB3Policy:
         self.env_version = self.env.env_version
         self.residual_base = self.env.residual_base
         self.residual_scale = self.env.residual_scale
-        self.train_seeds = frozenset(int(s) for s in meta.get("train_seeds", ()))
+        try:
+            self.train_seeds = seed_set(meta.get("train_seeds", []), "train_seeds")
+        except ValueError as e:
+            raise ValueError(f"{train_json}: {e}") from None
 
     def __call__(self, obs: Any) -> float:
         x = np.asarray(obs, dtype=np.float32).reshape(1, -1)

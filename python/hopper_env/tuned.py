@@ -33,11 +33,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _core
+from . import _core, strict_json
 
 # The seed rule lives in bench/seeds.py; its constants stay importable from here.
 from .bench.seeds import SCORED_SEEDS as SCORED_SEEDS
 from .bench.seeds import TRAIN_SEED_MIN as TRAIN_SEED_MIN
+from .bench.seeds import seed_set
 
 #: The leg-setting range of the shipped scenarios (docs/environment.md, Action), m: the
 #: core's action box in metres on the nominal plant of ``vertical``.
@@ -177,10 +178,10 @@ class TunedPolicy:
             )
         values = [parameters[p] for p in self.family.params]
         for p, v in zip(self.family.params, values):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not strict_json.is_finite_number(v):
                 raise ValueError(f"parameter {p} of {family_name} must be a finite number, got {v!r}")
         self.parameters = {p: float(v) for p, v in zip(self.family.params, values)}
-        self.train_seeds = frozenset(int(s) for s in train_seeds)
+        self.train_seeds = seed_set(train_seeds, "train_seeds")
         self.name = name or family_name
         self._batch = BatchController(self.family, np.array([values], dtype=np.float64))
 
@@ -199,11 +200,11 @@ def load(path: str | Path) -> TunedPolicy:
     malformed file is a ValueError naming the file and the field."""
     p = Path(path)
     try:
-        doc = json.loads(p.read_text())
+        doc = strict_json.loads(p.read_text())
     except OSError as e:
         raise ValueError(f"cannot read tuned parameter file {p}: {e.strerror or e}") from None
-    except json.JSONDecodeError as e:
-        raise ValueError(f"tuned parameter file {p} is not JSON: {e}") from None
+    except ValueError as e:
+        raise ValueError(f"tuned parameter file {p} is not strict JSON: {e}") from None
     if not isinstance(doc, dict) or doc.get("format") != FILE_FORMAT:
         raise ValueError(f"{p} is not a tuned parameter file (field 'format' must be '{FILE_FORMAT}')")
     for key, kind in (("family", str), ("parameters", dict), ("train_seeds", list)):

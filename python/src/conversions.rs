@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyFixedUnicode};
 use pyo3::exceptions::PyOverflowError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyInt, PyString};
+use pyo3::types::{PyBool, PyDict, PyInt, PyString};
 
 use hopper_env::dynamics::State;
 use hopper_env::env::{ActionMode, HopperEnv, Status, StepInfo};
@@ -56,13 +56,14 @@ pub fn status_name(status: &Status) -> &'static str {
     }
 }
 
-/// A seed argument: None, or a Python int in [0, 2**64).
+/// A seed argument: None, or a Python int in [0, 2**64); a bool is refused, though
+/// Python counts it an int (docs/harness.md, Guarantees (issue 22)).
 pub fn extract_seed(seed: Option<&Bound<'_, PyAny>>) -> BindResult<Option<u64>> {
     match seed {
         None => Ok(None),
         Some(s) if s.is_none() => Ok(None),
         Some(s) => {
-            if !s.is_instance_of::<PyInt>() {
+            if !s.is_instance_of::<PyInt>() || s.is_instance_of::<PyBool>() {
                 return Err(BindError::Type(format!(
                     "seed must be an int or None, got {}",
                     type_name(s)
@@ -82,8 +83,14 @@ fn type_name(v: &Bound<'_, PyAny>) -> String {
 }
 
 /// A float argument; an int too large for float64 is a `ValueError` (Python's own
-/// conversion raises `OverflowError`), anything not a number a `TypeError`.
+/// conversion raises `OverflowError`), anything not a number a `TypeError`, a bool
+/// included (Python would read `True` as 1.0).
 pub fn extract_float(v: &Bound<'_, PyAny>, field: &str) -> BindResult<f64> {
+    if v.is_instance_of::<PyBool>() {
+        return Err(BindError::Type(format!(
+            "{field} must be a number, got bool"
+        )));
+    }
     v.extract::<f64>().map_err(|e| {
         if e.is_instance_of::<PyOverflowError>(v.py()) {
             BindError::Value(format!(

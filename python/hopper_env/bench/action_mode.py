@@ -11,6 +11,8 @@ read as metres. A residual policy may also declare ``residual_base`` and
 
 from __future__ import annotations
 
+from hopper_env.strict_json import is_finite_number
+
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
@@ -54,7 +56,7 @@ def env_kwargs(policy: Any, spec: str, mode: str) -> dict[str, Any]:
     scale = getattr(policy, "residual_scale", None)
     if base is not None and not isinstance(base, str):
         raise HarnessError(f"policy {spec} declares residual_base {base!r}; it must be a baseline name")
-    if scale is not None and (isinstance(scale, bool) or not isinstance(scale, (int, float))):
+    if scale is not None and not is_finite_number(scale):
         raise HarnessError(f"policy {spec} declares residual_scale {scale!r}; it must be a number of metres")
     out["residual_base"] = DEFAULT_RESIDUAL_BASE if base is None else base
     out["residual_scale"] = DEFAULT_RESIDUAL_SCALE if scale is None else float(scale)

@@ -20,8 +20,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from hopper_env import strict_json
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require
+from hopper_env.bench.metrics import LOST_HOP_CAP_CM
 
 #: Defaults of the tolerances and the test level.
 TOL_ABS_CM = 0.05
@@ -63,16 +65,14 @@ def load_run(path: str | Path) -> Run:
     records: list[dict[str, Any]] = []
     for f in files:
         try:
-            data = json.loads(f.read_text())
+            data = strict_json.loads(f.read_text())
         except (OSError, ValueError) as e:
             raise HarnessError(f"cannot read '{f}': {e}") from None
         runs = data.get("runs") if isinstance(data, dict) else None
         if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):
             raise HarnessError(f"'{f}' is not a hopper-bench summary (no 'runs' list)")
         for i, r in enumerate(runs):
-            for key in ("scenario", "scenario_hash", "policy", "seed", "metrics"):
-                if key not in r:
-                    raise HarnessError(f"'{f}' run {i} has no '{key}'")
+            _check_record(r, f"'{f}' run {i}")
         records.extend(runs)
     if not records:
         raise HarnessError(f"'{path}' holds no runs")
@@ -261,6 +261,36 @@ def check_settings(tol_abs_cm: float, tol_rel: float, alpha: float) -> None:
         raise HarnessError(f"--tol-rel must be a non-negative fraction (0.05 = 5 %), got {tol_rel}")
     if not (0 < alpha < 1):
         raise HarnessError(f"--alpha must be in (0, 1), got {alpha}")
+
+
+def _check_record(r: dict[str, Any], where: str) -> None:
+    """A summary record whose fields have the types and physically possible ranges the
+    harness writes (docs/harness.md, Guarantees (issue 22)): a seed an integer in
+    [0, 2^64 - 1], a tracking score null or a number in [0, LOST_HOP_CAP_CM] (each hop
+    costs at most the cap), so that no baseline lets every controller pass."""
+    for key in ("scenario", "scenario_hash", "policy", "seed", "metrics"):
+        if key not in r:
+            raise HarnessError(f"{where} has no '{key}'")
+    for key in ("scenario", "scenario_hash", "policy"):
+        if not isinstance(r[key], str):
+            raise HarnessError(f"{where}: '{key}' must be a string, got {json.dumps(r[key])}")
+    seed = r["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= 2**64 - 1:
+        raise HarnessError(f"{where}: 'seed' must be an integer in [0, 2^64 - 1], got {json.dumps(seed)}")
+    m = r["metrics"]
+    if not isinstance(m, dict):
+        raise HarnessError(f"{where}: 'metrics' must be an object")
+    score = m.get(METRIC)
+    if score is not None and (
+        isinstance(score, bool) or not isinstance(score, (int, float)) or not 0 <= score <= LOST_HOP_CAP_CM
+    ):
+        raise HarnessError(
+            f"{where}: '{METRIC}' must be null or a number of cm in [0, {LOST_HOP_CAP_CM:g}] "
+            f"(no hop costs more than the lost-hop charge), got {json.dumps(score)}"
+        )
+    lost = m.get("hops_lost", 0)
+    if isinstance(lost, bool) or not isinstance(lost, int) or lost < 0:
+        raise HarnessError(f"{where}: 'hops_lost' must be a non-negative integer, got {json.dumps(lost)}")
 
 
 def _key(r: dict[str, Any], by_policy: bool) -> tuple[str, str, int]:

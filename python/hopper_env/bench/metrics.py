@@ -31,17 +31,17 @@ def _settle_hops(rows: Sequence[dict[str, Any]], band: float = 0.01, hold: int =
     return out
 
 
-#: Tracking score's charge for each scheduled hop lost to a fall, in cm (see
-#: docs/ci.md, Tracking score): above the apex error of any hop flown on the shipped
-#: scenarios over the whole leg-setting range (at most 66 cm), so falling scores worse
-#: than flying on, however badly.
+#: Tracking score's charge for each scheduled hop lost to a fall, in cm, and the cap of
+#: each flown hop's error (docs/ci.md, Tracking score): with the cap, falling never
+#: scores better than flying on, on any valid scenario (a 2.5 m target included).
 LOST_HOP_CAP_CM = 100.0
 
 
 def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) -> dict[str, Any]:
     """The metrics of docs/harness.md over the hops after the first `skip`, and the tracking score:
-    the mean absolute apex error in cm over all scheduled scored hops, each hop not
-    flown (the fall's and those after it) charged `LOST_HOP_CAP_CM`."""
+    the mean absolute apex error in cm over all scheduled scored hops, each flown hop's
+    error capped at `LOST_HOP_CAP_CM` (as the v1 reward caps it) and each hop not flown
+    (the fall's and those after it) charged `LOST_HOP_CAP_CM`."""
     fell = any(r["failure"] for r in rows)
     scored = [r for r in rows[skip:] if not r["failure"]]
     err = np.array([r["error"] for r in scored], dtype=float)
@@ -49,6 +49,7 @@ def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) 
     spd = np.array([r["speed"] - r["target_speed"] for r in scored], dtype=float)
     scheduled = max(total_hops - skip, 0)
     lost = scheduled - int(err.size)
+    cap = LOST_HOP_CAP_CM / 100
     m: dict[str, Any] = {
         "hops": len(rows),
         "hops_scored": int(err.size),
@@ -56,8 +57,9 @@ def compute_metrics(rows: Sequence[dict[str, Any]], skip: int, total_hops: int) 
         "falls": int(fell),
         "failure": next((r["failure"] for r in rows if r["failure"]), None),
         "hops_lost": lost,
-        # Built like mean_abs_error_cm so that the two are the same bits when nothing is lost.
-        "tracking_score_cm": float(np.mean(np.concatenate([np.abs(err), np.full(lost, LOST_HOP_CAP_CM / 100)])) * 100)
+        # Built like mean_abs_error_cm so that the two are the same bits when nothing is
+        # lost and no flown error reaches the cap.
+        "tracking_score_cm": float(np.mean(np.concatenate([np.minimum(np.abs(err), cap), np.full(lost, cap)])) * 100)
         if scheduled
         else None,
         # None (JSON null) when no hop is scored, with the reason under "not_scored".

@@ -16,6 +16,7 @@ import io
 import json
 import math
 import os
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -165,9 +166,30 @@ def comparison_cases(comp: Comparison) -> list[Case]:
     return out
 
 
+#: Characters XML 1.0 cannot hold, even escaped: C0 controls but tab, LF and CR.
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+
+
+def _xml_text(s: str) -> str:
+    """`s` with each character XML cannot hold written as ``\\xNN`` (a policy's name or
+    message may hold any; docs/harness.md, Guarantees (issue 22))."""
+    return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", s)
+
+
 def junit_xml(cases: Sequence[Case], suite: str = "hopper-bench") -> str:
     """JUnit XML: one <testsuite> per scenario, one <testcase> per case, a <failure>
-    per failed case carrying the numbers."""
+    per failed case carrying the numbers; every text escaped to well-formed XML."""
+    cases = [
+        dataclasses.replace(
+            c,
+            scenario=_xml_text(c.scenario),
+            name=_xml_text(c.name),
+            failures=[_xml_text(f) for f in c.failures],
+            details=_xml_text(c.details),
+        )
+        for c in cases
+    ]
+    suite = _xml_text(suite)
     root = ET.Element(
         "testsuites",
         name=suite,

@@ -17,9 +17,17 @@ SCORED_SEEDS = range(0, 100)
 TRAIN_SEED_MIN = 100
 
 
+#: Largest seed the environment takes (a u64).
+SEED_MAX = 2**64 - 1
+#: Most seeds one ``--seeds`` value may list: far more than any run needs, and counted
+#: before a range is expanded, so that ``0-100000000000`` is an error, not a MemoryError.
+SEEDS_MAX = 100_000
+
+
 def parse_seeds(text: str) -> list[int]:
     """Seeds written as ``--seeds`` takes them (``0,1,2``, ``0-9``, mixed); a ValueError
-    for anything else, an empty list or a negative seed included."""
+    naming the rule for anything else: an empty list, a seed outside [0, 2^64 - 1], or
+    more than `SEEDS_MAX` seeds in all."""
     seeds: list[int] = []
     for part in text.split(","):
         part = part.strip()
@@ -27,15 +35,40 @@ def parse_seeds(text: str) -> list[int]:
             continue
         if "-" in part[1:]:
             a, b = part.split("-", 1)
-            lo, hi = int(a), int(b)
+            lo, hi = _seed(a), _seed(b)
             if hi < lo:
-                raise ValueError(part)
+                raise ValueError(f"range '{part}' runs backwards")
+            if len(seeds) + hi - lo + 1 > SEEDS_MAX:
+                raise ValueError(f"more than {SEEDS_MAX} seeds")
             seeds.extend(range(lo, hi + 1))
         else:
-            seeds.append(int(part))
-    if not seeds or any(s < 0 for s in seeds):
-        raise ValueError(text)
+            seeds.append(_seed(part))
+        if len(seeds) > SEEDS_MAX:
+            raise ValueError(f"more than {SEEDS_MAX} seeds")
+    if not seeds:
+        raise ValueError("no seed")
     return seeds
+
+
+def _seed(text: str) -> int:
+    # The digits are bounded before int() so that no huge number is ever built.
+    t = text.strip()
+    if not t.isdigit() or len(t) > len(str(SEED_MAX)) or int(t) > SEED_MAX:
+        raise ValueError(f"seed '{t[:24]}' is not an integer in [0, 2^64 - 1]")
+    return int(t)
+
+
+def seed_set(v: Any, field: str) -> frozenset[int]:
+    """The seeds of a policy's `field` (``train_seeds``): a list of integers in
+    [0, 2^64 - 1]; a string (which would be read character by character), a bool or
+    a number out of range is a ValueError naming the field (docs/harness.md,
+    Guarantees (issue 22))."""
+    if isinstance(v, (str, bytes)) or not isinstance(v, (list, tuple, set, frozenset)):
+        raise ValueError(f"field '{field}' must be a list of seeds, got {type(v).__name__}")
+    for s in v:
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX:
+            raise ValueError(f"field '{field}' must hold integers in [0, 2^64 - 1], got {s!r}")
+    return frozenset(v)
 
 
 def seeds_text(seeds: Sequence[int]) -> str:
@@ -64,7 +97,10 @@ def check_held_out(policy: Any, policy_spec: str, seeds: Iterable[int], where: s
     """Seeds to score `policy` on: none of those it lists as its ``train_seeds`` (tuned
     and learned policies do). `where` names the scorer in the error ("the leaderboard");
     empty, the error is the episode's."""
-    trained = set(getattr(policy, "train_seeds", ()))
+    try:
+        trained = seed_set(getattr(policy, "train_seeds", ()), "train_seeds")
+    except ValueError as e:
+        raise HarnessError(f"policy {policy_spec}: {e}") from None
     used = [s for s in dict.fromkeys(seeds) if s in trained]
     if not used:
         return

@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from hopper_env import strict_json
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.seeds import parse_seeds
 
@@ -353,25 +354,14 @@ def parse(doc: Any, where: str = "") -> Sweep:
 
 
 def load(path: str | Path) -> Sweep:
-    """The sweep file at `path`, validated (strict JSON: NaN and duplicate keys refused)."""
+    """The sweep file at `path`, validated (hopper_env.strict_json: NaN, duplicate keys,
+    out-of-range numbers and deep nesting refused)."""
     try:
         text = Path(path).read_text()
     except OSError as e:
         raise HarnessError(f"sweep file {path}: {e.strerror or e}") from None
-
-    def no_dupes(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for k, v in pairs:
-            if k in out:
-                raise ValueError(f"duplicate key '{k}'")
-            out[k] = v
-        return out
-
-    def no_constant(c: str) -> Any:
-        raise ValueError(f"{c} is not JSON")
-
     try:
-        doc = json.loads(text, object_pairs_hook=no_dupes, parse_constant=no_constant)
+        doc = strict_json.loads(text)
     except ValueError as e:
         raise HarnessError(f"sweep file {path}: not valid JSON: {e}") from None
     try:

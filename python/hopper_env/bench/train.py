@@ -30,9 +30,11 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require_rl
 from hopper_env.bench.leaderboard import SCENARIOS as LEADERBOARD_SCENARIOS
 from hopper_env.bench.output import atomic_write
+from hopper_env.bench.policies import describe
 from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 from hopper_env.bench.seeds import check_training_seeds
 from hopper_env.scenarios import resolve_scenario
+from hopper_env.strict_json import is_finite_number
 
 if TYPE_CHECKING:
     from hopper_env.learned import EnvSpec
@@ -128,9 +130,35 @@ def check(cfg: TrainConfig) -> None:
         raise HarnessError(f"--keep must be best or last, got '{cfg.keep}'")
     if cfg.torch_threads < 1:
         raise HarnessError(f"--torch-threads must be at least 1, got {cfg.torch_threads}")
-    for k in cfg.overrides:
+    for k, v in cfg.overrides.items():
         if k not in DEFAULTS[cfg.algo]:
             raise HarnessError(f"unknown {cfg.algo} hyperparameter '{k}'; known: {', '.join(DEFAULTS[cfg.algo])}")
+        _check_hyper(k, v, DEFAULTS[cfg.algo][k])
+
+
+#: Hyperparameters that may be 0; every other integer one is a count of at least 1.
+_MAY_BE_ZERO = ("learning_starts",)
+#: Hyperparameters that are fractions in [0, 1].
+_FRACTIONS = ("gamma", "gae_lambda", "tau")
+
+
+def _check_hyper(key: str, value: Any, default: Any) -> None:
+    """A ``--hyper`` value of the kind and range of its default, so that SB3's own
+    asserts (``n_steps=0``) never reach the user (docs/harness.md, Guarantees (issue 22))."""
+    if isinstance(default, dict):
+        if not isinstance(value, dict):
+            raise HarnessError(f"--hyper {key} must be a JSON object, got {json.dumps(value)}")
+        return
+    if key == "ent_coef" and value == "auto":
+        return
+    if isinstance(default, int) and not isinstance(default, bool):
+        lo = 0 if key in _MAY_BE_ZERO else 1
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= 2**31 - 1:
+            raise HarnessError(f"--hyper {key} must be an integer in [{lo}, 2^31 - 1], got {json.dumps(value)}")
+        return
+    hi = 1.0 if key in _FRACTIONS else 1e6
+    if not is_finite_number(value) or not 0 <= value <= hi or (key == "learning_rate" and value == 0):
+        raise HarnessError(f"--hyper {key} must be a number in [0, {hi:g}] (learning_rate > 0), got {json.dumps(value)}")
 
 
 def train_scenario(spec: str, fall_penalty: float | None) -> tuple[str, dict[str, Any]]:
@@ -236,7 +264,11 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     venv = VecNormalize(VecMonitor(raw), norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=1.0)
     hyper = {**DEFAULTS[cfg.algo], **cfg.overrides}
     cls = SAC if cfg.algo == "sac" else PPO
-    model = cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **hyper)
+    try:
+        model = cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **hyper)
+    except (AssertionError, ValueError, TypeError) as e:
+        # SB3 checks combinations (batch_size against n_steps x n_envs) with asserts.
+        raise HarnessError(f"{cfg.algo} refused the hyperparameters: {describe(e)}") from None
     train_seeds = list(range(cfg.seed, cfg.seed + cfg.n_envs))
     return _Run(named, eval_scenarios, spec, venv, model, hyper, lost_hop_cost, train_seeds)
 

@@ -7,16 +7,17 @@ import math
 
 from hopper_env.bench.action_mode import ACTION_MODES
 from hopper_env.bench.engine import ENGINES
-from hopper_env.bench.seeds import parse_seeds
+from hopper_env.bench.seeds import SEEDS_MAX, parse_seeds
 
 
 def seeds(text: str) -> list[int]:
     """``--seeds``-like values: 0,1,2 or 0-9."""
     try:
         return parse_seeds(text)
-    except ValueError:
+    except ValueError as e:
+        shown = text if len(text) <= 40 else text[:40] + "..."
         raise argparse.ArgumentTypeError(
-            f"seeds must be non-negative integers like 0,1,2 or 0-9, got '{text}'"
+            f"seeds must be integers in [0, 2^64 - 1] like 0,1,2 or 0-9, at most {SEEDS_MAX} ({e}), got '{shown}'"
         ) from None
 
 

@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from hopper_env import strict_json
 from hopper_env.bench import train
 from hopper_env.bench.errors import HarnessError
 
@@ -52,7 +53,7 @@ def hyperparameters(items: list[str]) -> dict[str, Any]:
         if not sep:
             raise HarnessError(f"--hyper takes KEY=VALUE (a JSON value), got '{item}'")
         try:
-            overrides[key] = json.loads(value)
-        except json.JSONDecodeError:
-            raise HarnessError(f"--hyper {key}: '{value}' is not a JSON value") from None
+            overrides[key] = strict_json.loads(value)
+        except ValueError as e:
+            raise HarnessError(f"--hyper {key}: '{value}' is not a strict JSON value ({e})") from None
     return overrides
