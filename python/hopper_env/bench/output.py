@@ -157,7 +157,9 @@ def write_results(
 
 
 def lock_path(out: Path) -> Path:
-    """The lock file of an output directory: beside it, so that it outlives the swap."""
+    """The lock file of an output directory: beside it, so that it outlives the swap
+    (of the absolute path: ``--out .`` has no name, and its lock would fall inside it)."""
+    out = Path(os.path.abspath(out))
     return out.parent / f".{out.name}.lock"
 
 
@@ -172,6 +174,7 @@ def locked(out: Path, check: OutCheck | None = None) -> Iterator[None]:
     """
     import fcntl
 
+    out = Path(os.path.abspath(out))
     path = lock_path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     while True:
@@ -269,6 +272,7 @@ def publish(out: Path, files: Mapping[str, str | bytes], check: OutCheck | None 
 
     The caller holds ``locked(out)``.
     """
+    out = Path(os.path.abspath(out))  # as locked(): ``.`` has no name to swap beside
     (check or writes(RUN_FILES | {f for f in files if "/" not in f}))(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     new = out.parent / f".{out.name}.new-{os.getpid()}"

@@ -128,9 +128,12 @@ def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[
     out = []
     for r in records:
         m = r["metrics"]
+        # None: nothing scored, the policy having fallen inside the skipped hops.
         err = m["mean_abs_error_cm"]
         fails = []
-        if not (math.isfinite(err) and err <= limit_cm):
+        if err is None:
+            fails.append(f"no hop scored: {m.get('not_scored', 'fell before the scored hops')}")
+        elif not (math.isfinite(err) and err <= limit_cm):
             fails.append(f"mean abs error {err:.4f} cm exceeds the limit {limit_cm} cm")
         if m["falls"]:
             fails.append(f"fell ({m['failure']}) at hop {m['hops']}, {m.get('hops_lost', '?')} scored hops lost")
@@ -139,8 +142,8 @@ def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[
                 r["scenario"],
                 f"seed {r['seed']}",
                 fails,
-                f"{r['policy']} on {r['scenario']} seed {r['seed']}: mean abs error {err:.4f} cm, "
-                f"tracking score {m.get('tracking_score_cm', float('nan')):.4f} cm, falls {m['falls']}",
+                f"{r['policy']} on {r['scenario']} seed {r['seed']}: mean abs error {fmt(err, 4)} cm, "
+                f"tracking score {fmt(m.get('tracking_score_cm'), 4)} cm, falls {m['falls']}",
             )
         )
     return out

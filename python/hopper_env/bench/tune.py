@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import math
 import time
 from collections.abc import Sequence
@@ -212,10 +213,25 @@ def curve_png(curve: Sequence[dict[str, float]], title: str) -> bytes:
     return buf.getvalue()
 
 
-def write_outputs(result: TuneResult, out: Path) -> list[Path]:
-    """The parameter JSON at `out`, the curve as CSV and PNG beside it (same stem)."""
+def check_out(out: Path) -> None:
+    """Refuses an `out` that `write_outputs` could not write, before the search: not a
+    .json name, it or its .csv / .png sibling a directory, or no writable directory to
+    hold them (docs/harness.md, Guarantees (issue 22))."""
     if out.suffix != ".json":
         raise HarnessError(f"--out must name a .json file, got {out}")
+    for p in (out, out.with_suffix(".csv"), out.with_suffix(".png")):
+        if p.is_dir():
+            raise HarnessError(f"--out {out}: {p} is a directory")
+    parent = out.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise HarnessError(f"--out {out}: {parent} is not a writable directory")
+
+
+def write_outputs(result: TuneResult, out: Path) -> list[Path]:
+    """The parameter JSON at `out`, the curve as CSV and PNG beside it (same stem)."""
+    check_out(out)
     paths = [out, out.with_suffix(".csv")]
     atomic_write(out, json.dumps(result.document, indent=2, allow_nan=False) + "\n")
     atomic_write(paths[1], curve_csv(result.curve))

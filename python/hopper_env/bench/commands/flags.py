@@ -10,6 +10,15 @@ from hopper_env.bench.engine import ENGINES
 from hopper_env.bench.seeds import SEEDS_MAX, parse_seeds
 
 
+#: The --policy help of every command taking one (docs/harness.md, Policies: the
+#: pickle in an SB3 zip).
+POLICY_HELP = (
+    "baseline name, tuned:PATH.json, learned:PATH.npz, sb3:PATH.zip or module:callable. "
+    "WARNING: sb3: loads a pickle, which runs any code it holds: load only zips from a trusted "
+    "source; share models as the numpy-only learned: export"
+)
+
+
 def seeds(text: str) -> list[int]:
     """``--seeds``-like values: 0,1,2 or 0-9."""
     try:

@@ -22,11 +22,18 @@ def main(args: argparse.Namespace) -> int:
     specs = list(dict.fromkeys(specs))
     if not specs:
         raise HarnessError("leaderboard has no policy: give --policy, or drop --no-shipped")
-    scenarios = list(dict.fromkeys(args.scenario or lb.SCENARIOS))
-    texts = {sc: resolve_scenario(sc)[1] for sc in scenarios}
+    specs_sc = list(dict.fromkeys(args.scenario or lb.SCENARIOS))
+    # Results are keyed by the scenario's name (a file's JSON `name`, not its path),
+    # so the board is too, and two files of one name are refused before any episode.
+    resolved = [resolve_scenario(sc) for sc in specs_sc]
+    scenarios = [name for name, _ in resolved]
+    texts = dict(resolved)
+    if len(texts) != len(specs_sc):
+        twice = next(n for n in scenarios if scenarios.count(n) > 1)
+        raise HarnessError(f"two --scenario files are both named '{twice}'; the board keys scenarios by name")
     policies = [preflight(s) for s in specs]
     lb.check_seeds(args.seeds, policies, specs)
-    jobs = [(sc, spec, seed) for spec in specs for sc in scenarios for seed in args.seeds]
+    jobs = [(sc, spec, seed) for spec in specs for sc in specs_sc for seed in args.seeds]
     out = Path(args.out)
     with locked(out, check_out):
         results = run_many(

@@ -46,7 +46,8 @@ def main(args: argparse.Namespace) -> int:
     )
     warn_clipped(results)
     for r in results:
-        if r.metrics["hops_scored"] == 0:
+        # A fall inside the skipped hops is a failed gate (exit 1), not a usage error.
+        if r.metrics["hops_scored"] == 0 and not r.metrics["falls"]:
             raise HarnessError(
                 f"nothing scored for {args.policy} on {r.scenario} seed {r.seed}: {r.metrics['not_scored']}"
             )
@@ -65,7 +66,8 @@ def _gate(args: argparse.Namespace, results: list[Any], records: list[dict[str, 
     if limit is not None:
         for sc in dict.fromkeys(r.scenario for r in results):
             rs = [r for r in results if r.scenario == sc]
-            worst = max(r.metrics["mean_abs_error_cm"] for r in rs)
+            # None when a fall came before the scored hops: the worst error there is.
+            worst = max(math.inf if (e := r.metrics["mean_abs_error_cm"]) is None else e for r in rs)
             falls = sum(r.metrics["falls"] for r in rs)
             ok = falls == 0 and math.isfinite(worst) and worst <= limit
             lines.append(

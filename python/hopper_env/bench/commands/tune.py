@@ -7,13 +7,11 @@ import argparse
 from pathlib import Path
 
 from hopper_env.bench import tune
-from hopper_env.bench.errors import HarnessError
 
 
 def main(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    if out.suffix != ".json":
-        raise HarnessError(f"--out must name a .json file, got {out}")
+    tune.check_out(out)
     result = tune.tune(
         args.family,
         args.scenario,
