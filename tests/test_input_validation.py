@@ -145,7 +145,11 @@ def test_seed_ranges_are_counted_before_they_are_expanded() -> None:
 
 @pytest.mark.parametrize(
     ("hyper", "needle"),
-    [("n_steps=0", "n_steps must be an integer"), ("gamma=1.5", "gamma must be a number"), ("n_epochs=true", "n_epochs")],
+    [
+        ("n_steps=0", "n_steps must be an integer"),
+        ("gamma=1.5", "gamma must be a number"),
+        ("n_epochs=true", "n_epochs"),
+    ],
 )
 def test_train_hyperparameters_out_of_range_are_one_line(tmp_path: Path, hyper: str, needle: str) -> None:
     p = bench("train", "--algo", "ppo", "--timesteps", "10", "--hyper", hyper, "--out", str(tmp_path / "t"))

@@ -124,7 +124,9 @@ def test_random_vector_runs_keep_every_guarantee(sc: dict[str, Any], actions: li
 
 @PROFILE
 @given(sc=scenarios(), actions=ACTIONS, seed=st.integers(0, 2**32 - 1), skip=st.integers(0, 3))
-def test_a_fall_never_scores_better_than_flying_on(sc: dict[str, Any], actions: list[float], seed: int, skip: int) -> None:
+def test_a_fall_never_scores_better_than_flying_on(
+    sc: dict[str, Any], actions: list[float], seed: int, skip: int
+) -> None:
     # docs/ci.md, Tracking score: each flown hop's error is capped at the charge of a lost
     # hop, so cutting an episode short by a fall at any hop never lowers its score, on any
     # valid scenario (targets up to 5 m here) under any policy.

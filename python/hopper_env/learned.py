@@ -226,7 +226,9 @@ class _Npz:
         try:
             data = io.BytesIO(self._zip.read(info))
             version = np.lib.format.read_magic(data)
-            shape, _, dtype = np.lib.format._read_array_header(data, version)  # type: ignore[attr-defined]
+            fmt = np.lib.format
+            read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            shape, _, dtype = read_header(data)
             if dtype.hasobject or math.prod(shape) * dtype.itemsize > len(data.getbuffer()) - data.tell():
                 raise ValueError(f"entry '{key}' has a malformed header ({dtype}, shape {shape})")
             data.seek(0)

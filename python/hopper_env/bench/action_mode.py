@@ -11,12 +11,11 @@ read as metres. A residual policy may also declare ``residual_base`` and
 
 from __future__ import annotations
 
-from hopper_env.strict_json import is_finite_number
-
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
 from hopper_env.env import DEFAULT_RESIDUAL_BASE, DEFAULT_RESIDUAL_SCALE, ENV_VERSIONS
+from hopper_env.strict_json import is_finite_number
 
 #: The action modes of the environment (docs/environment.md, Action).
 ACTION_MODES: tuple[str, ...] = ("metres", "normalized", "residual")

@@ -158,7 +158,9 @@ def _check_hyper(key: str, value: Any, default: Any) -> None:
         return
     hi = 1.0 if key in _FRACTIONS else 1e6
     if not is_finite_number(value) or not 0 <= value <= hi or (key == "learning_rate" and value == 0):
-        raise HarnessError(f"--hyper {key} must be a number in [0, {hi:g}] (learning_rate > 0), got {json.dumps(value)}")
+        raise HarnessError(
+            f"--hyper {key} must be a number in [0, {hi:g}] (learning_rate > 0), got {json.dumps(value)}"
+        )
 
 
 def train_scenario(spec: str, fall_penalty: float | None) -> tuple[str, dict[str, Any]]:

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import math
+import os
 import time
 from collections.abc import Sequence
 from pathlib import Path

@@ -9,7 +9,6 @@ from hopper_env.bench.action_mode import ACTION_MODES
 from hopper_env.bench.engine import ENGINES
 from hopper_env.bench.seeds import SEEDS_MAX, parse_seeds
 
-
 #: The --policy help of every command taking one (docs/harness.md, Policies: the
 #: pickle in an SB3 zip).
 POLICY_HELP = (

@@ -4,7 +4,6 @@ native vector env (bench/train.py; docs/harness.md, Learned controllers)."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
