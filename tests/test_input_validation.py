@@ -4,6 +4,7 @@ harness in a fresh interpreter, as a user would (docs/harness.md, Guarantees (is
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import subprocess
@@ -210,8 +211,9 @@ def test_an_npy_header_larger_than_its_data_is_refused_before_allocating(tmp_pat
     np.savez(path, **arrays)  # type: ignore[arg-type]
     with zipfile.ZipFile(path) as z:
         entries = {n: z.read(n) for n in z.namelist()}
-    w0 = entries["w0.npy"]
-    entries["w0.npy"] = w0.replace(repr(arrays["w0"].shape).encode(), b"(1000000, 1000000)", 1)[: len(w0)]
+    head = io.BytesIO()
+    np.lib.format.write_array_header_1_0(head, {"descr": "<f4", "fortran_order": False, "shape": (10**6, 10**6)})
+    entries["w0.npy"] = head.getvalue() + b"\0" * 64
     with zipfile.ZipFile(path, "w") as z:
         for n, data in entries.items():
             z.writestr(n, data)
