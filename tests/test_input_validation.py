@@ -109,9 +109,9 @@ def test_a_sweep_file_nested_100000_deep_is_one_line(tmp_path: Path) -> None:
 @pytest.mark.parametrize("seed", ["__1e400__", -1, True, 2**64])
 def test_a_baseline_seed_out_of_range_is_one_line(tmp_path: Path, paper_1d_run: Path, seed: Any) -> None:
     base = baseline(tmp_path, paper_1d_run, seed=seed)
-    p = bench("score", "--policy", "paper_1d", "--baseline", base)
-    one_line_exit_2(p, "run 0")
-    one_line_exit_2(bench("compare", base, str(paper_1d_run)), "run 0")
+    needle = {"__1e400__": "out of the float range", 2**64: "is out of range"}.get(seed, "'seed' must be an integer in")
+    one_line_exit_2(bench("score", "--policy", "paper_1d", "--baseline", base), needle)
+    one_line_exit_2(bench("compare", base, str(paper_1d_run)), needle)
 
 
 def test_a_tuned_parameter_of_10_400_is_one_line(tmp_path: Path) -> None:
@@ -247,7 +247,8 @@ def test_junit_xml_is_well_formed_whatever_the_text_holds() -> None:
 
 def test_tune_refuses_an_unwritable_out_before_the_search(tmp_path: Path) -> None:
     (tmp_path / "p.json").mkdir()
-    args = ("tune", "--family", "apex_feedback", "--scenario", "vertical_short", "--generations", "100000")
+    args = ("tune", "--family", "apex_feedback", "--scenario", "vertical_short", "--train-seeds", "100")
+    args += ("--generations", "100000")
     one_line_exit_2(bench(*args, "--out", str(tmp_path / "p.json")), "is a directory")
     (tmp_path / "file").write_text("")
     one_line_exit_2(bench(*args, "--out", str(tmp_path / "file" / "p.json")), "not a writable directory")
@@ -259,7 +260,8 @@ def test_tune_refuses_an_unwritable_out_before_the_search(tmp_path: Path) -> Non
 def test_a_fall_in_the_skipped_hops_fails_the_gate_with_a_report(tmp_path: Path) -> None:
     sc = json.loads((ROOT / "configs" / "vertical_short.json").read_text())
     sc["skip_hops"] = sum(s["hops"] for s in sc["profile"]) - 1
-    (tmp_path / "falls_at_once.py").write_text("def policy(obs):\n    return 0.5\n")
+    # The lowest setting bottoms out at hop 2 (of 19 skipped).
+    (tmp_path / "falls_at_once.py").write_text("def policy(obs):\n    return 0.15\n")
     junit = tmp_path / "junit.xml"
     p = bench(
         *("score", "--scenario", write(tmp_path / "sc.json", json.dumps(sc)), "--max-abs-error-cm", "5"),

@@ -408,6 +408,9 @@ class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.fl
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Starts an episode at the first apex. `options` is accepted and unused."""
+        if isinstance(seed, bool):
+            # gymnasium takes True as seed 1; a bool is never a seed (as the vector env).
+            raise TypeError("seed must be an int or None, got bool")
         super().reset(seed=seed)
         if seed is not None or not self._rust_seeded:
             self._core.reset(rust_seed(self.np_random))
