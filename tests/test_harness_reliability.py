@@ -291,7 +291,7 @@ def test_result_files_have_the_umasks_mode(tmp_path: Path) -> None:
     assert stat.S_IMODE(out.stat().st_mode) == 0o755
 
 
-# Issue 8, item 10: strict JSON; nothing scored is a usage error in score.
+# Issue 8, item 10: strict JSON.
 
 
 def test_a_run_with_nothing_scored_writes_strict_json(tmp_path: Path) -> None:
@@ -308,7 +308,9 @@ def test_a_run_with_nothing_scored_writes_strict_json(tmp_path: Path) -> None:
     for key in ("mean_abs_error_cm", "mean_rel_error_pct", "rms_error_cm", "max_abs_error_cm"):
         assert m[key] is None
     assert "no hop scored" in m["not_scored"] and "skip_hops" in m["not_scored"]
-    one_line_exit_2(bench(*SCORE, "--policy", pol, path=tmp_path), "nothing scored")
+    # Issue 22, case 18: a fall before the scored hops fails the gate (exit 1), no usage error.
+    p = bench(*SCORE, "--policy", pol, path=tmp_path)
+    assert p.returncode == 1 and "FAIL" in p.stdout and "falls 1" in p.stdout, (p.returncode, p.stdout, p.stderr)
 
 
 # Issue 8, item 11: the commit recorded is this project's, or none.

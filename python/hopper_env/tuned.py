@@ -202,7 +202,7 @@ def load(path: str | Path) -> TunedPolicy:
     except OSError as e:
         raise ValueError(f"cannot read tuned parameter file {p}: {e.strerror or e}") from None
     except ValueError as e:
-        raise ValueError(f"tuned parameter file {p} is not strict JSON: {e}") from None
+        raise ValueError(f"tuned parameter file {p} is not JSON: {e}") from None
     if not isinstance(doc, dict) or doc.get("format") != FILE_FORMAT:
         raise ValueError(f"{p} is not a tuned parameter file (field 'format' must be '{FILE_FORMAT}')")
     for key, kind in (("family", str), ("parameters", dict), ("train_seeds", list)):

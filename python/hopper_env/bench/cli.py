@@ -6,7 +6,8 @@ is ``main(args)`` of ``bench/commands/<command>.py`` (CONTRIBUTING.md, Adding a 
 Exit codes: 0 success (or a passing score), 1 a failing score, 2 a usage or input
 error (printed as one line, never a traceback): a bad argument, scenario or policy, a
 policy that fails in any way or runs past ``--timeout-s``, a run with nothing scored in
-``score``, an ``--out`` another writer holds; 130 on Ctrl-C.
+``score`` without a fall (a fall fails the gate), an ``--out`` another writer holds; 130
+on Ctrl-C.
 """
 
 from __future__ import annotations
