@@ -15,6 +15,7 @@ from typing import Any
 
 from hopper_env.bench.errors import HarnessError
 from hopper_env.env import DEFAULT_RESIDUAL_BASE, DEFAULT_RESIDUAL_SCALE, ENV_VERSIONS
+from hopper_env.strict_json import is_finite_number
 
 #: The action modes of the environment (docs/environment.md, Action).
 ACTION_MODES: tuple[str, ...] = ("metres", "normalized", "residual")
@@ -54,7 +55,7 @@ def env_kwargs(policy: Any, spec: str, mode: str) -> dict[str, Any]:
     scale = getattr(policy, "residual_scale", None)
     if base is not None and not isinstance(base, str):
         raise HarnessError(f"policy {spec} declares residual_base {base!r}; it must be a baseline name")
-    if scale is not None and (isinstance(scale, bool) or not isinstance(scale, (int, float))):
+    if scale is not None and not is_finite_number(scale):
         raise HarnessError(f"policy {spec} declares residual_scale {scale!r}; it must be a number of metres")
     out["residual_base"] = DEFAULT_RESIDUAL_BASE if base is None else base
     out["residual_scale"] = DEFAULT_RESIDUAL_SCALE if scale is None else float(scale)

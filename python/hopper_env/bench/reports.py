@@ -16,6 +16,7 @@ import io
 import json
 import math
 import os
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -127,9 +128,12 @@ def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[
     out = []
     for r in records:
         m = r["metrics"]
+        # None: nothing scored, the policy having fallen inside the skipped hops.
         err = m["mean_abs_error_cm"]
         fails = []
-        if not (math.isfinite(err) and err <= limit_cm):
+        if err is None:
+            fails.append(f"no hop scored: {m.get('not_scored', 'fell before the scored hops')}")
+        elif not (math.isfinite(err) and err <= limit_cm):
             fails.append(f"mean abs error {err:.4f} cm exceeds the limit {limit_cm} cm")
         if m["falls"]:
             fails.append(f"fell ({m['failure']}) at hop {m['hops']}, {m.get('hops_lost', '?')} scored hops lost")
@@ -138,8 +142,8 @@ def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[
                 r["scenario"],
                 f"seed {r['seed']}",
                 fails,
-                f"{r['policy']} on {r['scenario']} seed {r['seed']}: mean abs error {err:.4f} cm, "
-                f"tracking score {m.get('tracking_score_cm', float('nan')):.4f} cm, falls {m['falls']}",
+                f"{r['policy']} on {r['scenario']} seed {r['seed']}: mean abs error {fmt(err, 4)} cm, "
+                f"tracking score {fmt(m.get('tracking_score_cm'), 4)} cm, falls {m['falls']}",
             )
         )
     return out
@@ -165,9 +169,30 @@ def comparison_cases(comp: Comparison) -> list[Case]:
     return out
 
 
+#: Characters XML 1.0 cannot hold, even escaped: C0 controls but tab, LF and CR.
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+
+
+def _xml_text(s: str) -> str:
+    """`s` with each character XML cannot hold written as ``\\xNN`` (a policy's name or
+    message may hold any; docs/harness.md, Guarantees (issue 22))."""
+    return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", s)
+
+
 def junit_xml(cases: Sequence[Case], suite: str = "hopper-bench") -> str:
     """JUnit XML: one <testsuite> per scenario, one <testcase> per case, a <failure>
-    per failed case carrying the numbers."""
+    per failed case carrying the numbers; every text escaped to well-formed XML."""
+    cases = [
+        dataclasses.replace(
+            c,
+            scenario=_xml_text(c.scenario),
+            name=_xml_text(c.name),
+            failures=[_xml_text(f) for f in c.failures],
+            details=_xml_text(c.details),
+        )
+        for c in cases
+    ]
+    suite = _xml_text(suite)
     root = ET.Element(
         "testsuites",
         name=suite,
