@@ -8,14 +8,11 @@ depend on the engine (docs/harness.md, Engines).
 from __future__ import annotations
 
 import functools
-import multiprocessing
 import os
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-from hopper_env.bench import extras
+from hopper_env.bench import extras, worker
 from hopper_env.bench.episode import RunResult, run_episode
 from hopper_env.bench.errors import HarnessError
 
@@ -86,50 +83,17 @@ def iter_results(
     action_mode: str | None = None,
     model_knows_plant: bool = False,
 ) -> Iterator[tuple[int, RunResult]]:
-    """(job index, result) as each run finishes, across `workers` processes (default:
-    one per core, capped by the jobs). The first failure ends the iteration with its
-    HarnessError."""
+    """(job index, result) as each run finishes, across `workers` worker processes
+    (default: one per core, capped by the jobs), also for one job or one worker: the
+    policy is untrusted code (docs/harness.md, Untrusted controllers). The first failure
+    ends the iteration with its HarnessError."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
     job = functools.partial(_job, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant)
-    if workers <= 1 or len(jobs) <= 1:
-        for i, j in enumerate(jobs):
-            yield i, job(j)
-        return
-    yield from _in_pool(jobs, workers, job)
+    tasks = [worker.Task(job, (j,), _label(j), timeout_s) for j in jobs]
+    yield from worker.run_tasks(tasks, workers)
 
 
-def _in_pool(jobs: Sequence[Job], workers: int, job: Callable[[Job], RunResult]) -> Iterator[tuple[int, RunResult]]:
-    # concurrent.futures, not multiprocessing.Pool: a worker that dies (os._exit, a
-    # crash) breaks the pool with BrokenProcessPool instead of losing its task and
-    # leaving the wait for it hanging.
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-    futures: dict[Future[RunResult], int] = {}
-    finished = False
-    try:
-        futures = {pool.submit(job, j): i for i, j in enumerate(jobs)}
-        for f in as_completed(futures):
-            yield futures[f], f.result()
-        finished = True
-    except BrokenProcessPool:
-        raise HarnessError(
-            "a worker process died while running an episode (a policy that calls os._exit() "
-            "or crashes the interpreter); run with --workers 1 to see it"
-        ) from None
-    finally:
-        if finished:
-            pool.shutdown(wait=True)
-        else:
-            # On an error, Ctrl-C or a consumer that stops early the other episodes are not waited for.
-            for f in futures:
-                f.cancel()
-            _kill_workers(pool)
-            pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _kill_workers(pool: ProcessPoolExecutor) -> None:
-    kill = getattr(pool, "kill_workers", None)  # Python 3.14
-    if kill is not None:
-        kill()
-        return
-    for p in list((getattr(pool, "_processes", None) or {}).values()):
-        p.kill()
+def _label(job: Job) -> str:
+    sc, policy, seed = job
+    name = sc.get("name", "?") if isinstance(sc, Mapping) else sc
+    return f"policy {policy} on {name} seed {seed}"

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
+import socket
+import threading
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -19,6 +22,11 @@ from hopper_env.bench.policies import describe
 
 #: Tries of a task after its first failure (an exception or a lost worker).
 RETRIES = 1
+
+#: Seconds to wait for the TCP connection to ``--address`` before Ray is asked: an
+#: unreachable address fails within this bound, not after Ray's minutes of retries
+#: (docs/harness.md, Engines).
+CONNECT_TIMEOUT_S = 5.0
 
 
 def import_ray() -> Any:
@@ -37,17 +45,53 @@ def session(address: str | None, workers: int | None) -> Iterator[Any]:
         return
     kw: dict[str, Any] = {"include_dashboard": False, "logging_level": "ERROR", "log_to_driver": False}
     if address is not None:
+        check_reachable(address)
         kw["address"] = address
     else:
         kw["num_cpus"] = workers or os.cpu_count() or 1
+    with _sigterm_interrupts():
+        try:
+            ray.init(**kw)
+        except (ConnectionError, ValueError, RuntimeError) as e:
+            raise HarnessError(f"cannot start or reach Ray{' at ' + address if address else ''}: {e}") from None
+        try:
+            yield ray
+        finally:
+            ray.shutdown()
+
+
+def check_reachable(address: str) -> None:
+    """A HarnessError unless a TCP connection to `address` (``HOST:PORT`` or
+    ``ray://HOST:PORT``) opens within `CONNECT_TIMEOUT_S`; other forms ("auto") are
+    left to Ray."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        return
     try:
-        ray.init(**kw)
-    except (ConnectionError, ValueError, RuntimeError) as e:
-        raise HarnessError(f"cannot start or reach Ray{' at ' + address if address else ''}: {e}") from None
+        socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S).close()
+    except (OSError, ValueError, OverflowError) as e:
+        why = e.strerror if isinstance(e, OSError) and e.strerror else (str(e) or type(e).__name__)
+        raise HarnessError(
+            f"cannot reach Ray at {address}: {why} (checked for {CONNECT_TIMEOUT_S:g} s; is the cluster running?)"
+        ) from None
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM as Ctrl-C while Ray runs: the command ends promptly with exit 130 and
+    Ray shut down, rather than Ray's handlers delaying it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
     try:
-        yield ray
+        yield
     finally:
-        ray.shutdown()
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _task(job: Any, cwd: str, kw: dict[str, Any]) -> RunResult:

@@ -3,11 +3,13 @@ warnings and the files the harness manages in ``--out``."""
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from hopper_env.bench import worker
 from hopper_env.bench.action_mode import clipped_warning, env_kwargs, policy_action_mode
 from hopper_env.bench.leaderboard import FILES as LEADERBOARD_FILES
 from hopper_env.bench.output import MANAGED_DIR, RUN_FILES, check_written_by
@@ -34,14 +36,37 @@ def check_out(out: Path) -> None:
     check_written_by(out, MANAGED_FILES, {MANAGED_DIR: ".csv"})
 
 
-def preflight(spec: str, action_mode: str | None = None, seeds: Iterable[int] = (), where: str = "") -> Any:
-    """A policy checked in the driver before any episode runs, so that a bad one is one
-    line: it loads, its action mode and declared environment arguments are valid, and
-    none of `seeds` is one it was tuned or trained on (`where` as for ``check_held_out``)."""
+@dataclasses.dataclass(frozen=True)
+class PolicyInfo:
+    """What the driver learns of a policy from its pre-flight: the seeds it lists as
+    its ``train_seeds``, as ints (the policy object itself never leaves the worker)."""
+
+    train_seeds: tuple[int, ...]
+
+
+def _check_policy(spec: str, action_mode: str | None) -> PolicyInfo:
+    # Runs in a worker process: importing the policy is running untrusted code.
     policy = resolve_policy(spec)
     env_kwargs(policy, spec, policy_action_mode(policy, spec, action_mode))
-    check_held_out(policy, spec, seeds, where)
-    return policy
+    # Plain ints: an object of the policy's own would need its module to unpickle.
+    return PolicyInfo(tuple(int(s) for s in getattr(policy, "train_seeds", ())))
+
+
+def preflight(
+    spec: str,
+    action_mode: str | None = None,
+    seeds: Iterable[int] = (),
+    where: str = "",
+    timeout_s: float | None = None,
+) -> PolicyInfo:
+    """A policy checked before any episode runs, so that a bad one is one line: it
+    loads, its action mode and declared environment arguments are valid, and none of
+    `seeds` is one it was tuned or trained on (`where` as for ``check_held_out``). The
+    policy is loaded in a worker process (docs/harness.md, Untrusted controllers),
+    stopped after `timeout_s` seconds (None: no limit)."""
+    info: PolicyInfo = worker.run_one(worker.Task(_check_policy, (spec, action_mode), f"policy {spec}", timeout_s))
+    check_held_out(info, spec, seeds, where)
+    return info
 
 
 def warn_clipped(results: Sequence[Any]) -> None:

@@ -14,7 +14,7 @@ from hopper_env.scenarios import resolve_scenario
 
 def main(args: argparse.Namespace) -> int:
     resolve_scenario(args.scenario)
-    preflight(args.policy, args.action_mode)
+    preflight(args.policy, args.action_mode, timeout_s=args.timeout_s)
     jobs = [(args.scenario, args.policy, s) for s in args.seeds]
     out = Path(args.out)
     with locked(out, check_out):

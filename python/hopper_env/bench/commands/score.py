@@ -24,7 +24,7 @@ def main(args: argparse.Namespace) -> int:
     if limit is not None and not (math.isfinite(limit) and limit > 0):
         raise HarnessError(f"--max-abs-error-cm must be a positive number, got {limit}")
     compare.check_settings(args.tol_abs_cm, args.tol_rel, args.alpha)
-    preflight(args.policy, args.action_mode)
+    preflight(args.policy, args.action_mode, timeout_s=args.timeout_s)
     base = None
     if args.baseline is not None:
         base = compare.select_policy(compare.load_run(args.baseline), args.baseline_policy, "--baseline-policy")

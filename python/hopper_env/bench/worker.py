@@ -1,0 +1,214 @@
+"""Worker processes: a controller is untrusted code, and the verdict is the parent's
+(docs/harness.md, Untrusted controllers).
+
+Every policy is imported and run in a worker process, also with one seed or one
+worker. The parent reads only results sent back over a pipe; any other way a worker
+ends (an exit of any code, SystemExit anywhere, a signal, a timeout) is a HarnessError
+in the parent. Timeouts are the parent killing the worker, so nothing a policy does
+with signals or threads stops them; workers die with their driver (PR_SET_PDEATHSIG
+and a watch of the parent's pid); a worker's stdout is its stderr, so a policy's
+prints never fall between the verdict lines. This is isolation from mistakes, not a
+sandbox: a policy can still forge a result or harm the machine.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from hopper_env.bench.errors import HarnessError
+
+#: Seconds the parent waits past a task's timeout before it kills the worker: the
+#: worker's own SIGALRM (``episode._deadline``) names the hop it stopped at first.
+GRACE_S = 1.0
+
+#: Seconds between a worker's checks that its parent is still alive.
+_WATCH_S = 0.2
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+@dataclass(frozen=True)
+class Task:
+    """A call to run in a worker: ``fn(*args)`` (module-level, so that it pickles);
+    `label` names it in errors ("policy X on S seed N"); `timeout_s` is None for no limit."""
+
+    fn: Callable[..., Any]
+    args: tuple[Any, ...]
+    label: str
+    timeout_s: float | None = None
+
+
+def _context() -> Any:
+    # fork is the cheapest start (docs/harness.md, Untrusted controllers: its cost); a
+    # driver with threads (Ray's, a notebook's) forks unsafely, so it uses forkserver.
+    if sys.platform == "linux" and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("forkserver" if sys.platform != "win32" else "spawn")
+
+
+def _die_with_parent(ppid: int) -> None:
+    """Ends this worker when its parent dies: at once on Linux (the kernel's
+    PR_SET_PDEATHSIG), else within `_WATCH_S` (a daemon thread watching the pid)."""
+    if sys.platform == "linux":
+        with contextlib.suppress(Exception):
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+    def watch() -> None:
+        while os.getppid() == ppid:
+            time.sleep(_WATCH_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+    if os.getppid() != ppid:  # the parent died before the death signal was set
+        os._exit(1)
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(BaseException):
+            stream.flush()
+
+
+def _serve(conn: Connection, ppid: int) -> None:
+    """The worker's loop: a task in, ("ok", value) or ("error", text) out, until told
+    to stop; it then leaves with os._exit, so a thread the policy left running cannot
+    hold it."""
+    _die_with_parent(ppid)
+    os.dup2(2, 1)  # the policy's prints go to stderr (the log), not to the verdict lines
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    from hopper_env.bench.policies import describe
+
+    while True:
+        try:
+            task = conn.recv()
+        except BaseException:
+            os._exit(0)
+        if task is None:
+            _flush()
+            os._exit(0)
+        try:
+            reply: tuple[str, Any] = ("ok", task.fn(*task.args))
+        except HarnessError as e:
+            reply = ("error", str(e))
+        except BaseException as e:  # SystemExit or anything else outside a policy call
+            reply = ("error", f"{task.label}: {describe(e)}")
+        _flush()
+        try:
+            conn.send(reply)
+        except BaseException:
+            os._exit(1)
+
+
+class _Worker:
+    def __init__(self, ctx: Any) -> None:
+        self.conn, child = ctx.Pipe()
+        _flush()  # a forked child must not inherit (and print again) the parent's buffer
+        self.proc = ctx.Process(target=_serve, args=(child, os.getpid()), daemon=True)
+        self.proc.start()
+        child.close()
+        self.task: tuple[int, Task] | None = None
+        self.deadline: float | None = None
+
+    def give(self, i: int, task: Task) -> None:
+        self.task = (i, task)
+        self.deadline = None if task.timeout_s is None else time.monotonic() + task.timeout_s + GRACE_S
+        try:
+            self.conn.send(task)
+        except (BrokenPipeError, OSError):
+            pass  # a dead worker: its sentinel reports it
+
+    def stop(self) -> None:
+        with contextlib.suppress(Exception):
+            self.conn.send(None)
+
+    def kill(self) -> None:
+        with contextlib.suppress(Exception):
+            self.proc.kill()
+
+
+def _how(proc: Any) -> str:
+    code = proc.exitcode
+    if code is not None and code < 0:
+        with contextlib.suppress(ValueError):
+            return f"signal {signal.Signals(-code).name}"
+        return f"signal {-code}"
+    return f"exit code {code}"
+
+
+def run_tasks(tasks: Sequence[Task], workers: int) -> Iterator[tuple[int, Any]]:
+    """(task index, value) as each task finishes, across `workers` processes reused
+    across tasks. The first task that fails, dies, or runs past its timeout ends the
+    iteration with a HarnessError naming it; every worker is killed then (and on
+    Ctrl-C or a consumer that stops early)."""
+    ctx = _context()
+    pool = [_Worker(ctx) for _ in range(max(1, min(workers, len(tasks))))]
+    todo = list(enumerate(tasks))[::-1]
+    done = 0
+    clean = False
+    try:
+        for w in pool:
+            if todo:
+                w.give(*todo.pop())
+        while done < len(tasks):
+            busy = [w for w in pool if w.task is not None]
+            deadlines = [w.deadline for w in busy if w.deadline is not None]
+            timeout = None if not deadlines else max(0.0, min(deadlines) - time.monotonic())
+            ready = wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout)
+            for w in busy:
+                assert w.task is not None
+                i, task = w.task
+                if w.conn in ready:
+                    try:
+                        status, value = w.conn.recv()
+                    except (EOFError, OSError):
+                        w.proc.join(1)
+                        raise HarnessError(
+                            f"{task.label}: the worker process died without a result ({_how(w.proc)})"
+                        ) from None
+                    if status != "ok":
+                        raise HarnessError(value)
+                    w.task = None
+                    done += 1
+                    yield i, value
+                    if todo:
+                        w.give(*todo.pop())
+                elif w.proc.sentinel in ready:
+                    w.proc.join(1)
+                    raise HarnessError(f"{task.label}: the worker process died without a result ({_how(w.proc)})")
+                elif w.deadline is not None and time.monotonic() >= w.deadline:
+                    w.kill()
+                    raise HarnessError(
+                        f"{task.label} did not finish within {task.timeout_s} s (its worker process was killed)"
+                    )
+        clean = True
+    finally:
+        for w in pool:
+            if clean:
+                w.stop()
+            else:
+                w.kill()
+        for w in pool:
+            w.proc.join(1)
+            if w.proc.is_alive():  # one that ignored the stop: a hang after its result
+                w.kill()
+                w.proc.join()
+            w.conn.close()
+
+
+def run_one(task: Task) -> Any:
+    """`task`'s value, computed in a worker process."""
+    for _, value in run_tasks([task], 1):
+        return value
+    raise AssertionError("run_tasks gave no value")
