@@ -14,6 +14,9 @@ from pathlib import Path
 import pytest
 from test_harness_reliability import SCORE, bench, one_line_exit_2, policy_module
 
+from hopper_env.bench import engine_ray
+from hopper_env.bench.errors import HarnessError
+
 # Case 1: SystemExit outside the policy call.
 
 OUTSIDE_THE_CALL = {
@@ -146,3 +149,27 @@ def test_killing_the_driver_kills_its_workers(tmp_path: Path, sig: signal.Signal
     finally:
         driver.kill()
         driver.wait()
+
+
+# Case 5: Ray fails fast on an unreachable address, and SIGTERM ends it promptly.
+
+
+def test_an_unreachable_ray_address_is_one_line_and_exit_2(tmp_path: Path) -> None:
+    argv = ("run", "--scenario", "vertical_short", "--policy", "fixed", "--quiet", "--out", str(tmp_path / "o"))
+    p = bench(*argv, "--engine", "ray", "--address", "127.0.0.1:1", timeout=60)
+    one_line_exit_2(p, "cannot reach Ray at 127.0.0.1:1")
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_reach_check_is_bounded_and_leaves_other_addresses_to_ray() -> None:
+    assert engine_ray.CONNECT_TIMEOUT_S <= 5
+    with pytest.raises(HarnessError, match="cannot reach Ray at ray://127.0.0.1:1"):
+        engine_ray.check_reachable("ray://127.0.0.1:1")
+    engine_ray.check_reachable("auto")  # no HOST:PORT: Ray's to resolve
+
+
+def test_sigterm_while_ray_runs_is_an_interrupt() -> None:
+    with pytest.raises(KeyboardInterrupt), engine_ray._sigterm_interrupts():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler interrupts this sleep; the test does not wait it out
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL

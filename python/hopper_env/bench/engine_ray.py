@@ -28,6 +28,9 @@ RETRIES = 1
 #: (docs/harness.md, Engines).
 CONNECT_TIMEOUT_S = 5.0
 
+#: Seconds of one wait for a finished task.
+_WAIT_S = 0.5
+
 
 def import_ray() -> Any:
     """The ray module, or a HarnessError naming the extra."""
@@ -49,15 +52,15 @@ def session(address: str | None, workers: int | None) -> Iterator[Any]:
         kw["address"] = address
     else:
         kw["num_cpus"] = workers or os.cpu_count() or 1
-    with _sigterm_interrupts():
-        try:
-            ray.init(**kw)
-        except (ConnectionError, ValueError, RuntimeError) as e:
-            raise HarnessError(f"cannot start or reach Ray{' at ' + address if address else ''}: {e}") from None
-        try:
+    try:
+        ray.init(**kw)
+    except (ConnectionError, ValueError, RuntimeError) as e:
+        raise HarnessError(f"cannot start or reach Ray{' at ' + address if address else ''}: {e}") from None
+    try:
+        with _sigterm_interrupts():  # after ray.init, which sets a handler of its own
             yield ray
-        finally:
-            ray.shutdown()
+    finally:
+        ray.shutdown()
 
 
 def check_reachable(address: str) -> None:
@@ -125,7 +128,9 @@ def iter_results(
         failed: list[str] = []
         try:
             while pending:
-                done, pending = ray.wait(pending, num_returns=1)
+                # With a timeout, so that Ctrl-C and SIGTERM are handled between waits
+                # (a signal handler runs only when the call returns to Python).
+                done, pending = ray.wait(pending, num_returns=1, timeout=_WAIT_S)
                 for ref in done:
                     i = refs[ref]
                     try:
