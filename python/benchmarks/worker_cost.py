@@ -13,7 +13,6 @@ Markdown table; nothing is written.
 from __future__ import annotations
 
 import argparse
-import multiprocessing
 import os
 import statistics
 import time
@@ -44,7 +43,7 @@ def main() -> None:
     task = worker.Task(_nothing, (), "nothing")
     rows = []
     rows.append(("worker start + empty task (fork)", *_timed(lambda: worker.run_one(task), args.repeats)))
-    fs = multiprocessing.get_context("forkserver")
+    fs = worker.forkserver_context()
     t = time.perf_counter()
     fs.Process(target=_nothing).start()  # starts the server, once per command
     server = time.perf_counter() - t

@@ -53,26 +53,42 @@ def _context() -> Any:
     # driver with threads (Ray's, a notebook's) forks unsafely, so it uses forkserver.
     if sys.platform == "linux" and threading.active_count() == 1:
         return multiprocessing.get_context("fork")
-    return multiprocessing.get_context("forkserver" if sys.platform != "win32" else "spawn")
+    if sys.platform == "win32":
+        return multiprocessing.get_context("spawn")
+    return forkserver_context()
 
 
-def _die_with_parent(ppid: int) -> None:
-    """Ends this worker when its parent dies: at once on Linux (the kernel's
-    PR_SET_PDEATHSIG), else within `_WATCH_S` (a daemon thread watching the pid)."""
+def forkserver_context() -> Any:
+    """The forkserver context, its server preloaded with the harness: imported once in
+    the server, not in every worker it forks."""
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["hopper_env.bench.episode", "hopper_env.bench.commands.common"])
+    return ctx
+
+
+def _die_with_parent(driver: int) -> None:
+    """Ends this worker when its parent dies (the driver; under forkserver the server,
+    which ends with the driver): at once on Linux (the kernel's PR_SET_PDEATHSIG), else
+    within `_WATCH_S` (a daemon thread watching the parent's pid)."""
     if sys.platform == "linux":
         with contextlib.suppress(Exception):
             import ctypes
 
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    parent = os.getppid()
+    try:
+        os.kill(driver, 0)  # the driver died before the death signal was set
+    except ProcessLookupError:
+        os._exit(1)
+    except OSError:
+        pass
 
     def watch() -> None:
-        while os.getppid() == ppid:
+        while os.getppid() == parent:
             time.sleep(_WATCH_S)
         os._exit(1)
 
     threading.Thread(target=watch, daemon=True).start()
-    if os.getppid() != ppid:  # the parent died before the death signal was set
-        os._exit(1)
 
 
 def _flush() -> None:
@@ -81,11 +97,11 @@ def _flush() -> None:
             stream.flush()
 
 
-def _serve(conn: Connection, ppid: int) -> None:
+def _serve(conn: Connection, driver: int) -> None:
     """The worker's loop: a task in, ("ok", value) or ("error", text) out, until told
     to stop; it then leaves with os._exit, so a thread the policy left running cannot
     hold it."""
-    _die_with_parent(ppid)
+    _die_with_parent(driver)
     os.dup2(2, 1)  # the policy's prints go to stderr (the log), not to the verdict lines
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     from hopper_env.bench.policies import describe
