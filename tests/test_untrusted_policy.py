@@ -8,13 +8,15 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import pytest
 from test_harness_reliability import SCORE, bench, one_line_exit_2, policy_module
 
-from hopper_env.bench import engine_ray
+from hopper_env.bench import engine, engine_ray, worker
+from hopper_env.bench.episode import run_episode
 from hopper_env.bench.errors import HarnessError
 
 # Case 1: SystemExit outside the policy call.
@@ -173,3 +175,23 @@ def test_sigterm_while_ray_runs_is_an_interrupt() -> None:
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)  # the handler interrupts this sleep; the test does not wait it out
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+# The worker's results are the driver's bits, forked or from the forkserver.
+
+
+def test_results_from_a_worker_are_the_episode_bits_fork_and_forkserver() -> None:
+    job = ("vertical_short", "paper_1d", 3)
+    here = run_episode(*job)
+    (_, forked), = engine.iter_results([job], 1)
+    assert worker._context().get_start_method() == "fork"
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()  # a driver with a thread of its own forks unsafely: forkserver then
+    try:
+        assert worker._context().get_start_method() == "forkserver"
+        (_, served), = engine.iter_results([job], 1)
+    finally:
+        stop.set()
+        t.join()
+    assert forked.rows == here.rows == served.rows and forked.metrics == here.metrics == served.metrics
