@@ -57,4 +57,7 @@ def progress(total: int, enabled: bool, unit: str, desc: str | None = None) -> A
         from tqdm import tqdm
     except ImportError:
         return _NoBar()
+    # No monitor thread: a driver without threads forks its workers, the cheap start
+    # (docs/harness.md, Untrusted controllers).
+    tqdm.monitor_interval = 0
     return tqdm(total=total, unit=unit, desc=desc, leave=False)
