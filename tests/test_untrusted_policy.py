@@ -30,7 +30,8 @@ OUTSIDE_THE_CALL = {
     "    def __call__(self, obs):\n        return 0.27\npolicy = P()\n",
     "needs_env": "class P:\n    @property\n    def needs_env(self):\n        raise SystemExit(0)\n"
     "    def __call__(self, obs):\n        return 0.27\npolicy = P()\n",
-    "reshape": "import numpy as np\nclass A(np.ndarray):\n    def reshape(self, *a, **k):\n        raise SystemExit(0)\n"
+    "reshape": "import numpy as np\nclass A(np.ndarray):\n"
+    "    def reshape(self, *a, **k):\n        raise SystemExit(0)\n"
     "def policy(obs):\n    return np.array([0.27]).view(A)\n",
 }
 
@@ -183,14 +184,14 @@ def test_sigterm_while_ray_runs_is_an_interrupt() -> None:
 def test_results_from_a_worker_are_the_episode_bits_fork_and_forkserver() -> None:
     job = ("vertical_short", "paper_1d", 3)
     here = run_episode(*job)
-    (_, forked), = engine.iter_results([job], 1)
+    ((_, forked),) = engine.iter_results([job], 1)
     assert worker._context().get_start_method() == "fork"
     stop = threading.Event()
     t = threading.Thread(target=stop.wait)
     t.start()  # a driver with a thread of its own forks unsafely: forkserver then
     try:
         assert worker._context().get_start_method() == "forkserver"
-        (_, served), = engine.iter_results([job], 1)
+        ((_, served),) = engine.iter_results([job], 1)
     finally:
         stop.set()
         t.join()
