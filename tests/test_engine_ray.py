@@ -52,7 +52,12 @@ def local_ray(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
 
 
 def files(d: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+    """The results in `d`; the manifest logs the cells in the order they finished."""
+    return {
+        str(p.relative_to(d)): p.read_bytes()
+        for p in sorted(d.rglob("*"))
+        if p.is_file() and p.name != ".hopper-bench-manifest.jsonl"
+    }
 
 
 def test_sweep_on_ray_writes_the_local_engines_bits(

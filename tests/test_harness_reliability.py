@@ -156,7 +156,8 @@ def test_a_new_run_replaces_the_old_output_as_a_whole(tmp_path: Path) -> None:
     assert [r["seed"] for r in json.loads((out / "summary.json").read_text())["runs"]] == [2]
     # Nothing temporary survives: no temp file inside, no sibling directory or lock beside.
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
-    assert not [p for p in out.rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
+    hidden = [p for p in out.rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
+    assert hidden == [out / output.MANIFEST]
 
 
 def test_a_write_that_fails_half_way_leaves_the_old_output_whole(
@@ -187,15 +188,17 @@ def test_the_leftovers_of_a_killed_writer_are_recovered(tmp_path: Path) -> None:
     assert run(out, "0") == 0
     before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     # Killed while writing: a half-filled work directory beside the intact output.
-    half = tmp_path / ".out.new-999999"
+    half = tmp_path / ".out.hopper-bench-new-999999"
     (half / "csv").mkdir(parents=True)
+    (half / output.MANIFEST).write_text(output.manifest_header("run"))
     (half / "csv" / "vertical_short__paper_1d__seed5.csv").write_text("hop\n")
     with output.locked(out):
         assert not half.exists()
         assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     # Killed between the two renames of the fallback swap: the old output is put back.
-    out.rename(tmp_path / ".out.old-999999")
-    (tmp_path / ".out.new-999999").mkdir()
+    out.rename(tmp_path / ".out.hopper-bench-old-999999")
+    (tmp_path / ".out.hopper-bench-new-999999").mkdir()
+    (tmp_path / ".out.hopper-bench-new-999999" / output.MANIFEST).write_text(output.manifest_header("run"))
     with output.locked(out):
         assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
@@ -213,11 +216,12 @@ def test_the_fallback_swap_without_an_exchange_publishes_whole(tmp_path: Path, m
 def test_temp_files_of_an_older_killed_run_are_swept_away(tmp_path: Path) -> None:
     out = tmp_path / "out"
     (out / "csv").mkdir(parents=True)
-    (out / "summary.json").write_text("{}\n")
+    (out / "summary.json").write_text('{"runs": []}\n')  # written before manifests existed
     (out / ".summary.json.k2j3h4.tmp").write_text("{")
     (out / "csv" / ".vertical_short__fixed__seed0.csv.abc123.tmp").write_text("hop")
     assert run(out, "0") == 0
     assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == [
+        output.MANIFEST,
         "csv",
         "csv/vertical_short__paper_1d__seed0.csv",
         "summary.json",

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from hopper_env.bench import sweep as sweep_mod
-from hopper_env.bench import sweep_results
+from hopper_env.bench import output, sweep_results
 from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
 from hopper_env.bench.errors import HarnessError
@@ -36,7 +36,12 @@ def write(tmp_path: Path, doc: Any, name: str = "sweep.json") -> Path:
 
 
 def files(d: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+    """The results in `d`: the manifest (a log of what was written, bench/output.py) aside."""
+    return {
+        str(p.relative_to(d)): p.read_bytes()
+        for p in sorted(d.rglob("*"))
+        if p.is_file() and p.name != output.MANIFEST
+    }
 
 
 @pytest.mark.parametrize(
@@ -188,7 +193,13 @@ def tiny_local(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 def test_local_sweep_writes_cells_and_a_summary_of_the_harness_numbers(tiny_local: tuple[Path, Path]) -> None:
     path, out = tiny_local
     sw = sweep_mod.load(path)
-    assert sorted(p.name for p in out.iterdir()) == ["cells.jsonl", "summary.json", "summary.md", "sweep.json"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        output.MANIFEST,
+        "cells.jsonl",
+        "summary.json",
+        "summary.md",
+        "sweep.json",
+    ]
     cells = [json.loads(ln) for ln in (out / "cells.jsonl").read_text().splitlines()]
     assert [(c["variant"], c["policy"], c["seed"]) for c in cells] == [c.key for c in sw.cells]
     # Each cell is the harness's own episode of the variant.

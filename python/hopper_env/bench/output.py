@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import hashlib
 import json
 import math
 import os
@@ -37,6 +38,17 @@ MANAGED_DIR = "csv"
 
 #: Refuses an ``--out`` holding files its writer did not write (``check_written_by``).
 OutCheck = Callable[[Path], None]
+
+#: The manifest in every output directory: the harness's token, the writer's family
+#: and one line per file written (docs/harness.md, Output files: ownership).
+MANIFEST = ".hopper-bench-manifest.jsonl"
+TOKEN = "hopper-bench-output"
+MANIFEST_FORMAT = "hopper_env.manifest/1"
+#: Work directories beside ``--out`` are named ``.<out>.<WORK>-new-<pid>`` /
+#: ``-old-<pid>``: the token in the name keeps the clean-up off a user's ``.<out>.old-2023``.
+WORK = "hopper-bench"
+#: Per-hop CSV names (``csv_name``): what a directory written before manifests may hold in ``csv/``.
+CSV_NAME = re.compile(r"[A-Za-z0-9._+=-]+__[A-Za-z0-9._+=-]+__seed\d+\.csv")
 
 
 def _umask() -> int:
@@ -144,7 +156,7 @@ def write_results(
     results: Sequence[RunResult],
     out: Path,
     extra: Mapping[str, str | bytes] | None = None,
-    check: OutCheck | None = None,
+    check: Owner | None = None,
 ) -> dict[str, Any]:
     """Publishes the CSVs, ``summary.json`` and the `extra` files as `out`; the summary.
     `check` as for ``publish``."""
@@ -153,11 +165,199 @@ def write_results(
     return summary
 
 
+# --- Ownership --------------------------------------------------------------------
+
+
+def digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def manifest_header(family: str) -> str:
+    """The manifest's first line: the token and the writer's family."""
+    return json.dumps({"token": TOKEN, "format": MANIFEST_FORMAT, "writer": family}) + "\n"
+
+
+def manifest_line(rel: str, data: str | bytes) -> str:
+    """One written file's manifest line: its path in the directory and its digest."""
+    raw = data.encode() if isinstance(data, str) else data
+    return json.dumps({"path": rel, "sha256": digest(raw)}) + "\n"
+
+
+def read_manifest(out: Path) -> tuple[str, dict[str, set[str]]] | None:
+    """The writer's family and, by path, every digest the manifest of directory `out`
+    lists (a path rewritten in place has several); None without a manifest of ours."""
+    return read_manifest_file(out / MANIFEST)
+
+
+def read_manifest_file(path: Path) -> tuple[str, dict[str, set[str]]] | None:
+    """As ``read_manifest``, of the manifest file `path`. A torn last line (a kill
+    while appending) is skipped."""
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError):
+        return None
+    try:
+        head = json.loads(lines[0])
+        if head.get("token") != TOKEN or not isinstance(head.get("writer"), str):
+            return None
+    except (ValueError, IndexError, AttributeError):
+        return None
+    listed: dict[str, set[str]] = {}
+    for ln in lines[1:]:
+        try:
+            rec = json.loads(ln)
+            listed.setdefault(str(rec["path"]), set()).add(str(rec["sha256"]))
+        except (ValueError, KeyError, TypeError):
+            continue
+    return head["writer"], listed
+
+
+def record(out: Path, family: str, rel: str, data: str | bytes) -> None:
+    """Lists `rel` with `data`'s digest in the manifest of `out`, before the file is
+    written: a kill between the two leaves a listed name, never an unlisted file."""
+    path = out / MANIFEST
+    out.mkdir(parents=True, exist_ok=True)
+    fresh = not path.exists()
+    with open(path, "a") as f:
+        if fresh:
+            f.write(manifest_header(family))
+        f.write(manifest_line(rel, data))
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _is_ours(p: Path, rel: str, listed: Mapping[str, set[str]]) -> bool:
+    if p.is_symlink() or not p.is_file():
+        return False
+    if rel in listed:
+        return digest(p.read_bytes()) in listed[rel]
+    # An atomic_write temp file of a listed file, left by a kill.
+    tmp = stale_temp(p.name)
+    return bool(tmp) and str(Path(rel).parent / tmp).removeprefix("./") in listed
+
+
+def resolve_out(out: Path) -> Path:
+    """`out` with a symlink to a directory followed: its target is written, the link kept."""
+    return Path(os.path.realpath(out)) if out.is_symlink() else out
+
+
+class Owner:
+    """The writer of an output directory: its family (``run``, ``score``, ``sweep``;
+    ``run``, ``reproduce`` and ``leaderboard`` share one) and, for a directory written
+    before manifests existed, the names it wrote (`files`, and `dirs`: name -> pattern
+    of every file in it) and its key file `key` (``name:field``: a JSON object with that
+    field), which such a directory must hold. Calling it refuses an `out` it may not
+    overwrite (docs/harness.md, Output files)."""
+
+    def __init__(self, family: str, files: Iterable[str], dirs: Mapping[str, str], key: str) -> None:
+        self.family = family
+        self.files = frozenset(files)
+        self.dirs = dict(dirs)
+        self.key = key
+
+    def __call__(self, out: Path) -> None:
+        out = resolve_out(out)
+        if not out.exists():
+            return
+        if not out.is_dir():
+            raise HarnessError(f"--out {out} is a file, not a directory")
+        found = sorted(p for p in out.rglob("*") if p.name != MANIFEST or p.parent != out)
+        files = [p for p in found if not p.is_dir() or p.is_symlink()]
+        if not files:
+            return
+        man = read_manifest(out)
+        if man is None:
+            self._legacy(out)
+            return
+        family, listed = man
+        if family != self.family:
+            raise HarnessError(
+                f"--out {out} holds the output of hopper-bench {family}, not of {self.family}; "
+                "choose a new or empty directory"
+            )
+        for p in files:
+            rel = str(p.relative_to(out))
+            if not _is_ours(p, rel, listed):
+                raise HarnessError(
+                    f"--out {out} holds '{rel}', which hopper-bench did not write (or it was changed since); "
+                    "choose a new or empty directory"
+                )
+
+    def _legacy(self, out: Path) -> None:
+        """A directory without a manifest (written before manifests existed): accepted
+        only when it holds its key file and nothing but the names this writer writes."""
+        check_written_by(out, self.files, self.dirs, f"hopper-bench {self.family}")
+        name, _, field = self.key.partition(":")
+        try:
+            doc = json.loads((out / name).read_text())
+            ok = isinstance(doc, dict) and field in doc
+        except (OSError, ValueError):
+            ok = False
+        if not ok:
+            raise HarnessError(
+                f"--out {out} has no manifest and no hopper-bench {name}, so hopper-bench did not write it; "
+                "choose a new or empty directory"
+            )
+
+
+def sidecar(path: Path) -> Path:
+    """The manifest of a file output (``tune --out X.json``): ``.X.hopper-bench-manifest.jsonl`` beside it."""
+    return path.parent / f".{path.stem}{MANIFEST}"
+
+
+class FilesOwner:
+    """The writer of files beside each other (``tune``: ``X.json``, ``X.csv``, ``X.png``),
+    listed in a manifest beside them (``sidecar``). Calling it on the first path refuses
+    to overwrite any of them it did not write; one written before manifests existed is
+    accepted when ``X.json`` holds the JSON object field `key` names."""
+
+    def __init__(self, family: str, suffixes: Sequence[str], key: str) -> None:
+        self.family = family
+        self.suffixes = tuple(suffixes)
+        self.key = key
+
+    def paths(self, out: Path) -> list[Path]:
+        return [out.with_suffix(s) for s in self.suffixes]
+
+    def __call__(self, out: Path) -> None:
+        out = resolve_out(out)
+        existing = [p for p in self.paths(out) if p.exists() or p.is_symlink()]
+        if not existing:
+            return
+        man = read_manifest_file(sidecar(out))
+        if man is not None:
+            family, listed = man
+            ok = family == self.family and all(_is_ours(p, p.name, listed) for p in existing)
+        else:
+            try:
+                doc = json.loads(out.read_text())
+                ok = isinstance(doc, dict) and self.key in doc and all(p.is_file() for p in existing)
+            except (OSError, ValueError):
+                ok = False
+        if not ok:
+            names = ", ".join(p.name for p in existing)
+            raise HarnessError(
+                f"--out {out}: {names} in {out.parent} were not written by hopper-bench {self.family} "
+                "(or were changed since); choose another --out"
+            )
+
+    def write(self, out: Path, files: Mapping[str, str | bytes]) -> None:
+        """Writes `files` (suffix -> content), each listed in the sidecar manifest first."""
+        out = resolve_out(out)
+        path = sidecar(out)
+        lines = manifest_header(self.family) + "".join(manifest_line(out.with_suffix(s).name, d) for s, d in files.items())
+        old = path.read_text() if read_manifest_file(path) is not None else ""
+        atomic_write(path, lines + "".join(old.splitlines(keepends=True)[1:]))
+        for suffix, data in files.items():
+            atomic_write(out.with_suffix(suffix), data)
+
+
 # --- The lock ---------------------------------------------------------------------
 
 
 def lock_path(out: Path) -> Path:
-    """The lock file of an output directory: beside it, so that it outlives the swap."""
+    """The lock file of an output: beside it, so that it outlives the swap."""
+    out = resolve_out(out)
     return out.parent / f".{out.name}.lock"
 
 
@@ -165,13 +365,14 @@ def lock_path(out: Path) -> Path:
 def locked(out: Path, check: OutCheck | None = None) -> Iterator[None]:
     """Holds the lock of `out`; a second writer gets a HarnessError naming the holder's pid.
     `check` refuses an `out` holding files the command did not write (default: those
-    of ``write_results`` without extra files).
+    of ``write_results`` without extra files). Commands take it before any work.
 
     The lock is an flock on the lock file, so that a writer that died (even by SIGKILL)
     leaves no lock behind, only a file that the next writer takes over.
     """
     import fcntl
 
+    out = resolve_out(out)
     path = lock_path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     while True:
@@ -209,11 +410,16 @@ def locked(out: Path, check: OutCheck | None = None) -> Iterator[None]:
 
 
 def _siblings(out: Path, kind: str) -> list[Path]:
-    """Work directories of earlier writers of `out` ("new" or "old"), e.g. left by a kill."""
+    """Work directories of earlier writers of `out` ("new" or "old"), e.g. left by a
+    kill: only those named with the harness's token and a pid, and (a "new" one) holding
+    a manifest of ours, so a user's ``.<out>.old-2023`` is never touched."""
     if not out.parent.is_dir():
         return []
-    prefix = f".{out.name}.{kind}-"
-    return sorted(p for p in out.parent.iterdir() if p.name.startswith(prefix))
+    pat = re.compile(re.escape(f".{out.name}.{WORK}-{kind}-") + r"\d+")
+    found = sorted(p for p in out.parent.iterdir() if pat.fullmatch(p.name) and p.is_dir() and not p.is_symlink())
+    if kind == "new":
+        found = [p for p in found if read_manifest(p) is not None]
+    return found
 
 
 def _recover(out: Path) -> None:
@@ -234,17 +440,21 @@ def stale_temp(name: str) -> str:
 
 def check_written_by(out: Path, files: AbstractSet[str], dirs: Mapping[str, str], writer: str = "hopper-bench") -> None:
     """Refuses an `out` that holds anything but `files` and the directories `dirs`
-    (name -> the suffix of every file in it), or their atomic_write temp files:
-    replacing the directory would lose it. `writer` names the command in the error."""
+    (name -> a pattern every file name in it matches), or their atomic_write temp
+    files: replacing the directory would lose it. `writer` names the command in the error."""
     if not out.exists():
         return
     if not out.is_dir():
         raise HarnessError(f"--out {out} is a file, not a directory")
     for p in sorted(out.iterdir()):
-        ours = p.is_file() and (p.name in files or stale_temp(p.name) in files)
-        ext = dirs.get(p.name)
-        if ext is not None and p.is_dir():
-            ours = all(q.is_file() and (q.suffix == ext or stale_temp(q.name).endswith(ext)) for q in p.iterdir())
+        ours = p.is_file() and not p.is_symlink() and (p.name in files or stale_temp(p.name) in files)
+        pat = dirs.get(p.name)
+        if pat is not None and p.is_dir() and not p.is_symlink():
+            bad = [q for q in sorted(p.iterdir()) if not _named(q, pat)]
+            if bad:
+                p = bad[0]
+            else:
+                ours = True
         if not ours:
             raise HarnessError(
                 f"--out {out} holds '{p.relative_to(out)}', which {writer} did not write; "
@@ -252,30 +462,37 @@ def check_written_by(out: Path, files: AbstractSet[str], dirs: Mapping[str, str]
             )
 
 
-def writes(files: Iterable[str]) -> OutCheck:
-    """The check of a writer of `files` and per-hop CSVs under ``csv/``."""
-    names = frozenset(files)
-
-    def check(out: Path) -> None:
-        check_written_by(out, names, {MANAGED_DIR: ".csv"})
-
-    return check
+def _named(q: Path, pat: str) -> bool:
+    return (
+        q.is_file()
+        and not q.is_symlink()
+        and (re.fullmatch(pat, q.name) is not None or re.fullmatch(pat, stale_temp(q.name)) is not None)
+    )
 
 
-def publish(out: Path, files: Mapping[str, str | bytes], check: OutCheck | None = None) -> None:
-    """Makes `out` hold exactly `files` (relative path -> content), all at once.
-    `check` refuses an `out` holding what its writer did not write (default: anything
-    but `files`, ``summary.json``, ``table.md`` and ``csv/``).
+def writes(files: Iterable[str], family: str = "run") -> Owner:
+    """The writer of `files` and per-hop CSVs under ``csv/`` (key file ``summary.json``)."""
+    return Owner(family, files, {MANAGED_DIR: CSV_NAME.pattern}, "summary.json:runs")
+
+
+def publish(out: Path, files: Mapping[str, str | bytes], check: Owner | None = None) -> None:
+    """Makes `out` hold exactly `files` (relative path -> content) and their manifest,
+    all at once. `check` refuses an `out` holding what its writer did not write
+    (default: a ``run``'s ``summary.json``, ``table.md``, ``csv/`` and `files`).
 
     The caller holds ``locked(out)``.
     """
-    (check or writes(RUN_FILES | {f for f in files if "/" not in f}))(out)
+    out = resolve_out(out)
+    owner = check or writes(RUN_FILES | {f for f in files if "/" not in f})
+    owner(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    new = out.parent / f".{out.name}.new-{os.getpid()}"
+    new = out.parent / f".{out.name}.{WORK}-new-{os.getpid()}"
     shutil.rmtree(new, ignore_errors=True)
     try:
         os.mkdir(new)
-        for rel, data in files.items():
+        # The manifest first: it is the token that lets _recover remove this directory.
+        manifest = manifest_header(owner.family) + "".join(manifest_line(r, d) for r, d in files.items())
+        for rel, data in {MANIFEST: manifest, **files}.items():
             path = new / rel
             path.parent.mkdir(parents=True, exist_ok=True)
             with open(path, "xb") as f:
@@ -295,7 +512,7 @@ def _swap_in(new: Path, out: Path) -> None:
     if _exchange(new, out):
         return
     # Without an atomic exchange: two renames, undone by _recover if killed between.
-    old = out.parent / f".{out.name}.old-{os.getpid()}"
+    old = out.parent / f".{out.name}.{WORK}-old-{os.getpid()}"
     os.rename(out, old)
     os.rename(new, out)
     os.rename(old, new)

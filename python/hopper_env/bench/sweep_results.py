@@ -21,7 +21,17 @@ import numpy as np
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require
-from hopper_env.bench.output import atomic_write, check_written_by, path_part, strict_json
+from hopper_env.bench.output import (
+    MANIFEST,
+    Owner,
+    atomic_write,
+    path_part,
+    read_manifest,
+    record,
+    resolve_out,
+    stale_temp,
+    strict_json,
+)
 from hopper_env.bench.provenance import git_commit, versions
 from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import seeds_text
@@ -61,16 +71,16 @@ def _dumps(rec: Any) -> str:
     return json.dumps(rec, allow_nan=False, sort_keys=False)
 
 
-def check_ours(out: Path) -> None:
-    """Refuses an `out` holding anything a sweep did not write."""
-    check_written_by(out, FILES, {CELLS_DIR: ".json", PLOTS_DIR: ".png"}, "hopper-bench sweep")
+#: A sweep's writer: it refuses an `out` holding anything a sweep did not write.
+check_ours = Owner("sweep", FILES, {CELLS_DIR: r".+\.json", PLOTS_DIR: r".+\.png"}, f"{SWEEP_FILE}:digest")
 
 
 class Store:
     """The output directory of one sweep, under its lock: cells on disk, by key."""
 
     def __init__(self, out: Path, sweep: Sweep, resume: bool) -> None:
-        self.out = out
+        self.out = resolve_out(out)
+        out = self.out
         self.sweep = sweep
         paths = [cell_path(c) for c in sweep.cells]
         if len(set(paths)) != len(paths):
@@ -87,13 +97,25 @@ class Store:
                     f"--resume: {out} holds the cells of another sweep (digest {old.get('digest')}, "
                     f"this one {sweep.digest}); drop --resume to start over or choose another --out"
                 )
+            if read_manifest(out) is None:
+                # Written before manifests (accepted by check_ours): its files become listed.
+                for p in sorted(q for q in out.rglob("*") if q.is_file() and q.name != MANIFEST):
+                    record(out, check_ours.family, str(p.relative_to(out)), p.read_bytes())
             self._load_cells()
         else:
-            for name in FILES:
+            for p in list(out.iterdir()) if out.is_dir() else []:
+                if stale_temp(p.name) in FILES:
+                    p.unlink()
+            for name in (*FILES, MANIFEST):
                 (out / name).unlink(missing_ok=True)
             for d in (CELLS_DIR, PLOTS_DIR):
                 shutil.rmtree(out / d, ignore_errors=True)
-        atomic_write(out / SWEEP_FILE, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+        self._write(SWEEP_FILE, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+
+    def _write(self, rel: str, data: str | bytes) -> None:
+        """Writes `rel`, listed in the directory's manifest first (bench/output.py, Ownership)."""
+        record(self.out, check_ours.family, rel, data)
+        atomic_write(self.out / rel, data)
 
     def _manifest(self) -> dict[str, Any]:
         return {
@@ -135,24 +157,24 @@ class Store:
 
     def add(self, cell: Cell, r: RunResult) -> None:
         rec = cell_record(cell, r)
-        atomic_write(self.out / cell_path(cell), _dumps(rec) + "\n")
+        self._write(cell_path(cell), _dumps(rec) + "\n")
         self.done[cell.key] = rec
 
     def finish(self) -> dict[str, Any]:
         """Writes cells.jsonl, summary.json, summary.md and the curves; the summary."""
         records = [self.done[c.key] for c in self.sweep.cells]
-        atomic_write(self.out / "cells.jsonl", "".join(_dumps(r) + "\n" for r in records))
+        self._write("cells.jsonl", "".join(_dumps(r) + "\n" for r in records))
         # cells.jsonl holds them all now (and --resume reads it).
         shutil.rmtree(self.out / CELLS_DIR, ignore_errors=True)
         summary = summarise(self.sweep, records)
-        atomic_write(self.out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        atomic_write(self.out / "summary.md", summary_md(self.sweep, summary))
+        self._write("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        self._write("summary.md", summary_md(self.sweep, summary))
         try:
             plots = curves(self.sweep, summary)
         except ImportError:
             plots = {}
         for name, png in plots.items():
-            atomic_write(self.out / PLOTS_DIR / name, png)
+            self._write(f"{PLOTS_DIR}/{name}", png)
         return summary
 
 

@@ -24,7 +24,7 @@ from hopper_env.bench import extras
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.evaluator import Evaluator
 from hopper_env.bench.extras import require
-from hopper_env.bench.output import atomic_write
+from hopper_env.bench.output import FilesOwner
 from hopper_env.bench.provenance import git_commit, versions
 from hopper_env.bench.seeds import check_training_seeds
 
@@ -212,18 +212,25 @@ def curve_png(curve: Sequence[dict[str, float]], title: str) -> bytes:
     return buf.getvalue()
 
 
+#: ``tune --out X.json``'s writer: X.json, X.csv and X.png, listed beside them (bench/output.py, Ownership).
+OWNER = FilesOwner("tune", (".json", ".csv", ".png"), "parameters")
+
+
 def write_outputs(result: TuneResult, out: Path) -> list[Path]:
-    """The parameter JSON at `out`, the curve as CSV and PNG beside it (same stem)."""
+    """The parameter JSON at `out`, the curve as CSV and PNG beside it (same stem).
+    The caller holds ``locked(out, OWNER)``."""
     if out.suffix != ".json":
         raise HarnessError(f"--out must name a .json file, got {out}")
-    paths = [out, out.with_suffix(".csv")]
-    atomic_write(out, json.dumps(result.document, indent=2, allow_nan=False) + "\n")
-    atomic_write(paths[1], curve_csv(result.curve))
+    files: dict[str, str | bytes] = {
+        ".json": json.dumps(result.document, indent=2, allow_nan=False) + "\n",
+        ".csv": curve_csv(result.curve),
+    }
     try:
-        png = curve_png(
+        files[".png"] = curve_png(
             result.curve, f"CMA-ES, {result.document['family']} on {', '.join(result.document['scenarios'])}"
         )
     except ImportError:
-        return paths
-    atomic_write(out.with_suffix(".png"), png)
-    return [*paths, out.with_suffix(".png")]
+        pass
+    OWNER(out)
+    OWNER.write(out, files)
+    return [out.with_suffix(s) for s in files]

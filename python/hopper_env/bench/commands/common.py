@@ -10,7 +10,7 @@ from typing import Any
 
 from hopper_env.bench.action_mode import clipped_warning, env_kwargs, policy_action_mode
 from hopper_env.bench.leaderboard import FILES as LEADERBOARD_FILES
-from hopper_env.bench.output import MANAGED_DIR, RUN_FILES, check_written_by
+from hopper_env.bench.output import RUN_FILES, Owner, writes
 from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.seeds import check_held_out
@@ -29,9 +29,12 @@ MANAGED_FILES = frozenset(
 )
 
 
-def check_out(out: Path) -> None:
-    """Refuses an `out` holding anything but `MANAGED_FILES` and ``csv/``."""
-    check_written_by(out, MANAGED_FILES, {MANAGED_DIR: ".csv"})
+#: The writer of ``run``, ``reproduce`` and ``leaderboard`` outputs: it refuses an `out`
+#: holding anything it did not write (docs/harness.md, Output files).
+check_out: Owner = writes(MANAGED_FILES)
+#: ``score --out``'s writer: its own family, so that no other command replaces a
+#: baseline it wrote.
+check_score_out: Owner = writes({"summary.json"}, family="score")
 
 
 def preflight(spec: str, action_mode: str | None = None, seeds: Iterable[int] = (), where: str = "") -> Any:

@@ -4,15 +4,16 @@ the baseline gate (``--baseline``): with both, both must pass (docs/ci.md)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 from pathlib import Path
 from typing import Any
 
 from hopper_env.bench import compare, reports
-from hopper_env.bench.commands.common import preflight, warn_clipped
+from hopper_env.bench.commands.common import check_score_out, preflight, warn_clipped
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import atomic_write, summary_json, summary_record
+from hopper_env.bench.output import locked, publish, summary_json, summary_record
 from hopper_env.bench.reports import fmt
 from hopper_env.scenarios import resolve_scenario
 
@@ -36,6 +37,14 @@ def main(args: argparse.Namespace) -> int:
     for sc in dict.fromkeys(sc for sc, _ in plan):
         resolve_scenario(sc)
     jobs = [(sc, args.policy, s) for sc, s in plan]
+    with contextlib.ExitStack() as stack:
+        if args.out:
+            # Locked and checked before any episode, as every writer (docs/harness.md, Output files).
+            stack.enter_context(locked(Path(args.out), check_score_out))
+        return _score(args, jobs, base)
+
+
+def _score(args: argparse.Namespace, jobs: list[tuple[str, str, int]], base: Any) -> int:
     results = run_many(
         jobs,
         workers=args.workers,
@@ -52,7 +61,7 @@ def main(args: argparse.Namespace) -> int:
             )
     records = [summary_record(r) for r in results]
     if args.out:
-        atomic_write(Path(args.out) / "summary.json", summary_json(records))
+        publish(Path(args.out), {"summary.json": summary_json(records)}, check_score_out)
     return _gate(args, results, records, base)
 
 

@@ -8,12 +8,19 @@ from pathlib import Path
 
 from hopper_env.bench import tune
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.output import locked
 
 
 def main(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix != ".json":
         raise HarnessError(f"--out must name a .json file, got {out}")
+    # Locked and checked before the search, as every writer (docs/harness.md, Output files).
+    with locked(out, tune.OWNER):
+        return _tune(args, out)
+
+
+def _tune(args: argparse.Namespace, out: Path) -> int:
     result = tune.tune(
         args.family,
         args.scenario,
