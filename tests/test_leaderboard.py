@@ -34,7 +34,9 @@ def board(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_the_board_has_every_cell_with_its_seeds_and_files(board: Path) -> None:
-    assert sorted(p.name for p in board.iterdir()) == sorted([*lb.FILES, "summary.json", ".hopper-bench-manifest.jsonl"])
+    assert sorted(p.name for p in board.iterdir()) == sorted(
+        [*lb.FILES, "summary.json", ".hopper-bench-manifest.jsonl"]
+    )
     doc = json.loads((board / "leaderboard.json").read_text())
     cells = {(c["policy"], c["scenario"]): c for c in doc["cells"]}
     assert len(cells) == 6 and doc["seeds"] == [0, 1, 2, 3, 4]

@@ -10,8 +10,8 @@ from typing import Any
 
 import pytest
 
-from hopper_env.bench import sweep as sweep_mod
 from hopper_env.bench import output, sweep_results
+from hopper_env.bench import sweep as sweep_mod
 from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
 from hopper_env.bench.errors import HarnessError
@@ -38,9 +38,7 @@ def write(tmp_path: Path, doc: Any, name: str = "sweep.json") -> Path:
 def files(d: Path) -> dict[str, bytes]:
     """The results in `d`: the manifest (a log of what was written, bench/output.py) aside."""
     return {
-        str(p.relative_to(d)): p.read_bytes()
-        for p in sorted(d.rglob("*"))
-        if p.is_file() and p.name != output.MANIFEST
+        str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file() and p.name != output.MANIFEST
     }
 
 

@@ -345,7 +345,9 @@ class FilesOwner:
         """Writes `files` (suffix -> content), each listed in the sidecar manifest first."""
         out = resolve_out(out)
         path = sidecar(out)
-        lines = manifest_header(self.family) + "".join(manifest_line(out.with_suffix(s).name, d) for s, d in files.items())
+        lines = manifest_header(self.family) + "".join(
+            manifest_line(out.with_suffix(s).name, d) for s, d in files.items()
+        )
         old = path.read_text() if read_manifest_file(path) is not None else ""
         atomic_write(path, lines + "".join(old.splitlines(keepends=True)[1:]))
         for suffix, data in files.items():

@@ -17,10 +17,21 @@ SCORED_SEEDS = range(0, 100)
 TRAIN_SEED_MIN = 100
 
 
-def parse_seeds(text: str) -> list[int]:
+class TooManySeeds(ValueError):
+    """More seeds than the caller's bound; raised before any is listed."""
+
+    def __init__(self, count: int, limit: int) -> None:
+        super().__init__(f"{count} seeds; at most {limit}")
+        self.count = count
+        self.limit = limit
+
+
+def parse_seeds(text: str, limit: int | None = None) -> list[int]:
     """Seeds written as ``--seeds`` takes them (``0,1,2``, ``0-9``, mixed); a ValueError
-    for anything else, an empty list or a negative seed included."""
-    seeds: list[int] = []
+    for anything else, an empty list or a negative seed included. With `limit`, more
+    seeds than that are a TooManySeeds, counted from the ranges' ends before any
+    range is expanded (so ``0-50000000`` costs nothing)."""
+    parts: list[range] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -30,9 +41,14 @@ def parse_seeds(text: str) -> list[int]:
             lo, hi = int(a), int(b)
             if hi < lo:
                 raise ValueError(part)
-            seeds.extend(range(lo, hi + 1))
+            parts.append(range(lo, hi + 1))
         else:
-            seeds.append(int(part))
+            n = int(part)
+            parts.append(range(n, n + 1))
+    count = sum(len(r) for r in parts)
+    if limit is not None and count > limit:
+        raise TooManySeeds(count, limit)
+    seeds = [s for r in parts for s in r]
     if not seeds or any(s < 0 for s in seeds):
         raise ValueError(text)
     return seeds

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.seeds import parse_seeds
+from hopper_env.bench.seeds import TooManySeeds, parse_seeds
 
 FORMAT = "hopper_env.sweep/1"
 
@@ -120,6 +120,9 @@ class Sweep:
     points: tuple[Point, ...]
     #: Hash of the normalised sweep (its document), to match a resumed output.
     digest: str
+    #: Each grid's name and the keys of its cells, those it shares with an earlier
+    #: grid (run once, there) included: the summary's rows are per grid.
+    grid_cells: tuple[tuple[str, tuple[tuple[str, str, int], ...]], ...] = ()
 
     def document(self) -> dict[str, Any]:
         """The normalised sweep: every default filled in, ranges expanded."""
@@ -209,7 +212,9 @@ def _names(v: Any, where: str) -> tuple[str, ...]:
 def _seeds(v: Any, where: str) -> tuple[int, ...]:
     if isinstance(v, str):
         try:
-            return tuple(parse_seeds(v))
+            return tuple(parse_seeds(v, limit=MAX_CELLS))
+        except TooManySeeds as e:
+            raise _fail(where, f"has {e.count} seeds; a sweep has at most {MAX_CELLS} cells") from None
         except ValueError:
             raise _fail(where, f"must be like 0,1,2 or 0-9, got '{v}'") from None
     if not isinstance(v, list) or not v:
@@ -344,12 +349,25 @@ def parse(doc: Any, where: str = "") -> Sweep:
         grids = (_grid({k: v for k, v in top.items() if k in GRID_KEYS}, {}, where, 0),)
     if len({g.name for g in grids}) != len(grids):
         raise _fail(_at(where, "grids"), "two grids have the same name")
-    cells, points = _expand(grids)
+    # Counted from the lists' lengths before any variant is built (an upper bound: a
+    # one-at-a-time axis's nominal value and cells shared by grids are run once).
+    bound = sum(_variant_count(g) * len(g.scenarios) * len(g.policies) * len(g.seeds) for g in grids)
+    if bound > MAX_CELLS:
+        raise _fail(where, f"has up to {bound} cells; at most {MAX_CELLS}")
+    cells, points, grid_cells = _expand(grids)
     if len(cells) > MAX_CELLS:
         raise _fail(where, f"has {len(cells)} cells; at most {MAX_CELLS}")
-    sweep = Sweep(name, desc, mkp, boot, grids, tuple(cells), tuple(points), "")
+    sweep = Sweep(name, desc, mkp, boot, grids, tuple(cells), tuple(points), "", grid_cells)
     digest = hashlib.sha256(json.dumps(sweep.document(), sort_keys=True).encode()).hexdigest()[:16]
     return dataclasses.replace(sweep, digest=digest)
+
+
+def _variant_count(g: Grid) -> int:
+    """The variants of each base scenario of `g`, at most: their product, or the base
+    and each value of each axis (docs/harness.md, Sweeps)."""
+    if g.mode == "product":
+        return math.prod(len(a.values) for a in g.axes)
+    return 1 + sum(len(a.values) for a in g.axes)
 
 
 def load(path: str | Path) -> Sweep:
@@ -451,17 +469,29 @@ def _variant(base: Mapping[str, Any], coords: Sequence[tuple[Axis, Value]], nomi
     return Variant(name, str(base["name"]), {a.path: v for a, v in coords}, json.loads(text), scenario_hash(text))
 
 
-def _expand(grids: Sequence[Grid]) -> tuple[list[Cell], list[Point]]:
+def _expand(
+    grids: Sequence[Grid],
+) -> tuple[list[Cell], list[Point], tuple[tuple[str, tuple[tuple[str, str, int], ...]], ...]]:
     from hopper_env.scenarios import resolve_scenario
 
     cells: list[Cell] = []
     points: list[Point] = []
     seen: dict[tuple[str, str, int], str] = {}
+    per_grid: list[tuple[str, tuple[tuple[str, str, int], ...]]] = []
+    named: dict[str, tuple[str, str]] = {}  # base name -> (spec, scenario text)
     for gi, g in enumerate(grids):
         where = f"grids[{gi}]"
+        keys: list[tuple[str, str, int]] = []
         for spec in g.scenarios:
             _, text = resolve_scenario(spec)
             base = json.loads(text)
+            # Cells are found by variant name, so two scenarios with one name would be merged.
+            first = named.setdefault(str(base["name"]), (spec, text))
+            if first[1] != text:
+                raise _fail(
+                    _at(where, "scenarios"),
+                    f"'{first[0]}' and '{spec}' are different scenarios both named '{base['name']}'; rename one",
+                )
             nominal = _base_values(base)
             variants: list[Variant] = []
             if g.mode == "product":
@@ -485,9 +515,11 @@ def _expand(grids: Sequence[Grid]) -> tuple[list[Cell], list[Point]]:
                 for pol in g.policies:
                     for seed in g.seeds:
                         cell = Cell(var, pol, seed)
+                        keys.append(cell.key)
                         if cell.key in seen:
                             # The same cell from two grids is run once, where it first appears.
                             continue
                         seen[cell.key] = g.name
                         cells.append(cell)
-    return cells, points
+        per_grid.append((g.name, tuple(dict.fromkeys(keys))))
+    return cells, points, tuple(per_grid)

@@ -9,6 +9,7 @@ whatever order they finished, in one go or resumed.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import shutil
@@ -18,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from hopper_env._core import PLANT_VERSION
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require
@@ -48,10 +50,46 @@ def cell_path(cell: Cell) -> str:
     return f"{CELLS_DIR}/{path_part(cell.variant.name)}__{path_part(cell.policy)}__seed{cell.seed}.json"
 
 
-def cell_record(cell: Cell, r: RunResult) -> dict[str, Any]:
+#: Policies given by a file, whose bytes are part of their cells' keys.
+FILE_POLICIES = ("tuned:", "learned:", "sb3:")
+
+
+def policy_digest(spec: str) -> str:
+    """What a policy is: a file policy's bytes (so a cell of an older ``tuned:`` file is
+    never resumed), a module policy's source file, else its name alone."""
+    path: str | None = None
+    for prefix in FILE_POLICIES:
+        if spec.startswith(prefix):
+            path = spec.removeprefix(prefix)
+    if path is None and ":" in spec:
+        import importlib.util
+
+        try:
+            found = importlib.util.find_spec(spec.split(":", 1)[0])
+        except (ImportError, ValueError):
+            found = None
+        path = found.origin if found is not None and found.has_location else None
+    if path is None:
+        return ""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return ""
+
+
+def cell_key(cell: Cell, policy_digests: Mapping[str, str]) -> str:
+    """A cell's key (docs/harness.md, Sweeps): the digest of its resolved scenario, its
+    policy's name and content, its seed and the plant version."""
+    parts = [cell.variant.scenario_hash, cell.policy, policy_digests.get(cell.policy, ""), cell.seed, PLANT_VERSION]
+    return hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:16]
+
+
+def cell_record(cell: Cell, r: RunResult, key: str = "") -> dict[str, Any]:
     if r.scenario_hash != cell.variant.scenario_hash:
         raise HarnessError(f"cell {cell.label()}: ran scenario hash {r.scenario_hash}, not the sweep's")
     rec: dict[str, Any] = {
+        "key": key,
+        "plant_version": PLANT_VERSION,
         "variant": cell.variant.name,
         "base": cell.variant.base,
         "coords": dict(cell.variant.coords),
@@ -65,6 +103,28 @@ def cell_record(cell: Cell, r: RunResult) -> dict[str, Any]:
     if r.model_plant is not None:
         rec["model_plant"] = r.model_plant
     return rec
+
+
+def _number(v: Any) -> bool:
+    return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
+def _count(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def _whole(rec: Mapping[str, Any], cell: Cell) -> bool:
+    """Whether `rec` is a whole record of `cell`, with every field the summary reads of
+    the right type: any other parseable record is run again on --resume, not trusted."""
+    m = rec.get("metrics")
+    return (
+        rec.get("scenario_hash") == cell.variant.scenario_hash
+        and rec.get("base") == cell.variant.base
+        and rec.get("coords") == dict(cell.variant.coords)
+        and isinstance(m, dict)
+        and all(_number(m.get(k, 0)) and k in m for k in ("tracking_score_cm", "mean_abs_error_cm"))
+        and all(_count(m.get(k)) for k in ("falls", "clipped_actions"))
+    )
 
 
 def _dumps(rec: Any) -> str:
@@ -86,6 +146,8 @@ class Store:
         if len(set(paths)) != len(paths):
             raise HarnessError("two cells of the sweep map to the same file name; rename a policy or scenario")
         self.done: dict[tuple[str, str, int], dict[str, Any]] = {}
+        digests = {p: policy_digest(p) for p in dict.fromkeys(c.policy for c in sweep.cells)}
+        self.keys = {c.key: cell_key(c, digests) for c in sweep.cells}
         manifest = self._manifest()
         if resume and (out / SWEEP_FILE).exists():
             try:
@@ -149,14 +211,14 @@ class Store:
             except (ValueError, KeyError, TypeError):
                 continue
             cell = want.get(key)
-            if cell is not None and rec.get("scenario_hash") == cell.variant.scenario_hash and "metrics" in rec:
+            if cell is not None and rec.get("key") == self.keys[key] and _whole(rec, cell):
                 self.done[key] = rec
 
     def missing(self) -> list[Cell]:
         return [c for c in self.sweep.cells if c.key not in self.done]
 
     def add(self, cell: Cell, r: RunResult) -> None:
-        rec = cell_record(cell, r)
+        rec = cell_record(cell, r, self.keys[cell.key])
         self._write(cell_path(cell), _dumps(rec) + "\n")
         self.done[cell.key] = rec
 
@@ -184,17 +246,30 @@ class Store:
 def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The summary: provenance and one row per variant x policy, in cell order."""
     require("sweep's bootstrap intervals need scipy", "ci", "scipy")
-    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
-    for r in records:
-        groups.setdefault((r["variant"], r["policy"]), []).append(r)
+    # One row per grid x variant x policy, over that grid's seeds only (a variant two
+    # grids share has a row in each).
+    by_key = {(r["variant"], r["policy"], r["seed"]): r for r in records}
+    groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for grid, keys in sweep.grid_cells:
+        for key in keys:
+            groups.setdefault((grid, key[0], key[1]), []).append(by_key[key])
     rows = []
-    for (variant, policy), rs in groups.items():
+    seen: dict[tuple[str, str], set[tuple[int, ...]]] = {}
+    for (grid, variant, policy), rs in groups.items():
+        seeds = tuple(r["seed"] for r in rs)
+        earlier = seen.setdefault((variant, policy), set())
+        if seeds in earlier:
+            continue  # the same row from another grid, same seeds
+        # A later grid's row of a shared variant over other seeds names its grid.
+        named = {"grid": grid} if earlier else {}
+        earlier.add(seeds)
         scores = [r["metrics"]["tracking_score_cm"] for r in rs]
         valid = [float(s) for s in scores if s is not None]
         lo, hi = bootstrap_ci(valid, sweep.bootstrap_seed)
         abs_err = [r["metrics"]["mean_abs_error_cm"] for r in rs if r["metrics"]["mean_abs_error_cm"] is not None]
         rows.append(
-            {
+            named
+            | {
                 "base": rs[0]["base"],
                 "variant": variant,
                 "coords": rs[0]["coords"],
@@ -253,8 +328,15 @@ def _axis_unit(sweep: Sweep, path: str) -> str:
     return " (x nominal)" if scaled else ""
 
 
+def _rows_of(summary: Mapping[str, Any], grid: str) -> dict[tuple[str, str], Mapping[str, Any]]:
+    """Grid `grid`'s rows by (variant, policy): its own row of a shared variant first."""
+    rows = summary["rows"]
+    by = {(r["variant"], r["policy"]): r for r in rows if "grid" not in r}
+    by.update({(r["variant"], r["policy"]): r for r in rows if r.get("grid") == grid})
+    return by
+
+
 def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
-    by = {(r["variant"], r["policy"]): r for r in summary["rows"]}
     b = summary["bootstrap"]
     v = summary["versions"]
     out = [
@@ -274,6 +356,7 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
         "",
     ]
     for (g, base, axis), pts in _axes(sweep).items():
+        by = _rows_of(summary, g)
         policies = list(dict.fromkeys(p for (var, p) in by if var in {n for _, n in pts}))
         out += [f"## {_panel(g, base)}: {axis}{_axis_unit(sweep, axis)}", ""]
         out.append("| policy | " + " | ".join(value_text(val) for val, _ in pts) + " |")
@@ -323,6 +406,7 @@ def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
         fig, axs = plt.subplots(1, len(ps), figsize=(5.2 * len(ps), 4.6), dpi=100, squeeze=False)
         handles: dict[str, Any] = {}
         for ax, (g, base, pts) in zip(axs[0], ps):
+            by = _rows_of(summary, g)
             names = {n for _, n in pts}
             policies = list(dict.fromkeys(p for (var, p) in by if var in names))
             positive = True

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Iterable, Sequence
-from pathlib import Path
 from typing import Any
 
 from hopper_env.bench.action_mode import clipped_warning, env_kwargs, policy_action_mode
