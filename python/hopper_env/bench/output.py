@@ -294,9 +294,10 @@ class Owner:
         except (OSError, ValueError):
             ok = False
         if not ok:
+            first = next(str(p.relative_to(out)) for p in sorted(out.rglob("*")) if not p.is_dir())
             raise HarnessError(
-                f"--out {out} has no manifest and no hopper-bench {name}, so hopper-bench did not write it; "
-                "choose a new or empty directory"
+                f"--out {out} holds '{first}' but no manifest and no hopper-bench {name}, so hopper-bench "
+                "did not write it; choose a new or empty directory"
             )
 
 
