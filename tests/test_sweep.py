@@ -241,6 +241,8 @@ def test_resume_runs_only_the_missing_cells_and_writes_the_same_bits(
     # Cells 0, 3, 6 lost; cell 1 cut short (a record is run again unless whole).
     kept = [ln for i, ln in enumerate(lines) if i % 3 and i != 1] + [lines[1][:40]]
     (part / "cells.jsonl").write_text("".join(kept))
+    # As a harness write: an edit by hand would make the directory the user's (bench/output.py).
+    output.record(part, "sweep", "cells.jsonl", (part / "cells.jsonl").read_bytes())
     capsys.readouterr()
     assert main(["sweep", str(path), "--out", str(part), "--quiet", "--resume", "--workers", "1"]) == 0
     assert f"4 of 8 cells already in {part}; running 4" in capsys.readouterr().out
