@@ -1,4 +1,4 @@
-"""JSON input files read strictly (docs/harness.md, Guarantees (issue 22)): every number
+"""JSON input files read strictly (docs/harness.md, Guarantees): every number
 finite and in range, the nesting bounded, keys unique, so that a hostile file is one
 ValueError naming what is wrong, never an OverflowError, RecursionError or MemoryError
 later on."""

@@ -57,7 +57,7 @@ pub fn status_name(status: &Status) -> &'static str {
 }
 
 /// A seed argument: None, or a Python int in [0, 2**64); a bool is refused, though
-/// Python counts it an int (docs/harness.md, Guarantees (issue 22)).
+/// Python counts it an int (docs/harness.md, Guarantees).
 pub fn extract_seed(seed: Option<&Bound<'_, PyAny>>) -> BindResult<Option<u64>> {
     match seed {
         None => Ok(None),

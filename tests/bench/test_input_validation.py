@@ -1,6 +1,6 @@
 """Inputs validated at the edge (issue 22, cases 10-14, 16-18): every malformed file or
 flag is one line and exit 2, never a traceback or exit 1; hostile cases run the
-harness in a fresh interpreter, as a user would (docs/harness.md, Guarantees (issue 22))."""
+harness in a fresh interpreter, as a user would (docs/harness.md, Guarantees)."""
 
 from __future__ import annotations
 

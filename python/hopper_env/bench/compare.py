@@ -265,7 +265,7 @@ def check_settings(tol_abs_cm: float, tol_rel: float, alpha: float) -> None:
 
 def _check_record(r: dict[str, Any], where: str) -> None:
     """A summary record whose fields have the types and physically possible ranges the
-    harness writes (docs/harness.md, Guarantees (issue 22)): a seed an integer in
+    harness writes (docs/harness.md, Guarantees): a seed an integer in
     [0, 2^64 - 1], a tracking score null or a number in [0, LOST_HOP_CAP_CM] (each hop
     costs at most the cap), so that no baseline lets every controller pass."""
     for key in ("scenario", "scenario_hash", "policy", "seed", "metrics"):

@@ -175,7 +175,7 @@ _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
 
 def _xml_text(s: str) -> str:
     """`s` with each character XML cannot hold written as ``\\xNN`` (a policy's name or
-    message may hold any; docs/harness.md, Guarantees (issue 22))."""
+    message may hold any; docs/harness.md, Guarantees)."""
     return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", s)
 
 

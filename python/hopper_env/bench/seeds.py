@@ -24,11 +24,22 @@ SEED_MAX = 2**64 - 1
 SEEDS_MAX = 100_000
 
 
-def parse_seeds(text: str) -> list[int]:
+class TooManySeeds(ValueError):
+    """More seeds than the caller's bound; raised before any is listed."""
+
+    def __init__(self, count: int, limit: int) -> None:
+        super().__init__(f"{count} seeds; at most {limit}")
+        self.count = count
+        self.limit = limit
+
+
+def parse_seeds(text: str, limit: int | None = None) -> list[int]:
     """Seeds written as ``--seeds`` takes them (``0,1,2``, ``0-9``, mixed); a ValueError
     naming the rule for anything else: an empty list, a seed outside [0, 2^64 - 1], or
-    more than `SEEDS_MAX` seeds in all."""
-    seeds: list[int] = []
+    more than `SEEDS_MAX` seeds in all. With `limit`, more seeds than that are a
+    TooManySeeds. Both bounds are counted from the ranges' ends before any range is
+    expanded (so ``0-50000000`` costs nothing)."""
+    parts: list[range] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
@@ -38,15 +49,18 @@ def parse_seeds(text: str) -> list[int]:
             lo, hi = _seed(a), _seed(b)
             if hi < lo:
                 raise ValueError(f"range '{part}' runs backwards")
-            if len(seeds) + hi - lo + 1 > SEEDS_MAX:
-                raise ValueError(f"more than {SEEDS_MAX} seeds")
-            seeds.extend(range(lo, hi + 1))
+            parts.append(range(lo, hi + 1))
         else:
-            seeds.append(_seed(part))
-        if len(seeds) > SEEDS_MAX:
-            raise ValueError(f"more than {SEEDS_MAX} seeds")
-    if not seeds:
+            n = _seed(part)
+            parts.append(range(n, n + 1))
+    count = sum(len(r) for r in parts)
+    if limit is not None and count > limit:
+        raise TooManySeeds(count, limit)
+    if count > SEEDS_MAX:
+        raise ValueError(f"more than {SEEDS_MAX} seeds")
+    if count == 0:
         raise ValueError("no seed")
+    seeds = [s for r in parts for s in r]
     return seeds
 
 
@@ -62,7 +76,7 @@ def seed_set(v: Any, field: str) -> frozenset[int]:
     """The seeds of a policy's `field` (``train_seeds``): a list of integers in
     [0, 2^64 - 1]; a string (which would be read character by character), a bool or
     a number out of range is a ValueError naming the field (docs/harness.md,
-    Guarantees (issue 22))."""
+    Guarantees)."""
     if isinstance(v, (str, bytes)) or not isinstance(v, (list, tuple, set, frozenset)):
         raise ValueError(f"field '{field}' must be a list of seeds, got {type(v).__name__}")
     for s in v:

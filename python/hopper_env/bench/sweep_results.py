@@ -9,6 +9,7 @@ whatever order they finished, in one go or resumed.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import shutil
@@ -18,10 +19,21 @@ from typing import Any
 
 import numpy as np
 
+from hopper_env._core import PLANT_VERSION
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require
-from hopper_env.bench.output import atomic_write, check_written_by, path_part, strict_json
+from hopper_env.bench.output import (
+    MANIFEST,
+    Owner,
+    atomic_write,
+    path_part,
+    read_manifest,
+    record,
+    resolve_out,
+    stale_temp,
+    strict_json,
+)
 from hopper_env.bench.provenance import git_commit, versions
 from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import seeds_text
@@ -38,10 +50,46 @@ def cell_path(cell: Cell) -> str:
     return f"{CELLS_DIR}/{path_part(cell.variant.name)}__{path_part(cell.policy)}__seed{cell.seed}.json"
 
 
-def cell_record(cell: Cell, r: RunResult) -> dict[str, Any]:
+#: Policies given by a file, whose bytes are part of their cells' keys.
+FILE_POLICIES = ("tuned:", "learned:", "sb3:")
+
+
+def policy_digest(spec: str) -> str:
+    """What a policy is: a file policy's bytes (so a cell of an older ``tuned:`` file is
+    never resumed), a module policy's source file, else its name alone."""
+    path: str | None = None
+    for prefix in FILE_POLICIES:
+        if spec.startswith(prefix):
+            path = spec.removeprefix(prefix)
+    if path is None and ":" in spec:
+        import importlib.util
+
+        try:
+            found = importlib.util.find_spec(spec.split(":", 1)[0])
+        except (ImportError, ValueError):
+            found = None
+        path = found.origin if found is not None and found.has_location else None
+    if path is None:
+        return ""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return ""
+
+
+def cell_key(cell: Cell, policy_digests: Mapping[str, str]) -> str:
+    """A cell's key (docs/harness.md, Sweeps): the digest of its resolved scenario, its
+    policy's name and content, its seed and the plant version."""
+    parts = [cell.variant.scenario_hash, cell.policy, policy_digests.get(cell.policy, ""), cell.seed, PLANT_VERSION]
+    return hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:16]
+
+
+def cell_record(cell: Cell, r: RunResult, key: str = "") -> dict[str, Any]:
     if r.scenario_hash != cell.variant.scenario_hash:
         raise HarnessError(f"cell {cell.label()}: ran scenario hash {r.scenario_hash}, not the sweep's")
     rec: dict[str, Any] = {
+        "key": key,
+        "plant_version": PLANT_VERSION,
         "variant": cell.variant.name,
         "base": cell.variant.base,
         "coords": dict(cell.variant.coords),
@@ -57,25 +105,49 @@ def cell_record(cell: Cell, r: RunResult) -> dict[str, Any]:
     return rec
 
 
+def _number(v: Any) -> bool:
+    return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
+def _count(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def _whole(rec: Mapping[str, Any], cell: Cell) -> bool:
+    """Whether `rec` is a whole record of `cell`, with every field the summary reads of
+    the right type: any other parseable record is run again on --resume, not trusted."""
+    m = rec.get("metrics")
+    return (
+        rec.get("scenario_hash") == cell.variant.scenario_hash
+        and rec.get("base") == cell.variant.base
+        and rec.get("coords") == dict(cell.variant.coords)
+        and isinstance(m, dict)
+        and all(_number(m.get(k, 0)) and k in m for k in ("tracking_score_cm", "mean_abs_error_cm"))
+        and all(_count(m.get(k)) for k in ("falls", "clipped_actions"))
+    )
+
+
 def _dumps(rec: Any) -> str:
     return json.dumps(rec, allow_nan=False, sort_keys=False)
 
 
-def check_ours(out: Path) -> None:
-    """Refuses an `out` holding anything a sweep did not write."""
-    check_written_by(out, FILES, {CELLS_DIR: ".json", PLOTS_DIR: ".png"}, "hopper-bench sweep")
+#: A sweep's writer: it refuses an `out` holding anything a sweep did not write.
+check_ours = Owner("sweep", FILES, {CELLS_DIR: r".+\.json", PLOTS_DIR: r".+\.png"}, f"{SWEEP_FILE}:digest")
 
 
 class Store:
     """The output directory of one sweep, under its lock: cells on disk, by key."""
 
     def __init__(self, out: Path, sweep: Sweep, resume: bool) -> None:
-        self.out = out
+        self.out = resolve_out(out)
+        out = self.out
         self.sweep = sweep
         paths = [cell_path(c) for c in sweep.cells]
         if len(set(paths)) != len(paths):
             raise HarnessError("two cells of the sweep map to the same file name; rename a policy or scenario")
         self.done: dict[tuple[str, str, int], dict[str, Any]] = {}
+        digests = {p: policy_digest(p) for p in dict.fromkeys(c.policy for c in sweep.cells)}
+        self.keys = {c.key: cell_key(c, digests) for c in sweep.cells}
         manifest = self._manifest()
         if resume and (out / SWEEP_FILE).exists():
             try:
@@ -87,13 +159,25 @@ class Store:
                     f"--resume: {out} holds the cells of another sweep (digest {old.get('digest')}, "
                     f"this one {sweep.digest}); drop --resume to start over or choose another --out"
                 )
+            if read_manifest(out) is None:
+                # Written before manifests (accepted by check_ours): its files become listed.
+                for p in sorted(q for q in out.rglob("*") if q.is_file() and q.name != MANIFEST):
+                    record(out, check_ours.family, str(p.relative_to(out)), p.read_bytes())
             self._load_cells()
         else:
-            for name in FILES:
+            for p in list(out.iterdir()) if out.is_dir() else []:
+                if stale_temp(p.name) in FILES:
+                    p.unlink()
+            for name in (*FILES, MANIFEST):
                 (out / name).unlink(missing_ok=True)
             for d in (CELLS_DIR, PLOTS_DIR):
                 shutil.rmtree(out / d, ignore_errors=True)
-        atomic_write(out / SWEEP_FILE, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+        self._write(SWEEP_FILE, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+
+    def _write(self, rel: str, data: str | bytes) -> None:
+        """Writes `rel`, listed in the directory's manifest first (bench/output.py, Ownership)."""
+        record(self.out, check_ours.family, rel, data)
+        atomic_write(self.out / rel, data)
 
     def _manifest(self) -> dict[str, Any]:
         return {
@@ -127,32 +211,32 @@ class Store:
             except (ValueError, KeyError, TypeError):
                 continue
             cell = want.get(key)
-            if cell is not None and rec.get("scenario_hash") == cell.variant.scenario_hash and "metrics" in rec:
+            if cell is not None and rec.get("key") == self.keys[key] and _whole(rec, cell):
                 self.done[key] = rec
 
     def missing(self) -> list[Cell]:
         return [c for c in self.sweep.cells if c.key not in self.done]
 
     def add(self, cell: Cell, r: RunResult) -> None:
-        rec = cell_record(cell, r)
-        atomic_write(self.out / cell_path(cell), _dumps(rec) + "\n")
+        rec = cell_record(cell, r, self.keys[cell.key])
+        self._write(cell_path(cell), _dumps(rec) + "\n")
         self.done[cell.key] = rec
 
     def finish(self) -> dict[str, Any]:
         """Writes cells.jsonl, summary.json, summary.md and the curves; the summary."""
         records = [self.done[c.key] for c in self.sweep.cells]
-        atomic_write(self.out / "cells.jsonl", "".join(_dumps(r) + "\n" for r in records))
+        self._write("cells.jsonl", "".join(_dumps(r) + "\n" for r in records))
         # cells.jsonl holds them all now (and --resume reads it).
         shutil.rmtree(self.out / CELLS_DIR, ignore_errors=True)
         summary = summarise(self.sweep, records)
-        atomic_write(self.out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        atomic_write(self.out / "summary.md", summary_md(self.sweep, summary))
+        self._write("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        self._write("summary.md", summary_md(self.sweep, summary))
         try:
             plots = curves(self.sweep, summary)
         except ImportError:
             plots = {}
         for name, png in plots.items():
-            atomic_write(self.out / PLOTS_DIR / name, png)
+            self._write(f"{PLOTS_DIR}/{name}", png)
         return summary
 
 
@@ -162,17 +246,30 @@ class Store:
 def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The summary: provenance and one row per variant x policy, in cell order."""
     require("sweep's bootstrap intervals need scipy", "ci", "scipy")
-    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
-    for r in records:
-        groups.setdefault((r["variant"], r["policy"]), []).append(r)
+    # One row per grid x variant x policy, over that grid's seeds only (a variant two
+    # grids share has a row in each).
+    by_key = {(r["variant"], r["policy"], r["seed"]): r for r in records}
+    groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for grid, keys in sweep.grid_cells:
+        for key in keys:
+            groups.setdefault((grid, key[0], key[1]), []).append(by_key[key])
     rows = []
-    for (variant, policy), rs in groups.items():
+    seen: dict[tuple[str, str], set[tuple[int, ...]]] = {}
+    for (grid, variant, policy), rs in groups.items():
+        seeds = tuple(r["seed"] for r in rs)
+        earlier = seen.setdefault((variant, policy), set())
+        if seeds in earlier:
+            continue  # the same row from another grid, same seeds
+        # A later grid's row of a shared variant over other seeds names its grid.
+        named = {"grid": grid} if earlier else {}
+        earlier.add(seeds)
         scores = [r["metrics"]["tracking_score_cm"] for r in rs]
         valid = [float(s) for s in scores if s is not None]
         lo, hi = bootstrap_ci(valid, sweep.bootstrap_seed)
         abs_err = [r["metrics"]["mean_abs_error_cm"] for r in rs if r["metrics"]["mean_abs_error_cm"] is not None]
         rows.append(
-            {
+            named
+            | {
                 "base": rs[0]["base"],
                 "variant": variant,
                 "coords": rs[0]["coords"],
@@ -231,8 +328,15 @@ def _axis_unit(sweep: Sweep, path: str) -> str:
     return " (x nominal)" if scaled else ""
 
 
+def _rows_of(summary: Mapping[str, Any], grid: str) -> dict[tuple[str, str], Mapping[str, Any]]:
+    """Grid `grid`'s rows by (variant, policy): its own row of a shared variant first."""
+    rows = summary["rows"]
+    by = {(r["variant"], r["policy"]): r for r in rows if "grid" not in r}
+    by.update({(r["variant"], r["policy"]): r for r in rows if r.get("grid") == grid})
+    return by
+
+
 def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
-    by = {(r["variant"], r["policy"]): r for r in summary["rows"]}
     b = summary["bootstrap"]
     v = summary["versions"]
     out = [
@@ -252,6 +356,7 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
         "",
     ]
     for (g, base, axis), pts in _axes(sweep).items():
+        by = _rows_of(summary, g)
         policies = list(dict.fromkeys(p for (var, p) in by if var in {n for _, n in pts}))
         out += [f"## {_panel(g, base)}: {axis}{_axis_unit(sweep, axis)}", ""]
         out.append("| policy | " + " | ".join(value_text(val) for val, _ in pts) + " |")
@@ -301,6 +406,7 @@ def curves(sweep: Sweep, summary: Mapping[str, Any]) -> dict[str, bytes]:
         fig, axs = plt.subplots(1, len(ps), figsize=(5.2 * len(ps), 4.6), dpi=100, squeeze=False)
         handles: dict[str, Any] = {}
         for ax, (g, base, pts) in zip(axs[0], ps):
+            by = _rows_of(summary, g)
             names = {n for _, n in pts}
             policies = list(dict.fromkeys(p for (var, p) in by if var in names))
             positive = True

@@ -144,7 +144,7 @@ _FRACTIONS = ("gamma", "gae_lambda", "tau")
 
 def _check_hyper(key: str, value: Any, default: Any) -> None:
     """A ``--hyper`` value of the kind and range of its default, so that SB3's own
-    asserts (``n_steps=0``) never reach the user (docs/harness.md, Guarantees (issue 22))."""
+    asserts (``n_steps=0``) never reach the user (docs/harness.md, Guarantees)."""
     if isinstance(default, dict):
         if not isinstance(value, dict):
             raise HarnessError(f"--hyper {key} must be a JSON object, got {json.dumps(value)}")
