@@ -48,11 +48,11 @@ def main() -> None:
     fs.Process(target=_nothing).start()  # starts the server, once per command
     server = time.perf_counter() - t
     orig = worker._context
-    worker._context = lambda: fs  # type: ignore[assignment]
+    worker._context = lambda: fs
     try:
         rows.append(("worker start + empty task (forkserver)", *_timed(lambda: worker.run_one(task), args.repeats)))
     finally:
-        worker._context = orig  # type: ignore[assignment]
+        worker._context = orig
     rows.append(("forkserver's server start (once)", server, server))
     job = ("vertical_short", "paper_1d", 0)
     rows.append(("one vertical_short episode in the driver", *_timed(lambda: run_episode(*job), args.repeats)))
