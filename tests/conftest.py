@@ -4,6 +4,9 @@ scenario to keep the whole run short."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -70,3 +73,35 @@ def env() -> gym.Env:
     e = make()
     yield e
     e.close()
+
+
+def bench(
+    *args: str, path: Path | None = None, cwd: Path | None = None, timeout: float = 300
+) -> subprocess.CompletedProcess[str]:
+    """The installed hopper-bench in a fresh interpreter, as a user runs it: `path`
+    prepended to PYTHONPATH for policy modules, `cwd` its working directory."""
+    env = dict(os.environ)
+    if path is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(path), env.get("PYTHONPATH", "")])
+    return subprocess.run(
+        [sys.executable, "-m", "hopper_env.bench.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=cwd,
+        env=env,
+    )
+
+
+def one_line_exit_2(p: subprocess.CompletedProcess[str], needle: str) -> None:
+    """A refusal as the harness promises it: exit 2, one line holding `needle`, no traceback."""
+    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def policy_module(tmp_path: Path, name: str, body: str) -> str:
+    """A policy module `name` under `tmp_path` with source `body`; its ``--policy`` spec."""
+    (tmp_path / f"{name}.py").write_text(body)
+    return f"{name}:policy"

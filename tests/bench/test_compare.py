@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from conftest import bench
 from hopper_env import PLANT_VERSION, PneumaticHopperEnv
 from hopper_env.bench import compare, harness
 from hopper_env.bench.cli import main
@@ -33,15 +32,6 @@ def ctrl(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (tmp_path / "ci_equal_ctrl.py").write_text(EQUAL)
     monkeypatch.syspath_prepend(str(tmp_path))
     return tmp_path
-
-
-def bench(*args: str, pythonpath: Path | None = None) -> subprocess.CompletedProcess[str]:
-    env = dict(__import__("os").environ)
-    if pythonpath is not None:
-        env["PYTHONPATH"] = str(pythonpath)
-    return subprocess.run(
-        [sys.executable, "-m", "hopper_env.bench.cli", *args], capture_output=True, text=True, timeout=300, env=env
-    )
 
 
 def row(err: float, failure: str = "") -> dict[str, Any]:

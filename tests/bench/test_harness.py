@@ -9,17 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from conftest import bench
 from hopper_env.bench import harness
 from hopper_env.bench.cli import main
-
-
-def bench(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "hopper_env.bench.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
 
 
 def test_metrics_follow_their_definitions() -> None:

@@ -13,38 +13,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+from conftest import bench, one_line_exit_2, policy_module
 from hopper_env.bench import cli, output, provenance
 from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
 from hopper_env.bench.errors import HarnessError
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def bench(*args: str, path: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    """hopper-bench in a fresh interpreter, with `path` on PYTHONPATH for policy modules."""
-    env = dict(os.environ)
-    if path is not None:
-        env["PYTHONPATH"] = os.pathsep.join([str(path), env.get("PYTHONPATH", "")])
-    return subprocess.run(
-        [sys.executable, "-m", "hopper_env.bench.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=env,
-    )
-
-
-def one_line_exit_2(p: subprocess.CompletedProcess[str], needle: str) -> None:
-    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0], p.stderr
-    assert "Traceback" not in p.stderr
-
-
-def policy_module(tmp_path: Path, name: str, body: str) -> str:
-    (tmp_path / f"{name}.py").write_text(body)
-    return f"{name}:policy"
 
 
 SCORE = ("score", "--scenario", "vertical_short", "--max-abs-error-cm", "5")

@@ -6,9 +6,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -17,6 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from conftest import bench, one_line_exit_2
 from hopper_env import PneumaticHopperEnv, learned, strict_json, tuned
 from hopper_env._core import OBS_DIM
 from hopper_env.bench import reports
@@ -24,31 +22,10 @@ from hopper_env.bench.compare import load_run
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.seeds import SEEDS_MAX, parse_seeds
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ACTOR = ROOT / "results" / "learned" / "ppo_residual" / "actor.npz"
 TUNED = ROOT / "results" / "tuned" / "apex_feedback.json"
 SCORE = ("score", "--scenario", "vertical_short", "--max-abs-error-cm", "5")
-
-
-def bench(*args: str, cwd: Path | None = None, path: Path | None = None) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ)
-    if path is not None:
-        env["PYTHONPATH"] = os.pathsep.join([str(path), env.get("PYTHONPATH", "")])
-    return subprocess.run(
-        [sys.executable, "-m", "hopper_env.bench.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=cwd,
-        env=env,
-    )
-
-
-def one_line_exit_2(p: subprocess.CompletedProcess[str], needle: str) -> None:
-    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0], p.stderr
-    assert "Traceback" not in p.stderr
 
 
 def write(path: Path, text: str) -> str:

@@ -7,35 +7,19 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import bench
+from conftest import one_line_exit_2 as refused
 from hopper_env.bench import output, sweep_results, tune
 from hopper_env.bench.commands.common import check_out, check_score_out
 from hopper_env.bench.errors import HarnessError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RUN = ("run", "--scenario", "vertical_short", "--policy", "paper_1d", "--seeds", "0", "--quiet")
 TINY_SWEEP = {"name": "tiny", "scenarios": ["vertical_short"], "policies": ["paper_1d"], "seeds": [0], "axes": []}
-
-
-def bench(*args: str, path: Path | None = None) -> subprocess.CompletedProcess[str]:
-    """The installed hopper-bench in a fresh interpreter (`path` on PYTHONPATH for policies)."""
-    env = dict(os.environ)
-    if path is not None:
-        env["PYTHONPATH"] = os.pathsep.join([str(path), env.get("PYTHONPATH", "")])
-    return subprocess.run(
-        [sys.executable, "-m", "hopper_env.bench.cli", *args], capture_output=True, text=True, timeout=120, env=env
-    )
-
-
-def refused(p: subprocess.CompletedProcess[str], needle: str) -> None:
-    assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0], p.stderr
 
 
 def tree(d: Path) -> dict[str, bytes]:

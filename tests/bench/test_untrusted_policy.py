@@ -13,8 +13,9 @@ import time
 from pathlib import Path
 
 import pytest
-from test_harness_reliability import SCORE, bench, one_line_exit_2, policy_module
+from test_harness_reliability import SCORE
 
+from conftest import bench, one_line_exit_2, policy_module
 from hopper_env.bench import engine, engine_ray, worker
 from hopper_env.bench.episode import run_episode
 from hopper_env.bench.errors import HarnessError
