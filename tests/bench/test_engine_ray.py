@@ -13,6 +13,7 @@ from typing import Any
 import pytest
 import ray  # scripts/check.sh installs the [ray] extra; without it this module fails, not skips
 
+from hopper_env.bench import output
 from hopper_env.bench.cli import main
 
 TINY: dict[str, Any] = {
@@ -69,6 +70,8 @@ def test_sweep_on_ray_writes_the_local_engines_bits(
     # Resume on Ray after losing cells: the same bits again.
     lines = (on_ray / "cells.jsonl").read_text().splitlines(keepends=True)
     (on_ray / "cells.jsonl").write_text("".join(lines[::2]))
+    # As a harness write: an edit by hand would make the directory the user's (bench/output.py).
+    output.record(on_ray, "sweep", "cells.jsonl", (on_ray / "cells.jsonl").read_bytes())
     (on_ray / "summary.json").unlink()
     assert main(["sweep", str(path), "--out", str(on_ray), "--quiet", "--engine", "ray", "--resume"]) == 0
     assert files(on_ray) == want

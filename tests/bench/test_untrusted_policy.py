@@ -173,10 +173,11 @@ def test_the_reach_check_is_bounded_and_leaves_other_addresses_to_ray() -> None:
 
 
 def test_sigterm_while_ray_runs_is_an_interrupt() -> None:
+    before = signal.getsignal(signal.SIGTERM)  # Ray's own, once an earlier test ran ray.init
     with pytest.raises(KeyboardInterrupt), engine_ray._sigterm_interrupts():
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)  # the handler interrupts this sleep; the test does not wait it out
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGTERM) is before
 
 
 # The worker's results are the driver's bits, forked or from the forkserver.
