@@ -28,9 +28,30 @@ from . import learned
 from ._core import OBS_DIM
 from .scenarios import ScenarioLike
 from .vector import VectorPneumaticHopperEnv
+from .wrappers import OBS_CLIP, TRAIN_REWARD_SCALE
 
 #: Per-step info entries copied into SB3's list of info dicts.
 INFO_KEYS = ("hop", "error", "apex_height", "target_height", "action_applied", "action_clipped", "failure")
+
+
+def training_vec_env(
+    scenarios: ScenarioLike | Sequence[ScenarioLike],
+    n_envs: int,
+    seed: int,
+    reward_scale: float = TRAIN_REWARD_SCALE,
+    **env_kwargs: Any,
+) -> Any:
+    """The vector environment ``hopper-bench train`` learns in, built as it builds it:
+    a :class:`HopperVecEnv` (rewards times `reward_scale`, env i seeded `seed` + i) in
+    SB3's ``VecMonitor`` and ``VecNormalize`` (observations normalised by running
+    statistics and clipped to ±`OBS_CLIP`, rewards not normalised). `env_kwargs` go to
+    the environment (``action_mode``, ``env_version``, ``residual_base``, ...). See
+    :mod:`hopper_env.wrappers` for why, and docs/harness.md, Your own training code."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    raw = HopperVecEnv(scenarios, n_envs, reward_scale=reward_scale, **env_kwargs)
+    raw.seed(seed)
+    return VecNormalize(VecMonitor(raw), norm_obs=True, norm_reward=False, clip_obs=OBS_CLIP, gamma=1.0)
 
 
 def split(n_envs: int, k: int) -> list[int]:
@@ -256,7 +277,8 @@ class SB3Policy:
     ``train.json`` of ``hopper-bench train`` (if present) gives the environment
     (``env``: action mode, version, residual base and scale, declared as attributes as
     by :class:`hopper_env.learned.Actor`), the observation statistics (``obs_norm``)
-    and the training seeds; without one, the harness's defaults (metres, v0).
+    and the training seeds; without one it declares nothing, and the harness builds
+    the environment the user names (``--action-mode``; default metres, v0).
     """
 
     needs_env = False
@@ -285,14 +307,17 @@ class SB3Policy:
                 f"{train_json} is of an older hopper-bench train (a residual the policy computed itself, "
                 "on environment v0), which is no longer read: retrain the model"
             )
-        try:
-            self.env = learned.EnvSpec.from_json(meta.get("env")) if meta else learned.EnvSpec("metres", 0)
-        except (TypeError, ValueError) as e:
-            raise ValueError(f"{train_json}: {e}") from None
-        self.action_mode = self.env.action_mode
-        self.env_version = self.env.env_version
-        self.residual_base = self.env.residual_base
-        self.residual_scale = self.env.residual_scale
+        if meta:
+            try:
+                env = learned.EnvSpec.from_json(meta.get("env"))
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"{train_json}: {e}") from None
+            self.action_mode = env.action_mode
+            self.env_version = env.env_version
+            self.residual_base = env.residual_base
+            self.residual_scale = env.residual_scale
+        # Without a train.json the model declares nothing, so it is scored in the mode
+        # the user names (--action-mode), else metres on v0, as any undeclared policy.
         try:
             self.train_seeds = seed_set(meta.get("train_seeds", []), "train_seeds")
         except ValueError as e:

@@ -321,6 +321,19 @@ def test_without_the_rl_extra_one_line_and_exit_2(argv: list[str], tmp_path: Pat
     assert len(lines) == 1 and "pip install 'hopper_env[rl]'" in lines[0], out.stderr
 
 
+def test_sb3_model_without_train_json_is_scored_in_the_mode_named(trained: Path, tmp_path: Path) -> None:
+    # A user's own SB3 model, saved without hopper-bench's train.json (issue 24, item 6).
+    d = tmp_path / "plain"
+    d.mkdir()
+    (d / "model.zip").write_bytes((trained / "model.zip").read_bytes())
+    spec = f"sb3:{d / 'model.zip'}"
+    pol = resolve_policy(spec)
+    assert not hasattr(pol, "action_mode") and not hasattr(pol, "env_version")
+    r = run_episode("vertical_short", spec, 0, action_mode="normalized")
+    assert r.action_mode == "normalized" and r.metrics["hops"] > 0
+    assert run_episode("vertical_short", spec, 0).action_mode == "metres"
+
+
 def test_sb3_policy_refuses_an_old_train_json(
     trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -340,7 +353,24 @@ def test_sb3_policy_refuses_an_old_train_json(
 def test_clipped_residual_warning_names_the_setting_not_the_other_units() -> None:
     from hopper_env.bench.action_mode import clipped_warning
 
-    w = clipped_warning("learned:a.npz", "vertical", 0, 12, 100, "residual")
+    w = clipped_warning("learned:a.npz", 12, 100, "residual", "vertical seed 0")
     assert w is not None and "12 of 100" in w and "residual_scale" in w and "metres" not in w
-    assert "action_mode = 'normalized'" in (clipped_warning("p", "vertical", 0, 1, 100, "metres") or "")
-    assert clipped_warning("p", "vertical", 0, 0, 100, "residual") is None
+    assert "action_mode = 'normalized'" in (clipped_warning("p", 1, 100, "metres", "vertical seed 0") or "")
+    assert clipped_warning("p", 0, 100, "residual", "vertical seed 0") is None
+
+
+def test_clipped_actions_are_one_line_per_policy_not_per_run() -> None:
+    from types import SimpleNamespace
+
+    from hopper_env.bench.action_mode import clipped_warnings
+
+    def run(policy: str, scenario: str, seed: int, clipped: int) -> SimpleNamespace:
+        metrics = {"clipped_actions": clipped, "hops": 100}
+        return SimpleNamespace(policy=policy, scenario=scenario, seed=seed, metrics=metrics, action_mode="residual")
+
+    runs = [run("learned:a.npz", sc, s, 2) for sc in ("vertical", "lateral_050") for s in range(10)]
+    runs += [run("fixed", "vertical", 0, 0), run("b", "vertical", 3, 5)]
+    lines = clipped_warnings(runs)
+    assert len(lines) == 2
+    assert "40 of 2000 actions of learned:a.npz (20 runs: 2 scenarios x 10 seeds)" in lines[0]
+    assert "5 of 100 actions of b (vertical seed 3)" in lines[1]

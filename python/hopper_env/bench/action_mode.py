@@ -11,6 +11,7 @@ read as metres. A residual policy may also declare ``residual_base`` and
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
@@ -62,21 +63,45 @@ def env_kwargs(policy: Any, spec: str, mode: str) -> dict[str, Any]:
     return out
 
 
-def clipped_warning(policy: str, scenario: str, seed: int, clipped: int, hops: int, mode: str) -> str | None:
-    """A one-line warning when the environment clipped some of a run's actions, else None:
-    a policy whose settings are clipped is often returning the other mode's units (in
-    the residual mode, the setting may also be clipped at the bounds of the box)."""
+def clipped_warning(policy: str, clipped: int, hops: int, mode: str, where: str) -> str | None:
+    """A one-line warning when the environment clipped some of a policy's actions over
+    its runs (`where` names them: "vertical seed 0" or "4 scenarios x 10 seeds"),
+    else None: a policy whose settings are clipped is often returning the other mode's
+    units (in the residual mode, the setting may also be clipped at the bounds of the
+    box, which is expected). One line per policy and command, not per run (issue 24)."""
     if clipped <= 0:
         return None
+    what = f"{clipped} of {hops} actions of {policy} ({where}) were clipped"
     if mode == "residual":
         # Expected at the edge of the box: base + scale a past a bound the base sits at.
         return (
-            f"hopper-bench: warning: {clipped} of {hops} actions of {policy} on {scenario} seed {seed} were "
-            f"clipped: the action to [-1, 1], or the setting base + residual_scale * a to the action bounds"
+            f"hopper-bench: warning: {what}: the action to [-1, 1], or the setting "
+            f"base + residual_scale * a to the action bounds"
         )
     other = "normalized" if mode == "metres" else "metres"
     return (
-        f"hopper-bench: warning: {clipped} of {hops} actions of {policy} on {scenario} seed {seed} were "
-        f"clipped to the {mode} action bounds; if the policy returns {other} values, declare "
-        f"action_mode = '{other}' on it or pass --action-mode {other}"
+        f"hopper-bench: warning: {what} to the {mode} action bounds; if the policy returns {other} values, "
+        f"declare action_mode = '{other}' on it or pass --action-mode {other}"
     )
+
+
+def clipped_warnings(results: Sequence[Any]) -> list[str]:
+    """`clipped_warning` for each policy (and action mode) of `results`, in order of
+    first appearance, summed over its runs."""
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for r in results:
+        groups.setdefault((r.policy, r.action_mode), []).append(r)
+    lines = []
+    for (policy, mode), rs in groups.items():
+        clipped = sum(int(r.metrics["clipped_actions"]) for r in rs)
+        hops = sum(int(r.metrics["hops"]) for r in rs)
+        if len(rs) == 1:
+            where = f"{rs[0].scenario} seed {rs[0].seed}"
+        else:
+            n_sc = len({r.scenario for r in rs})
+            n_seeds = len({r.seed for r in rs})
+            where = f"{len(rs)} runs: {n_sc} scenario{'s' * (n_sc != 1)} x {n_seeds} seed{'s' * (n_seeds != 1)}"
+        w = clipped_warning(policy, clipped, hops, mode, where)
+        if w:
+            lines.append(w)
+    return lines

@@ -37,8 +37,13 @@ def require_rl(what: str) -> None:
 
 
 class _NoBar:
+    """A bar that shows nothing but counts as tqdm's does (`n`)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+
     def update(self, n: int = 1) -> None:
-        pass
+        self.n += n
 
     def set_postfix(self, **kw: Any) -> None:
         pass
@@ -49,7 +54,7 @@ class _NoBar:
 
 def progress(total: int, enabled: bool, unit: str, desc: str | None = None) -> Any:
     """A tqdm bar of `total` steps when `enabled` and tqdm is installed (it comes with
-    no extra of its own), else one that shows nothing; both have update, set_postfix
+    no extra of its own), else one that shows nothing; both have n, update, set_postfix
     and close."""
     if not enabled:
         return _NoBar()

@@ -35,6 +35,7 @@ from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 from hopper_env.bench.seeds import check_training_seeds
 from hopper_env.scenarios import resolve_scenario
 from hopper_env.strict_json import is_finite_number
+from hopper_env.wrappers import TRAIN_GAMMA, TRAIN_REWARD_SCALE
 
 if TYPE_CHECKING:
     from hopper_env.learned import EnvSpec
@@ -51,7 +52,7 @@ ENV_VERSION = 1
 RESIDUAL_BASE = "exact_td_1d"
 #: About 11 min of PPO on the shared 2-core machine (docs/harness.md, Learned controllers).
 DEFAULT_TIMESTEPS = 700_000
-DEFAULT_REWARD_SCALE = 100.0
+DEFAULT_REWARD_SCALE = TRAIN_REWARD_SCALE
 #: Hyperparameters by algorithm (SB3 keyword arguments); ``--gamma`` etc. override.
 DEFAULTS: dict[str, dict[str, Any]] = {
     "sac": {
@@ -60,7 +61,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "learning_starts": 1_000,
         "batch_size": 256,
         "tau": 0.01,
-        "gamma": 0.5,
+        "gamma": TRAIN_GAMMA,
         "train_freq": 1,
         "gradient_steps": 1,
         "ent_coef": "auto",
@@ -71,7 +72,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "n_steps": 256,
         "batch_size": 256,
         "n_epochs": 10,
-        "gamma": 0.5,
+        "gamma": TRAIN_GAMMA,
         "gae_lambda": 0.95,
         "clip_range": 0.2,
         "ent_coef": 0.0,
@@ -248,7 +249,6 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     import torch
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from hopper_env import sb3
 
@@ -260,10 +260,9 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     torch.set_num_threads(cfg.torch_threads)
     set_random_seed(cfg.seed)
     spec = env_spec(cfg)
-    raw = sb3.HopperVecEnv([sc for _, sc in named], cfg.n_envs, reward_scale=cfg.reward_scale, **spec.env_kwargs())
-    lost_hop_cost = raw.venvs[0].lost_hop_cost
-    raw.seed(cfg.seed)
-    venv = VecNormalize(VecMonitor(raw), norm_obs=True, norm_reward=False, clip_obs=10.0, gamma=1.0)
+    scenarios = [sc for _, sc in named]
+    venv = sb3.training_vec_env(scenarios, cfg.n_envs, cfg.seed, cfg.reward_scale, **spec.env_kwargs())
+    lost_hop_cost = venv.unwrapped.venvs[0].lost_hop_cost
     hyper = {**DEFAULTS[cfg.algo], **cfg.overrides}
     cls = SAC if cfg.algo == "sac" else PPO
     try:
@@ -327,7 +326,8 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
             self._next = cfg.eval_every
 
         def _on_step(self) -> bool:
-            bar.update(self.training_env.num_envs)
+            # The last rollout may run past the total; the bar stops at it.
+            bar.update(max(0, min(self.num_timesteps, cfg.timesteps) - bar.n))
             if self.num_timesteps >= self._next:
                 self._next += cfg.eval_every
                 do_eval(self.num_timesteps)

@@ -9,7 +9,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from hopper_env.bench import worker
-from hopper_env.bench.action_mode import clipped_warning, env_kwargs, policy_action_mode
+from hopper_env.bench.action_mode import clipped_warnings, env_kwargs, policy_action_mode
 from hopper_env.bench.leaderboard import FILES as LEADERBOARD_FILES
 from hopper_env.bench.output import RUN_FILES, Owner, writes
 from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
@@ -72,10 +72,7 @@ def preflight(
 
 
 def warn_clipped(results: Sequence[Any]) -> None:
-    """One warning on stderr per run whose actions the environment clipped."""
-    for r in results:
-        w = clipped_warning(
-            r.policy, r.scenario, r.seed, r.metrics["clipped_actions"], r.metrics["hops"], r.action_mode
-        )
-        if w:
-            print(w, file=sys.stderr)
+    """One warning on stderr per policy whose actions the environment clipped, summed
+    over its runs (docs/harness.md, Action mode and clipped actions)."""
+    for w in clipped_warnings(results):
+        print(w, file=sys.stderr)
