@@ -10,7 +10,7 @@ True when the scenario's hop count ended it without a failure. The transitions a
 those of single environments built with the same arguments (version, action mode,
 residual base and scale), reset with the same seeds and stepped by hand.
 
-:func:`export_actor` writes a trained PPO or SAC actor as a numpy-only file for
+:func:`export_actor` writes a trained PPO, SAC or TD3 actor as a numpy-only file for
 :mod:`hopper_env.learned`. See docs/harness.md, Learned controllers.
 """
 
@@ -206,9 +206,19 @@ def _mlp(modules: Iterable[Any]) -> tuple[list[tuple[NDArray[Any], NDArray[Any]]
 
 
 def actor_layers(model: Any) -> tuple[list[tuple[NDArray[Any], NDArray[Any]]], list[str], str]:
-    """The deterministic actor of a PPO or SAC MlpPolicy: layers, activations, squash."""
-    from stable_baselines3 import PPO, SAC
+    """The deterministic actor of a PPO, SAC or TD3 MlpPolicy: layers, activations, squash."""
+    from stable_baselines3 import PPO, SAC, TD3
     from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    if isinstance(model, TD3):
+        td3_actor = model.actor
+        if not isinstance(td3_actor.features_extractor, FlattenExtractor):
+            raise ValueError("export supports TD3 MlpPolicy")
+        w, a = _mlp(td3_actor.mu)
+        # The network ends in tanh, which the header's squash applies, rescaled into the Box.
+        if a[-1] != "tanh":
+            raise ValueError("export supports a TD3 actor that ends in tanh")
+        return w, [*a[:-1], "identity"], "tanh"
 
     if isinstance(model, SAC):
         actor = model.actor
@@ -222,7 +232,7 @@ def actor_layers(model: Any) -> tuple[list[tuple[NDArray[Any], NDArray[Any]]], l
             raise ValueError("export supports PPO MlpPolicy with a Gaussian action, without gSDE")
         w, a = _mlp([*pol.mlp_extractor.policy_net, pol.action_net])
         return w, a, "clip"
-    raise ValueError(f"export supports PPO and SAC, not {type(model).__name__}")
+    raise ValueError(f"export supports PPO, SAC and TD3, not {type(model).__name__}")
 
 
 def export_actor(
@@ -233,7 +243,8 @@ def export_actor(
     extra: dict[str, Any] | None = None,
 ) -> None:
     """Writes `model`'s deterministic actor (PPO: the Gaussian mean clipped into the
-    Box; SAC: the tanh-squashed mean rescaled into the Box) with `vecnormalize`'s
+    Box; SAC: the tanh-squashed mean rescaled into the Box; TD3: its tanh output
+    rescaled into the Box) with `vecnormalize`'s
     observation statistics (a ``VecNormalize``, or None) and the environment it acts
     in (`env`, which the harness builds for it) as a ``learned`` file."""
     weights, acts, squash = actor_layers(model)
@@ -333,14 +344,14 @@ class SB3Policy:
 
 
 def _load_model(p: Path) -> Any:
-    from stable_baselines3 import PPO, SAC
+    from stable_baselines3 import PPO, SAC, TD3
 
     if not p.is_file():
         raise ValueError(f"cannot read SB3 model {p}: no such file")
     last: Exception | None = None
-    for cls in (PPO, SAC):
+    for cls in (PPO, SAC, TD3):
         try:
             return cls.load(p, device="cpu")
         except Exception as e:  # noqa: BLE001 - try the other algorithm; report the last error
             last = e
-    raise ValueError(f"cannot load SB3 model {p} as PPO or SAC: {last}")
+    raise ValueError(f"cannot load SB3 model {p} as PPO, SAC or TD3: {last}")

@@ -143,8 +143,9 @@ def _leaderboard(sub: Any) -> None:
 def _train(sub: Any) -> None:
     from hopper_env.bench import train as tr
 
-    tr_ = sub.add_parser("train", help="PPO or SAC (stable-baselines3, the [rl] extra) on the native vector env")
-    tr_.add_argument("--algo", choices=tr.ALGOS, default="ppo", help="default ppo")
+    tr_ = sub.add_parser("train", help="PPO, SAC or TD3 (stable-baselines3, the [rl] extra) on the native vector env")
+    tr_.add_argument("--config", help="hyperparameter file (configs/rl/*.json); flags given override it")
+    tr_.add_argument("--algo", choices=tr.ALGOS, default=None, help="default ppo")
     tr_.add_argument(
         "--scenario",
         action="append",
@@ -153,13 +154,13 @@ def _train(sub: Any) -> None:
     tr_.add_argument(
         "--timesteps",
         type=flags.integer,
-        default=tr.DEFAULT_TIMESTEPS,
+        default=None,
         help=f"hops in all (default {tr.DEFAULT_TIMESTEPS})",
     )
     tr_.add_argument(
         "--seed", type=flags.integer, default=100, help=f"training seed >= {TRAIN_SEED_MIN}; env i gets seed + i (100)"
     )
-    tr_.add_argument("--n-envs", type=flags.integer, default=12, help="sub-environments (default 12)")
+    tr_.add_argument("--n-envs", type=flags.integer, default=None, help="sub-environments (default 12)")
     tr_.add_argument("--out", required=True, help="output directory")
     tr_.add_argument(
         "--eval-every", type=flags.integer, default=None, help="steps between evaluations (default: a tenth)"
@@ -174,13 +175,13 @@ def _train(sub: Any) -> None:
     tr_.add_argument(
         "--action",
         choices=("residual", "normalized"),
-        default="residual",
+        default=None,
         help="environment v1's residual on exact_td_1d (default) or its normalized setting",
     )
     tr_.add_argument(
         "--residual-scale",
         type=float,
-        default=tr.DEFAULT_RESIDUAL_SCALE,
+        default=None,
         help=f"m of setting per unit action (default {tr.DEFAULT_RESIDUAL_SCALE})",
     )
     tr_.add_argument(
@@ -193,7 +194,7 @@ def _train(sub: Any) -> None:
     tr_.add_argument(
         "--reward-scale",
         type=float,
-        default=tr.DEFAULT_REWARD_SCALE,
+        default=None,
         help=f"reward multiplier (default {tr.DEFAULT_REWARD_SCALE:g}: cm)",
     )
     tr_.add_argument("--keep", choices=("best", "last"), default="best", help="which evaluated actor to keep")

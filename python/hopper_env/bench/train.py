@@ -1,4 +1,4 @@
-"""``hopper-bench train``: PPO or SAC (stable-baselines3) on the native vector env.
+"""``hopper-bench train``: PPO, SAC or TD3 (stable-baselines3) on the native vector env.
 
 The agent acts through :class:`hopper_env.sb3.HopperVecEnv` over the training
 scenarios, in environment v1 (its reward: hop errors capped, a failure charged the hops
@@ -40,7 +40,7 @@ from hopper_env.wrappers import TRAIN_GAMMA, TRAIN_REWARD_SCALE
 if TYPE_CHECKING:
     from hopper_env.learned import EnvSpec
 
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "td3")
 #: Default training and evaluation scenarios: the leaderboard's.
 DEFAULT_SCENARIOS = LEADERBOARD_SCENARIOS
 #: Evaluation seeds: from the scored range 0-99 but above the leaderboard's 0-9, so
@@ -65,6 +65,23 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "train_freq": 1,
         "gradient_steps": 1,
         "ent_coef": "auto",
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+    "td3": {
+        "learning_rate": 1e-3,
+        "buffer_size": 200_000,
+        "learning_starts": 1_000,
+        "batch_size": 256,
+        "tau": 0.005,
+        "gamma": TRAIN_GAMMA,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "policy_delay": 2,
+        "target_policy_noise": 0.2,
+        "target_noise_clip": 0.5,
+        # Gaussian exploration noise of this std on the action (SB3's NormalActionNoise);
+        # TD3's policy is deterministic, so without it the agent does not explore.
+        "action_noise_std": 0.1,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
     "ppo": {
@@ -100,6 +117,8 @@ class TrainConfig:
     torch_threads: int = 1
     overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
     progress: bool = True
+    #: The hyperparameter file the run was configured from (recorded in train.json).
+    config: str | None = None
 
 
 def check(cfg: TrainConfig) -> None:
@@ -140,7 +159,7 @@ def check(cfg: TrainConfig) -> None:
 #: Hyperparameters that may be 0; every other integer one is a count of at least 1.
 _MAY_BE_ZERO = ("learning_starts",)
 #: Hyperparameters that are fractions in [0, 1].
-_FRACTIONS = ("gamma", "gae_lambda", "tau")
+_FRACTIONS = ("gamma", "gae_lambda", "tau", "action_noise_std")
 
 
 def _check_hyper(key: str, value: Any, default: Any) -> None:
@@ -162,6 +181,68 @@ def _check_hyper(key: str, value: Any, default: Any) -> None:
         raise HarnessError(
             f"--hyper {key} must be a number in [0, {hi:g}] (learning_rate > 0), got {json.dumps(value)}"
         )
+
+
+#: A hyperparameter file's keys (configs/rl/, docs/harness.md, Hyperparameter files) and
+#: the TrainConfig field each sets; ``hyper`` and ``why`` are read apart.
+CONFIG_FIELDS = {
+    "algo": "algo",
+    "action": "action",
+    "timesteps": "timesteps",
+    "n_envs": "n_envs",
+    "residual_scale": "residual_scale",
+    "reward_scale": "reward_scale",
+    "scenarios": "scenarios",
+}
+CONFIG_FORMAT = "hopper_env.rl_config/1"
+
+
+def load_config(path: str | Path) -> dict[str, Any]:
+    """A hyperparameter file: a strict JSON object with `format`, `algo`, `action`,
+    `timesteps` (the budget in hops), optional `n_envs`, `residual_scale`,
+    `reward_scale`, `scenarios`, `hyper` (SB3 keyword arguments, checked as ``--hyper``)
+    and `why`: a reason for the budget and for every value in `hyper`. Returns the
+    TrainConfig fields it sets, with ``overrides`` for `hyper`; a HarnessError names
+    any key that is unknown, missing or out of range."""
+    from hopper_env import strict_json
+
+    p = Path(path)
+    try:
+        doc = strict_json.loads(p.read_text())
+    except OSError as e:
+        raise HarnessError(f"--config {p}: cannot read it ({e.strerror or e})") from None
+    except ValueError as e:
+        raise HarnessError(f"--config {p} is not strict JSON: {e}") from None
+    if not isinstance(doc, dict):
+        raise HarnessError(f"--config {p} must hold a JSON object")
+    known = {"format", "hyper", "why", *CONFIG_FIELDS}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise HarnessError(f"--config {p}: unknown key '{unknown[0]}'; known: {', '.join(sorted(known))}")
+    if doc.get("format") != CONFIG_FORMAT:
+        raise HarnessError(
+            f"--config {p}: field 'format' must be '{CONFIG_FORMAT}', got {json.dumps(doc.get('format'))}"
+        )
+    for key in ("algo", "action", "timesteps"):
+        if key not in doc:
+            raise HarnessError(f"--config {p}: field '{key}' is missing")
+    hyper = doc.get("hyper", {})
+    why = doc.get("why", {})
+    if not isinstance(hyper, dict) or not isinstance(why, dict):
+        raise HarnessError(f"--config {p}: fields 'hyper' and 'why' must be JSON objects")
+    for key in ("timesteps", *hyper):
+        if not isinstance(why.get(key), str) or not why[key].strip():
+            raise HarnessError(f"--config {p}: field 'why' must give a reason for '{key}'")
+    for key in ("timesteps", "n_envs"):
+        v = doc.get(key, 1)
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 10**9:
+            raise HarnessError(f"--config {p}: field '{key}' must be an integer in [1, 1e9], got {json.dumps(v)}")
+    scenarios = doc.get("scenarios", list(DEFAULT_SCENARIOS))
+    if not isinstance(scenarios, list) or not scenarios or not all(isinstance(x, str) for x in scenarios):
+        raise HarnessError(f"--config {p}: field 'scenarios' must be a non-empty list of scenario names")
+    out = {field: doc[key] for key, field in CONFIG_FIELDS.items() if key in doc}
+    out["overrides"] = dict(hyper)
+    return out
 
 
 def train_scenario(spec: str, fall_penalty: float | None) -> tuple[str, dict[str, Any]]:
@@ -247,7 +328,8 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     """The scenarios, the normalised vector env and the SB3 model, seeded with
     ``cfg.seed`` in this order (same seed, same bits)."""
     import torch
-    from stable_baselines3 import PPO, SAC
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.noise import NormalActionNoise
     from stable_baselines3.common.utils import set_random_seed
 
     from hopper_env import sb3
@@ -264,9 +346,14 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     venv = sb3.training_vec_env(scenarios, cfg.n_envs, cfg.seed, cfg.reward_scale, **spec.env_kwargs())
     lost_hop_cost = venv.unwrapped.venvs[0].lost_hop_cost
     hyper = {**DEFAULTS[cfg.algo], **cfg.overrides}
-    cls = SAC if cfg.algo == "sac" else PPO
+    cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[cfg.algo]
+    kwargs = dict(hyper)
+    if "action_noise_std" in kwargs:
+        std = kwargs.pop("action_noise_std")
+        dim = venv.action_space.shape[0]
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), np.full(dim, std)) if std > 0 else None
     try:
-        model = cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **hyper)
+        model = cls("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0, **kwargs)
     except (AssertionError, ValueError, TypeError) as e:
         # SB3 checks combinations (batch_size against n_steps x n_envs) with asserts.
         raise HarnessError(f"{cfg.algo} refused the hyperparameters: {describe(e)}") from None
@@ -358,6 +445,7 @@ def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, 
     return {
         "format": "hopper_env.train/1",
         "algorithm": cfg.algo.upper(),
+        "config": cfg.config,
         "hyperparameters": run.hyper,
         "timesteps": int(run.model.num_timesteps),
         "kept": {"rule": cfg.keep, "timesteps": best["timesteps"], "eval_mean_cm": best["mean_cm"]},

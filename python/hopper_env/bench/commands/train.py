@@ -1,4 +1,4 @@
-"""``hopper-bench train``: PPO or SAC (stable-baselines3, the ``[rl]`` extra) on the
+"""``hopper-bench train``: PPO, SAC or TD3 (stable-baselines3, the ``[rl]`` extra) on the
 native vector env (bench/train.py; docs/harness.md, Learned controllers)."""
 
 from __future__ import annotations
@@ -13,25 +13,7 @@ from hopper_env.bench.errors import HarnessError
 
 
 def main(args: argparse.Namespace) -> int:
-    cfg = train.TrainConfig(
-        algo=args.algo,
-        scenarios=args.scenario or list(train.DEFAULT_SCENARIOS),
-        timesteps=args.timesteps,
-        seed=args.seed,
-        n_envs=args.n_envs,
-        out=Path(args.out),
-        eval_every=args.eval_every or max(args.timesteps // 10, 1),
-        eval_seeds=args.eval_seeds,
-        eval_scenarios=args.eval_scenario,
-        action=args.action,
-        residual_scale=args.residual_scale,
-        fall_penalty=args.fall_penalty,
-        reward_scale=args.reward_scale,
-        keep=args.keep,
-        torch_threads=args.torch_threads,
-        overrides=hyperparameters(args.hyper or []),
-        progress=not args.quiet,
-    )
+    cfg = train.TrainConfig(**settings(args))
     doc = train.train(cfg)
     kept = doc["eval_kept"]
     per = ", ".join(f"{k} {v:.3f}" for k, v in kept["per_scenario_cm"].items())
@@ -42,6 +24,37 @@ def main(args: argparse.Namespace) -> int:
     )
     print(f"wrote {args.out}: actor.npz, model.zip, train.json, learning_curve.csv, learning_curve.png")
     return 0
+
+
+def settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The TrainConfig fields: a flag given on the command line, else the ``--config``
+    file's value, else the built-in default (docs/harness.md, Hyperparameter files)."""
+    from_file = train.load_config(args.config) if args.config else {}
+    given = {
+        "algo": args.algo,
+        "scenarios": args.scenario,
+        "timesteps": args.timesteps,
+        "n_envs": args.n_envs,
+        "action": args.action,
+        "residual_scale": args.residual_scale,
+        "reward_scale": args.reward_scale,
+    }
+    out: dict[str, Any] = {k: v for k, v in from_file.items() if k != "overrides"}
+    out.update({k: v for k, v in given.items() if v is not None})
+    out["overrides"] = {**from_file.get("overrides", {}), **hyperparameters(args.hyper or [])}
+    timesteps = out.get("timesteps", train.DEFAULT_TIMESTEPS)
+    out.update(
+        out=Path(args.out),
+        eval_every=args.eval_every or max(timesteps // 10, 1),
+        eval_seeds=args.eval_seeds,
+        eval_scenarios=args.eval_scenario,
+        fall_penalty=args.fall_penalty,
+        keep=args.keep,
+        torch_threads=args.torch_threads,
+        progress=not args.quiet,
+        config=args.config,
+    )
+    return out
 
 
 def hyperparameters(items: list[str]) -> dict[str, Any]:
