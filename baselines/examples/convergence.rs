@@ -8,7 +8,7 @@
 //! time from one `Instant` around `act`. The counts are deterministic; the times are
 //! this machine's under its load at the time (written into the file).
 //!
-//! `cargo run --release -p baselines --example convergence -- results/convergence/convergence`
+//! `cargo run --release -p baselines --example convergence -- results/paper/convergence`
 //! writes `<stem>.md` and `<stem>.json` (docs/baselines.md, Convergence and timing).
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -115,7 +115,7 @@ fn q4(v: &Value) -> [String; 4] {
 fn main() {
     let stem = std::env::args()
         .nth(1)
-        .unwrap_or_else(|| "results/convergence/convergence".into());
+        .unwrap_or_else(|| "results/paper/convergence".into());
     let load = std::fs::read_to_string("/proc/loadavg")
         .ok()
         .and_then(|s| s.split_whitespace().next().map(str::to_string))

@@ -398,7 +398,7 @@ where
         first_step_atol: tol.atol,
         max_steps: tol.max_steps,
     };
-    // Counted for results/convergence/convergence.md (crate::stats); counting leaves every
+    // Counted for results/paper/convergence.md (crate::stats); counting leaves every
     // value the integration computes unchanged.
     let (steps, evals) = (Cell::new(0u32), Cell::new(0u32));
     let counted_f = |s: f64, y: &SVector<f64, N>| {

@@ -1,5 +1,5 @@
 //! Work counters of the model solves, for the paper's claim that the integration
-//! "converges in six or seven steps" (measured in results/convergence/convergence.md by
+//! "converges in six or seven steps" (measured in results/paper/convergence.md by
 //! `baselines/examples/convergence.rs`; docs/baselines.md, Convergence and timing).
 //!
 //! The counters are per thread and only add: a policy's decision on one thread is

@@ -154,3 +154,29 @@ def test_committed_results_written_before_manifests_stay_writable(tmp_path: Path
     (tuned / "apex_feedback.json").write_text("[]")
     with pytest.raises(HarnessError, match="apex_feedback.csv"):
         tune.OWNER(tuned / "apex_feedback.json")
+
+
+def test_the_research_outputs_beside_reproduces_survive_its_rewrite(tmp_path: Path) -> None:
+    """``results/paper/`` also holds research outputs (``PAPER_COMPANIONS``): a writer of
+    the directory accepts them whatever they hold and carries them over unchanged, with
+    or without a manifest; any other added file is still refused."""
+    from hopper_env.bench.commands.common import PAPER_COMPANIONS
+
+    assert "plant_sensitivity.md" in PAPER_COMPANIONS and "convergence.json" in PAPER_COMPANIONS
+    out = tmp_path / "paper"
+    files = {"summary.json": json.dumps({"runs": []}), "table_iv.md": "# t\n"}
+    output.publish(out, files, check_out)
+    (out / "plant_sensitivity.md").write_text("figures\n")
+    check_out(out)  # manifest present, companion unlisted: accepted
+    output.publish(out, {**files, "table_iv.md": "# t2\n"}, check_out)
+    assert (out / "plant_sensitivity.md").read_text() == "figures\n"
+    assert (out / "table_iv.md").read_text() == "# t2\n"
+    (out / "plant_sensitivity.md").write_text("figures, rewritten\n")
+    output.publish(out, files, check_out)
+    assert (out / "plant_sensitivity.md").read_text() == "figures, rewritten\n"
+    # Without a manifest (the committed results/): the same.
+    (out / output.MANIFEST).unlink()
+    check_out(out)
+    (out / "notes.md").write_text("mine")
+    with pytest.raises(HarnessError, match="notes.md"):
+        check_out(out)

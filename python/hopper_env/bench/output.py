@@ -248,14 +248,23 @@ class Owner:
     ``run``, ``reproduce`` and ``leaderboard`` share one) and, for a directory written
     before manifests existed, the names it wrote (`files`, and `dirs`: name -> pattern
     of every file in it) and its key file `key` (``name:field``: a JSON object with that
-    field), which such a directory must hold. Calling it refuses an `out` it may not
-    overwrite (docs/harness.md, Output files)."""
+    field), which such a directory must hold. `kept`: names of files that other tools
+    write at the top of this writer's directory (``results/paper/``'s research outputs):
+    accepted whatever they hold, never replaced, carried over by ``publish``. Calling it
+    refuses an `out` it may not overwrite (docs/harness.md, Output files)."""
 
-    def __init__(self, family: str, files: Iterable[str], dirs: Mapping[str, str], key: str) -> None:
+    def __init__(
+        self, family: str, files: Iterable[str], dirs: Mapping[str, str], key: str, kept: Iterable[str] = ()
+    ) -> None:
         self.family = family
         self.files = frozenset(files)
         self.dirs = dict(dirs)
         self.key = key
+        self.kept = frozenset(kept)
+
+    def kept_files(self, out: Path) -> list[Path]:
+        """The `kept` files `out` holds (regular files, not symlinks)."""
+        return [out / n for n in sorted(self.kept) if (out / n).is_file() and not (out / n).is_symlink()]
 
     def __call__(self, out: Path) -> None:
         out = resolve_out(out)
@@ -263,7 +272,8 @@ class Owner:
             return
         if not out.is_dir():
             raise HarnessError(f"--out {out} is a file, not a directory")
-        found = sorted(p for p in out.rglob("*") if p.name != MANIFEST or p.parent != out)
+        skip = {MANIFEST, *(p.name for p in self.kept_files(out))}
+        found = sorted(p for p in out.rglob("*") if p.name not in skip or p.parent != out)
         files = [p for p in found if not p.is_dir() or p.is_symlink()]
         if not files:
             return
@@ -288,7 +298,7 @@ class Owner:
     def _legacy(self, out: Path) -> None:
         """A directory without a manifest (written before manifests existed): accepted
         only when it holds its key file and nothing but the names this writer writes."""
-        check_written_by(out, self.files, self.dirs, f"hopper-bench {self.family}")
+        check_written_by(out, self.files | self.kept, self.dirs, f"hopper-bench {self.family}")
         name, _, field = self.key.partition(":")
         try:
             doc = json.loads((out / name).read_text())
@@ -475,15 +485,17 @@ def _named(q: Path, pat: str) -> bool:
     )
 
 
-def writes(files: Iterable[str], family: str = "run") -> Owner:
-    """The writer of `files` and per-hop CSVs under ``csv/`` (key file ``summary.json``)."""
-    return Owner(family, files, {MANAGED_DIR: CSV_NAME.pattern}, "summary.json:runs")
+def writes(files: Iterable[str], family: str = "run", kept: Iterable[str] = ()) -> Owner:
+    """The writer of `files` and per-hop CSVs under ``csv/`` (key file ``summary.json``),
+    keeping other tools' `kept` files (``Owner``)."""
+    return Owner(family, files, {MANAGED_DIR: CSV_NAME.pattern}, "summary.json:runs", kept)
 
 
 def publish(out: Path, files: Mapping[str, str | bytes], check: Owner | None = None) -> None:
     """Makes `out` hold exactly `files` (relative path -> content) and their manifest,
-    all at once. `check` refuses an `out` holding what its writer did not write
-    (default: a ``run``'s ``summary.json``, ``table.md``, ``csv/`` and `files`).
+    all at once, and the writer's `kept` files as they were (not in the manifest).
+    `check` refuses an `out` holding what its writer did not write (default: a
+    ``run``'s ``summary.json``, ``table.md``, ``csv/`` and `files`).
 
     The caller holds ``locked(out)``.
     """
@@ -504,6 +516,9 @@ def publish(out: Path, files: Mapping[str, str | bytes], check: Owner | None = N
                 f.write(data.encode() if isinstance(data, str) else data)
                 f.flush()
                 os.fsync(f.fileno())
+        for p in owner.kept_files(out) if out.exists() else []:
+            if p.name not in files:
+                shutil.copy2(p, new / p.name)
         _swap_in(new, out)
     finally:
         shutil.rmtree(new, ignore_errors=True)

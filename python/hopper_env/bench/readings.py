@@ -21,8 +21,22 @@ from hopper_env.bench.paper import (
     PLANT_READINGS,
     READING_ROWS,
     READING_SCENARIOS,
+    TABLE_IV_CONTROLLERS,
 )
 from hopper_env.bench.reports import fmt
+
+#: What the models' printed spring F = K_s / L leaves out of a plant reading, told the
+#: plant or not (docs/baselines.md, Readings).
+MODEL_GAPS = {
+    "adiabatic": "a plant whose adiabatic spring the model's F = K_s / L does not represent",
+    "gauge": "a plant whose back pressure the model's F = K_s / L does not represent",
+}
+
+#: Each change of a reading (``READING_ROWS``' parts) said in full (docs/baselines.md, Readings).
+CHANGES = {
+    "fixed point": "the coming touch-down height solved as a fixed point instead of taken from the previous hop",
+    "measured apex": "the measured apex in place of the one the paper rebuilds from the previous lift-off",
+}
 
 #: The columns of ``readings.csv``, one line per (table, policy, scenario).
 CSV_FIELDS = (
@@ -242,6 +256,18 @@ def why_table_iv(tables: dict[str, list[dict[str, Any]]], maps: dict[str, Any]) 
     def plant_of(r: dict[str, Any]) -> str:
         return "the nominal plant" if r["plant_reading"] in (None, NOMINAL) else f"the {r['plant_reading']} reading"
 
+    def unmodelled(r: dict[str, Any]) -> str:
+        gap = MODEL_GAPS.get(r["plant_reading"] or "")
+        return f", {gap}" if gap else ""
+
+    def departures(pol: str) -> str:
+        changes = READING_ROWS.get(pol, "")
+        if not changes or pol in TABLE_IV_CONTROLLERS:
+            return "the printed controller"
+        parts = [CHANGES.get(c, c) for c in changes.split(" + ")]
+        n = "once" if len(parts) == 1 else "twice" if len(parts) == 2 else f"{len(parts)} times"
+        return f"which departs from the printed controller {n}: {'; '.join(parts)} (docs/baselines.md, Readings)"
+
     reach = "reaches" if best_lit["mean_abs_error_cm"] <= paper_1d_050 else "does not reach"
     lines = [
         "## Why our Table IV differs",
@@ -276,7 +302,7 @@ def why_table_iv(tables: dict[str, list[dict[str, Any]]], maps: dict[str, Any]) 
         f"under any reading measured here: its best is {fmt(best_lit['mean_abs_error_cm'], 2)} cm "
         f"({plant_of(best_lit)}); its loop is {'unstable' if unstable else 'stable'} at the printed pressure. "
         f"The best 1-D figure is {fmt(best['mean_abs_error_cm'], 2)} cm (`{best['policy']}` on "
-        f"{plant_of(best)}), with the paper's approximation read another way. The paper's figures "
+        f"{plant_of(best)}{unmodelled(best)}), {departures(best['policy'])}. The paper's figures "
         "need a plant in which its printed loop is stable, or a controller other than the printed "
         "one; the paper does not say which.",
         "",

@@ -30,9 +30,15 @@ MANAGED_FILES = frozenset(
 )
 
 
+#: What other tools write into ``reproduce``'s ``results/paper/`` (research/README.md):
+#: kept as they are when the directory is written again.
+PAPER_COMPANIONS = frozenset(
+    {f"{stem}.{ext}" for stem in ("plant_sensitivity", "claims", "convergence") for ext in ("md", "json")}
+)
+
 #: The writer of ``run``, ``reproduce`` and ``leaderboard`` outputs: it refuses an `out`
-#: holding anything it did not write (docs/harness.md, Output files).
-check_out: Owner = writes(MANAGED_FILES)
+#: holding anything it did not write but `PAPER_COMPANIONS` (docs/harness.md, Output files).
+check_out: Owner = writes(MANAGED_FILES, kept=PAPER_COMPANIONS)
 #: ``score --out``'s writer: its own family, so that no other command replaces a
 #: baseline it wrote.
 check_score_out: Owner = writes({"summary.json"}, family="score")

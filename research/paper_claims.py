@@ -1,0 +1,213 @@
+"""The figures behind the docs' sentences about the paper's experiments (issue 23,
+item 6), measured from the per-hop rows ``hopper-bench reproduce`` writes
+(``results/paper/csv/``) and the scenario files: the vertical profile, the ramp's top
+speed against the paper's "approximately +-15 degrees" of leg sweep, how closely the
+speed loop holds the ramp, the literal 1-D loop's oscillation and how close
+``exact_td_1d`` stays once settled.
+
+    hopper-bench reproduce && python -m research.paper_claims --out results/paper/claims
+
+writes ``<out>.md`` and ``<out>.json`` (a second; every number is computed from those
+files, so run it after ``reproduce``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopper_env.bench.paper import TABLE_IV_SCENARIOS
+from hopper_env.bench.provenance import versions
+from hopper_env.scenarios import load_scenario
+
+#: The literal 1-D model and the reading whose settled accuracy the docs state.
+LITERAL_1D = "paper_1d"
+EXACT_1D = "exact_td_1d"
+#: Hops after a change of the target height before a hop counts as settled (the
+#: lateral scenarios' skip_hops).
+SETTLE_HOPS = 5
+#: The bands the docs' sentences name (cm): the oscillation and the settled accuracy.
+BANDS_CM = (0.1, 1.0, 2.0)
+LATERAL = tuple(name for name, _ in TABLE_IV_SCENARIOS)
+VERTICAL = "vertical"
+
+
+def read_rows(csv_dir: Path, scenario: str, policy: str) -> list[dict[str, Any]]:
+    """The per-hop rows of seed 0 (``reproduce``'s runs), numbers as floats."""
+    with open(csv_dir / f"{scenario}__{policy}__seed0.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    return [{k: (v if k == "failure" else float(v)) for k, v in r.items()} for r in rows]
+
+
+def policies_in(csv_dir: Path, scenario: str) -> list[str]:
+    return sorted(p.name.split("__")[1] for p in csv_dir.glob(f"{scenario}__*__seed0.csv"))
+
+
+def settled(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The hops at least `SETTLE_HOPS` after the start and after every change of the
+    target height, up to any failure."""
+    out, since, last = [], 0, None
+    for r in rows:
+        if r["failure"]:
+            break
+        since = 0 if r["target_height"] != last else since + 1
+        last = r["target_height"]
+        if r["hop"] > SETTLE_HOPS and since >= SETTLE_HOPS:
+            out.append(r)
+    return out
+
+
+def fractions(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    err = np.abs([100.0 * r["error"] for r in rows])
+    return {f"{b:g}": float(np.mean(err <= b)) for b in BANDS_CM}
+
+
+def profile(name: str) -> list[dict[str, Any]]:
+    return [{"hops": s["hops"], "y_d": s.get("y_d")} for s in load_scenario(name)["profile"]]
+
+
+def measure(csv_dir: Path) -> dict[str, Any]:
+    top: dict[str, Any] = {}
+    speed: dict[str, Any] = {}
+    for sc in LATERAL:
+        for pol in policies_in(csv_dir, sc):
+            rows = read_rows(csv_dir, sc, pol)
+            if any(r["failure"] for r in rows):
+                continue
+            vmax = max(r["target_speed"] for r in rows)
+            held = [r for r in rows if r["target_speed"] == vmax]
+            top[f"{sc}/{pol}"] = {
+                "top_speed": vmax,
+                "theta_td_deg": float(np.mean([math.degrees(r["theta_td"] - math.pi / 2) for r in held])),
+                "theta_lo_deg": float(np.mean([math.degrees(r["theta_lo"] - math.pi / 2) for r in held])),
+            }
+            ramp = [r for r in rows if r["hop"] > SETTLE_HOPS and r["target_speed"] < vmax]
+            e = np.abs([r["speed"] - r["target_speed"] for r in ramp])
+            hops = [int(r["hop"]) for r in ramp]
+            speed[f"{sc}/{pol}"] = {"mean": float(e.mean()), "max": float(e.max()), "hops": [hops[0], hops[-1]]}
+    osc: dict[str, Any] = {}
+    for pol in (LITERAL_1D, EXACT_1D):
+        for sc in (VERTICAL, *LATERAL):
+            rows = settled(read_rows(csv_dir, sc, pol))
+            apex = np.array([r["apex_height"] for r in rows])
+            osc[f"{sc}/{pol}"] = {
+                "hops": len(rows),
+                "within": fractions(rows),
+                "max_abs_cm": float(np.max(np.abs([100.0 * r["error"] for r in rows]))),
+                "half_swing_cm": float(np.median(np.abs(np.diff(apex))) * 50.0),
+            }
+        held_bias = {}
+        for sc in LATERAL:
+            rows = read_rows(csv_dir, sc, pol)
+            vmax = max(r["target_speed"] for r in rows)
+            held_bias[sc] = float(np.mean([100.0 * r["error"] for r in rows if r["target_speed"] == vmax]))
+        osc[f"bias_at_top_speed/{pol}"] = held_bias
+    return {"top_speed": top, "speed": speed, "settled": osc, "vertical_profile": profile(VERTICAL)}
+
+
+def _pct(x: float) -> str:
+    return f"{100.0 * x:.0f} %"
+
+
+def markdown(doc: dict[str, Any]) -> str:
+    m = doc["figures"]
+    top = m["top_speed"]
+    td = [v["theta_td_deg"] for v in top.values()]
+    lo = [v["theta_lo_deg"] for v in top.values()]
+    vmax = {v["top_speed"] for v in top.values()}
+    sp = m["speed"]
+    worst_mean = max(sp.items(), key=lambda kv: kv[1]["mean"])
+    worst_max = max(sp.items(), key=lambda kv: kv[1]["max"])
+    ramp_hops = "/".join(sorted({f"{v['hops'][0]}-{v['hops'][1]}" for v in sp.values()}))
+    prof = m["vertical_profile"]
+    s = m["settled"]
+
+    def band(key: str, b: float) -> str:
+        return _pct(s[key]["within"][f"{b:g}"])
+
+    lat = " / ".join(LATERAL)
+    out = [
+        "# The figures behind the docs' claims about the paper's experiments",
+        "",
+        f"Generated by `{doc['command']}` from `results/paper/csv/` (seed 0 of `hopper-bench reproduce`) "
+        f"and `configs/`; hopper_env {doc['versions']['hopper_env']}, plant version "
+        f"{doc['versions']['plant_version']}. research/paper_claims.py defines every figure.",
+        "",
+        "## The vertical profile (Fig. 3)",
+        "",
+        "`configs/vertical.json`: dropped from 0.75 m, then "
+        + ", ".join(f"{p['y_d']:.2f} m for {p['hops']} hops" for p in prof)
+        + ". The paper's text states the drop height and that the targets are piecewise constant; the "
+        "heights and the hops per step are read off its Fig. 3 (the figure only; the text gives no numbers), "
+        "so they are this project's reading of a plot.",
+        "",
+        "## The ramp's top speed",
+        "",
+        f"The paper gives no top speed; the lateral scenarios ramp to {', '.join(f'{v:g}' for v in sorted(vmax))} m/s, "
+        'chosen because there the leg sweeps the paper\'s "approximately +-15 degrees" at "the top lateral '
+        f'velocities studied" (Section III). Measured, over the hops held at the top speed of every run of {lat} '
+        f"that does not fall ({len(top)} runs): mean touch-down angle {min(td):+.1f} to {max(td):+.1f} deg and "
+        f"lift-off angle {min(lo):+.1f} to {max(lo):+.1f} deg from the vertical.",
+        "",
+        "## How closely the speed loop holds the ramp",
+        "",
+        f"Over the ramp's hops {ramp_hops} (before the hold at the top speed) of every run "
+        f"that does not fall ({len(sp)} runs), |apex speed - target| per hop: the largest mean over a run is "
+        f"{worst_mean[1]['mean']:.4f} m/s (`{worst_mean[0]}`), the largest single hop {worst_max[1]['max']:.4f} m/s "
+        f"(`{worst_max[0]}`). A mean, not a bound on each hop (results/speed/speed_loop.md has the loop's own "
+        "figures and criterion).",
+        "",
+        f"## The literal 1-D loop's oscillation (`{LITERAL_1D}`)",
+        "",
+        f"Settled hops: at least {SETTLE_HOPS} hops after the start and after every change of the target height. "
+        "Half swing: the median of half the change of apex height from one hop to the next.",
+        "",
+        "| scenario | policy | settled hops | half swing (cm) | within 0.1 cm | within 1 cm | within 2 cm "
+        "| max abs error (cm) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for key, v in s.items():
+        if key.startswith("bias_at_top_speed/"):
+            continue
+        sc, pol = key.split("/")
+        out.append(
+            f"| {sc} | `{pol}` | {v['hops']} | {v['half_swing_cm']:.2f} | {band(key, 0.1)} | {band(key, 1.0)} | "
+            f"{band(key, 2.0)} | {v['max_abs_cm']:.2f} |"
+        )
+    bias = s[f"bias_at_top_speed/{EXACT_1D}"]
+    out += [
+        "",
+        f"## `{EXACT_1D}` once settled",
+        "",
+        f"Within 0.1 cm: {band(f'{VERTICAL}/{EXACT_1D}', 0.1)} of the settled vertical hops, "
+        + ", ".join(f"{band(f'{sc}/{EXACT_1D}', 0.1)} on {sc}" for sc in LATERAL)
+        + "; its mean signed error over the hops held at the top speed: "
+        + ", ".join(f"{bias[sc]:+.2f} cm on {sc}" for sc in LATERAL)
+        + ".",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True, help="path stem: writes <out>.md and <out>.json")
+    ap.add_argument("--csv", default="results/paper/csv", help="the per-hop rows of reproduce")
+    a = ap.parse_args(argv)
+    cmd = f"python -m research.paper_claims --out {a.out}" + (f" --csv {a.csv}" if a.csv != "results/paper/csv" else "")
+    doc = {"command": cmd, "versions": versions(), "figures": measure(Path(a.csv))}
+    Path(f"{a.out}.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    Path(f"{a.out}.md").write_text(markdown(doc))
+    print(f"wrote {a.out}.md, {a.out}.json")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
