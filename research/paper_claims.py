@@ -150,15 +150,18 @@ def markdown(doc: dict[str, Any]) -> str:
         "",
         "## The ramp's top speed",
         "",
-        f"The paper gives no top speed; the lateral scenarios ramp to {', '.join(f'{v:g}' for v in sorted(vmax))} m/s, "
-        'chosen because there the leg sweeps the paper\'s "approximately +-15 degrees" at "the top lateral '
-        f'velocities studied" (Section III). Measured, over the hops held at the top speed of every run of {lat} '
-        f"that does not fall ({len(top)} runs): mean touch-down angle {min(td):+.1f} to {max(td):+.1f} deg and "
-        f"lift-off angle {min(lo):+.1f} to {max(lo):+.1f} deg from the vertical.",
+        "The paper gives no top speed; the lateral scenarios ramp to "
+        f"{', '.join(f'{v:.1f}' for v in sorted(vmax))} m/s, "
+        "this project's choice. It agrees with the one figure the paper gives: the leg sweeps "
+        '"approximately +-15 degrees" during stance "at the top lateral velocities studied" (Section III). '
+        f"Measured, over the hops held at the top speed of every run of {lat} "
+        f"that does not fall ({len(top)} runs), the mean angle of the leg from the vertical: at touch-down "
+        f"{float(np.median(td)):+.1f} deg (median over the runs; {min(td):+.1f} to {max(td):+.1f}), at lift-off "
+        f"{float(np.median(lo)):+.1f} deg ({min(lo):+.1f} to {max(lo):+.1f}).",
         "",
         "## How closely the speed loop holds the ramp",
         "",
-        f"Over the ramp's hops {ramp_hops} (before the hold at the top speed) of every run "
+        f"Over the ramp's hops {ramp_hops} (before the target reaches the top speed) of every run "
         f"that does not fall ({len(sp)} runs), |apex speed - target| per hop: the largest mean over a run is "
         f"{worst_mean[1]['mean']:.4f} m/s (`{worst_mean[0]}`), the largest single hop {worst_max[1]['max']:.4f} m/s "
         f"(`{worst_max[0]}`). A mean, not a bound on each hop (results/speed/speed_loop.md has the loop's own "

@@ -50,6 +50,7 @@ from hopper_env.bench.paper import (
 from hopper_env.bench.provenance import git_commit, versions
 from hopper_env.bench.readings import plant_scenario
 from hopper_env.bench.reports import fmt
+from hopper_env.bench.seeds import seeds_text
 from hopper_env.scenarios import load_scenario, merge_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -151,11 +152,10 @@ def variant_scenario(scenario: str | Mapping[str, Any], control: Mapping[str, fl
 
 def default_gains() -> dict[str, float]:
     """The plant's current default values of `SPEED_GAINS`, from the core's config."""
-    from hopper_env import PneumaticHopperEnv
+    from hopper_env import _core
+    from hopper_env.scenarios import scenario_json
 
-    env = PneumaticHopperEnv(scenario="vertical_short")
-    control = json.loads(env.unwrapped.config_json())["control"]
-    env.close()
+    control = json.loads(_core.Env(scenario_json("vertical_short")).config_json())["control"]
     return {k: float(control[k]) for k in SPEED_GAINS}
 
 
@@ -271,9 +271,16 @@ def _score(cells: Mapping[str, Mapping[str, Any]], pol: str, bases: Sequence[str
     return [cells[pol][b]["tracking_score_cm"] for b in bases]
 
 
+def verdict(better: Sequence[float], worse: Sequence[float]) -> str:
+    """ "holds" when every score of `better` is below `worse`'s, "reversed" when none is,
+    else "split"."""
+    wins = [x < y for x, y in zip(better, worse)]
+    return "holds" if all(wins) else "reversed" if not any(wins) else "split"
+
+
 def claims(columns: Mapping[str, Mapping[str, Any]], bases: Sequence[str]) -> list[dict[str, Any]]:
-    """Each claim of `CLAIMS` under every column (variant or reading): holds when the
-    better policy's tracking score is lower on every one of `bases`."""
+    """Each claim of `CLAIMS` under every column (variant or reading) that ran both
+    policies: its ``verdict`` on the tracking scores over `bases`."""
     out = []
     for better, worse, text, reading in CLAIMS:
         per = {}
@@ -281,7 +288,7 @@ def claims(columns: Mapping[str, Mapping[str, Any]], bases: Sequence[str]) -> li
             sb, sw = _score(cells, better, bases), _score(cells, worse, bases)
             if sb is None or sw is None:
                 continue
-            per[col] = {"better_cm": sb, "worse_cm": sw, "holds": all(x < y for x, y in zip(sb, sw))}
+            per[col] = {"better_cm": sb, "worse_cm": sw, "verdict": verdict(sb, sw)}
         if per:
             label = f"{text}, the 2-D rate read with {LITERAL_2D[reading]} (`{reading}`)" if reading else text
             out.append({"better": better, "worse": worse, "claim": label, "columns": per})
@@ -302,22 +309,30 @@ def _pairs(xs: Sequence[float]) -> str:
     return " / ".join(fmt(x, 2) for x in xs)
 
 
-def paragraph(cl: Sequence[Mapping[str, Any]], bases: Sequence[str]) -> list[str]:
-    """Which conclusions survive every column and which do not, with the figures."""
-    keep = [c for c in cl if all(x["holds"] for x in c["columns"].values())]
+def claims_table(cl: Sequence[Mapping[str, Any]]) -> list[str]:
+    """One row per claim, one column per variant or reading: the verdict and both
+    policies' tracking scores."""
+    cols = list(dict.fromkeys(col for c in cl for col in c["columns"]))
+    lines = ["| claim | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for c in cl:
+        cells = []
+        for col in cols:
+            x = c["columns"].get(col)
+            cells.append("–" if x is None else f"{x['verdict']}: {_pairs(x['better_cm'])} vs {_pairs(x['worse_cm'])}")
+        lines.append(f"| {c['claim']}: `{c['better']}` vs `{c['worse']}` | " + " | ".join(cells) + " |")
+    return lines
+
+
+def paragraph(cl: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Which conclusions survive every column and which do not (the figures are in
+    ``claims_table``)."""
+    keep = [c for c in cl if all(x["verdict"] == "holds" for x in c["columns"].values())]
     lose = [c for c in cl if c not in keep]
-    where = " / ".join(bases)
     lines = []
     if keep:
         lines.append(
             "**Survive every variant and reading:** "
-            + "; ".join(
-                f"{c['claim']} (`{c['better']}` {min(min(x['better_cm']) for x in c['columns'].values()):.2f}-"
-                f"{max(max(x['better_cm']) for x in c['columns'].values()):.2f} cm against `{c['worse']}` "
-                f"{min(min(x['worse_cm']) for x in c['columns'].values()):.2f}-"
-                f"{max(max(x['worse_cm']) for x in c['columns'].values()):.2f} cm over {where})"
-                for c in keep
-            )
+            + "; ".join(f"{c['claim']} (`{c['better']}` against `{c['worse']}`)" for c in keep)
             + "."
         )
     else:
@@ -326,18 +341,15 @@ def paragraph(cl: Sequence[Mapping[str, Any]], bases: Sequence[str]) -> list[str
     if lose:
         parts = []
         for c in lose:
-            fails = [
-                f"{col} ({_pairs(x['better_cm'])} against {_pairs(x['worse_cm'])} cm)"
-                for col, x in c["columns"].items()
-                if not x["holds"]
-            ]
-            holds = [col for col, x in c["columns"].items() if x["holds"]]
-            parts.append(
-                f"{c['claim']} (`{c['better']}` against `{c['worse']}`) fails under "
-                + ", ".join(fails)
-                + (f"; it holds under {', '.join(holds)}" if holds else "; it holds under none")
-            )
-        lines.append("**Do not survive every variant and reading:** " + "; ".join(parts) + ".")
+            by = {v: [col for col, x in c["columns"].items() if x["verdict"] == v] for v in ("reversed", "split")}
+            holds = [col for col, x in c["columns"].items() if x["verdict"] == "holds"]
+            said = [f"reversed under {', '.join(by['reversed'])}" if by["reversed"] else ""]
+            said.append(f"split under {', '.join(by['split'])}" if by["split"] else "")
+            said.append(f"holds under {', '.join(holds)}" if holds else "holds under none")
+            parts.append(f"{c['claim']} (`{c['better']}` against `{c['worse']}`): " + "; ".join(x for x in said if x))
+        lines.append("**Do not survive every variant and reading:**")
+        lines.append("")
+        lines += [f"- {p}." for p in parts]
     else:
         lines.append("**Every conclusion checked here survives every variant and reading.**")
     return lines
@@ -404,15 +416,16 @@ def markdown(doc: Mapping[str, Any]) -> str:
         "",
         "## The leaderboard's ranking under each speed-loop variant",
         "",
-        f"Scenarios {', '.join(doc['scenarios'])}; seeds {lb.seeds_text(doc['seeds'])}; ranked by the mean "
+        f"Scenarios {', '.join(doc['scenarios'])}; seeds {seeds_text(doc['seeds'])}; ranked by the mean "
         "of the cell scores (tracking score, cm), as `hopper-bench leaderboard` ranks "
-        "(results/leaderboard/leaderboard.md). Each cell: rank (overall score).",
+        "(results/leaderboard/leaderboard.md). Each cell: rank (overall score); rows in the order of the "
+        f"{READINGS_ON} variant's ranking.",
         "",
         "| policy | " + " | ".join(vs) + " |",
         "|---|" + "---|" * len(vs),
     ]
     pos = {v: {r["policy"]: r for r in rk} for v, rk in ranks.items()}
-    for r in ranks[vs[0]] if vs else []:
+    for r in ranks[READINGS_ON if READINGS_ON in ranks else vs[0]] if vs else []:
         p = r["policy"]
         out.append(
             f"| `{lb._label(p)}` | "
@@ -456,10 +469,13 @@ def markdown(doc: Mapping[str, Any]) -> str:
         "",
         "Each conclusion of the paper's comparison, checked under every variant and plant reading "
         f"on {' and '.join(bases)} (seed 0): it holds where the first policy's tracking score is "
-        "lower on both (a fall charges 100 cm for every hop it loses); figures are tracking scores "
-        f"{' / '.join(bases)}.",
+        "lower on each of them, is reversed where it is lower on none, and is split otherwise (a fall "
+        "charges 100 cm for every hop it loses). Cells: the verdict, then both policies' tracking "
+        f"scores (cm) on {' / '.join(bases)}.",
         "",
-        *paragraph(res["claims"], bases),
+        *claims_table(res["claims"]),
+        "",
+        *paragraph(res["claims"]),
         "",
     ]
     return "\n".join(out)
