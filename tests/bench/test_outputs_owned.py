@@ -17,7 +17,7 @@ from hopper_env.bench import output, sweep_results, tune
 from hopper_env.bench.commands.common import check_out, check_score_out
 from hopper_env.bench.errors import HarnessError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RUN = ("run", "--scenario", "vertical_short", "--policy", "paper_1d", "--seeds", "0", "--quiet")
 TINY_SWEEP = {"name": "tiny", "scenarios": ["vertical_short"], "policies": ["paper_1d"], "seeds": [0], "axes": []}
 
