@@ -19,9 +19,11 @@ survive every variant.
 
     python -m research.plant_sensitivity --out results/paper/plant_sensitivity
 
-writes ``<out>.md`` and ``<out>.json`` (about 4 min on the 2-core machine with
-``--workers 2`` under load; progress on stderr). Every number in them is a metric of
-these runs.
+writes ``<out>.md`` and ``<out>.json``; progress on stderr. Every number in them is a
+metric of these runs. The whole leaderboard is flown under each variant (4 x 19
+policies x 6 scenarios x 10 seeds, plus 150 reading runs): measured 8 min wall, 3.6
+CPU-minutes, with ``--workers 2`` under ``nice -n 5`` on the 2-core machine shared at
+load 4-5, so no subset of seeds is needed.
 """
 
 from __future__ import annotations
