@@ -107,6 +107,22 @@ CLAIMS: tuple[tuple[str, str, str, str | None], ...] = (
 )
 
 
+def claim_policies() -> list[str]:
+    """Every policy `CLAIMS` and `LITERAL_2D` name."""
+    return list(dict.fromkeys([*LITERAL_2D, *(p for c in CLAIMS for p in c[:2])]))
+
+
+def check_claims(table_policies: Sequence[str]) -> None:
+    """Refuses a full run whose Table IV policies miss a policy a claim names (a
+    baseline renamed): the claim would vanish from the report without a word."""
+    missing = [p for p in claim_policies() if p not in table_policies]
+    if missing:
+        raise SystemExit(
+            f"research/plant_sensitivity.py: CLAIMS names {', '.join(missing)}, not among the Table IV "
+            "policies (renamed baselines?); update CLAIMS and LITERAL_2D"
+        )
+
+
 def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -530,6 +546,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     a = ap.parse_args(argv)
+    check_claims(table_iv_policies())
     cmd = "python -m research.plant_sensitivity --out " + a.out + (f" --workers {a.workers}" if a.workers != 2 else "")
     report(
         Path(a.out),

@@ -95,3 +95,10 @@ def test_a_tiny_run_writes_every_section(tmp_path: Path) -> None:
     assert all(abs(t["tau"]) == pytest.approx(1.0) for t in saved["results"]["kendall_tau"])
     assert set(saved["default_gains"]) == set(ps.SPEED_GAINS)
     assert "`paper_1d`" in md and "`fixed`" in md
+
+
+def test_every_policy_a_claim_names_is_flown_in_table_iv() -> None:
+    # A renamed baseline would drop its claims from the report; the full run refuses it.
+    assert set(ps.claim_policies()) <= set(ps.table_iv_policies())
+    with pytest.raises(SystemExit, match="paper_1d"):
+        ps.check_claims(["fixed"])
