@@ -55,8 +55,9 @@ def test_the_speed_loop_variants_change_the_lateral_plant() -> None:
 
 
 def test_the_speed_loop_variants_leave_vertical_hopping_alone() -> None:
-    # Vertical hopping stands still: the foot lands under the hip whatever the loop's
-    # gains, so the variants fly the same episode to the bit.
+    # Measured: vertical hopping stays at zero speed and level, where the stance-time
+    # feedforward (scaled by the speed) and the attitude damping (of the pitch rate)
+    # act on zeros, so the variants fly the same episode to the bit.
     v2, v3 = ps.VARIANTS["version 2"][0], ps.VARIANTS["version 3"][0]
     a = run_episode(ps.variant_scenario("vertical_short", v2), "paper_1d", 0).rows
     b = run_episode(ps.variant_scenario("vertical_short", v3), "paper_1d", 0).rows
