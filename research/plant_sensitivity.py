@@ -21,7 +21,7 @@ survive every variant.
 
 writes ``<out>.md`` and ``<out>.json``; progress on stderr. Every number in them is a
 metric of these runs. The whole leaderboard is flown under each variant (4 x 19
-policies x 6 scenarios x 10 seeds, plus 150 reading runs): measured 8 min wall, 3.6
+policies x 6 scenarios x 10 seeds, plus 150 reading runs): measured 5-8 min wall, 3.1-3.6
 CPU-minutes, with ``--workers 2`` under ``nice -n 5`` on the 2-core machine shared at
 load 4-5, so no subset of seeds is needed.
 """
