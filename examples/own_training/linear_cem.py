@@ -14,12 +14,11 @@ import argparse
 import json
 import os
 import statistics
-import sys
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from report import write_md
+from report import finish
 
 import hopper_env
 from hopper_env.wrappers import for_training, normalize
@@ -89,14 +88,15 @@ def main(argv: list[str] | None = None) -> None:
         f"CEM, {args.iterations} x {args.population} episodes: tracking score {statistics.mean(scores):.3f} cm "
         f"on random_targets seeds 0-{args.eval_seeds - 1}; wrote {args.out}"
     )
-    print(line)
-    if args.md:
-        command = " ".join(
-            ["python", "examples/own_training/linear_cem.py", *(argv if argv is not None else sys.argv[1:])]
-        )
-        write_md(
-            args.md, "Your own training loop: the cross-entropy method over a linear policy", command, line, scores
-        )
+    finish(
+        "linear_cem.py",
+        "Your own training loop: the cross-entropy method over a linear policy",
+        line,
+        scores,
+        PACKAGES,
+        args.md,
+        argv,
+    )
 
 
 def __getattr__(name: str) -> Any:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 
 def write_md(path: str, title: str, command: str, line: str, scores: list[float], packages: tuple[str, ...]) -> None:
     """The run's result as a committed results file: its command, versions and scores."""
@@ -14,3 +16,12 @@ def write_md(path: str, title: str, command: str, line: str, scores: list[float]
     )
     with open(path, "w") as f:
         f.write(text)
+
+
+def finish(script: str, title: str, line: str, scores: list[float], packages: tuple[str, ...], md: str | None,
+           argv: list[str] | None) -> None:  # fmt: skip
+    """Prints the result line and, with `md`, writes it with the command that made it."""
+    print(line)
+    if md:
+        command = " ".join(["python", f"examples/own_training/{script}", *(argv if argv is not None else sys.argv[1:])])
+        write_md(md, title, command, line, scores, packages)

@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 
-from report import write_md
+from report import finish
 from stable_baselines3 import PPO
 
 from hopper_env import learned, sb3
@@ -48,12 +47,7 @@ def main(argv: list[str] | None = None) -> None:
         f"PPO, {args.timesteps} hops: tracking score {statistics.mean(scores):.3f} cm on random_targets "
         f"seeds 0-{args.eval_seeds - 1}; wrote {args.out}"
     )
-    print(line)
-    if args.md:
-        command = " ".join(
-            ["python", "examples/own_training/sb3_ppo.py", *(argv if argv is not None else sys.argv[1:])]
-        )
-        write_md(args.md, "Your own SB3 training code: PPO from scratch", command, line, scores, PACKAGES)
+    finish("sb3_ppo.py", "Your own SB3 training code: PPO from scratch", line, scores, PACKAGES, args.md, argv)
 
 
 if __name__ == "__main__":

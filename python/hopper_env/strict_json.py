@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 #: Largest integer magnitude an input file may hold: seeds are at most 2^64 - 1, and no
@@ -65,6 +66,18 @@ def loads(text: str | bytes) -> Any:
     if _depth(doc) > DEPTH_MAX:
         raise ValueError(f"nested more than {DEPTH_MAX} deep")
     return doc
+
+
+def load_file(path: str | Path, what: str) -> Any:
+    """The strict JSON document in the file `path`; a ValueError naming `what` (``tuned
+    parameter file``) and the file when it cannot be read or is not strict JSON."""
+    p = Path(path)
+    try:
+        return loads(p.read_text())
+    except OSError as e:
+        raise ValueError(f"cannot read {what} {p}: {e.strerror or e}") from None
+    except ValueError as e:
+        raise ValueError(f"{what} {p} is not JSON: {e}") from None
 
 
 def is_finite_number(v: Any) -> bool:

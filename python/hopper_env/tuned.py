@@ -197,12 +197,7 @@ def load(path: str | Path) -> TunedPolicy:
     """The policy of a parameter file written by ``hopper-bench tune``. A missing or
     malformed file is a ValueError naming the file and the field."""
     p = Path(path)
-    try:
-        doc = strict_json.loads(p.read_text())
-    except OSError as e:
-        raise ValueError(f"cannot read tuned parameter file {p}: {e.strerror or e}") from None
-    except ValueError as e:
-        raise ValueError(f"tuned parameter file {p} is not JSON: {e}") from None
+    doc = strict_json.load_file(p, "tuned parameter file")
     if not isinstance(doc, dict) or doc.get("format") != FILE_FORMAT:
         raise ValueError(f"{p} is not a tuned parameter file (field 'format' must be '{FILE_FORMAT}')")
     for key, kind in (("family", str), ("parameters", dict), ("train_seeds", list)):

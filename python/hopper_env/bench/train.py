@@ -208,11 +208,9 @@ def load_config(path: str | Path) -> dict[str, Any]:
 
     p = Path(path)
     try:
-        doc = strict_json.loads(p.read_text())
-    except OSError as e:
-        raise HarnessError(f"--config {p}: cannot read it ({e.strerror or e})") from None
+        doc = strict_json.load_file(p, "--config")
     except ValueError as e:
-        raise HarnessError(f"--config {p} is not strict JSON: {e}") from None
+        raise HarnessError(str(e)) from None
     if not isinstance(doc, dict):
         raise HarnessError(f"--config {p} must hold a JSON object")
     known = {"format", "hyper", "why", *CONFIG_FIELDS}
