@@ -202,7 +202,7 @@ def markdown(rows: list[dict[str, Any]], rows_core: list[dict[str, Any]], meta: 
         f"{core_ok[SECOND_REFERENCE]}: on the other {n - core_ok[SECOND_REFERENCE]} the two references "
         "themselves part by more than 1e-7 m, so no integrator can hold the bound there against "
         f"either. Those closed loops ({unsettled}) amplify a difference of 1e-11 m beyond 1e-7 "
-        "m, the literal `paper_2d` to centimetres: an unstable stretch of the return map. "
+        "m, the literal `paper_2d_theta_behind` to centimetres: an unstable stretch of the return map. "
         f"Through gymnasium the default holds {gym_ok[DEFAULT]} and the second reference "
         f"{gym_ok[SECOND_REFERENCE]}: the float32 observation rounds a difference of 1e-11 m away "
         "(the policy sees the same bits), but turns one of 1e-9 m into a step of a float32 unit "

@@ -1,4 +1,4 @@
-//! Times 100,000 decisions of `paper_1d` and `paper_2d` (docs/performance.md target: at most
+//! Times 100,000 decisions of `paper_1d` and `paper_2d_theta_behind` (docs/performance.md target: at most
 //! 5 us each) and, for information, of the exact touch-down variants.
 //!
 //! Run with `cargo run --release -p baselines --example decision_time`.
@@ -66,7 +66,7 @@ fn main() {
     ];
     for (label, obs) in &cases {
         println!("{label}:");
-        for name in ["paper_1d", "paper_2d"] {
+        for name in ["paper_1d", "paper_2d_theta_behind"] {
             let mut pol = make(name, &plant).expect("known policy");
             let us = time(pol.as_mut(), obs, n);
             println!("  {name:<12} {us:8.3} us/decision over {n} decisions (target <= 5 us)");

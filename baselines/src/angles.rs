@@ -36,16 +36,22 @@
 //! The velocity components are the same in both: x forward, y up (`xdot > 0` moving
 //! forward).
 //!
-//! # What remains wrong in the paper's formula
+//! # Two literal readings (issue 23; docs/baselines.md, Angle convention)
 //!
-//! No convention makes the formula exact kinematics. With `theta_paper = pi - theta_spec`
-//! the exact rate of the paper's angle is
-//! `(xdot sin theta_paper + ydot cos theta_paper) / L = (xdot sin theta_spec - ydot cos
-//! theta_spec) / L`: the paper's `ydot` term has the opposite sign, so it overstates the
-//! lift-off angular rate whenever the leg is not vertical (for `theta_spec = 75 deg`,
-//! `xdot = 1 m/s`, `ydot = 1.9 m/s` it gives 5.1 rad/s against the exact 1.7 rad/s). The
-//! faithful `paper_2d` keeps the paper's formula ([`crate::model::paper_thetadot_lo`]);
-//! [`crate::model::exact_thetadot`] gives the exact kinematic rate for comparison.
+//! With `theta_paper = pi - theta_spec` (theta from the ground *behind* the foot,
+//! `paper_2d_theta_behind`, [`crate::model::ThetadotRule::Paper`]) the exact rate of the
+//! paper's angle is `(xdot sin theta_paper + ydot cos theta_paper) / L = (xdot sin
+//! theta_spec - ydot cos theta_spec) / L`: the printed `ydot` term has the opposite sign,
+//! so it overstates the lift-off angular rate whenever the leg is not vertical (for
+//! `theta_spec = 75 deg`, `xdot = 1 m/s`, `ydot = 1.9 m/s` it gives 5.115 rad/s against
+//! the exact 1.664 rad/s).
+//!
+//! With theta from the ground *ahead* of the foot (the simulator's), the printed formula
+//! is exactly `d(pi - theta)/dt`, 1.664 rad/s in the same example: the exact rate of the
+//! angle from the ground behind, the angle the model integrates. That reading is
+//! `paper_2d_theta_ahead` ([`crate::model::ThetadotRule::Kinematic`]). Both take the
+//! printed text literally; neither is the faithful one. [`crate::model::paper_thetadot_lo`]
+//! is the formula as printed, [`crate::model::exact_thetadot`] the exact rate.
 
 use std::f64::consts::PI;
 

@@ -5,8 +5,8 @@
 //!
 //! | name          | type          | what                                                  |
 //! |---------------|---------------|-------------------------------------------------------|
-//! | `paper_1d`    | [`Paper1d`]   | the paper's reduced model, Eqs. 4-5, faithful          |
-//! | `paper_2d`    | [`Paper2d`]   | the paper's 2-D model, Eqs. 2-3, faithful              |
+//! | `paper_1d`    | [`Paper1d`]   | the paper's reduced model, Eqs. 4-5, literal           |
+//! | `paper_2d_theta_behind` | [`Paper2d`] | the paper's 2-D model, Eqs. 2-3, literal, theta from the ground behind |
 //! | `fixed`       | [`Fixed`]     | a constant setting (0.27 m by default)                 |
 //! | `exact_td_1d` | [`ExactTd1d`] | 1-D model, measured apex, exact touch-down fixed point |
 //! | `exact_td_2d` | [`ExactTd2d`] | 2-D model, measured apex, exact touch-down fixed point |
@@ -43,5 +43,5 @@ pub use oracle::{oracle_setting, try_oracle_setting, ORACLE_NAME};
 pub use paper::{Paper1d, Paper2d};
 pub use policy::{BaselineError, Policy};
 pub use readings::{PaperReading, Reading, READINGS};
-pub use registry::{is_model_baseline, make, NAMES};
+pub use registry::{canonical_name, is_model_baseline, make, DEPRECATED_ALIASES, NAMES};
 pub use residual::{env_from_json, residual_base, vec_env_from_json, ResidualBase};

@@ -304,11 +304,13 @@ pub fn stance_setting_2d(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ThetadotRule {
-    /// The formula as printed in the paper ([`paper_thetadot_lo`]); the faithful choice.
+    /// The formula as printed in the paper ([`paper_thetadot_lo`]) with theta from the ground
+    /// behind the foot (`paper_2d_theta_behind`; docs/baselines.md, Angle convention).
     #[default]
     Paper,
     /// Exact kinematics of a hip moving at `(xdot_lo-, ydot_lo-)` about the pinned foot
-    /// ([`exact_thetadot`] at `L_max`). Not the paper's; for comparison.
+    /// ([`exact_thetadot`] at `L_max`): the printed formula read with theta from the ground
+    /// ahead of the foot (`paper_2d_theta_ahead`; docs/baselines.md, Angle convention).
     Kinematic,
 }
 
@@ -325,7 +327,8 @@ impl ThetadotRule {
 /// The paper's lift-off angular rate (the formula below Eq. 3), in the paper's angle
 /// convention: `(xdot sin(pi - theta_lo) + ydot cos(pi - theta_lo)) / L_max`.
 ///
-/// Kept as the paper writes it. It is not exact kinematics: see the module docs of
+/// Kept as the paper writes it. With theta from the ground behind the foot it is not exact
+/// kinematics; with theta from the ground ahead it is: see the module docs of
 /// [`crate::angles`] and [`exact_thetadot`].
 pub fn paper_thetadot_lo(p: &ModelParams, xdot: f64, ydot: f64, theta_lo_paper: f64) -> f64 {
     let c = std::f64::consts::PI - theta_lo_paper;

@@ -1,4 +1,5 @@
-//! The paper's two height controllers, faithful including their approximations.
+//! The paper's two height controllers, literal including their approximations (the 2-D
+//! one in one of the two literal angle readings; docs/baselines.md, Angle convention).
 
 use hopper_env::{Observation, PlantParams};
 
@@ -79,7 +80,7 @@ impl Policy for Paper1d {
     }
 }
 
-/// The paper's 2-D model (Section III-A, Eqs. 2-3), name `"paper_2d"`.
+/// The paper's 2-D model (Section III-A, Eqs. 2-3), name `"paper_2d_theta_behind"`.
 ///
 /// As [`Paper1d`] but with the leg angle, in the paper's angle convention
 /// (`theta_paper = pi - theta_spec`, see [`crate::angles`]):
@@ -88,7 +89,8 @@ impl Policy for Paper1d {
 /// * `y_lo = (L_max + d_hip) sin theta_lo` for both hop k and k+1, and
 ///   `y_td^{k+1} ~ (L_td^k + d_hip) sin theta_td^k`;
 /// * `thetadot_lo = (xdot_lo- sin(pi - theta_lo) + ydot_lo-^{k+1} cos(pi - theta_lo)) /
-///   L_max` exactly as printed (not exact kinematics, see [`crate::angles`]);
+///   L_max` exactly as printed, theta from the ground behind the foot (then not exact
+///   kinematics; the other literal reading is `paper_2d_theta_ahead`, see [`crate::angles`]);
 /// * Eqs. 2-3 for `(L, theta)` integrated over `ydot` from `(L_max, theta_lo)` at
 ///   `ydot_lo-` back to `ydot_td`, Dormand-Prince at 0.01 % relative tolerance per
 ///   component; `L(ydot_td)` is the setting.
@@ -104,7 +106,7 @@ pub struct Paper2d {
 }
 
 impl Paper2d {
-    pub const NAME: &'static str = "paper_2d";
+    pub const NAME: &'static str = "paper_2d_theta_behind";
 
     pub fn new(plant: &PlantParams) -> Self {
         Self::with_model(ModelParams::from_plant(plant), Tolerance::PAPER)

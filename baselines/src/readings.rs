@@ -13,7 +13,9 @@
 //! * [`LiftOffAngle`] (2-D): the paper's symmetry assumption
 //!   `theta_lo^{k+1} = theta_lo^k`, or the stance symmetric about vertical,
 //!   `theta_lo^{k+1} = pi - theta_td^k`.
-//! * [`ThetadotRule`] (2-D): the lift-off rate printed below Eq. 3, or the kinematic
+//! * [`ThetadotRule`] (2-D): the lift-off rate printed below Eq. 3 with theta from the
+//!   ground behind the foot (`theta_behind`), or the same formula with theta from the
+//!   ground ahead (`theta_ahead`), which is the kinematic
 //!   rate `(xdot sin theta + ydot cos theta) / L_max` (paper's angle).
 //!
 //! Everything else is the paper's (Eqs. 1-5, `Tolerance::PAPER`). The measured-apex,
@@ -127,7 +129,7 @@ use TouchDownFrom::{FixedPoint, PreviousHop};
 /// The literal 1-D reading ([`crate::Paper1d`]); not registered under this type.
 pub const LITERAL_1D: Reading = one_d("paper_1d", LiftOff, PreviousHop);
 /// The literal 2-D reading ([`crate::Paper2d`]); not registered under this type.
-pub const LITERAL_2D: Reading = two_d("paper_2d", Printed, Previous, PreviousHop);
+pub const LITERAL_2D: Reading = two_d("paper_2d_theta_behind", Printed, Previous, PreviousHop);
 
 /// The registered readings beside the literal ones, each changing the named options.
 pub const READINGS: [Reading; 9] = [
@@ -135,33 +137,43 @@ pub const READINGS: [Reading; 9] = [
     one_d("paper_1d_fixed_point", LiftOff, FixedPoint),
     // Eq. 4 with the measured apex instead of the one rebuilt from lift-off.
     one_d("paper_1d_measured_apex", Measured, PreviousHop),
-    // Eqs. 2-3 with the kinematic lift-off rate.
-    two_d("paper_2d_kinematic", Kinematic, Previous, PreviousHop),
+    // Eqs. 2-3 with theta from the ground ahead (the printed rate is then kinematic).
+    two_d("paper_2d_theta_ahead", Kinematic, Previous, PreviousHop),
     // Eqs. 2-3 with theta_lo^{k+1} = pi - theta_td^k.
-    two_d("paper_2d_symmetric_lo", Printed, Symmetric, PreviousHop),
+    two_d(
+        "paper_2d_theta_behind_symmetric_lo",
+        Printed,
+        Symmetric,
+        PreviousHop,
+    ),
     // Eqs. 2-3 with the fixed-point touch-down height.
-    two_d("paper_2d_fixed_point", Printed, Previous, FixedPoint),
+    two_d(
+        "paper_2d_theta_behind_fixed_point",
+        Printed,
+        Previous,
+        FixedPoint,
+    ),
     // Combinations.
     two_d(
-        "paper_2d_kinematic_fixed_point",
+        "paper_2d_theta_ahead_fixed_point",
         Kinematic,
         Previous,
         FixedPoint,
     ),
     two_d(
-        "paper_2d_kinematic_symmetric_lo",
+        "paper_2d_theta_ahead_symmetric_lo",
         Kinematic,
         Symmetric,
         PreviousHop,
     ),
     two_d(
-        "paper_2d_symmetric_lo_fixed_point",
+        "paper_2d_theta_behind_symmetric_lo_fixed_point",
         Printed,
         Symmetric,
         FixedPoint,
     ),
     two_d(
-        "paper_2d_kinematic_symmetric_lo_fixed_point",
+        "paper_2d_theta_ahead_symmetric_lo_fixed_point",
         Kinematic,
         Symmetric,
         FixedPoint,
@@ -302,8 +314,11 @@ mod tests {
                     lift_off_angle,
                     thetadot,
                 } => {
+                    // The printed rate names the angle convention it is read in
+                    // (docs/baselines.md, Angle convention): exactly one of the two.
                     assert!(n.starts_with("paper_2d_"), "{n}");
-                    assert_eq!(n.contains("kinematic"), thetadot == Kinematic, "{n}");
+                    assert_eq!(n.contains("theta_ahead"), thetadot == Kinematic, "{n}");
+                    assert_eq!(n.contains("theta_behind"), thetadot == Printed, "{n}");
                     assert_eq!(
                         n.contains("symmetric_lo"),
                         lift_off_angle == Symmetric,
@@ -314,8 +329,8 @@ mod tests {
         }
         assert!(reading("paper_1d").is_none());
         assert_eq!(
-            reading("paper_2d_kinematic").unwrap().name,
-            "paper_2d_kinematic"
+            reading("paper_2d_theta_ahead").unwrap().name,
+            "paper_2d_theta_ahead"
         );
     }
 }

@@ -243,7 +243,10 @@ fn paper_2d_reduces_to_paper_1d_when_vertical_and_at_rest() {
             Paper2d::new(&plant).solve(&obs),
         ) {
             (Ok(a), Ok((b, th))) => {
-                assert!((a - b).abs() < 1e-9, "paper_1d {a} vs paper_2d {b}");
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "paper_1d {a} vs paper_2d_theta_behind {b}"
+                );
                 assert!((th - FRAC_PI_2).abs() < 1e-12);
             }
             (a, b) => {
@@ -253,7 +256,10 @@ fn paper_2d_reduces_to_paper_1d_when_vertical_and_at_rest() {
         }
         let a = Paper1d::new(&plant).act(&obs);
         let b = Paper2d::new(&plant).act(&obs);
-        assert!((a - b).abs() < 1e-9, "paper_1d {a} vs paper_2d {b}");
+        assert!(
+            (a - b).abs() < 1e-9,
+            "paper_1d {a} vs paper_2d_theta_behind {b}"
+        );
         let a = ExactTd1d::new(&plant).solve(&obs).unwrap();
         let b = ExactTd2d::new(&plant).solve(&obs).unwrap();
         assert!((a - b).abs() < 1e-9, "exact_td_1d {a} vs exact_td_2d {b}");
@@ -312,13 +318,21 @@ fn angle_translation_and_thetadot_sign_for_a_forward_hopper() {
         formula > 0.0,
         "paper's thetadot_lo has the sign of the true rate"
     );
-    // Read with theta_paper = theta_spec instead, the formula would be exactly minus
-    // the rate of theta_spec: the wrong sign.
+    // Read with theta from the ground ahead (theta_paper = theta_spec) instead, the
+    // formula is exactly d(pi - theta_spec)/dt, the true rate of the angle from behind:
+    // exact kinematics (paper_2d_theta_ahead; docs/baselines.md, Angle convention).
     let rate_spec = -true_rate;
     assert!((paper_thetadot_lo(&p, xdot, ydot, th_lo_spec) + rate_spec).abs() < 1e-6);
-    // The printed formula's ydot term has the other sign from exact kinematics, so it
-    // overstates the rate (documented; kept in the faithful model).
+    // Read with theta from the ground behind, the printed ydot term has the other sign
+    // from exact kinematics, so it overstates the rate (kept in paper_2d_theta_behind).
     assert!(formula > true_rate);
+    // Issue 23's figures: theta_spec = 75 deg, xdot = 1 m/s, ydot = 1.9 m/s.
+    let th75 = 75f64.to_radians();
+    let exact75 = exact_thetadot(1.0, 1.9, paper_angle_from_spec(th75), p.l_max);
+    let behind75 = paper_thetadot_lo(&p, 1.0, 1.9, paper_angle_from_spec(th75));
+    assert!((behind75 - 5.115).abs() < 5e-4, "{behind75}");
+    assert!((exact75 - 1.664).abs() < 5e-4, "{exact75}");
+    assert!((paper_thetadot_lo(&p, 1.0, 1.9, th75) - exact75).abs() < 1e-12);
 
     // Integrated backwards, Eq. 3 with this sign carries the leg from the foot-behind
     // lift-off through vertical to a foot-ahead touch-down (range widened so that the
@@ -537,7 +551,12 @@ fn nominal_settings_are_plausible() {
     // A hop from 0.55 m to 0.50 m needs less energy: a longer, softer leg than for
     // 0.55 -> 0.60.
     let plant = PlantParams::default();
-    for &n in &["paper_1d", "paper_2d", "exact_td_1d", "exact_td_2d"] {
+    for &n in &[
+        "paper_1d",
+        "paper_2d_theta_behind",
+        "exact_td_1d",
+        "exact_td_2d",
+    ] {
         let mut pol = make(n, &plant).unwrap();
         let down = pol.act(&vertical_obs());
         let up = pol.act(&Observation {

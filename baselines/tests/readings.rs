@@ -72,7 +72,7 @@ fn every_reading_runs_lateral_050_and_differs_from_the_literal_policy() {
             if r.name.starts_with("paper_1d") {
                 "paper_1d"
             } else {
-                "paper_2d"
+                "paper_2d_theta_behind"
             },
             &plant,
         )
@@ -112,7 +112,7 @@ fn measured_apex_equals_the_lift_off_apex_in_vertical_hopping() {
 fn fixed_point_reading_solves_its_fixed_point() {
     let plant = PlantParams::default();
     let (seen, _, _) = episode("lateral_045", &mut Paper1d::new(&plant));
-    for name in ["paper_1d_fixed_point", "paper_2d_kinematic_fixed_point"] {
+    for name in ["paper_1d_fixed_point", "paper_2d_theta_ahead_fixed_point"] {
         let r = PaperReading::by_name(name, &plant).unwrap();
         let mut interior = 0;
         for o in &seen[5..] {
@@ -145,8 +145,8 @@ fn symmetric_lift_off_angle_is_pi_minus_the_touch_down_angle() {
         ..Observation::default()
     };
     // The kinematic rate keeps the settings inside the range at this speed.
-    let sym = PaperReading::by_name("paper_2d_kinematic_symmetric_lo", &plant).unwrap();
-    let lit = PaperReading::by_name("paper_2d_kinematic", &plant).unwrap();
+    let sym = PaperReading::by_name("paper_2d_theta_ahead_symmetric_lo", &plant).unwrap();
+    let lit = PaperReading::by_name("paper_2d_theta_ahead", &plant).unwrap();
     let (a, b) = (sym.map(&base, 0.26).unwrap(), lit.map(&base, 0.26).unwrap());
     assert!((a - b).abs() < 1e-12, "{a} vs {b}");
     // Asymmetric stance: the symmetric reading's lift-off angle is the other one, pi -

@@ -10,20 +10,24 @@ sequence of ``OBS_DIM`` numbers) and returns the leg setting in metres::
 
 | name          | what                                                                  |
 |---------------|-----------------------------------------------------------------------|
-| ``paper_1d``  | the paper's reduced 1-D model (Eqs. 4-5), faithful                    |
-| ``paper_2d``  | the paper's 2-D model (Eqs. 2-3), faithful, symmetry assumptions kept |
+| ``paper_1d``  | the paper's reduced 1-D model (Eqs. 4-5), literal                     |
+| ``paper_2d_theta_behind`` | the 2-D model (Eqs. 2-3), literal, theta from the ground behind the foot |
 | ``fixed``     | a constant setting (default 0.27 m; ``make("fixed", setting=...)``)    |
 | ``exact_td_1d`` | 1-D model, measured apex, touch-down height solved as a fixed point |
 | ``exact_td_2d`` | 2-D model, measured apex, touch-down height solved as a fixed point |
 | ``oracle``    | root-finds the setting on a copy of the true simulator (needs the env) |
 | ``paper_1d_*``, ``paper_2d_*`` | the paper's models under other readings (see docs/baselines.md, Readings) |
 
-The readings beside the literal ``paper_1d`` / ``paper_2d``, each named by what it
+The readings beside ``paper_1d`` / ``paper_2d_theta_behind``, each named by what it
 changes: ``fixed_point`` (touch-down height from the setting being chosen, a fixed
 point), ``measured_apex`` (the measured apex instead of the one rebuilt from the
-previous lift-off), ``kinematic`` (the kinematic lift-off rate of the leg angle instead
-of the printed one), ``symmetric_lo`` (theta_lo^{k+1} = pi - theta_td^k instead of
-theta_lo^k); ``MODEL_NAMES`` lists the baselines built on a model.
+previous lift-off), ``theta_ahead`` (the printed lift-off rate with the paper's theta
+read from the ground ahead of the foot, where it is the leg's kinematic rate: as
+literal as ``theta_behind``), ``symmetric_lo`` (theta_lo^{k+1} = pi - theta_td^k
+instead of theta_lo^k); ``MODEL_NAMES`` lists the baselines built on a model. The
+names before plant version 4 (``paper_2d``, ``paper_2d_kinematic``, ...) are
+deprecated aliases, ``DEPRECATED_ALIASES``: :func:`make` accepts them with a
+``DeprecationWarning``.
 
 The models use the nominal plant (the paper's Table III) unless told another:
 ``make(name, params={"m_s": 9.2, "n_poly": 1.4})`` gives the model those plant
@@ -35,6 +39,7 @@ controller is made with the same ``params``.
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -47,6 +52,21 @@ from .scenarios import _json_default
 NAMES: tuple[str, ...] = tuple(_core.baseline_names())
 #: The baselines built on the paper's models: the ones that take ``params``.
 MODEL_NAMES: tuple[str, ...] = tuple(_core.model_baseline_names())
+#: Retired names and the names they stand for (docs/baselines.md, Renamed readings);
+#: accepted by :func:`make` and ``--policy``, listed nowhere else.
+DEPRECATED_ALIASES: dict[str, str] = dict(_core.baseline_aliases())
+
+
+def canonical(name: str) -> str:
+    """The registered name `name` stands for: a deprecated alias's new name (with a
+    ``DeprecationWarning``), else `name`."""
+    new = DEPRECATED_ALIASES.get(name)
+    if new is None:
+        return name
+    warnings.warn(
+        f"baseline '{name}' is now '{new}' (docs/baselines.md, Renamed readings)", DeprecationWarning, stacklevel=3
+    )
+    return new
 
 
 class BaselinePolicy:
@@ -112,7 +132,8 @@ def plant_overrides_json(params: Mapping[str, Any]) -> str:
 def make(name: str, **kwargs: Any) -> BaselinePolicy | OraclePolicy:
     """A baseline by name; ``fixed`` takes ``setting`` (m), ``oracle`` takes ``tol``,
     the model baselines (``MODEL_NAMES``) take ``params``: plant overrides their model
-    is told (default: the nominal plant)."""
+    is told (default: the nominal plant). A deprecated alias builds its new name."""
+    name = canonical(name)
     if name == "oracle":
         return OraclePolicy(**kwargs)
     if name not in NAMES:

@@ -96,6 +96,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vec_env::VecEnv>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(policy::baseline_names, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::baseline_aliases, m)?)?;
     m.add_function(wrap_pyfunction!(policy::model_baseline_names, m)?)?;
     m.add_function(wrap_pyfunction!(policy::oracle_setting, m)?)?;
     m.add_function(wrap_pyfunction!(stability::return_map, m)?)?;

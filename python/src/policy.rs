@@ -115,6 +115,13 @@ pub fn baseline_names() -> Vec<&'static str> {
     v
 }
 
+/// The deprecated baseline names with the names they stand for (docs/baselines.md,
+/// Renamed readings); not in `baseline_names`.
+#[pyfunction]
+pub fn baseline_aliases() -> Vec<(&'static str, &'static str)> {
+    baselines::DEPRECATED_ALIASES.to_vec()
+}
+
 /// Names of the baselines built on the paper's models (they take plant overrides).
 #[pyfunction]
 pub fn model_baseline_names() -> Vec<&'static str> {

@@ -11,7 +11,7 @@ from hopper_env import baselines
 
 
 def test_names_include_the_paper_controllers_and_the_oracle() -> None:
-    for name in ("paper_1d", "paper_2d", "fixed", "exact_td_1d", "exact_td_2d", "oracle"):
+    for name in ("paper_1d", "paper_2d_theta_behind", "fixed", "exact_td_1d", "exact_td_2d", "oracle"):
         assert name in baselines.NAMES
 
 
@@ -67,3 +67,24 @@ def test_paper_1d_tracks_better_than_a_fixed_setting() -> None:
                 return float(np.mean(errs))
 
     assert mean_err("paper_1d") < 0.5 * mean_err("fixed")
+
+
+def test_deprecated_aliases_give_their_new_name_bit_for_bit_and_are_not_listed() -> None:
+    # docs/baselines.md, Renamed readings: the names before plant version 4.
+    assert baselines.DEPRECATED_ALIASES["paper_2d"] == "paper_2d_theta_behind"
+    assert baselines.DEPRECATED_ALIASES["paper_2d_kinematic"] == "paper_2d_theta_ahead"
+    assert len(baselines.DEPRECATED_ALIASES) == 8
+    env = gym.make(hopper_env.ENV_ID, scenario="lateral_050")
+    obs, _ = env.reset(seed=0)
+    observations = []
+    for _ in range(40):  # into the ramp, where the 2-D readings differ from each other
+        observations.append(obs)
+        obs, *_ = env.step(0.27)
+    for old, new in baselines.DEPRECATED_ALIASES.items():
+        assert old not in baselines.NAMES and new in baselines.NAMES
+        with pytest.warns(DeprecationWarning, match=f"'{old}' is now '{new}'"):
+            alias = baselines.make(old)
+        assert isinstance(alias, baselines.BaselinePolicy) and alias.name == new
+        current = baselines.make(new)
+        assert [alias(o) for o in observations] == [current(o) for o in observations], old
+    assert baselines.canonical("paper_1d") == "paper_1d"

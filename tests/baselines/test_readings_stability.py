@@ -15,14 +15,17 @@ from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
 from hopper_env.stability import return_map
 
-READINGS = [n for n in baselines.MODEL_NAMES if n.startswith(("paper_1d_", "paper_2d_"))]
+#: The readings beside the literal paper_1d / paper_2d_theta_behind (docs/baselines.md, Readings).
+READINGS = [
+    n for n in baselines.MODEL_NAMES if n.startswith(("paper_1d_", "paper_2d_")) and n != "paper_2d_theta_behind"
+]
 
 
 def test_every_reading_is_registered_and_named_by_its_changes() -> None:
     assert len(READINGS) == 9
     for name in READINGS:
         assert name in baselines.NAMES
-        assert any(part in name for part in ("fixed_point", "measured_apex", "kinematic", "symmetric_lo"))
+        assert any(part in name for part in ("fixed_point", "measured_apex", "theta_ahead", "symmetric_lo"))
     assert "fixed" not in baselines.MODEL_NAMES and "oracle" not in baselines.MODEL_NAMES
 
 
@@ -107,3 +110,18 @@ def test_stability_sweep_crosses_minus_one_near_the_analytic_criterion(tmp_path:
     assert abs(p_cross - p_star) < 0.1 * p_star
     png = stability_figure.figure([s])
     assert png.startswith(b"\x89PNG")
+
+
+def test_a_deprecated_policy_name_runs_its_new_name_and_is_recorded_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # docs/baselines.md, Renamed readings: --policy paper_2d runs paper_2d_theta_behind.
+    args = ["run", "--scenario", "vertical_short", "--quiet", "--workers", "1"]
+    assert main([*args, "--policy", "paper_2d", "--out", str(tmp_path / "old")]) == 0
+    old = capsys.readouterr()
+    assert "policy 'paper_2d' is deprecated, running 'paper_2d_theta_behind'" in old.err
+    assert main([*args, "--policy", "paper_2d_theta_behind", "--out", str(tmp_path / "new")]) == 0
+    new = capsys.readouterr()
+    scores = [line for line in old.out.splitlines() if "tracking score" in line]
+    assert scores and scores[0].startswith("vertical_short paper_2d_theta_behind seed 0:")
+    assert scores == [line for line in new.out.splitlines() if "tracking score" in line]

@@ -176,7 +176,7 @@ def test_a_write_that_fails_half_way_leaves_the_old_output_whole(
         return real(rows)
 
     monkeypatch.setattr(output, "rows_to_csv", failing)
-    # Different results (paper_2d, another scenario hash would do too) for the same files.
+    # Different results (paper_2d_theta_behind, another scenario hash would do too) for the same files.
     assert run(out, "0,1", policy="fixed") == 2
     after = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     assert after == before

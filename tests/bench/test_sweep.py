@@ -163,11 +163,14 @@ def test_grids_inherit_the_top_level_and_add_policies(tmp_path: Path) -> None:
         "seeds": "0-2",
         "grids": [
             {"name": "a", "scenarios": ["vertical_short"]},
-            {"name": "b", "scenarios": ["lateral_050"], "extra_policies": ["paper_2d"], "seeds": [5]},
+            {"name": "b", "scenarios": ["lateral_050"], "extra_policies": ["paper_2d_theta_behind"], "seeds": [5]},
         ],
     }
     sw = sweep_mod.load(write(tmp_path, doc))
-    assert [(g.policies, g.seeds) for g in sw.grids] == [(("paper_1d",), (0, 1, 2)), (("paper_1d", "paper_2d"), (5,))]
+    assert [(g.policies, g.seeds) for g in sw.grids] == [
+        (("paper_1d",), (0, 1, 2)),
+        (("paper_1d", "paper_2d_theta_behind"), (5,)),
+    ]
     assert len(sw.cells) == 3 + 2
 
 

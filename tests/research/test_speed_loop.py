@@ -17,9 +17,9 @@ STEADY = (
     "exact_td_1d",
     "exact_td_2d",
     "paper_1d_fixed_point",
-    "paper_2d_fixed_point",
-    "paper_2d_symmetric_lo_fixed_point",
-    "paper_2d_kinematic_symmetric_lo_fixed_point",
+    "paper_2d_theta_behind_fixed_point",
+    "paper_2d_theta_behind_symmetric_lo_fixed_point",
+    "paper_2d_theta_ahead_symmetric_lo_fixed_point",
 )
 
 
@@ -41,7 +41,7 @@ def test_every_baseline_that_lasts_holds_the_speed(figures: dict, scenario: str)
         assert abs(f["held"]) <= 0.01, f"{ctl}: held {f['held']:+.4f} m/s"
         assert f["ramp"] <= 0.02, f"{ctl}: ramp per hop {f['ramp']:.4f} m/s"
         assert f["stride"] <= 0.008, f"{ctl}: stride {f['stride']:.4f} m/s"
-    # Only the literal paper_2d and its symmetric-angle reading slip, on lateral_050.
+    # Only the literal paper_2d_theta_behind and its symmetric-angle reading slip, on lateral_050.
     assert judged >= 13
 
 

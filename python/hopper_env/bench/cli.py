@@ -37,7 +37,7 @@ class _OneLineParser(argparse.ArgumentParser):
 def _run(sub: Any) -> None:
     r = sub.add_parser("run", help="run one scenario with one policy over seeds")
     r.add_argument("--scenario", required=True, help="builtin name or path to a JSON file")
-    r.add_argument("--policy", required=True, help=flags.POLICY_HELP)
+    r.add_argument("--policy", required=True, type=flags.policy, help=flags.POLICY_HELP)
     r.add_argument("--seeds", type=flags.seeds, default=[0], help="e.g. 0,1,2 or 0-9 (default 0)")
     r.add_argument("--out", default="results/run", help="output directory")
     r.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
@@ -74,7 +74,7 @@ def _score(sub: Any) -> None:
         "or when its tracking score is worse than a baseline's",
     )
     s.add_argument("--scenario", action="append", help="repeatable; default with --baseline: the baseline's")
-    s.add_argument("--policy", required=True, help=flags.POLICY_HELP)
+    s.add_argument("--policy", required=True, type=flags.policy, help=flags.POLICY_HELP)
     s.add_argument("--max-abs-error-cm", type=float, default=None)
     s.add_argument("--baseline", metavar="PATH", help="summary.json or results directory to compare against")
     s.add_argument("--baseline-policy", help="the baseline's policy, when it holds several")
@@ -121,6 +121,7 @@ def _leaderboard(sub: Any) -> None:
     lbp.add_argument(
         "--policy",
         action="append",
+        type=flags.policy,
         help="repeatable; scored after the shipped policies (baselines, results/*/); " + flags.POLICY_HELP,
     )
     lbp.add_argument("--no-shipped", action="store_true", help="score only the --policy ones")

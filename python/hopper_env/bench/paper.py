@@ -4,8 +4,8 @@ from __future__ import annotations
 
 #: The paper's Table IV (average absolute error cm, average relative error %).
 PAPER_TABLE_IV = {
-    ("paper_2d", "lateral_050"): (0.62, 1.24),
-    ("paper_2d", "lateral_045"): (0.40, 0.89),
+    ("paper_2d_theta_behind", "lateral_050"): (0.62, 1.24),
+    ("paper_2d_theta_behind", "lateral_045"): (0.40, 0.89),
     ("paper_1d", "lateral_050"): (0.21, 0.42),
     ("paper_1d", "lateral_045"): (0.13, 0.28),
 }
@@ -14,7 +14,7 @@ PAPER_TABLE_IV = {
 TABLE_IV_SCENARIOS = (("lateral_050", 0.50), ("lateral_045", 0.45))
 
 #: Table IV's controllers, in table order, with the names the table gives them.
-TABLE_IV_CONTROLLERS = {"paper_2d": "2D model (paper_2d)", "paper_1d": "1D model (paper_1d)"}
+TABLE_IV_CONTROLLERS = {"paper_2d_theta_behind": "2D model (paper_2d_theta_behind)", "paper_1d": "1D model (paper_1d)"}
 
 #: The scenarios of the paper's figures, in the order they are run and plotted.
 REPRODUCE_SCENARIOS = ("vertical", "lateral_050", "lateral_045")
@@ -22,11 +22,11 @@ REPRODUCE_SCENARIOS = ("vertical", "lateral_050", "lateral_045")
 #: The policies ``reproduce`` runs, in order: the literal models, the fixed setting,
 #: the exact touch-down variants and the oracle (the other readings in
 #: ``baselines.NAMES`` are not part of this table).
-REPRODUCE_POLICIES = ("paper_1d", "paper_2d", "fixed", "exact_td_1d", "exact_td_2d", "oracle")
+REPRODUCE_POLICIES = ("paper_1d", "paper_2d_theta_behind", "fixed", "exact_td_1d", "exact_td_2d", "oracle")
 
 #: The title of each scenario's plot.
 PLOT_TITLES = {
-    "vertical": "Vertical hopping (paper Fig. 3): dropped from 0.75 m; paper_2d equals paper_1d here",
+    "vertical": "Vertical hopping (paper Fig. 3): dropped from 0.75 m; paper_2d_theta_behind equals paper_1d here",
     "lateral_050": "Lateral hopping, target 0.50 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
     "lateral_045": "Lateral hopping, target 0.45 m, speed ramp 0 to 1 m/s (paper Fig. 4)",
 }
@@ -39,14 +39,14 @@ READING_ROWS = {
     "paper_1d_fixed_point": "fixed point",
     "paper_1d_measured_apex": "measured apex",
     "exact_td_1d": "fixed point + measured apex",
-    "paper_2d": "literal Eqs. 2-3",
-    "paper_2d_kinematic": "kinematic lift-off rate",
-    "paper_2d_symmetric_lo": "symmetric lift-off angle",
-    "paper_2d_fixed_point": "fixed point",
-    "paper_2d_kinematic_fixed_point": "kinematic rate + fixed point",
-    "paper_2d_kinematic_symmetric_lo": "kinematic rate + symmetric angle",
-    "paper_2d_symmetric_lo_fixed_point": "symmetric angle + fixed point",
-    "paper_2d_kinematic_symmetric_lo_fixed_point": "kinematic rate + symmetric angle + fixed point",
+    "paper_2d_theta_behind": "literal Eqs. 2-3, theta from the ground behind",
+    "paper_2d_theta_ahead": "literal Eqs. 2-3, theta from the ground ahead",
+    "paper_2d_theta_behind_symmetric_lo": "symmetric lift-off angle",
+    "paper_2d_theta_behind_fixed_point": "fixed point",
+    "paper_2d_theta_ahead_fixed_point": "theta ahead + fixed point",
+    "paper_2d_theta_ahead_symmetric_lo": "theta ahead + symmetric angle",
+    "paper_2d_theta_behind_symmetric_lo_fixed_point": "symmetric angle + fixed point",
+    "paper_2d_theta_ahead_symmetric_lo_fixed_point": "theta ahead + symmetric angle + fixed point",
     "exact_td_2d": "fixed point + measured apex",
 }
 
@@ -58,7 +58,7 @@ READING_SCENARIOS = (("lateral_050", 0.50), ("lateral_045", 0.45), ("vertical", 
 PLANT_READING_POLICIES = (
     "paper_1d",
     "paper_1d_fixed_point",
-    "paper_2d_kinematic_symmetric_lo_fixed_point",
+    "paper_2d_theta_ahead_symmetric_lo_fixed_point",
     "exact_td_1d",
 )
 

@@ -11,7 +11,7 @@ from hopper_env.bench.reports import fmt
 
 _STYLE = {
     "paper_1d": ("tab:blue", "o"),
-    "paper_2d": ("tab:red", "s"),
+    "paper_2d_theta_behind": ("tab:red", "s"),
     "fixed": ("tab:gray", "x"),
     "exact_td_1d": ("tab:green", "^"),
     "exact_td_2d": ("tab:olive", "v"),

@@ -34,6 +34,7 @@ def resolve_policy(spec: str, model_plant: Mapping[str, Any] | None = None) -> C
     if spec.startswith("sb3:"):
         return _sb3(spec.removeprefix("sb3:"))
     if ":" not in spec:
+        spec = baselines.canonical(spec)
         if spec not in baselines.NAMES:
             raise HarnessError(
                 f"unknown policy '{spec}'; baselines: {', '.join(baselines.NAMES)}, or give module:callable"

@@ -259,13 +259,14 @@ def why_table_iv(tables: dict[str, list[dict[str, Any]]], maps: dict[str, Any]) 
         f"{_pair(t1, 'paper_1d_fixed_point')}; with the measured apex as well (`exact_td_1d`) "
         f"{_pair(t1, 'exact_td_1d')}; the measured apex alone (`paper_1d_measured_apex`) "
         f"{_pair(t1, 'paper_1d_measured_apex')}.",
-        f"3. **The printed lift-off rate of the 2-D model has the sign of its vertical-speed term "
-        f"flipped** under either angle convention (docs/baselines.md, Angle convention): `paper_2d` "
-        f"{_pair(t1, 'paper_2d')} against the paper's 0.62 / 0.40 cm; the kinematic rate alone "
-        f"(`paper_2d_kinematic`) {_pair(t1, 'paper_2d_kinematic')}; with the fixed point "
-        f"{_pair(t1, 'paper_2d_kinematic_fixed_point')}; with the fixed point and the symmetric "
-        f"lift-off angle (`paper_2d_kinematic_symmetric_lo_fixed_point`) "
-        f"{_pair(t1, 'paper_2d_kinematic_symmetric_lo_fixed_point')}.",
+        f"3. **The printed lift-off rate of the 2-D model reads two ways, both literal** (docs/baselines.md, "
+        f"Angle convention): with theta from the ground behind the foot its vertical-speed term has the "
+        f"wrong sign, `paper_2d_theta_behind` {_pair(t1, 'paper_2d_theta_behind')} against the paper's "
+        f"0.62 / 0.40 cm; with theta from the ground ahead it is the exact rate, `paper_2d_theta_ahead` "
+        f"{_pair(t1, 'paper_2d_theta_ahead')}; with the fixed point "
+        f"{_pair(t1, 'paper_2d_theta_ahead_fixed_point')}; with the fixed point and the symmetric "
+        f"lift-off angle (`paper_2d_theta_ahead_symmetric_lo_fixed_point`) "
+        f"{_pair(t1, 'paper_2d_theta_ahead_symmetric_lo_fixed_point')}.",
         f"4. **The plant the paper leaves open moves the rest** (models told the plant): P_0 read as "
         f"gauge (501 kPa absolute, 101 kPa behind the piston) gives `paper_1d` {_pair(t2, 'paper_1d', '_gauge')}, "
         f"`paper_1d_fixed_point` "

@@ -4,10 +4,27 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from hopper_env.bench.action_mode import ACTION_MODES
 from hopper_env.bench.engine import ENGINES
 from hopper_env.bench.seeds import SEEDS_MAX, parse_seeds
+
+
+def policy(value: str) -> str:
+    """A --policy value, a deprecated baseline name replaced by its new one with a note
+    on stderr (docs/baselines.md, Renamed readings), so that records carry the new name."""
+    from hopper_env import baselines
+
+    new = baselines.DEPRECATED_ALIASES.get(value)
+    if new is None:
+        return value
+    print(
+        f"hopper-bench: policy '{value}' is deprecated, running '{new}' (docs/baselines.md, Renamed readings)",
+        file=sys.stderr,
+    )
+    return new
+
 
 #: The --policy help of every command taking one (docs/harness.md, Policies: the
 #: pickle in an SB3 zip).
