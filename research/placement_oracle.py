@@ -49,7 +49,7 @@ from hopper_env import baselines
 from research import speed_loop
 
 #: The controllers whose per-hop ramp figure missed 0.03 m/s under plant version 2.
-CONTROLLERS = ("paper_1d", "paper_1d_measured_apex", "paper_2d_kinematic_symmetric_lo")
+CONTROLLERS = ("paper_1d", "paper_1d_measured_apex", "paper_2d_theta_ahead_symmetric_lo")
 #: Bands (m/s) on each hop's apex-speed error: none (the loop alone), deadbeat, issue 9's
 #: ramp figure, and looser.
 BANDS = (math.inf, 0.0, 0.03, 0.1)
@@ -57,7 +57,8 @@ BANDS = (math.inf, 0.0, 0.03, 0.1)
 LOOPS: dict[str, tuple[dict[str, float], tuple[float, ...]]] = {
     "v2": ({"k_ts_l": 0.0, "k_v_att": 10.0}, BANDS),
     "v2, k_v_att 20": ({"k_ts_l": 0.0, "k_v_att": 20.0}, BANDS[:3]),
-    "v3": ({}, (math.inf,)),
+    "v3": ({"k_ts_l": 0.65, "k_v_att": 20.0}, (math.inf,)),
+    "v4": ({}, (math.inf,)),
 }
 #: The loop whose deadbeat offsets `fit` reads.
 FIT_LOOP = "v2, k_v_att 20"
@@ -288,7 +289,8 @@ def main() -> None:
             "lands within `band` m/s of the target speed, found by flying copies of the environment; `none` is "
             "the loop alone (as in `speed_loop.md`), `0` the deadbeat placement. Loop gains: `v2` is plant "
             "version 2's (k_ts_l = 0, k_v_att = 10), `v2, k_v_att 20` the same with version 3's attitude "
-            "damping, `v3` the defaults. Figures as in `speed_loop.md` (m/s): `held` over hops 121-150, the ramp "
+            "damping, `v3` version 3's (k_ts_l = 0.65, k_v_att = 20), `v4` the defaults. Figures as in "
+            "`speed_loop.md` (m/s): `held` over hops 121-150, the ramp "
             "figures over hops 6-120 (none for a run that fell before hop 120). `hops moved`: hops the oracle "
             "changed; `largest offset`: its largest extra offset.",
             "",

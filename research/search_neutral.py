@@ -1,6 +1,8 @@
-"""The speed-loop gain search of plant version 3 (``speed_loop.py --search-feedforward``:
-k_v_att x k_ts_l) flown again on a neutral workload, and the decoupled loop measured
-(issue 23, item 1; docs/model.md, Foot placement, Setting feedforward).
+"""The speed-loop gain search that chose plant version 4's k_v_att and k_ts_l: version 3's
+search (``speed_loop.py --search-feedforward``: k_v_att x k_ts_l) flown again on a
+neutral workload, on a grid extended until its best point is interior, and the
+decoupled loop measured (issue 23, item 1; docs/model.md, Foot placement, Setting
+feedforward).
 
 - The neutral workload stands in for no contestant: ``fixed``, ``oracle`` and settings
   drawn independently per hop, uniform across the band of constant settings that survive
@@ -33,6 +35,16 @@ from research import speed_loop
 
 #: Constant settings tried for the survivable band (m).
 BAND_GRID = tuple(float(c) for c in np.round(np.arange(0.250, 0.28501, 0.0025), 4))
+#: The loop gains the band is measured under: plant version 3's, fixed so that the
+#: workload does not move with the default this search chooses (a constant setting
+#: leaves the k_ts_l term at zero, so only k_v_att matters here).
+BAND_CONTROL: dict[str, Any] = {"k_v_att": 20.0, "k_ts_l": 0.65}
+#: The grid: speed_loop's feedforward grid extended until the best point is interior
+#: (k_v_att to 50 N m s/rad; k_ts_l in 0.05 steps around the best, 0.35-0.65 s/m).
+#: The plant has no hip torque limit (docs/model.md, Foot placement), so no physical
+#: bound ends the k_v_att axis.
+GRID_K_V_ATT = (10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0)
+GRID_K_TS_L = (0.0, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8)
 
 
 def log(msg: str) -> None:
@@ -41,7 +53,7 @@ def log(msg: str) -> None:
 
 def survivable_band(control: dict[str, Any]) -> tuple[float, float, list[float]]:
     """The widest run of consecutive grid constants that survive every search scenario
-    (seed 0) under `control`, and every survivor."""
+    (seed 0) under the loop gains `control`, and every survivor."""
     alive = []
     for c in BAND_GRID:
         ok = all(not speed_loop.run(sc, f"constant:{c}", control)["failure"] for sc in speed_loop.SEARCH_SCENARIOS)
@@ -65,7 +77,7 @@ def neutral_grid(lo: float, hi: float) -> list[dict[str, Any]]:
     """speed_loop's feedforward grid with the neutral workload in place of the jitter."""
     workload = ("fixed", "oracle") + tuple(f"neutral:{s}:{lo}:{hi}" for s in speed_loop.TUNING_SEEDS)
     rows = []
-    for k_v, k_ts in itertools.product(speed_loop.GRID_K_V_ATT, speed_loop.GRID_K_TS_L):
+    for k_v, k_ts in itertools.product(GRID_K_V_ATT, GRID_K_TS_L):
         alive, worst, lasting = speed_loop.grid_point({"k_v_att": k_v, "k_ts_l": k_ts}, workload)
         neutral = [f["ramp"] for c, f in lasting if c.startswith("neutral")]
         base = {c: f for c, f in lasting if not c.startswith("neutral")}
@@ -89,7 +101,7 @@ def neutral_grid(lo: float, hi: float) -> list[dict[str, Any]]:
 def decoupled() -> dict[float, dict[str, dict[str, Any]]]:
     """Every baseline on both lateral scenarios with k_ts_l = 0, at each k_v_att."""
     out = {}
-    for k_v in speed_loop.GRID_K_V_ATT:
+    for k_v in GRID_K_V_ATT:
         out[k_v] = speed_loop.measure({"k_v_att": k_v, "k_ts_l": 0.0}, speed_loop.CONTROLLERS)
         fell = sum(1 for f in out[k_v].values() if f["failure"])
         log(f"decoupled k_v_att={k_v:5.1f}: {len(out[k_v])} runs, {fell} fell")
@@ -115,7 +127,7 @@ def main() -> None:
     ap.add_argument("--md", required=True, help="markdown file to write")
     ap.add_argument("--json", help="also write the figures here")
     a = ap.parse_args()
-    lo, hi, survivors = survivable_band({})
+    lo, hi, survivors = survivable_band(BAND_CONTROL)
     log(f"band [{lo}, {hi}] m")
     grid = neutral_grid(lo, hi)
     dec = decoupled()
@@ -131,7 +143,9 @@ def main() -> None:
         "## Survivable band",
         "",
         f"Constant settings {BAND_GRID[0]}-{BAND_GRID[-1]} m in steps of 2.5 mm, each flown on "
-        f"{', '.join(f'`{s}`' for s in speed_loop.SEARCH_SCENARIOS)} under the default plant: survivors "
+        f"{', '.join(f'`{s}`' for s in speed_loop.SEARCH_SCENARIOS)} under k_v_att = {BAND_CONTROL['k_v_att']:g}, "
+        f"k_ts_l = {BAND_CONTROL['k_ts_l']:g} (plant version 3's loop, held fixed so that the workload does not move "
+        "with the default chosen below): survivors "
         f"{', '.join(f'{c:g}' for c in survivors)} m; the neutral workload draws each hop's setting uniform on "
         f"[{lo:g}, {hi:g}] m, the widest run of consecutive survivors.",
         "",
@@ -152,6 +166,23 @@ def main() -> None:
         )
     lines += ["", "Admissible points, best first (worst / tol, k_v_att, k_ts_l):", ""]
     lines += [f"- {w:.3f}: k_v_att = {kv:g}, k_ts_l = {kt:g}" for w, kv, kt in ok[:8]] or ["- none"]
+    if ok:
+        _, kv, kt = ok[0]
+        edge = [
+            name
+            for name, v, axis in (("k_v_att", kv, GRID_K_V_ATT), ("k_ts_l", kt, GRID_K_TS_L))
+            if v in (axis[0], axis[-1])
+        ]
+        lines += [
+            "",
+            f"The best admissible point, k_v_att = {kv:g}, k_ts_l = {kt:g}, is "
+            + (f"at the grid's edge in {', '.join(edge)}." if edge else "interior to the grid on both axes.")
+            + " The grid: k_v_att "
+            + ", ".join(f"{v:g}" for v in GRID_K_V_ATT)
+            + " N m s/rad; k_ts_l "
+            + ", ".join(f"{v:g}" for v in GRID_K_TS_L)
+            + " s/m (docs/model.md, Foot placement, gives the rule that made it the default).",
+        ]
     lines += [
         "",
         "## Decoupled loop: k_ts_l = 0",

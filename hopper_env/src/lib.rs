@@ -8,8 +8,10 @@
 /// parameter defaults): bumped whenever a change alters simulated trajectories.
 /// Results from different plant versions are not comparable. Version 2: the foot
 /// placement's integral speed term and c_N = 0.80. Version 3: the neutral point's
-/// setting feedforward k_ts_l and k_v,att = 20 (see docs/model.md, Foot placement).
-pub const PLANT_VERSION: u32 = 3;
+/// setting feedforward k_ts_l = 0.65 and k_v,att = 20, chosen on a jitter workload.
+/// Version 4: k_ts_l = 0.45 and k_v,att = 40, chosen on a neutral workload (issue 23;
+/// see docs/model.md, Foot placement).
+pub const PLANT_VERSION: u32 = 4;
 
 pub mod action;
 pub mod dynamics;

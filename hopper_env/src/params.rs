@@ -24,10 +24,11 @@ pub const K_I_XDOT_DEFAULT: f64 = 0.0075;
 
 /// Default stance-time slope of the neutral point's setting feedforward k_ts_l, s/m
 /// (see docs/model.md, Foot placement, for the search that chose it).
-pub const K_TS_L_DEFAULT: f64 = 0.65;
+pub const K_TS_L_DEFAULT: f64 = 0.45;
 
-/// Default stance attitude damping k_v,att, N m s/rad (see docs/model.md, Foot placement).
-pub const K_V_ATT_DEFAULT: f64 = 20.0;
+/// Default stance attitude damping k_v,att, N m s/rad (see docs/model.md, Foot placement,
+/// for the search that chose it).
+pub const K_V_ATT_DEFAULT: f64 = 40.0;
 
 /// Physical parameters of the hopper (SI units).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

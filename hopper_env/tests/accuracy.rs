@@ -46,12 +46,18 @@ fn deviation(name: &str, integrator: serde_json::Value) -> f64 {
 }
 
 #[test]
-fn default_holds_apex_heights_within_1e_8_m_of_dopri5_at_rtol_1e_11() {
-    for name in ["vertical", "lateral_050", "lateral_045"] {
-        // Measured on plant version 3: 7.0e-10, 5.4e-9, 5.4e-9 m (docs/integrator.md,
-        // Accuracy): the constraint of 1e-7 m held ten times over.
-        let default = deviation(name, serde_json::Value::Null);
-        assert!(default < 1e-8, "{name}, default: {default:e} m");
+fn default_holds_apex_heights_within_5e_8_m_of_dopri5_at_rtol_1e_11() {
+    let devs: Vec<(&str, f64)> = ["vertical", "lateral_050", "lateral_045"]
+        .into_iter()
+        .map(|name| (name, deviation(name, serde_json::Value::Null)))
+        .collect();
+    eprintln!("default against the reference: {devs:?}");
+    for (name, default) in devs {
+        // Measured on plant version 3: 7.0e-10, 5.4e-9, 5.4e-9 m (the constraint of 1e-7
+        // m held ten times over); plant version 4's stiffer attitude damping (k_v_att =
+        // 40) raises the lateral runs to 3.6e-8 m (docs/integrator.md, Accuracy), held
+        // here at 5e-8 m, half the constraint.
+        assert!(default < 5e-8, "{name}, default: {default:e} m");
     }
 }
 

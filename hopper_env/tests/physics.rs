@@ -338,7 +338,10 @@ fn speeds(sc: Scenario) -> Vec<(f64, f64)> {
 #[test]
 fn lateral_scenarios_track_the_speed_ramp_and_hold() {
     // The figures of docs/model.md, Foot placement: held mean within 0.02 m/s, mean
-    // absolute error along the ramp within 0.03 m/s (these runs: 0.0007 and 0.0067, worst held hop 0.008).
+    // absolute error along the ramp within 0.03 m/s (these runs under plant version 3:
+    // 0.0007 and 0.0067, worst held hop 0.008; under version 4 the ramp figure, taken
+    // here without a lag, is 0.0102: the speed follows the target one hop behind,
+    // results/speed/speed_loop.md; held at 0.015).
     for name in ["lateral_050", "lateral_045"] {
         let sc = Scenario::builtin(name).unwrap();
         let ramp = sc.profile[0].hops as usize;
@@ -362,7 +365,7 @@ fn lateral_scenarios_track_the_speed_ramp_and_hold() {
             "{name}: held worst error {held_worst} m/s"
         );
         assert!(
-            ramp_mean < 0.01,
+            ramp_mean < 0.015,
             "{name}: ramp mean abs error {ramp_mean} m/s"
         );
     }
@@ -442,6 +445,28 @@ fn no_setting_feedforward_and_the_old_damping_reproduce_plant_version_2_bit_for_
             vs_ff[1], vs[1],
             "{name}: the second hop plans with the setting change"
         );
+    }
+}
+
+#[test]
+fn version_3_gains_reproduce_plant_version_3_bit_for_bit() {
+    // Plant version 4 moved k_v_att and k_ts_l off the jitter workload's choice (issue 23;
+    // docs/model.md, Foot placement): version 3's values as overrides fly its bits.
+    let text = include_str!("data/plant_v3_lateral_alternating.json");
+    let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
+    let fly = |name: &str, control: serde_json::Value| {
+        let sc = scenario_with(name, serde_json::json!({ "control": control }));
+        let (ys, vs, _) = fixture_run(sc, |k| if k % 2 == 0 { 0.285 } else { 0.263 });
+        (ys, vs)
+    };
+    for run in fixture["runs"].as_array().unwrap() {
+        let name = run["scenario"].as_str().unwrap();
+        let (ys, vs) = fly(name, serde_json::json!({"k_v_att": 20.0, "k_ts_l": 0.65}));
+        assert_eq!(ys, hex_bits(&run["apex_height"]), "{name}: apex heights");
+        assert_eq!(vs, hex_bits(&run["speed"]), "{name}: apex speeds");
+        // The default (version 4) gains do differ on this run.
+        let (_, vs_default) = fly(name, serde_json::json!({}));
+        assert_ne!(vs_default, vs, "{name}: version 4's defaults");
     }
 }
 
@@ -556,10 +581,12 @@ fn failures_are_named() {
         }
     }
     assert_eq!(reason.as_deref(), Some("slip"));
-    // Fall: Raibert's plain rule at speed (docs/model.md, Foot placement) loses the hopper.
+    // Fall: Raibert's plain rule at speed with plant version 3's attitude damping loses
+    // the hopper (docs/model.md, Foot placement; version 4's k_v_att = 40 keeps it up,
+    // 0.43 m/s behind the target).
     let sc = scenario_with(
         "lateral_050",
-        serde_json::json!({"control": {"placement": "raibert"}}),
+        serde_json::json!({"control": {"placement": "raibert", "k_v_att": 20.0}}),
     );
     let mut env = env_of(sc);
     let mut reason = None;

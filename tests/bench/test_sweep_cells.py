@@ -69,7 +69,7 @@ def test_seed_ranges_are_counted_before_they_are_listed() -> None:
 
 
 def test_two_scenarios_sharing_a_name_are_refused(tmp_path: Path) -> None:
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     sc = json.loads((root / "configs" / "vertical_short.json").read_text())
     (tmp_path / "a.json").write_text(json.dumps(sc))
     (tmp_path / "b.json").write_text(json.dumps({**sc, "skip_hops": 4}))
@@ -118,7 +118,7 @@ def test_resume_never_keeps_a_cell_of_an_older_tuned_file(tmp_path: Path, capsys
     from hopper_env import PLANT_VERSION
     from hopper_env.bench.cli import main
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     tuned = tmp_path / "t.json"
     doc = json.loads((root / "results" / "tuned" / "apex_feedback.json").read_text())
     tuned.write_text(json.dumps(doc))

@@ -31,10 +31,12 @@ def test_the_deadbeat_oracle_puts_every_hop_on_its_target_speed() -> None:
     r = placement_oracle.run("lateral_045", "paper_1d", 0.0, max_hops=30)
     err = np.abs(np.array(r["speeds"]) - np.array(r["targets"]))
     assert len(err) == 30 and err.max() < 1e-6
-    # The period-2 gait needs a placement that alternates with it, more as the speed grows.
+    # The period-2 gait needs a placement that alternates with it, more as the speed grows:
+    # the alternation grows 1.71-fold over hops 11-30 under plant version 4 (over 2-fold
+    # under version 3), held here at 1.4.
     step = np.diff(r["offsets"][10:])
     assert np.all(step[:-1] * step[1:] < 0.0)
-    assert abs(step[-1]) > 2.0 * abs(step[0]) > 0.0
+    assert abs(step[-1]) > 1.4 * abs(step[0]) > 0.0
 
 
 def test_with_version_2_gains_holding_each_hop_loses_the_literal_1d_gait_on_lateral_050() -> None:
@@ -52,7 +54,8 @@ def test_with_the_damping_the_deadbeat_offsets_are_the_stance_time_correction() 
     assert not r["failure"]
     err = np.abs(np.array(r["speeds"]) - np.array(r["targets"]))
     assert err.max() < 1e-6
-    # The default k_ts_l (0.65 s/m, from the search) is near the slope these offsets imply.
+    # The slope these offsets imply (0.55 s/m) is near the searched k_ts_l of plant
+    # versions 4 (0.45 s/m) and 3 (0.65 s/m; docs/model.md, Foot placement).
     k_ts_l, rms = placement_oracle.fit([r], c_n=placement_oracle.default_gains()["c_n"])
     assert 0.45 < k_ts_l < 0.75, k_ts_l
     assert rms < 1e-3

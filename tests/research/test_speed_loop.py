@@ -36,13 +36,16 @@ def test_every_baseline_that_lasts_holds_the_speed(figures: dict, scenario: str)
         if f["failure"]:
             continue
         judged += 1
-        # Issue 9 asks 0.02 held and 0.03 along the ramp; plant version 3 measures at most
-        # 0.0050 held, 0.0153 per hop and 0.0047 over a stride (results/speed/speed_loop.md).
-        assert abs(f["held"]) <= 0.01, f"{ctl}: held {f['held']:+.4f} m/s"
-        assert f["ramp"] <= 0.02, f"{ctl}: ramp per hop {f['ramp']:.4f} m/s"
-        assert f["stride"] <= 0.008, f"{ctl}: stride {f['stride']:.4f} m/s"
-    # Only the literal paper_2d_theta_behind and its symmetric-angle reading slip, on lateral_050.
-    assert judged >= 13
+        # Issue 9 asks 0.02 held and 0.03 along the ramp; plant version 4 measures at most
+        # 0.0097 held, 0.0187 per hop and 0.0157 over a stride (results/speed/speed_loop.md,
+        # paper_2d_theta_behind_symmetric_lo on lateral_050), held here with a margin of
+        # about 1.3-1.5.
+        assert abs(f["held"]) <= 0.013, f"{ctl}: held {f['held']:+.4f} m/s"
+        assert f["ramp"] <= 0.025, f"{ctl}: ramp per hop {f['ramp']:.4f} m/s"
+        assert f["stride"] <= 0.02, f"{ctl}: stride {f['stride']:.4f} m/s"
+    # Under plant version 4 every baseline lasts both lateral scenarios (under version 3
+    # paper_2d_theta_behind and its symmetric-angle reading slipped on lateral_050).
+    assert judged == len(speed_loop.CONTROLLERS)
 
 
 @pytest.mark.parametrize("scenario", speed_loop.SCENARIOS)
