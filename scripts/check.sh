@@ -25,7 +25,7 @@ ruff check python tests examples scripts research
 ruff format --check python tests examples scripts research
 mypy
 python3 -m mypy.stubtest hopper_env._core --allowlist python/stubtest_allowlist.txt
-# CI gates on tracking error: a faithful and an ideal controller on a short run.
+# CI gates on tracking error: a literal and an ideal controller on a short run.
 hopper-bench score --scenario vertical_short --policy paper_1d --max-abs-error-cm 3.0
 hopper-bench score --scenario vertical_short --policy oracle --max-abs-error-cm 0.05
 # The "Use in CI" job of docs/ci.md, the command of examples/ci/*.yml on the shipped baseline;
