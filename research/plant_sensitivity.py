@@ -79,31 +79,31 @@ SPEED_GAINS = ("k_v_att", "k_ts_l")
 #: by angle convention (docs/baselines.md, Angle convention).
 LITERAL_1D = "paper_1d"
 LITERAL_2D = {
-    "paper_2d": "the lift-off angle from the ground behind",
-    "paper_2d_kinematic": "the lift-off angle from the ground ahead",
+    "paper_2d_theta_behind": "the lift-off angle from the ground behind",
+    "paper_2d_theta_ahead": "the lift-off angle from the ground ahead",
 }
 
 #: The conclusions checked under every variant: (better, worse, what it says, the
 #: literal 2-D reading it concerns or None). "Better" is a lower tracking score (a fall
 #: charges every hop it loses) on both Table IV scenarios.
 CLAIMS: tuple[tuple[str, str, str, str | None], ...] = (
-    (LITERAL_1D, "paper_2d", "the 1-D model beats the 2-D model (the paper's ranking)", "paper_2d"),
-    (LITERAL_1D, "paper_2d_kinematic", "the 1-D model beats the 2-D model (the paper's ranking)", "paper_2d_kinematic"),
+    (LITERAL_1D, "paper_2d_theta_behind", "the 1-D model beats the 2-D model (the paper's ranking)", "paper_2d_theta_behind"),
+    (LITERAL_1D, "paper_2d_theta_ahead", "the 1-D model beats the 2-D model (the paper's ranking)", "paper_2d_theta_ahead"),
     (
         "paper_1d_fixed_point",
-        "paper_2d_kinematic_fixed_point",
+        "paper_2d_theta_ahead_fixed_point",
         "with the fixed point in both, the 1-D model beats the 2-D model",
-        "paper_2d_kinematic",
+        "paper_2d_theta_ahead",
     ),
     ("exact_td_1d", LITERAL_1D, "the improved 1-D reading beats the literal 1-D model", None),
     ("paper_1d_fixed_point", LITERAL_1D, "the fixed-point reading beats the literal 1-D model", None),
     (
-        "paper_2d_kinematic_fixed_point",
-        "paper_2d_kinematic",
+        "paper_2d_theta_ahead_fixed_point",
+        "paper_2d_theta_ahead",
         "the fixed point improves the 2-D model",
-        "paper_2d_kinematic",
+        "paper_2d_theta_ahead",
     ),
-    ("exact_td_2d", "paper_2d", "the improved 2-D reading beats the literal 2-D model", "paper_2d"),
+    ("exact_td_2d", "paper_2d_theta_behind", "the improved 2-D reading beats the literal 2-D model", "paper_2d_theta_behind"),
 )
 
 
