@@ -87,8 +87,18 @@ LITERAL_2D = {
 #: literal 2-D reading it concerns or None). "Better" is a lower tracking score (a fall
 #: charges every hop it loses) on both Table IV scenarios.
 CLAIMS: tuple[tuple[str, str, str, str | None], ...] = (
-    (LITERAL_1D, "paper_2d_theta_behind", "the 1-D model beats the 2-D model (the paper's ranking)", "paper_2d_theta_behind"),
-    (LITERAL_1D, "paper_2d_theta_ahead", "the 1-D model beats the 2-D model (the paper's ranking)", "paper_2d_theta_ahead"),
+    (
+        LITERAL_1D,
+        "paper_2d_theta_behind",
+        "the 1-D model beats the 2-D model (the paper's ranking)",
+        "paper_2d_theta_behind",
+    ),
+    (
+        LITERAL_1D,
+        "paper_2d_theta_ahead",
+        "the 1-D model beats the 2-D model (the paper's ranking)",
+        "paper_2d_theta_ahead",
+    ),
     (
         "paper_1d_fixed_point",
         "paper_2d_theta_ahead_fixed_point",
@@ -103,7 +113,12 @@ CLAIMS: tuple[tuple[str, str, str, str | None], ...] = (
         "the fixed point improves the 2-D model",
         "paper_2d_theta_ahead",
     ),
-    ("exact_td_2d", "paper_2d_theta_behind", "the improved 2-D reading beats the literal 2-D model", "paper_2d_theta_behind"),
+    (
+        "exact_td_2d",
+        "paper_2d_theta_behind",
+        "the improved 2-D reading beats the literal 2-D model",
+        "paper_2d_theta_behind",
+    ),
 )
 
 
