@@ -227,7 +227,9 @@ def _run(env: PneumaticHopperEnv, policy, seed: int | None = None, state: str | 
 
 @PROPERTY
 @given(
-    k=st.integers(0, 19),
+    # 0.15 m bottoms out on the hop after it is given, so from the last hop (19) the
+    # episode ends truncated first: the fall must start by hop 18.
+    k=st.integers(0, 18),
     gamma=st.floats(0.01, 1.0),
     fall_penalty=st.floats(0.0, 20.0),
     cost=st.floats(1e-3, 1.0),
