@@ -99,3 +99,28 @@ def test_training_seeds_and_too_few_seeds_are_refused(tmp_path: Path, capsys: py
     assert main([*argv, "--seeds", "0-3"]) == 2
     assert "at least 5 distinct seeds" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_normalized_score_runs_from_the_paper_to_the_oracle() -> None:
+    def cell(policy: str, scenario: str, score: float) -> dict[str, object]:
+        return {"policy": policy, "scenario": scenario, "score_cm": score, "falls": 0, "clipped_actions": 0}
+
+    table = [cell("paper_1d", "a", 2.0), cell("oracle", "a", 0.5), cell("p", "a", 1.25), cell("q", "a", 3.5)]
+    table += [cell("paper_1d", "b", 1.0), cell("oracle", "b", 1.0), cell("p", "b", 0.9), cell("q", "b", 1.0)]
+    table += [cell("p", "c", 0.1)]  # no anchor on the board for c
+    lb.normalize(table)
+    got = {(c["policy"], c["scenario"]): c["normalized"] for c in table}
+    assert got[("paper_1d", "a")] == 0.0 and got[("oracle", "a")] == 1.0
+    assert got[("p", "a")] == pytest.approx(0.5) and got[("q", "a")] == pytest.approx(-1.0)
+    assert got[("p", "b")] is None and got[("p", "c")] is None  # anchors equal; anchors missing
+    ranks = {r["policy"]: r for r in lb.ranking(table[:4], ["a"])}
+    assert ranks["p"]["normalized_mean"] == pytest.approx(0.5)
+    assert lb.ranking(table[:8], ["a", "b"])[0]["normalized_mean"] is None
+
+
+def test_a_board_without_the_anchors_says_so(board: Path) -> None:
+    doc = json.loads((board / "leaderboard.json").read_text())
+    assert all(c["normalized"] is None for c in doc["cells"])
+    md = (board / "leaderboard.md").read_text()
+    assert "| rank | policy | normalized | overall |" in md and "| 1 | `exact_td_1d` | – |" in md
+    assert "## Normalized scores" in md

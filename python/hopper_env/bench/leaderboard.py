@@ -34,6 +34,10 @@ MIN_SEEDS = 5
 BOOTSTRAP_SEED = 20261213
 #: The files ``leaderboard`` writes into ``--out`` (with ``summary.json``).
 FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
+#: The normalized score's anchors (docs/harness.md, Leaderboard, Normalized score): 0 is
+#: the published controller as printed, 1 the greedy oracle, per scenario.
+NORMALIZED_ZERO = "paper_1d"
+NORMALIZED_ONE = "oracle"
 
 
 def shipped_policies(root: Path) -> list[str]:
@@ -99,8 +103,8 @@ def _mean(xs: Sequence[float | None]) -> float | None:
 
 def cells(results: Sequence[RunResult]) -> list[dict[str, Any]]:
     """One record per (policy, scenario) in first-seen order: the per-seed tracking
-    scores, their mean and interval, falls, and the raw errors (means over the seeds
-    that scored any hop)."""
+    scores, their mean and interval, falls, the raw errors (means over the seeds
+    that scored any hop) and the normalized score (`normalize`)."""
     groups: dict[tuple[str, str], list[RunResult]] = {}
     for r in results:
         groups.setdefault((r.policy, r.scenario), []).append(r)
@@ -125,7 +129,20 @@ def cells(results: Sequence[RunResult]) -> list[dict[str, Any]]:
                 "clipped_actions": sum(r.metrics["clipped_actions"] for r in rs),
             }
         )
+    normalize(out)
     return out
+
+
+def normalize(table: Sequence[dict[str, Any]]) -> None:
+    """Sets each cell's ``normalized`` score: (score(paper_1d) - score) / (score(paper_1d)
+    - score(oracle)) on its scenario, so 0 is the paper's controller and 1 the oracle;
+    None where an anchor is not on the board or the anchors do not differ by 1e-9 cm."""
+    anchor = {(c["policy"], c["scenario"]): c["score_cm"] for c in table}
+    for c in table:
+        zero = anchor.get((NORMALIZED_ZERO, c["scenario"]))
+        one = anchor.get((NORMALIZED_ONE, c["scenario"]))
+        gap = None if zero is None or one is None else zero - one
+        c["normalized"] = None if gap is None or gap <= 1e-9 else (zero - c["score_cm"]) / gap
 
 
 def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> list[dict[str, Any]]:
@@ -134,13 +151,16 @@ def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> lis
     by_policy: dict[str, dict[str, Mapping[str, Any]]] = {}
     for c in table:
         by_policy.setdefault(c["policy"], {})[c["scenario"]] = c
-    rows = []
+    rows: list[dict[str, Any]] = []
     for policy, cs in by_policy.items():
         overall = float(np.mean([cs[s]["score_cm"] for s in scenarios]))
+        normalized = [x for x in (cs[s].get("normalized") for s in scenarios) if x is not None]
+        norm_mean = float(np.mean(normalized)) if len(normalized) == len(scenarios) else None
         rows.append(
             {
                 "policy": policy,
                 "overall_score_cm": overall,
+                "normalized_mean": norm_mean,
                 "falls": sum(cs[s]["falls"] for s in scenarios),
                 "clipped_actions": sum(cs[s]["clipped_actions"] for s in scenarios),
             }
@@ -177,14 +197,19 @@ def markdown(
         f"{seeds_text(seeds)} with its 95 % bootstrap interval",
         "in brackets (a single value where every seed gives the same run), and `(N falls)`",
         "when any seed fell. Ranked by the mean of the cell scores over the scenarios.",
+        f"`normalized`: the mean over the scenarios of (score(`{NORMALIZED_ZERO}`) - score) /",
+        f"(score(`{NORMALIZED_ZERO}`) - score(`{NORMALIZED_ONE}`)), per scenario below: 0 is the",
+        "paper's controller as printed, 1 the greedy oracle (not an upper bound: a",
+        "policy may pass it); `–` where an anchor is not on the board.",
         f"hopper_env {meta['package_version']}, plant version {meta['plant_version']}, "
         f"commit {meta['git_commit'] or 'unknown'}.",
         "",
-        "| rank | policy | overall | " + " | ".join(scenarios) + " |",
-        "|---:|---|---:|" + "---:|" * len(scenarios),
+        "| rank | policy | normalized | overall | " + " | ".join(scenarios) + " |",
+        "|---:|---|---:|---:|" + "---:|" * len(scenarios),
     ]
     for r in ranks:
-        row = [str(r["rank"]), f"`{_label(r['policy'])}`", fmt(r["overall_score_cm"])]
+        norm = r.get("normalized_mean")
+        row = [str(r["rank"]), f"`{_label(r['policy'])}`", fmt(norm, 3), fmt(r["overall_score_cm"])]
         for s in scenarios:
             c = cell[(r["policy"], s)]
             lo, hi = c["ci95_cm"]
@@ -192,6 +217,18 @@ def markdown(
             if c["falls"]:
                 text += f" ({c['falls']} falls)"
             row.append(text)
+        lines.append("| " + " | ".join(row) + " |")
+    lines += [
+        "",
+        "## Normalized scores",
+        "",
+        f"Per scenario: 0 is `{NORMALIZED_ZERO}`, 1 is `{NORMALIZED_ONE}`, from the cell scores above.",
+        "",
+        "| policy | " + " | ".join(scenarios) + " |",
+        "|---|" + "---:|" * len(scenarios),
+    ]
+    for r in ranks:
+        row = [f"`{_label(r['policy'])}`"] + [fmt(cell[(r["policy"], s)].get("normalized"), 3) for s in scenarios]
         lines.append("| " + " | ".join(row) + " |")
     lines += [
         "",
