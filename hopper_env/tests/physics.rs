@@ -421,15 +421,19 @@ fn integral_gain_zero_reproduces_plant_version_1_bit_for_bit() {
     );
 }
 
+/// The recorded alternating run (settings 0.285 / 0.263 m) on `name` under `control`
+/// overrides, as the fixtures of plant versions 2 and 3 hold it: apex heights and speeds.
+fn fly_alternating(name: &str, control: serde_json::Value) -> (Vec<u64>, Vec<u64>) {
+    let sc = scenario_with(name, serde_json::json!({ "control": control }));
+    let (ys, vs, _) = fixture_run(sc, |k| if k % 2 == 0 { 0.285 } else { 0.263 });
+    (ys, vs)
+}
+
 #[test]
 fn no_setting_feedforward_and_the_old_damping_reproduce_plant_version_2_bit_for_bit() {
     let text = include_str!("data/plant_v2_lateral_alternating.json");
     let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
-    let fly = |name: &str, control: serde_json::Value| {
-        let sc = scenario_with(name, serde_json::json!({ "control": control }));
-        let (ys, vs, _) = fixture_run(sc, |k| if k % 2 == 0 { 0.285 } else { 0.263 });
-        (ys, vs)
-    };
+    let fly = fly_alternating;
     for run in fixture["runs"].as_array().unwrap() {
         let name = run["scenario"].as_str().unwrap();
         let (ys, vs) = fly(name, serde_json::json!({"k_ts_l": 0.0, "k_v_att": 10.0}));
@@ -454,11 +458,7 @@ fn version_3_gains_reproduce_plant_version_3_bit_for_bit() {
     // docs/model.md, Foot placement): version 3's values as overrides fly its bits.
     let text = include_str!("data/plant_v3_lateral_alternating.json");
     let fixture: serde_json::Value = serde_json::from_str(text).unwrap();
-    let fly = |name: &str, control: serde_json::Value| {
-        let sc = scenario_with(name, serde_json::json!({ "control": control }));
-        let (ys, vs, _) = fixture_run(sc, |k| if k % 2 == 0 { 0.285 } else { 0.263 });
-        (ys, vs)
-    };
+    let fly = fly_alternating;
     for run in fixture["runs"].as_array().unwrap() {
         let name = run["scenario"].as_str().unwrap();
         let (ys, vs) = fly(name, serde_json::json!({"k_v_att": 20.0, "k_ts_l": 0.65}));
