@@ -5,6 +5,7 @@ given override it, a bad file is one line and exit 2, and a TD3 actor exports ex
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -47,6 +48,12 @@ def test_flags_given_override_the_file_and_the_file_overrides_the_defaults() -> 
     s = settings(args_of("--config", str(cfg), "--timesteps", "512", "--hyper", "gamma=0.9"))
     assert s["timesteps"] == 512 and s["overrides"]["gamma"] == 0.9 and s["eval_every"] == 51
     assert settings(args_of())["overrides"] == {} and "algo" not in settings(args_of())
+    # Every flag reaches the run (a dropped --seed trained on seed 100 instead).
+    s = settings(args_of("--seed", "105", "--eval-seeds", "90,91", "--keep", "last", "--torch-threads", "2"))
+    assert (s["seed"], s["eval_seeds"], s["keep"], s["torch_threads"]) == (105, [90, 91], "last", 2)
+    assert set(s) | {"algo", "scenarios", "timesteps", "n_envs", "action", "residual_scale", "reward_scale"} == {
+        f.name for f in dataclasses.fields(train.TrainConfig)
+    }
 
 
 @pytest.mark.parametrize(

@@ -44,6 +44,7 @@ def settings(args: argparse.Namespace) -> dict[str, Any]:
     out["overrides"] = {**from_file.get("overrides", {}), **hyperparameters(args.hyper or [])}
     timesteps = out.get("timesteps", train.DEFAULT_TIMESTEPS)
     out.update(
+        seed=args.seed,
         out=Path(args.out),
         eval_every=args.eval_every or max(timesteps // 10, 1),
         eval_seeds=args.eval_seeds,
