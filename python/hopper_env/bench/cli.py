@@ -1,4 +1,4 @@
-"""``hopper-bench``: run, sweep, reproduce, score, tune, leaderboard, train and compare.
+"""``hopper-bench``: run, sweep, reproduce, score, tune, leaderboard, train, zoo and compare.
 
 This module declares the commands and their flags and dispatches; each command's body
 is ``main(args)`` of ``bench/commands/<command>.py`` (CONTRIBUTING.md, Adding a command).
@@ -204,6 +204,37 @@ def _train(sub: Any) -> None:
     tr_.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _zoo(sub: Any) -> None:
+    from hopper_env.bench import leaderboard as lb
+    from hopper_env.bench import zoo
+
+    z = sub.add_parser("zoo", help="every hyperparameter file x training seeds (train), then zoo.md over the seeds")
+    z.add_argument("--config", action="append", help="repeatable hyperparameter file (default: configs/rl/*.json)")
+    z.add_argument(
+        "--seeds",
+        type=flags.seeds,
+        default=list(zoo.DEFAULT_SEEDS),
+        help=f"training seeds, each >= {TRAIN_SEED_MIN} (default {','.join(map(str, zoo.DEFAULT_SEEDS))})",
+    )
+    z.add_argument("--out", default="results/learned/zoo", help="default results/learned/zoo")
+    z.add_argument("--resume", action="store_true", help="skip the runs already finished in --out with the same key")
+    z.add_argument("--report-only", action="store_true", help="train nothing; report the finished runs")
+    z.add_argument("--timesteps", type=flags.integer, default=None, help="override every file's budget (smoke tests)")
+    z.add_argument("--n-envs", type=flags.integer, default=None, help="override every file's sub-environments")
+    z.add_argument("--scenario", action="append", help="override the training scenarios (repeatable)")
+    z.add_argument("--eval-seeds", type=flags.seeds, default=None, help="evaluation seeds during training (90-94)")
+    z.add_argument("--hyper", action="append", metavar="KEY=VALUE", help="override a hyperparameter in every file")
+    z.add_argument(
+        "--score-seeds",
+        type=flags.seeds,
+        default=list(lb.DEFAULT_SEEDS),
+        help="held-out seeds the report scores each actor on (default 0-9, the leaderboard's)",
+    )
+    z.add_argument("--workers", type=flags.integer, default=None, help="runs at once (default: one per core)")
+    z.add_argument("--quiet", action="store_true", help="no progress bar while scoring")
+    flags.add_engine_flags(z)
+
+
 def _compare(sub: Any) -> None:
     c = sub.add_parser("compare", help="compare run B against run A on the tracking score (exit 1 when B is worse)")
     c.add_argument("a", help="baseline: summary.json or results directory")
@@ -218,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _OneLineParser(prog="hopper-bench", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     # One entry per command, in the order of --help; its body is commands/<name>.py.
-    for add in (_run, _sweep, _reproduce, _score, _tune, _leaderboard, _train, _compare):
+    for add in (_run, _sweep, _reproduce, _score, _tune, _leaderboard, _train, _zoo, _compare):
         add(sub)
     return p
 

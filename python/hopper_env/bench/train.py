@@ -119,6 +119,8 @@ class TrainConfig:
     progress: bool = True
     #: The hyperparameter file the run was configured from (recorded in train.json).
     config: str | None = None
+    #: The zoo's hash of what decides the run (bench/zoo.py), recorded for ``--resume``.
+    run_key: str | None = None
 
 
 def check(cfg: TrainConfig) -> None:
@@ -381,7 +383,8 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
     selection_seeds = list(cfg.eval_seeds) if cfg.keep == "best" else []
     curve: list[dict[str, Any]] = []
     best: dict[str, Any] = {"mean_cm": math.inf}
-    tmp = Path(tempfile.mkdtemp(prefix=".train-", dir=out))
+    # Outside `out`: a run killed mid-way leaves no folder of checkpoints there.
+    tmp = Path(tempfile.mkdtemp(prefix="hopper-train-"))
     t0 = time.monotonic()
     eval_time = [0.0]
     load_start = os.getloadavg()
@@ -429,7 +432,7 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
         kept = learned.load(best["path"])
         extra = {**header_extra(best["timesteps"]), "train_seeds": final_seeds}
         learned.save(out / "actor.npz", {**kept.header, **extra}, _weights(best["path"]))
-        os.replace(tmp / "best_model.zip", out / "model.zip")
+        atomic_write(out / "model.zip", (tmp / "best_model.zip").read_bytes())
     finally:
         bar.close()
         venv.close()
@@ -444,6 +447,7 @@ def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, 
         "format": "hopper_env.train/1",
         "algorithm": cfg.algo.upper(),
         "config": cfg.config,
+        "run_key": cfg.run_key,
         "hyperparameters": run.hyper,
         "timesteps": int(run.model.num_timesteps),
         "kept": {"rule": cfg.keep, "timesteps": best["timesteps"], "eval_mean_cm": best["mean_cm"]},
