@@ -101,3 +101,14 @@ def resolve_scenario(spec: str | Mapping[str, Any]) -> tuple[str, str]:
         name = spec.get("name", "?") if isinstance(spec, Mapping) else spec
         raise HarnessError(f"scenario '{name}': {e}") from None
     return str(json.loads(text)["name"]), text
+
+
+def draws_from_seed(text: str) -> bool:
+    """Whether a validated scenario (its JSON `text`, from ``resolve_scenario``) draws
+    anything from its seed: a jittered drop height, random targets or any noise. One that
+    does not flies the same episode under every seed (docs/harness.md, Leaderboard,
+    Protocol); tests/env/test_scenarios_seed.py checks this rule against the core."""
+    sc = json.loads(text)
+    jitter = float(sc.get("initial", {}).get("y0_jitter", 0.0)) > 0.0
+    noise = any(float(v) > 0.0 for v in sc.get("noise", {}).values())
+    return jitter or noise or sc.get("random_targets") is not None

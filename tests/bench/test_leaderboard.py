@@ -40,9 +40,11 @@ def test_the_board_has_every_cell_with_its_seeds_and_files(board: Path) -> None:
     assert len(cells) == 6 and doc["seeds"] == [0, 1, 2, 3, 4]
     assert set(doc["scenarios"]) == {"vertical_short", "vertical_noisy"}
     runs = json.loads((board / "summary.json").read_text())["runs"]
-    assert len(runs) == 30
+    # Protocol 2: vertical_short draws nothing from its seed, so it is scored once.
+    assert doc["protocol_version"] == 2 and doc["seed_free_scenarios"] == ["vertical_short"]
+    assert len(runs) == 3 * (5 + 1)
     for c in cells.values():
-        assert c["seeds"] == [0, 1, 2, 3, 4]
+        assert c["seeds"] == ([0] if c["scenario"] == "vertical_short" else [0, 1, 2, 3, 4])
         mine = [
             r["metrics"]["tracking_score_cm"]
             for r in runs
@@ -50,13 +52,13 @@ def test_the_board_has_every_cell_with_its_seeds_and_files(board: Path) -> None:
         ]
         assert c["tracking_score_cm"] == mine
         assert c["score_cm"] == pytest.approx(np.mean(mine), rel=1e-12)
-        lo, hi = c["ci95_cm"]
-        assert lo <= c["score_cm"] <= hi
-    # Noise makes the seeds differ, so the interval has width; without it they agree.
+    # Noise makes the seeds differ, so the interval has width; a single run has none.
     noisy = cells[("exact_td_1d", "vertical_noisy")]
-    assert noisy["ci95_cm"][0] < noisy["ci95_cm"][1]
+    assert noisy["ci95_cm"][0] < noisy["score_cm"] < noisy["ci95_cm"][1]
     plain = cells[("exact_td_1d", "vertical_short")]
-    assert plain["ci95_cm"][0] == plain["ci95_cm"][1] == plain["score_cm"]
+    assert plain["ci95_cm"] == [None, None]
+    md = (board / "leaderboard.md").read_text()
+    assert "vertical_short* |" in md and "scored once, on seed 0" in md
     assert (board / "leaderboard.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -67,7 +69,7 @@ def test_a_fall_ranks_last_whatever_its_raw_error(board: Path) -> None:
     assert [r["overall_score_cm"] for r in ranks] == sorted(r["overall_score_cm"] for r in ranks)
     assert ranks[0]["policy"] == "exact_td_1d" and ranks[-1]["policy"] == "lb_faller:policy"
     faller = [c for c in doc["cells"] if c["policy"] == "lb_faller:policy"]
-    assert all(c["falls"] == 5 and c["hops_lost"] > 0 for c in faller)
+    assert all(c["falls"] == len(c["seeds"]) and c["hops_lost"] > 0 for c in faller)
     md = (board / "leaderboard.md").read_text()
     assert "| 1 | `exact_td_1d` |" in md and "(5 falls)" in md
 
@@ -124,3 +126,48 @@ def test_a_board_without_the_anchors_says_so(board: Path) -> None:
     md = (board / "leaderboard.md").read_text()
     assert "| rank | policy | normalized | overall |" in md and "| 1 | `exact_td_1d` | – |" in md
     assert "## Normalized scores" in md
+
+
+def test_a_zoo_config_is_one_row_with_an_interval_over_training_seeds() -> None:
+    from scipy import stats
+
+    def cell(policy: str, scenario: str, score: float) -> dict[str, object]:
+        return {
+            "policy": policy,
+            "scenario": scenario,
+            "action_mode": "normalized",
+            "seeds": [0, 1],
+            "tracking_score_cm": [score, score],
+            "score_cm": score,
+            "ci95_cm": [score, score],
+            "falls": 0,
+            "hops_lost": 0,
+            "mean_abs_error_cm": score,
+            "mean_rel_error_pct": 1.0,
+            "max_abs_error_cm": score,
+            "clipped_actions": 0,
+            "normalized": 1.0 - score,
+        }
+
+    zoo = [f"learned:results/learned/zoo/ppo_x/seed_{s}/actor.npz" for s in (100, 200, 300)]
+    one = "learned:results/learned/ppo_residual/actor.npz"
+    scores = {"a": [0.5, 0.7, 0.9], "b": [0.2, 0.2, 0.5]}
+    table = [cell(spec, sc, scores[sc][i]) for i, spec in enumerate(zoo) for sc in "ab"]
+    table += [cell(one, sc, 0.6) for sc in "ab"]
+    board, seed_cells = lb.aggregate_zoo(table)
+    assert len(seed_cells) == 6 and {c["policy"] for c in board} == {"zoo:ppo_x", one}
+    row_a = next(c for c in board if c["policy"] == "zoo:ppo_x" and c["scenario"] == "a")
+    x = np.array(scores["a"])
+    half = stats.t.ppf(0.975, 2) * x.std(ddof=1) / np.sqrt(3)
+    assert row_a["score_cm"] == pytest.approx(0.7) and row_a["ci95_cm"] == pytest.approx([0.7 - half, 0.7 + half])
+    assert row_a["normalized"] == pytest.approx(0.3) and row_a["interval"] == "training seeds"
+    ranks = lb.ranking(board, ["a", "b"])
+    zoo_row = next(r for r in ranks if r["policy"] == "zoo:ppo_x")
+    overall = (x + np.array(scores["b"])) / 2
+    assert zoo_row["training_runs"] == 3 and zoo_row["overall_score_cm"] == pytest.approx(overall.mean())
+    lo, hi = zoo_row["overall_ci95_cm"]
+    assert lo < overall.mean() < hi
+    meta = {"command": "c", "seeds": [0, 1], "package_version": "0", "plant_version": 4, "git_commit": None}
+    md = lb.markdown(board, ranks, ["a", "b"], meta, seed_cells)
+    assert "`zoo:ppo_x (3 training seeds)`" in md and "`learned:ppo_residual (1 training seed)`" in md
+    assert "## Zoo actors by training seed" in md and "`zoo:ppo_x/seed_300` | 0.700 | 0.900 | 0.500 |" in md

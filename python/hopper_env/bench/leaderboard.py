@@ -38,6 +38,14 @@ FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
 #: the published controller as printed, 1 the greedy oracle, per scenario.
 NORMALIZED_ZERO = "paper_1d"
 NORMALIZED_ONE = "oracle"
+#: The leaderboard's protocol (docs/harness.md, Leaderboard, Protocol). 1: every
+#: scenario on every seed. 2: a scenario that draws nothing from its seed
+#: (``scenarios.draws_from_seed``) is scored once, on the first seed; zoo actors are
+#: ranked per config with intervals over training seeds.
+PROTOCOL_VERSION = 2
+#: Where the zoo's actors are (``hopper-bench zoo``): ``<config>/seed_<n>/actor.npz``.
+ZOO_DIR = Path("results") / "learned" / "zoo"
+ZOO_PREFIX = "zoo:"
 
 
 def shipped_policies(root: Path) -> list[str]:
@@ -49,7 +57,25 @@ def shipped_policies(root: Path) -> list[str]:
     specs = list(baselines.NAMES)
     specs += [f"tuned:{p.as_posix()}" for p in sorted((root / "results" / "tuned").glob("*.json"))]
     specs += [f"learned:{p.as_posix()}" for p in sorted((root / "results" / "learned").glob("*/actor.npz"))]
+    specs += [f"learned:{p.as_posix()}" for p in sorted((root / ZOO_DIR).glob("*/seed_*/actor.npz"))]
     return specs
+
+
+def zoo_config(spec: str) -> str | None:
+    """The zoo config of a ``learned:.../<config>/seed_<n>/actor.npz`` spec, else None."""
+    kind, _, path = spec.partition(":")
+    p = Path(path)
+    if kind != "learned" or p.name != "actor.npz" or not p.parent.name.startswith("seed_"):
+        return None
+    return p.parent.parent.name if p.parent.parent.parent.name == ZOO_DIR.name else None
+
+
+def scored_seeds(text: str, seeds: Sequence[int]) -> list[int]:
+    """The seeds a scenario (its JSON `text`) is scored on under protocol 2: all of
+    them, or the first alone when it draws nothing from its seed."""
+    from hopper_env.scenarios import draws_from_seed
+
+    return list(seeds) if draws_from_seed(text) else list(seeds[:1])
 
 
 def check_seeds(seeds: Sequence[int], policies: Sequence[Any], specs: Sequence[str]) -> None:
@@ -78,6 +104,8 @@ def metadata(
         "seeds": list(seeds),
         "scenarios": {sc: scenario_hash(texts[sc]) for sc in scenarios},
         "policies": list(specs),
+        "protocol_version": PROTOCOL_VERSION,
+        "seed_free_scenarios": [sc for sc in scenarios if len(scored_seeds(texts[sc], seeds)) == 1],
         "command": command,
         "bootstrap": {
             "confidence": stats.CONFIDENCE,
@@ -145,6 +173,57 @@ def normalize(table: Sequence[dict[str, Any]]) -> None:
         c["normalized"] = None if gap is None or gap <= 1e-9 else (zero - c["score_cm"]) / gap
 
 
+def t_interval(values: Sequence[float]) -> tuple[float, float]:
+    """The 95 % Student-t interval of the mean of `values` over training seeds (a
+    bootstrap of three values says nothing); NaN for fewer than two."""
+    x = np.asarray(values, float)
+    if x.size < 2:
+        return math.nan, math.nan
+    from scipy import stats
+
+    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return float(x.mean()) - half, float(x.mean()) + half
+
+
+def aggregate_zoo(table: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """(board cells, zoo seed cells): each zoo config's actors (one per training seed)
+    become one ``zoo:<config>`` cell per scenario, the mean of the seeds' cell scores
+    with a t-interval over training seeds; the seeds' own cells are returned apart."""
+    board: list[dict[str, Any]] = []
+    by_config: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for c in table:
+        config = zoo_config(c["policy"])
+        if config is None:
+            board.append(c)
+        else:
+            by_config.setdefault((config, c["scenario"]), []).append(c)
+    seed_cells = [c for cs in by_config.values() for c in cs]
+    for (config, scenario), cs in by_config.items():
+        scores = [c["score_cm"] for c in cs]
+        norms = [c["normalized"] for c in cs]
+        board.append(
+            {
+                "policy": ZOO_PREFIX + config,
+                "scenario": scenario,
+                "action_mode": cs[0]["action_mode"],
+                "training_runs": [c["policy"] for c in cs],
+                "seeds": cs[0]["seeds"],
+                "tracking_score_cm": scores,
+                "score_cm": float(np.mean(scores)),
+                "ci95_cm": list(t_interval(scores)),
+                "interval": "training seeds",
+                "falls": sum(c["falls"] for c in cs),
+                "hops_lost": sum(c["hops_lost"] for c in cs),
+                "mean_abs_error_cm": _mean([c["mean_abs_error_cm"] for c in cs]),
+                "mean_rel_error_pct": _mean([c["mean_rel_error_pct"] for c in cs]),
+                "max_abs_error_cm": max(c["max_abs_error_cm"] for c in cs),
+                "clipped_actions": sum(c["clipped_actions"] for c in cs),
+                "normalized": None if any(n is None for n in norms) else float(np.mean(norms)),
+            }
+        )
+    return board, seed_cells
+
+
 def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> list[dict[str, Any]]:
     """Policies by the mean of their cell scores over `scenarios` (best first); ties keep
     the order of the policy list."""
@@ -156,27 +235,39 @@ def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> lis
         overall = float(np.mean([cs[s]["score_cm"] for s in scenarios]))
         normalized = [x for x in (cs[s].get("normalized") for s in scenarios) if x is not None]
         norm_mean = float(np.mean(normalized)) if len(normalized) == len(scenarios) else None
-        rows.append(
-            {
-                "policy": policy,
-                "overall_score_cm": overall,
-                "normalized_mean": norm_mean,
-                "falls": sum(cs[s]["falls"] for s in scenarios),
-                "clipped_actions": sum(cs[s]["clipped_actions"] for s in scenarios),
-            }
-        )
+        row = {
+            "policy": policy,
+            "overall_score_cm": overall,
+            "normalized_mean": norm_mean,
+            "falls": sum(cs[s]["falls"] for s in scenarios),
+            "clipped_actions": sum(cs[s]["clipped_actions"] for s in scenarios),
+        }
+        runs = cs[scenarios[0]].get("training_runs")
+        if runs:
+            # Per training seed: its overall, the mean over the scenarios of its cells.
+            per_seed = np.mean([cs[s]["tracking_score_cm"] for s in scenarios], axis=0)
+            row.update(training_runs=len(runs), overall_ci95_cm=list(t_interval(per_seed.tolist())))
+        rows.append(row)
     rows.sort(key=lambda r: r["overall_score_cm"])
     for i, r in enumerate(rows, 1):
         r["rank"] = i
     return rows
 
 
-def _label(spec: str) -> str:
-    """A short row label: a file policy by its file, a baseline by its name."""
+def _label(spec: str, runs: int | None = None) -> str:
+    """A short row label: a file policy by its file, a baseline by its name; a learned
+    or tuned row says how many training runs it stands for (`runs`, default one)."""
     kind, _, path = spec.partition(":")
+    if kind == ZOO_PREFIX[:-1]:
+        n = runs or 1
+        return f"{spec} ({n} training seed{'s' if n > 1 else ''})"
     if kind in ("tuned", "learned") and path:
         p = Path(path)
-        return f"{kind}:{p.parent.name if p.name == 'actor.npz' else p.stem}"
+        config = zoo_config(spec)
+        if config is not None:
+            return f"zoo:{config}/{p.parent.name}"
+        name = p.parent.name if p.name == "actor.npz" else p.stem
+        return f"{kind}:{name} (1 {'training seed' if kind == 'learned' else 'tuning run'})"
     return spec
 
 
@@ -185,18 +276,26 @@ def markdown(
     ranks: Sequence[Mapping[str, Any]],
     scenarios: Sequence[str],
     meta: Mapping[str, Any],
+    seed_cells: Sequence[Mapping[str, Any]] = (),
 ) -> str:
     cell = {(c["policy"], c["scenario"]): c for c in table}
     seeds = meta["seeds"]
+    seed_free = set(meta.get("seed_free_scenarios", ()))
+    heads = [f"{s}*" if s in seed_free else s for s in scenarios]
     lines = [
         "# Leaderboard",
         "",
-        f"Generated by `{meta['command']}` (docs/harness.md, Leaderboard). Tracking score",
+        f"Generated by `{meta['command']}` (docs/harness.md, Leaderboard), protocol "
+        f"{meta.get('protocol_version', 1)}. Tracking score",
         "(cm; docs/ci.md, Tracking score): the mean absolute apex error over the scored hops,",
         "every hop lost to a fall charged 100 cm; each cell is the mean over seeds "
         f"{seeds_text(seeds)} with its 95 % bootstrap interval",
-        "in brackets (a single value where every seed gives the same run), and `(N falls)`",
-        "when any seed fell. Ranked by the mean of the cell scores over the scenarios.",
+        "in brackets, and `(N falls)` when any seed fell. A scenario marked `*` draws nothing from",
+        f"its seed (no noise, jitter or random targets): it is scored once, on seed {seeds[0]}, and its",
+        "cells have no interval. A `zoo:` row is a hyperparameter file trained from several seeds",
+        "(`hopper-bench zoo`): its cells are the mean over the training seeds of each actor's cell,",
+        "in brackets the 95 % Student-t interval over training seeds; other learned and tuned",
+        "rows are one training run. Ranked by the mean of the cell scores over the scenarios.",
         f"`normalized`: the mean over the scenarios of (score(`{NORMALIZED_ZERO}`) - score) /",
         f"(score(`{NORMALIZED_ZERO}`) - score(`{NORMALIZED_ONE}`)), per scenario below: 0 is the",
         "paper's controller as printed, 1 the greedy oracle (not an upper bound: a",
@@ -204,16 +303,21 @@ def markdown(
         f"hopper_env {meta['package_version']}, plant version {meta['plant_version']}, "
         f"commit {meta['git_commit'] or 'unknown'}.",
         "",
-        "| rank | policy | normalized | overall | " + " | ".join(scenarios) + " |",
+        "| rank | policy | normalized | overall | " + " | ".join(heads) + " |",
         "|---:|---|---:|---:|" + "---:|" * len(scenarios),
     ]
     for r in ranks:
         norm = r.get("normalized_mean")
-        row = [str(r["rank"]), f"`{_label(r['policy'])}`", fmt(norm, 3), fmt(r["overall_score_cm"])]
+        overall = fmt(r["overall_score_cm"])
+        if "overall_ci95_cm" in r:
+            overall += f" [{fmt(r['overall_ci95_cm'][0])}, {fmt(r['overall_ci95_cm'][1])}]"
+        label = _label(r["policy"], r.get("training_runs"))
+        row = [str(r["rank"]), f"`{label}`", fmt(norm, 3), overall]
         for s in scenarios:
             c = cell[(r["policy"], s)]
             lo, hi = c["ci95_cm"]
-            text = fmt(c["score_cm"]) if lo == hi else f"{fmt(c['score_cm'])} [{fmt(lo)}, {fmt(hi)}]"
+            same = lo == hi or (math.isnan(lo) and math.isnan(hi))
+            text = fmt(c["score_cm"]) if same else f"{fmt(c['score_cm'])} [{fmt(lo)}, {fmt(hi)}]"
             if c["falls"]:
                 text += f" ({c['falls']} falls)"
             row.append(text)
@@ -228,7 +332,8 @@ def markdown(
         "|---|" + "---:|" * len(scenarios),
     ]
     for r in ranks:
-        row = [f"`{_label(r['policy'])}`"] + [fmt(cell[(r["policy"], s)].get("normalized"), 3) for s in scenarios]
+        row = [f"`{_label(r['policy'], r.get('training_runs'))}`"]
+        row += [fmt(cell[(r["policy"], s)].get("normalized"), 3) for s in scenarios]
         lines.append("| " + " | ".join(row) + " |")
     lines += [
         "",
@@ -241,12 +346,32 @@ def markdown(
         "|---|" + "---:|" * len(scenarios),
     ]
     for r in ranks:
-        row = [f"`{_label(r['policy'])}`"]
+        row = [f"`{_label(r['policy'], r.get('training_runs'))}`"]
         for s in scenarios:
             c = cell[(r["policy"], s)]
             row.append(f"{fmt(c['mean_abs_error_cm'])} / {fmt(c['mean_rel_error_pct'], 2)} / {c['clipped_actions']}")
         lines.append("| " + " | ".join(row) + " |")
-    labels = {_label(r["policy"]): r["policy"] for r in ranks if _label(r["policy"]) != r["policy"]}
+    if seed_cells:
+        by_seed = {(c["policy"], c["scenario"]): c for c in seed_cells}
+        lines += [
+            "",
+            "## Zoo actors by training seed",
+            "",
+            "Each `zoo:` row's actors, one per training seed (`results/learned/zoo/<config>/seed_<n>/`).",
+            "",
+            "| actor | overall | " + " | ".join(heads) + " |",
+            "|---|---:|" + "---:|" * len(scenarios),
+        ]
+        for spec in dict.fromkeys(c["policy"] for c in seed_cells):
+            cs = [by_seed[(spec, s)] for s in scenarios]
+            row = [f"`{_label(spec)}`", fmt(float(np.mean([c["score_cm"] for c in cs])))]
+            row += [fmt(c["score_cm"]) + (f" ({c['falls']} falls)" if c["falls"] else "") for c in cs]
+            lines.append("| " + " | ".join(row) + " |")
+    labels = {
+        _label(r["policy"]): r["policy"]
+        for r in ranks
+        if _label(r["policy"]) != r["policy"] and not r["policy"].startswith(ZOO_PREFIX)
+    }
     if labels:
         lines += ["", "Policy files: " + ", ".join(f"`{k}` = `{v}`" for k, v in labels.items()) + "."]
     return "\n".join(lines) + "\n"
@@ -291,7 +416,8 @@ def figure(table: Sequence[Mapping[str, Any]], ranks: Sequence[Mapping[str, Any]
             text = f"{c['score_cm']:.3g}" + (f"\n{c['falls']} falls" if c["falls"] else "")
             ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if data[i, j] > 1.0 else "black")
     ax.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right", fontsize=8)
-    ax.set_yticks(range(len(ranks)), [f"{r['rank']}. {_label(r['policy'])}" for r in ranks], fontsize=8)
+    ticks = [f"{r['rank']}. {_label(r['policy'], r.get('training_runs'))}" for r in ranks]
+    ax.set_yticks(range(len(ranks)), ticks, fontsize=8)
     fig.colorbar(im, ax=ax, label="tracking score, cm (log scale)")
     ax.set_title("Tracking score by policy and scenario (mean over held-out seeds)", fontsize=9)
     fig.tight_layout()
@@ -302,9 +428,18 @@ def figure(table: Sequence[Mapping[str, Any]], ranks: Sequence[Mapping[str, Any]
 
 
 def leaderboard_json(
-    table: Sequence[Mapping[str, Any]], ranks: Sequence[Mapping[str, Any]], meta: Mapping[str, Any]
+    table: Sequence[Mapping[str, Any]],
+    ranks: Sequence[Mapping[str, Any]],
+    meta: Mapping[str, Any],
+    seed_cells: Sequence[Mapping[str, Any]] = (),
 ) -> str:
     from hopper_env.bench.output import strict_json
 
-    doc = {"format": "hopper_env.leaderboard/1", **meta, "ranking": list(ranks), "cells": list(table)}
+    doc = {
+        "format": "hopper_env.leaderboard/1",
+        **meta,
+        "ranking": list(ranks),
+        "cells": list(table),
+        "zoo_seed_cells": list(seed_cells),
+    }
     return json.dumps(strict_json(doc), indent=2, allow_nan=False) + "\n"

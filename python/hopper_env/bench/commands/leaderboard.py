@@ -33,7 +33,9 @@ def main(args: argparse.Namespace) -> int:
         raise HarnessError(f"two --scenario files are both named '{twice}'; the board keys scenarios by name")
     policies = [preflight(s) for s in specs]
     lb.check_seeds(args.seeds, policies, specs)
-    jobs = [(sc, spec, seed) for spec in specs for sc in specs_sc for seed in args.seeds]
+    # Protocol 2: a scenario that draws nothing from its seed is scored once.
+    per_sc = {sc: lb.scored_seeds(texts[name], args.seeds) for sc, name in zip(specs_sc, scenarios)}
+    jobs = [(sc, spec, seed) for spec in specs for sc in specs_sc for seed in per_sc[sc]]
     out = Path(args.out)
     with locked(out, check_out):
         results = run_many(
@@ -44,15 +46,15 @@ def main(args: argparse.Namespace) -> int:
             engine=args.engine,
             address=args.address,
         )
-        table = lb.cells(results)
+        table, seed_cells = lb.aggregate_zoo(lb.cells(results))
         ranks = lb.ranking(table, scenarios)
         command = lb.command_line(args.policy or [], args.no_shipped, args.scenario, args.seeds)
         meta = lb.metadata(args.seeds, scenarios, texts, specs, command)
         files, _ = result_files(results, per_hop=False)
         files.update(
             {
-                "leaderboard.md": lb.markdown(table, ranks, scenarios, meta),
-                "leaderboard.json": lb.leaderboard_json(table, ranks, meta),
+                "leaderboard.md": lb.markdown(table, ranks, scenarios, meta, seed_cells),
+                "leaderboard.json": lb.leaderboard_json(table, ranks, meta, seed_cells),
                 "leaderboard.png": lb.figure(table, ranks, scenarios),
             }
         )
@@ -60,6 +62,6 @@ def main(args: argparse.Namespace) -> int:
     warn_clipped(results)
     for r in ranks[:5]:
         print(f"{r['rank']}. {r['policy']}: {fmt(r['overall_score_cm'])} cm, falls {r['falls']}")
-    grid = f"{len(specs)} policies x {len(scenarios)} scenarios x {len(args.seeds)} seeds"
+    grid = f"{len(specs)} policies x {len(scenarios)} scenarios, {len(jobs)} episodes"
     print(f"wrote {out}: {', '.join(lb.FILES)}, summary.json ({grid})")
     return 0

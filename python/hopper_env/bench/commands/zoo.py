@@ -64,8 +64,12 @@ def _report(args: argparse.Namespace, runs: list[zoo.Run], out: Path) -> None:
     all_specs = anchors + specs
     policies = [preflight(s) for s in all_specs]
     lb.check_seeds(args.score_seeds, policies, all_specs)
+    from hopper_env.scenarios import resolve_scenario
+
     scenarios = list(lb.SCENARIOS)
-    jobs = [(sc, spec, s) for spec in all_specs for sc in scenarios for s in args.score_seeds]
+    # As the leaderboard's protocol: a scenario that draws nothing from its seed is scored once.
+    per_sc = {sc: lb.scored_seeds(resolve_scenario(sc)[1], args.score_seeds) for sc in scenarios}
+    jobs = [(sc, spec, s) for spec in all_specs for sc in scenarios for s in per_sc[sc]]
     results = run_many(jobs, workers=args.workers, progress=not args.quiet, engine=args.engine, address=args.address)
     per = zoo.held_out_scores(results, scenarios)
     held_out = {r.label(): per[spec] for r, spec in zip(runs, specs)}
