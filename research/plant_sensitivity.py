@@ -567,7 +567,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         Path(a.out),
         cmd,
         leaderboard_policies(),
-        lb.SCENARIOS,
+        # Protocol 1's scenarios, those of the committed plant_sensitivity.md: without a
+        # seeded drop height, on which every variant's ranking was measured.
+        lb.SCENARIOS_V1,
         lb.DEFAULT_SEEDS,
         workers=a.workers,
         progress=not a.quiet,

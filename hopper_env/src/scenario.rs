@@ -174,7 +174,7 @@ fn default_action_high() -> f64 {
 pub const MAX_TOTAL_HOPS: u32 = 1_000_000;
 
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
-pub const BUILTIN: [(&str, &str); 17] = [
+pub const BUILTIN: [(&str, &str); 21] = [
     ("vertical", include_str!("../../configs/vertical.json")),
     (
         "lateral_050",
@@ -199,6 +199,22 @@ pub const BUILTIN: [(&str, &str); 17] = [
     (
         "vertical_mismatch",
         include_str!("../../configs/vertical_mismatch.json"),
+    ),
+    (
+        "vertical_seeded",
+        include_str!("../../configs/vertical_seeded.json"),
+    ),
+    (
+        "lateral_050_seeded",
+        include_str!("../../configs/lateral_050_seeded.json"),
+    ),
+    (
+        "lateral_045_seeded",
+        include_str!("../../configs/lateral_045_seeded.json"),
+    ),
+    (
+        "vertical_mismatch_seeded",
+        include_str!("../../configs/vertical_mismatch_seeded.json"),
     ),
     (
         "lateral_050_gauge",

@@ -136,3 +136,48 @@ def test_a_lost_worker_is_retried_then_named_and_the_finished_cells_kept(
         "vertical_short__paper_1d__seed0.json",
         "vertical_short__paper_1d__seed1.json",
     ]
+
+
+#: Fields of train.json that record the run's time and machine, not what it learnt.
+VOLATILE = ("wall_time_s", "eval_time_s", "steps_per_s", "machine", "git_commit", "versions")
+
+
+def test_zoo_on_ray_trains_the_local_engines_actors(local_ray: None, tmp_path: Path) -> None:
+    import numpy as np
+
+    config = str(ROOT / "configs" / "rl" / "ppo_normalized.json")
+    tiny = ["--config", config, "--seeds", "100,200", "--timesteps", "300", "--n-envs", "2"]
+    tiny += ["--hyper", "n_steps=64", "--hyper", "batch_size=64"]
+    tiny += [
+        "--scenario",
+        "vertical_short",
+        "--eval-seeds",
+        "90",
+        "--score-seeds",
+        "0-4",
+        "--score-scenario",
+        "vertical_short",
+        "--score-scenario",
+        "vertical_noisy",
+        "--quiet",
+    ]
+    for engine in ("local", "ray"):
+        workers = ["--workers", "1"] if engine == "local" else []
+        assert main(["zoo", *tiny, *workers, "--engine", engine, "--out", str(tmp_path / engine)]) == 0
+    for seed in (100, 200):
+        a, b = (tmp_path / e / "ppo_normalized" / f"seed_{seed}" for e in ("local", "ray"))
+        with np.load(a / "actor.npz") as za, np.load(b / "actor.npz") as zb:
+            assert za.files == zb.files and all(np.array_equal(za[k], zb[k]) for k in za.files)
+        ta, tb = (json.loads((d / "train.json").read_text()) for d in (a, b))
+        assert {k: v for k, v in ta.items() if k not in VOLATILE} == {k: v for k, v in tb.items() if k not in VOLATILE}
+        ca, cb = ((d / "learning_curve.csv").read_text().splitlines() for d in (a, b))
+        drop_wall = (
+            [[x for i, x in enumerate(line.split(",")) if i != 1] for line in ca],
+            [[x for i, x in enumerate(line.split(",")) if i != 1] for line in cb],
+        )
+        assert drop_wall[0] == drop_wall[1]
+    za_doc, zb_doc = (json.loads((tmp_path / e / "zoo.json").read_text()) for e in ("local", "ray"))
+    assert (
+        za_doc["configs"]["ppo_normalized"]["overall_score_cm"]
+        == zb_doc["configs"]["ppo_normalized"]["overall_score_cm"]
+    )

@@ -150,7 +150,7 @@ def _train(sub: Any) -> None:
     tr_.add_argument(
         "--scenario",
         action="append",
-        help="repeatable; sub-environments are split over them (default: the six leaderboard scenarios)",
+        help="repeatable; sub-environments are split over them (default: the leaderboard's six, drop not seeded)",
     )
     tr_.add_argument(
         "--timesteps",
@@ -229,6 +229,11 @@ def _zoo(sub: Any) -> None:
         type=flags.seeds,
         default=list(lb.DEFAULT_SEEDS),
         help="held-out seeds the report scores each actor on (default 0-9, the leaderboard's)",
+    )
+    z.add_argument(
+        "--score-scenario",
+        action="append",
+        help="a scenario the report scores on, repeatable (default: the leaderboard's six; others for smoke tests)",
     )
     z.add_argument("--workers", type=flags.integer, default=None, help="runs at once (default: one per core)")
     z.add_argument("--quiet", action="store_true", help="no progress bar while scoring")

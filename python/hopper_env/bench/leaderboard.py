@@ -24,8 +24,18 @@ from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import check_held_out, seeds_text
 from hopper_env.bench.stats import bootstrap_ci
 
-#: The scenarios of the leaderboard, in column order (docs/harness.md, Leaderboard).
-SCENARIOS = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertical_mismatch", "random_targets")
+#: The scenarios of the leaderboard, in column order (docs/harness.md, Leaderboard,
+#: Protocol): each draws from its seed, the paper's runs through a seeded drop height.
+SCENARIOS = (
+    "vertical_seeded",
+    "lateral_050_seeded",
+    "lateral_045_seeded",
+    "vertical_noisy",
+    "vertical_mismatch_seeded",
+    "random_targets",
+)
+#: Protocol 1's scenarios: the four without the suffix drew nothing from their seed.
+SCENARIOS_V1 = ("vertical", "lateral_050", "lateral_045", "vertical_noisy", "vertical_mismatch", "random_targets")
 #: Scored seeds by default: held out from every tuning and training run (those use 100+).
 DEFAULT_SEEDS = tuple(range(10))
 #: Fewest seeds a leaderboard accepts: an interval from fewer says little.
@@ -39,9 +49,10 @@ FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
 NORMALIZED_ZERO = "paper_1d"
 NORMALIZED_ONE = "oracle"
 #: The leaderboard's protocol (docs/harness.md, Leaderboard, Protocol). 1: every
-#: scenario on every seed. 2: a scenario that draws nothing from its seed
-#: (``scenarios.draws_from_seed``) is scored once, on the first seed; zoo actors are
-#: ranked per config with intervals over training seeds.
+#: scenario on every seed. 2: every default scenario draws from its seed (`SCENARIOS`);
+#: a given one that draws nothing from it (``scenarios.draws_from_seed``) is scored
+#: once, on the first seed; zoo actors are ranked per config with intervals over
+#: training seeds.
 PROTOCOL_VERSION = 2
 #: Where the zoo's actors are (``hopper-bench zoo``): ``<config>/seed_<n>/actor.npz``.
 ZOO_DIR = Path("results") / "learned" / "zoo"

@@ -28,7 +28,7 @@ import numpy as np
 from hopper_env.bench import extras
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require_rl
-from hopper_env.bench.leaderboard import SCENARIOS as LEADERBOARD_SCENARIOS
+from hopper_env.bench.leaderboard import SCENARIOS_V1
 from hopper_env.bench.output import atomic_write
 from hopper_env.bench.policies import describe
 from hopper_env.bench.provenance import git_commit, scenario_hash, versions
@@ -41,8 +41,9 @@ if TYPE_CHECKING:
     from hopper_env.learned import EnvSpec
 
 ALGOS = ("ppo", "sac", "td3")
-#: Default training and evaluation scenarios: the leaderboard's.
-DEFAULT_SCENARIOS = LEADERBOARD_SCENARIOS
+#: Default training and evaluation scenarios: the leaderboard's without the seeded drop
+#: height (protocol 1's), so that no held-out episode is a training one.
+DEFAULT_SCENARIOS = SCENARIOS_V1
 #: Evaluation seeds: from the scored range 0-99 but above the leaderboard's 0-9, so
 #: that the held-out leaderboard seeds are never seen, in training or in selection.
 DEFAULT_EVAL_SEEDS = (90, 91, 92, 93, 94)
@@ -406,7 +407,7 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
         eval_time[0] += time.monotonic() - te
         bar.set_postfix(eval_cm=f"{res['mean_cm']:.3f}", best_cm=f"{best['mean_cm']:.3f}")
 
-    bar = extras.progress(cfg.timesteps, cfg.progress, "step", "train")
+    bar = extras.progress(cfg.timesteps, cfg.progress, "hop", "train")  # tqdm: hops/s, time left
 
     class Progress(BaseCallback):  # type: ignore[misc,unused-ignore]
         def __init__(self) -> None:

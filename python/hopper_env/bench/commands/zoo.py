@@ -66,10 +66,12 @@ def _report(args: argparse.Namespace, runs: list[zoo.Run], out: Path) -> None:
     lb.check_seeds(args.score_seeds, policies, all_specs)
     from hopper_env.scenarios import resolve_scenario
 
-    scenarios = list(lb.SCENARIOS)
+    given = list(dict.fromkeys(args.score_scenario or lb.SCENARIOS))
+    resolved = [resolve_scenario(sc) for sc in given]
+    scenarios = [name for name, _ in resolved]  # results are keyed by the scenario's name
     # As the leaderboard's protocol: a scenario that draws nothing from its seed is scored once.
-    per_sc = {sc: lb.scored_seeds(resolve_scenario(sc)[1], args.score_seeds) for sc in scenarios}
-    jobs = [(sc, spec, s) for spec in all_specs for sc in scenarios for s in per_sc[sc]]
+    per_sc = {sc: lb.scored_seeds(text, args.score_seeds) for sc, (_, text) in zip(given, resolved)}
+    jobs = [(sc, spec, s) for spec in all_specs for sc in given for s in per_sc[sc]]
     results = run_many(jobs, workers=args.workers, progress=not args.quiet, engine=args.engine, address=args.address)
     per = zoo.held_out_scores(results, scenarios)
     held_out = {r.label(): per[spec] for r, spec in zip(runs, specs)}
@@ -103,5 +105,6 @@ def command_line(args: argparse.Namespace) -> str:
     if args.eval_seeds is not None:
         parts.append(f"--eval-seeds {seeds_text(args.eval_seeds)}")
     parts += [f"--hyper {h}" for h in args.hyper or ()]
+    parts += [f"--score-scenario {s}" for s in args.score_scenario or ()]
     parts.append(f"--out {args.out}")
     return " ".join(parts)
