@@ -51,7 +51,7 @@ DEFAULT_RESIDUAL_SCALE = 0.002
 #: The environment version trained in (docs/environment.md, Versions).
 ENV_VERSION = 1
 RESIDUAL_BASE = "exact_td_1d"
-#: About 11 min of PPO on the shared 2-core machine (docs/harness.md, Learned controllers).
+#: 7.7 min of PPO at load 1.9 on 2 cores (docs/harness.md, Learned controllers, Wall time).
 DEFAULT_TIMESTEPS = 700_000
 DEFAULT_REWARD_SCALE = TRAIN_REWARD_SCALE
 #: Hyperparameters by algorithm (SB3 keyword arguments); ``--gamma`` etc. override.
