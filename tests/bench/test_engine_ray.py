@@ -157,8 +157,6 @@ def test_zoo_on_ray_trains_the_local_engines_actors(local_ray: None, tmp_path: P
         "0-4",
         "--score-scenario",
         "vertical_short",
-        "--score-scenario",
-        "vertical_noisy",
         "--quiet",
     ]
     for engine in ("local", "ray"):

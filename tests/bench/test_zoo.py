@@ -27,8 +27,6 @@ TINY += [
     "0-4",
     "--score-scenario",
     "vertical_short",
-    "--score-scenario",
-    "vertical_noisy",
     "--workers",
     "1",
     "--quiet",

@@ -243,17 +243,28 @@ def reach(curve: Sequence[Mapping[str, float]], limit: float) -> tuple[float, fl
     return None
 
 
+def eval_seeds_of(run: Run, out: Path) -> tuple[int, ...]:
+    """The evaluation seeds `run`'s learning curve was measured on (its train.json)."""
+    return tuple(json.loads((run.directory(out) / "train.json").read_text())["eval_seeds"])
+
+
 def summarize(
-    runs: Sequence[Run], out: Path, held_out: Mapping[str, Mapping[str, Any]], anchors: Mapping[str, Any]
+    runs: Sequence[Run],
+    out: Path,
+    held_out: Mapping[str, Mapping[str, Any]],
+    anchors: Mapping[str, Any],
+    reference: Mapping[tuple[int, ...], float],
 ) -> dict[str, Any]:
     """The zoo document: per config, each seed's training record and held-out scores,
-    their mean and t-interval over training seeds, sample efficiency and curves."""
+    their mean and t-interval over training seeds, sample efficiency (against
+    `reference`: the upper anchor's `EFFICIENCY_SCENARIO` score by evaluation seeds)
+    and curves."""
     configs: dict[str, dict[str, Any]] = {}
     for run in runs:
         d = run.directory(out)
         doc = json.loads((d / "train.json").read_text())
         curve = read_curve(d / "learning_curve.csv")
-        oracle = doc["eval_baselines"]["oracle"]["per_scenario_cm"].get(EFFICIENCY_SCENARIO)
+        oracle = reference.get(tuple(doc["eval_seeds"]))
         eff = {f"{k:g}x": (reach(curve, k * oracle) if oracle is not None else None) for k in THRESHOLDS}
         c = configs.setdefault(
             run.config,
@@ -294,7 +305,8 @@ def summarize(
                 "hops_mean": float(np.mean([h["hops"] for h in hit])) if hit else None,
                 "wall_s_mean": float(np.mean([h["wall_s"] for h in hit])) if hit else None,
             }
-    return {"configs": configs, "anchors": dict(anchors)}
+    refs = [{"eval_seeds": list(k), "score_cm": v} for k, v in reference.items()]
+    return {"configs": configs, "anchors": dict(anchors), "efficiency_reference": refs}
 
 
 def held_out_scores(results: Sequence[Any], scenarios: Sequence[str]) -> dict[str, dict[str, Any]]:
@@ -315,6 +327,9 @@ def held_out_scores(results: Sequence[Any], scenarios: Sequence[str]) -> dict[st
 def markdown(doc: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
     seeds = seeds_text(meta["eval_seeds"])
     a = doc["anchors"]
+    refs = ", ".join(
+        f"{fmt(r['score_cm'])} cm on seeds {seeds_text(r['eval_seeds'])}" for r in doc["efficiency_reference"]
+    )
     lines = [
         "# Zoo: learned controllers over training seeds",
         "",
@@ -356,10 +371,12 @@ def markdown(doc: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
         "",
         f"Hops (and training wall time, s, evaluations included) until the learning curve's "
         f"`{EFFICIENCY_SCENARIO}` score on the",
-        f"evaluation seeds first falls to {' and '.join(f'{t:g}x' for t in THRESHOLDS)} the oracle's "
-        "on the same seeds; means over the training seeds that reach it.",
+        f"evaluation seeds first falls to {' and '.join(f'{t:g}x' for t in THRESHOLDS)} "
+        f"`{lb.NORMALIZED_ONE}`'s on the same seeds "
+        f"({refs}); "
+        "means over the training seeds that reach it.",
         "",
-        "| config | " + " | ".join(f"{t:g}x oracle: reached / hops / wall" for t in THRESHOLDS) + " |",
+        "| config | " + " | ".join(f"{t:g}x: reached / hops / wall" for t in THRESHOLDS) + " |",
         "|---|" + "---:|" * len(THRESHOLDS),
     ]
     for name, c in order:

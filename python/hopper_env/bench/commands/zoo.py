@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hopper_env.bench import leaderboard as lb
 from hopper_env.bench import zoo
 from hopper_env.bench.commands.common import preflight
@@ -75,7 +77,13 @@ def _report(args: argparse.Namespace, runs: list[zoo.Run], out: Path) -> None:
     results = run_many(jobs, workers=args.workers, progress=not args.quiet, engine=args.engine, address=args.address)
     per = zoo.held_out_scores(results, scenarios)
     held_out = {r.label(): per[spec] for r, spec in zip(runs, specs)}
-    doc = zoo.summarize(runs, out, held_out, {a: per[a] for a in anchors})
+    # Sample efficiency's reference: the upper anchor on the curves' own evaluation seeds.
+    reference: dict[tuple[int, ...], float] = {}
+    for seeds in dict.fromkeys(zoo.eval_seeds_of(r, out) for r in runs):
+        ref_jobs = [(zoo.EFFICIENCY_SCENARIO, lb.NORMALIZED_ONE, s) for s in seeds]
+        rs = run_many(ref_jobs, workers=args.workers, progress=False, engine=args.engine, address=args.address)
+        reference[seeds] = float(np.mean([r.metrics["tracking_score_cm"] for r in rs]))
+    doc = zoo.summarize(runs, out, held_out, {a: per[a] for a in anchors}, reference)
     meta = {
         "command": command_line(args),
         "train_seeds": list(args.seeds),
