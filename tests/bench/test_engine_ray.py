@@ -153,6 +153,8 @@ def test_zoo_on_ray_trains_the_local_engines_actors(local_ray: None, tmp_path: P
         "vertical_short",
         "--eval-seeds",
         "90",
+        "--eval-every",
+        "256",
         "--score-seeds",
         "0-4",
         "--score-scenario",

@@ -20,7 +20,18 @@ ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = [str(ROOT / "configs" / "rl" / f"{c}.json") for c in ("ppo_normalized", "ppo_residual")]
 SEEDS = "100,200"
 #: 300 hops on 2 sub-environments of the 20-hop scenario in rollouts of 128, evaluated on seed 90.
-TINY = ["--timesteps", "300", "--n-envs", "2", "--scenario", "vertical_short", "--eval-seeds", "90"]
+TINY = [
+    "--timesteps",
+    "300",
+    "--n-envs",
+    "2",
+    "--scenario",
+    "vertical_short",
+    "--eval-seeds",
+    "90",
+    "--eval-every",
+    "256",
+]
 TINY += ["--hyper", "n_steps=64", "--hyper", "batch_size=64"]
 TINY += [
     "--score-seeds",

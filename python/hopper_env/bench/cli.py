@@ -223,6 +223,7 @@ def _zoo(sub: Any) -> None:
     z.add_argument("--n-envs", type=flags.integer, default=None, help="override every file's sub-environments")
     z.add_argument("--scenario", action="append", help="override the training scenarios (repeatable)")
     z.add_argument("--eval-seeds", type=flags.seeds, default=None, help="evaluation seeds during training (90-94)")
+    z.add_argument("--eval-every", type=flags.integer, default=None, help="hops between evaluations (a tenth)")
     z.add_argument("--hyper", action="append", metavar="KEY=VALUE", help="override a hyperparameter in every file")
     z.add_argument(
         "--score-seeds",

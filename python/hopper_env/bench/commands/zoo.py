@@ -29,7 +29,12 @@ def main(args: argparse.Namespace) -> int:
     require("zoo's report needs scipy and matplotlib", "ci", "matplotlib", "scipy")
     overrides: dict[str, Any] = {
         k: v
-        for k, v in {"timesteps": args.timesteps, "n_envs": args.n_envs, "scenarios": args.scenario}.items()
+        for k, v in {
+            "timesteps": args.timesteps,
+            "n_envs": args.n_envs,
+            "scenarios": args.scenario,
+            "eval_every": args.eval_every,
+        }.items()
         if v is not None
     }
     if args.eval_seeds is not None:
@@ -106,7 +111,7 @@ def command_line(args: argparse.Namespace) -> str:
     parts = ["hopper-bench zoo"] + [f"--config {c}" for c in args.config or ()]
     if list(args.seeds) != list(zoo.DEFAULT_SEEDS):
         parts.append(f"--seeds {seeds_text(args.seeds)}")
-    for flag, v in (("--timesteps", args.timesteps), ("--n-envs", args.n_envs)):
+    for flag, v in (("--timesteps", args.timesteps), ("--n-envs", args.n_envs), ("--eval-every", args.eval_every)):
         if v is not None:
             parts.append(f"{flag} {v}")
     parts += [f"--scenario {s}" for s in args.scenario or ()]
