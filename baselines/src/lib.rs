@@ -11,6 +11,7 @@
 //! | `exact_td_1d` | [`ExactTd1d`] | 1-D model, measured apex, exact touch-down fixed point |
 //! | `exact_td_2d` | [`ExactTd2d`] | 2-D model, measured apex, exact touch-down fixed point |
 //! | `oracle`      | [`oracle_setting`] | root-finds the setting on a copy of the simulator |
+//! | `oracle_lookahead` | [`oracle_lookahead_setting`] | searches this hop's setting over the next [`LOOKAHEAD_HORIZON`] hops |
 //! | `paper_1d_*`, `paper_2d_*` | [`PaperReading`] | the paper's models under another reading, [`READINGS`] |
 //!
 //! Angles: observations use the simulator's convention (docs/model.md, Bodies and geometry); the 2-D models convert to the
@@ -24,6 +25,7 @@
 pub mod angles;
 pub mod exact;
 pub mod fixed;
+pub mod lookahead;
 pub mod model;
 pub mod oracle;
 pub mod paper;
@@ -38,8 +40,12 @@ pub use angles::{paper_angle_from_spec, spec_angle_from_paper};
 pub use exact::{ExactTd1d, ExactTd2d};
 pub use fixed::Fixed;
 pub use hopper_env::Observation;
+pub use lookahead::{
+    oracle_lookahead_setting, try_oracle_lookahead_setting, LOOKAHEAD_HORIZON,
+    ORACLE_LOOKAHEAD_NAME,
+};
 pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
-pub use oracle::{oracle_setting, try_oracle_setting, ORACLE_NAME};
+pub use oracle::{greedy_setting, oracle_setting, try_oracle_setting, ORACLE_NAME};
 pub use paper::{Paper1d, Paper2d};
 pub use policy::{BaselineError, Policy};
 pub use readings::{PaperReading, Reading, READINGS};

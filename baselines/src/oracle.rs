@@ -4,7 +4,7 @@
 
 use hopper_env::env::Status;
 use hopper_env::roots::illinois;
-use hopper_env::HopperEnv;
+use hopper_env::{HopperEnv, Planner};
 
 use crate::policy::BaselineError;
 use std::convert::Infallible;
@@ -32,12 +32,22 @@ pub fn try_oracle_setting(env: &HopperEnv, tol: f64) -> Result<f64, BaselineErro
 /// Setting (m) whose next apex is the target, to `tol` m in height, clipped to the
 /// action bounds when the target is out of reach in one hop.
 pub fn oracle_setting(env: &HopperEnv, tol: f64) -> f64 {
-    let (lo, hi) = env.setting_bounds();
-    let Some((y_d, _)) = env.next_target() else {
+    match env.planner() {
+        Ok(p) => greedy_setting(&p, tol),
+        // No coming hop to search for (the checked form says so).
+        Err(_) => env.setting_bounds().1,
+    }
+}
+
+/// [`oracle_setting`] on a preview: the setting whose coming apex is the preview's
+/// target (docs/baselines.md, oracle).
+pub fn greedy_setting(p: &Planner<'_>, tol: f64) -> f64 {
+    let (lo, hi) = p.setting_bounds();
+    let Some((y_d, _)) = p.target() else {
         return hi;
     };
     // A failing probe (bottom-out on a short leg) means too much energy: count it high.
-    let f = |s: f64| env.preview_apex(s).map(|y| y - y_d).unwrap_or(1.0);
+    let f = |s: f64| p.apex(s).map(|y| y - y_d).unwrap_or(1.0);
     let (a, b) = (lo, hi);
     let (fa, fb) = (f(a), f(b));
     if fb >= 0.0 {

@@ -22,6 +22,8 @@ pub enum BaselineError {
     BadSetting { setting: f64, lo: f64, hi: f64 },
     #[error("the oracle needs a running episode, and this one {state}; call reset() first")]
     NotRunning { state: String },
+    #[error("horizon = {horizon} hops is out of range; allowed [1, {max}]")]
+    BadHorizon { horizon: usize, max: usize },
     #[error("residual_base '{name}' is not allowed ({why}); allowed: {}", known.join(", "))]
     BadResidualBase {
         name: String,

@@ -10,6 +10,7 @@ use hopper_env::env::HopperEnv;
 use hopper_env::vec_env::VecHopperEnv;
 use hopper_env::{HopperError, Observation, PlantParams};
 
+use crate::lookahead::ORACLE_LOOKAHEAD_NAME;
 use crate::oracle::ORACLE_NAME;
 use crate::policy::{BaselineError, Policy};
 use crate::registry::{make, NAMES};
@@ -34,10 +35,10 @@ impl BasePolicy for ResidualBase {
 }
 
 /// The base policy `name`: any baseline that acts on the observation alone ([`NAMES`],
-/// on the nominal plant, as `baselines.make(name)` in Python); not the oracle.
+/// on the nominal plant, as `baselines.make(name)` in Python); not the oracles.
 pub fn residual_base(name: &str) -> Result<Box<dyn BasePolicy>, BaselineError> {
     if !NAMES.contains(&name) {
-        let why = if name == ORACLE_NAME {
+        let why = if name == ORACLE_NAME || name == ORACLE_LOOKAHEAD_NAME {
             "it needs the simulator, not the observation"
         } else {
             "unknown policy"
@@ -111,7 +112,11 @@ mod tests {
 
     #[test]
     fn the_oracle_and_unknown_names_are_refused_with_the_names_allowed() {
-        for (name, why) in [("oracle", "simulator"), ("paper_3d", "unknown")] {
+        for (name, why) in [
+            ("oracle", "simulator"),
+            ("oracle_lookahead", "simulator"),
+            ("paper_3d", "unknown"),
+        ] {
             let e = residual_base(name).err().unwrap().to_string();
             assert!(
                 e.contains(name) && e.contains(why) && e.contains("exact_td_1d"),

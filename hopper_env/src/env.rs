@@ -11,6 +11,7 @@ use crate::dynamics::{PHI, PHID, XD, Y};
 use crate::error::HopperError;
 use crate::observation::{NoiseKind, Observation, OBS_FIELDS};
 use crate::params::{PlantParams, SimConfig};
+use crate::planner::Planner;
 use crate::scenario::Scenario;
 use crate::sim::{HopRecord, Simulator, StepObserver, NOMINAL_STANCE_TIME};
 use crate::strict_json::from_str_named;
@@ -435,16 +436,21 @@ impl HopperEnv {
     /// `None` when the hop would fail or the episode is not running. For search and
     /// MPC controllers (the oracle baseline).
     pub fn preview_apex(&self, setting_m: f64) -> Option<f64> {
-        if self.state.status != Status::Running || !setting_m.is_finite() {
-            return None;
-        }
-        let xdot_d = self.state.targets[self.state.hop as usize].1;
-        let mut sim = self.sim.clone();
-        sim.st.inputs.xdot_d = xdot_d;
-        let mut rec = HopRecord::default();
-        sim.hop(setting_m, &mut rec, &mut ())
-            .ok()
-            .map(|_| rec.apex.y)
+        self.planner().ok()?.apex(setting_m)
+    }
+
+    /// A noise-free preview of the coming hops from the current apex (the simulator,
+    /// the targets and the hop index, borrowed): for search controllers over several
+    /// hops (docs/baselines.md, oracle_lookahead). An error unless the episode is
+    /// running.
+    pub fn planner(&self) -> Result<Planner<'_>, HopperError> {
+        self.check_running()?;
+        Ok(Planner::new(
+            &self.sim,
+            &self.state.targets,
+            self.state.hop as usize,
+            self.setting_bounds(),
+        ))
     }
 
     /// Action bounds in metres, whatever the action mode.

@@ -22,6 +22,9 @@ __all__ = [
     "baseline_names",
     "model_baseline_names",
     "oracle_setting",
+    "oracle_lookahead_setting",
+    "LOOKAHEAD_HORIZON",
+    "LOOKAHEAD_MAX_HORIZON",
     "return_map",
     "PLANT_VERSION",
     "NORMALIZED_CENTRE_V1",
@@ -53,6 +56,8 @@ BUILD_COMMIT: Final[str | None]
 
 #: Version of the plant's physics; results of different plant versions are not comparable.
 PLANT_VERSION: Final[int]
+LOOKAHEAD_HORIZON: Final[int]
+LOOKAHEAD_MAX_HORIZON: Final[int]
 #: v1 normalized action: the setting of a = 0 (m), metres per unit below and above 0.
 NORMALIZED_CENTRE_V1: Final[float]
 NORMALIZED_SCALE_BELOW_V1: Final[float]
@@ -232,6 +237,7 @@ def baseline_aliases() -> list[tuple[str, str]]: ...
 def baseline_names() -> list[str]: ...
 def model_baseline_names() -> list[str]: ...
 def oracle_setting(env: Env, tol: float) -> float: ...
+def oracle_lookahead_setting(env: Env, tol: float, horizon: int) -> float: ...
 def return_map(
     policy: str,
     target: float,

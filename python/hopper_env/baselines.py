@@ -16,6 +16,7 @@ sequence of ``OBS_DIM`` numbers) and returns the leg setting in metres::
 | ``exact_td_1d`` | 1-D model, measured apex, touch-down height solved as a fixed point |
 | ``exact_td_2d`` | 2-D model, measured apex, touch-down height solved as a fixed point |
 | ``oracle``    | root-finds the setting on a copy of the true simulator (needs the env) |
+| ``oracle_lookahead`` | searches this hop's setting over the next hops on copies (needs the env) |
 | ``paper_1d_*``, ``paper_2d_*`` | the paper's models under other readings (see docs/baselines.md, Readings) |
 
 The readings beside ``paper_1d`` / ``paper_2d_theta_behind``, each named by what it
@@ -52,6 +53,12 @@ from .scenarios import _json_default
 NAMES: tuple[str, ...] = tuple(_core.baseline_names())
 #: The baselines built on the paper's models: the ones that take ``params``.
 MODEL_NAMES: tuple[str, ...] = tuple(_core.model_baseline_names())
+#: The baselines that act on the environment (``needs_env``), not on the observation.
+ENV_NAMES: tuple[str, ...] = ("oracle", "oracle_lookahead")
+#: Hops the lookahead oracle scores each candidate over by default (docs/baselines.md,
+#: oracle_lookahead), and the longest horizon it takes.
+LOOKAHEAD_HORIZON: int = _core.LOOKAHEAD_HORIZON
+LOOKAHEAD_MAX_HORIZON: int = _core.LOOKAHEAD_MAX_HORIZON
 #: Retired names and the names they stand for (docs/baselines.md, Renamed readings);
 #: accepted by :func:`make` and ``--policy``, listed nowhere else.
 DEPRECATED_ALIASES: dict[str, str] = dict(_core.baseline_aliases())
@@ -118,6 +125,36 @@ class OraclePolicy:
         return "OraclePolicy()"
 
 
+class OracleLookaheadPolicy:
+    """At each apex, tries candidate settings for this hop, scores each over the next
+    ``horizon`` hops (this one, then the greedy oracle) on copies of the true simulator,
+    and takes the cheapest; ties go to the greedy oracle's setting (docs/baselines.md,
+    oracle_lookahead). An upper bound, not a realisable controller."""
+
+    needs_env = True
+    name = "oracle_lookahead"
+
+    def __init__(self, tol: float = 1e-7, horizon: int = LOOKAHEAD_HORIZON) -> None:
+        if not (tol > 0 and np.isfinite(tol)):
+            raise ValueError(f"tol must be a positive number of metres, got {tol}")
+        if isinstance(horizon, bool) or not isinstance(horizon, int) or not 1 <= horizon <= LOOKAHEAD_MAX_HORIZON:
+            raise ValueError(f"horizon = {horizon!r} is out of range; allowed [1, {LOOKAHEAD_MAX_HORIZON}] hops")
+        self.tol = float(tol)
+        self.horizon = horizon
+
+    def __call__(self, obs: Any, env: Any = None) -> float:
+        core = getattr(getattr(env, "unwrapped", env), "core", None)
+        if core is None:
+            raise TypeError("the lookahead oracle needs the environment: call policy(obs, env=env)")
+        return _core.oracle_lookahead_setting(core, self.tol, self.horizon)
+
+    def reset(self) -> None:
+        pass
+
+    def __repr__(self) -> str:
+        return f"OracleLookaheadPolicy(horizon={self.horizon})"
+
+
 def plant_overrides_json(params: Mapping[str, Any]) -> str:
     """Plant overrides (``{"m_s": 9.2}``) as JSON for the core, which validates them
     like a scenario's ``overrides.plant``."""
@@ -129,13 +166,16 @@ def plant_overrides_json(params: Mapping[str, Any]) -> str:
         raise ValueError(f"params values must be finite numbers: {e}") from None
 
 
-def make(name: str, **kwargs: Any) -> BaselinePolicy | OraclePolicy:
+def make(name: str, **kwargs: Any) -> BaselinePolicy | OraclePolicy | OracleLookaheadPolicy:
     """A baseline by name; ``fixed`` takes ``setting`` (m), ``oracle`` takes ``tol``,
+    ``oracle_lookahead`` takes ``tol`` and ``horizon`` (hops),
     the model baselines (``MODEL_NAMES``) take ``params``: plant overrides their model
     is told (default: the nominal plant). A deprecated alias builds its new name."""
     name = canonical(name)
     if name == "oracle":
         return OraclePolicy(**kwargs)
+    if name == "oracle_lookahead":
+        return OracleLookaheadPolicy(**kwargs)
     if name not in NAMES:
         raise ValueError(f"unknown policy '{name}'; known: {', '.join(NAMES)}")
     setting = kwargs.pop("setting", None)

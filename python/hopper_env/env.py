@@ -283,7 +283,7 @@ class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.fl
     - `lost_hop_cost`: m per hop lost to a failure, also the cap of a hop's tracking
       cost, finite in [0, 1000]; None gives the version's default (v0: 0, v1: 0.1).
     - `residual_base`: the residual mode's base policy, any name of
-      `hopper_env.baselines.NAMES` (not the oracle, which needs the simulator); checked
+      `hopper_env.baselines.NAMES` (not the oracles, which need the simulator); checked
       in every mode.
     - `residual_scale`: metres per unit of residual action, in (0, 1] (default 0.01).
     - `render_mode`: `None` or `"rgb_array"` (a `(480, 640, 3)` uint8 frame at the

@@ -70,8 +70,8 @@ class EnvSpec:
             return
         from . import baselines
 
-        # The oracle needs the simulator, so it cannot be a base (docs/environment.md, Action).
-        names = [n for n in baselines.NAMES if n != "oracle"]
+        # The oracles need the simulator, so they cannot be a base (docs/environment.md, Action).
+        names = [n for n in baselines.NAMES if n not in baselines.ENV_NAMES]
         if self.residual_base not in names:
             raise ValueError(
                 f"field 'residual_base' must be an observation baseline ({', '.join(names)}), "

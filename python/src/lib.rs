@@ -99,6 +99,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(policy::baseline_aliases, m)?)?;
     m.add_function(wrap_pyfunction!(policy::model_baseline_names, m)?)?;
     m.add_function(wrap_pyfunction!(policy::oracle_setting, m)?)?;
+    m.add_function(wrap_pyfunction!(policy::oracle_lookahead_setting, m)?)?;
+    m.add("LOOKAHEAD_HORIZON", baselines::LOOKAHEAD_HORIZON)?;
+    m.add(
+        "LOOKAHEAD_MAX_HORIZON",
+        baselines::lookahead::LOOKAHEAD_MAX_HORIZON,
+    )?;
     m.add_function(wrap_pyfunction!(stability::return_map, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_scenario_names, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::builtin_scenario, m)?)?;

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 
 use hopper_env::observation::{Observation, OBS_DIM};
 
-use crate::conversions::extract_float;
+use crate::conversions::{extract_count, extract_float};
 use crate::env::Env;
 use crate::error::{BindError, BindResult};
 
@@ -107,11 +107,12 @@ pub fn plant_from_json(text: &str) -> BindResult<hopper_env::PlantParams> {
     Ok(hopper_env::scenario::plant_with_overrides(&over)?)
 }
 
-/// Names of the baselines: the observation policies, then "oracle".
+/// Names of the baselines: the observation policies, then the oracles.
 #[pyfunction]
 pub fn baseline_names() -> Vec<&'static str> {
     let mut v = baselines::NAMES.to_vec();
     v.push(baselines::ORACLE_NAME);
+    v.push(baselines::ORACLE_LOOKAHEAD_NAME);
     v
 }
 
@@ -139,13 +140,41 @@ pub fn oracle_setting(
     env: &Bound<'_, Env>,
     tol: &Bound<'_, PyAny>,
 ) -> BindResult<f64> {
+    let tol = check_tol(tol)?;
+    let cell = env.get().lock()?;
+    let inner = &cell.inner;
+    Ok(py.detach(|| baselines::try_oracle_setting(inner, tol))?)
+}
+
+/// The lookahead oracle's setting (m) for the environment's coming hop: the candidate
+/// cheapest over `horizon` hops, greedy searches to `tol` m (docs/baselines.md,
+/// oracle_lookahead).
+#[pyfunction]
+pub fn oracle_lookahead_setting(
+    py: Python<'_>,
+    env: &Bound<'_, Env>,
+    tol: &Bound<'_, PyAny>,
+    horizon: &Bound<'_, PyAny>,
+) -> BindResult<f64> {
+    let tol = check_tol(tol)?;
+    let horizon = extract_count(
+        horizon,
+        "horizon",
+        1,
+        baselines::lookahead::LOOKAHEAD_MAX_HORIZON,
+    )?;
+    let cell = env.get().lock()?;
+    let inner = &cell.inner;
+    Ok(py.detach(|| baselines::try_oracle_lookahead_setting(inner, tol, horizon))?)
+}
+
+/// An oracle's height tolerance: a positive number of metres.
+fn check_tol(tol: &Bound<'_, PyAny>) -> BindResult<f64> {
     let tol = extract_float(tol, "tol")?;
     if !(tol.is_finite() && tol > 0.0) {
         return Err(BindError::Value(format!(
             "tol must be a positive number of metres, got {tol}"
         )));
     }
-    let cell = env.get().lock()?;
-    let inner = &cell.inner;
-    Ok(py.detach(|| baselines::try_oracle_setting(inner, tol))?)
+    Ok(tol)
 }
