@@ -11,7 +11,7 @@ use crate::policy::BaselineError;
 /// Registry name of the lookahead oracle (it acts on the environment).
 pub const ORACLE_LOOKAHEAD_NAME: &str = "oracle_lookahead";
 /// Hops each candidate is scored over, this one included (the horizon H).
-pub const LOOKAHEAD_HORIZON: usize = 3;
+pub const LOOKAHEAD_HORIZON: usize = 4;
 /// Longest horizon [`try_oracle_lookahead_setting`] accepts (each hop of it costs a
 /// greedy search per candidate).
 pub const LOOKAHEAD_MAX_HORIZON: usize = 10;

@@ -13,9 +13,10 @@ from hopper_env import baselines
 def test_names_include_the_paper_controllers_and_the_oracle() -> None:
     for name in ("paper_1d", "paper_2d_theta_behind", "fixed", "exact_td_1d", "exact_td_2d", "oracle"):
         assert name in baselines.NAMES
+    assert set(baselines.ENV_NAMES) == {"oracle", "oracle_lookahead"} < set(baselines.NAMES)
 
 
-@pytest.mark.parametrize("name", [n for n in baselines.NAMES if n != "oracle"])
+@pytest.mark.parametrize("name", [n for n in baselines.NAMES if n not in baselines.ENV_NAMES])
 def test_policies_give_settings_within_the_leg_range(name: str) -> None:
     env = gym.make(hopper_env.ENV_ID, scenario="vertical_short")
     policy = baselines.make(name)
