@@ -7,7 +7,12 @@ measurement) and half the body inertia (``lateral_050_i_s_02``, where it slips i
 
     python -m research.oracle_lookahead --out results/paper/oracle_lookahead
 
-writes ``<out>.md`` and ``<out>.json``; progress on stderr. Scores are the
+writes ``<out>.md`` and ``<out>.json``; progress on stderr.
+
+    python -m research.oracle_lookahead --horizons --out results/paper/oracle_lookahead_horizons
+
+instead flies ``lateral_050_i_s_02`` (seed 0; noise-free, so every seed is this
+episode) under each horizon `HORIZONS` and writes the hops each lasted. Scores are the
 leaderboard's (``hopper_env.bench.leaderboard.cells`` over the harness's
 ``run_episode``); the greedy oracle's per-seed scores are also compared to the
 committed ``results/leaderboard/leaderboard.json`` bit for bit. Episodes run one after
@@ -41,6 +46,8 @@ HEAVY_FACTOR = 1.2
 HEAVY = "lateral_050_heavy"
 #: The plant variants beside the leaderboard's scenarios.
 VARIANTS = (HEAVY, "lateral_050_i_s_02")
+#: Horizons of ``--horizons``.
+HORIZONS = tuple(range(1, 9))
 
 
 def heavy_scenario() -> dict[str, Any]:
@@ -57,7 +64,10 @@ def heavy_scenario() -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="results/paper/oracle_lookahead", help="output path without suffix")
+    ap.add_argument("--horizons", action="store_true", help="the horizon sweep on lateral_050_i_s_02 instead")
     args = ap.parse_args(argv)
+    if args.horizons:
+        return horizons(Path(args.out))
     scenarios: list[Any] = [*lb.SCENARIOS, heavy_scenario(), "lateral_050_i_s_02"]
     results: list[RunResult] = []
     seconds: dict[tuple[str, str], float] = {}
@@ -90,6 +100,46 @@ def main(argv: list[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(doc, indent=2) + "\n")
     out.with_suffix(".md").write_text(markdown(doc))
+    print(f"wrote {out}.md and {out}.json", file=sys.stderr)
+    return 0
+
+
+def horizons(out: Path) -> int:
+    """Hops flown on ``lateral_050_i_s_02`` (seed 0) under each horizon, and how the
+    episode ended."""
+    import gymnasium as gym
+
+    import hopper_env
+
+    rows = []
+    for h in HORIZONS:
+        env = gym.make(hopper_env.ENV_ID, scenario="lateral_050_i_s_02")
+        policy = baselines.make("oracle_lookahead", horizon=h)
+        obs, _ = env.reset(seed=0)
+        t0, hops, failure = time.perf_counter(), 0, None
+        while True:
+            obs, _, term, trunc, info = env.step(policy(obs, env=env))
+            hops += 1
+            if term or trunc:
+                failure = info["failure"] if term else None
+                break
+        rows.append({"horizon": h, "hops": hops, "failure": failure, "seconds": time.perf_counter() - t0})
+        print(f"H = {h}: {hops} hops, {failure}", file=sys.stderr, flush=True)
+    command = f"python -m research.oracle_lookahead --horizons --out {out}"
+    doc = {"command": command, "git_commit": git_commit(), "versions": versions(), "rows": rows}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".json").write_text(json.dumps(doc, indent=2) + "\n")
+    lines = [
+        "# The lookahead oracle's horizon on lateral_050_i_s_02",
+        "",
+        f"Made by `{command}` (commit {doc['git_commit']}); seed 0 (no noise: every seed is "
+        "this episode); 150 hops; H = 1 is the greedy oracle's choice whenever its root is on target.",
+        "",
+        "| horizon H | hops flown | ended by | wall s |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {r['horizon']} | {r['hops']} | {r['failure'] or 'hop limit'} | {r['seconds']:.1f} |" for r in rows]
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print(f"wrote {out}.md and {out}.json", file=sys.stderr)
     return 0
 

@@ -59,14 +59,13 @@ def test_horizon_1_is_the_greedy_oracle() -> None:
             break
 
 
-def test_it_tracks_vertical_at_least_as_well_as_greedy_and_where_greedy_slips_it_lasts() -> None:
+def test_it_tracks_vertical_better_than_greedy() -> None:
+    # Where greedy slips and the lookahead lasts (lateral_050_i_s_02): the Rust tests,
+    # baselines/src/lookahead.rs (about a minute of search here).
     look = run_episode("vertical", "oracle_lookahead", 0).metrics
     greedy = run_episode("vertical", "oracle", 0).metrics
     assert look["falls"] == greedy["falls"] == 0
     assert look["tracking_score_cm"] < greedy["tracking_score_cm"]
-    # results/paper/plant_sensitivity.md: the greedy oracle slips at hop 19 here.
-    assert run_episode("lateral_050_i_s_02", "oracle", 0).metrics["falls"] == 1
-    assert run_episode("lateral_050_i_s_02", "oracle_lookahead", 0).metrics["falls"] == 0
 
 
 def test_hopper_bench_runs_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
