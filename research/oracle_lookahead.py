@@ -149,8 +149,9 @@ def greedy_matches_leaderboard(table: list[dict[str, Any]]) -> bool | None:
     bit (None when the board has none of these scenarios)."""
     path = ROOT / "results" / "leaderboard" / "leaderboard.json"
     board = {(c["policy"], c["scenario"]): c for c in json.loads(path.read_text())["cells"]}
-    pairs = [(c, board.get((c["policy"], c["scenario"]))) for c in table if c["policy"] == "oracle"]
-    pairs = [(c, b) for c, b in pairs if b is not None]
+    keys = [(c["policy"], c["scenario"]) for c in table if c["policy"] == "oracle"]
+    cells = {(c["policy"], c["scenario"]): c for c in table}
+    pairs = [(cells[k], board[k]) for k in keys if k in board]
     if not pairs:
         return None
     return all(c["tracking_score_cm"] == b["tracking_score_cm"] and c["seeds"] == b["seeds"] for c, b in pairs)
