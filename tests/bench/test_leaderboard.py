@@ -107,12 +107,12 @@ def test_the_normalized_score_runs_from_the_paper_to_the_oracle() -> None:
     def cell(policy: str, scenario: str, score: float) -> dict[str, object]:
         return {"policy": policy, "scenario": scenario, "score_cm": score, "falls": 0, "clipped_actions": 0}
 
-    table = [cell("paper_1d", "a", 2.0), cell("oracle", "a", 0.5), cell("p", "a", 1.25), cell("q", "a", 3.5)]
-    table += [cell("paper_1d", "b", 1.0), cell("oracle", "b", 1.0), cell("p", "b", 0.9), cell("q", "b", 1.0)]
+    table = [cell("paper_1d", "a", 2.0), cell(lb.NORMALIZED_ONE, "a", 0.5), cell("p", "a", 1.25), cell("q", "a", 3.5)]
+    table += [cell("paper_1d", "b", 1.0), cell(lb.NORMALIZED_ONE, "b", 1.0), cell("p", "b", 0.9), cell("q", "b", 1.0)]
     table += [cell("p", "c", 0.1)]  # no anchor on the board for c
     lb.normalize(table)
     got = {(c["policy"], c["scenario"]): c["normalized"] for c in table}
-    assert got[("paper_1d", "a")] == 0.0 and got[("oracle", "a")] == 1.0
+    assert got[("paper_1d", "a")] == 0.0 and got[(lb.NORMALIZED_ONE, "a")] == 1.0
     assert got[("p", "a")] == pytest.approx(0.5) and got[("q", "a")] == pytest.approx(-1.0)
     assert got[("p", "b")] is None and got[("p", "c")] is None  # anchors equal; anchors missing
     ranks = {r["policy"]: r for r in lb.ranking(table[:4], ["a"])}

@@ -82,7 +82,8 @@ def test_the_report_is_the_runs_with_an_interval_over_training_seeds(zoo_out: Pa
     assert c["overall_score_cm"]["mean"] == pytest.approx(np.mean(overall))
     assert c["overall_score_cm"]["ci95"] == pytest.approx([np.mean(overall) - half, np.mean(overall) + half])
     # The anchors of the normalized score were scored on the same seeds.
-    assert set(doc["anchors"]) == {"paper_1d", "oracle"}
+    assert set(doc["anchors"]) == {"paper_1d", "oracle_lookahead"}
+    assert doc["efficiency_reference"][0]["eval_seeds"] == [90]
     md = (zoo_out / "zoo.md").read_text()
     assert "| `ppo_residual` | PPO | residual |" in md and "## Sample efficiency" in md
 

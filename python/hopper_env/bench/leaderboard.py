@@ -45,9 +45,10 @@ BOOTSTRAP_SEED = 20261213
 #: The files ``leaderboard`` writes into ``--out`` (with ``summary.json``).
 FILES = ("leaderboard.md", "leaderboard.json", "leaderboard.png")
 #: The normalized score's anchors (docs/harness.md, Leaderboard, Normalized score): 0 is
-#: the published controller as printed, 1 the greedy oracle, per scenario.
+#: the published controller as printed, 1 the lookahead oracle (docs/baselines.md,
+#: oracle_lookahead), per scenario; fixed by the protocol version.
 NORMALIZED_ZERO = "paper_1d"
-NORMALIZED_ONE = "oracle"
+NORMALIZED_ONE = "oracle_lookahead"
 #: The leaderboard's protocol (docs/harness.md, Leaderboard, Protocol). 1: every
 #: scenario on every seed. 2: every default scenario draws from its seed (`SCENARIOS`);
 #: a given one that draws nothing from it (``scenarios.draws_from_seed``) is scored
@@ -309,8 +310,9 @@ def markdown(
         "rows are one training run. Ranked by the mean of the cell scores over the scenarios.",
         f"`normalized`: the mean over the scenarios of (score(`{NORMALIZED_ZERO}`) - score) /",
         f"(score(`{NORMALIZED_ZERO}`) - score(`{NORMALIZED_ONE}`)), per scenario below: 0 is the",
-        "paper's controller as printed, 1 the greedy oracle (not an upper bound: a",
-        "policy may pass it); `–` where an anchor is not on the board.",
+        f"paper's controller as printed, 1 the lookahead oracle (`{NORMALIZED_ONE}`, a search over",
+        "the next hops on copies of the simulator; the greedy `oracle` is a row of its own and",
+        "scores below 1 where the lookahead finds better); `–` where an anchor is not on the board.",
         f"hopper_env {meta['package_version']}, plant version {meta['plant_version']}, "
         f"commit {meta['git_commit'] or 'unknown'}.",
         "",
