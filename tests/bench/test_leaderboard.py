@@ -88,6 +88,10 @@ def test_the_shipped_set_holds_the_baselines_and_the_result_files() -> None:
     specs = lb.shipped_policies(ROOT)
     assert specs[: len(baselines.NAMES)] == list(baselines.NAMES)
     assert f"tuned:{(ROOT / 'results/tuned/apex_feedback.json').as_posix()}" in specs
+    zoo = [s for s in specs if lb.zoo_config(s) is not None]
+    assert len(zoo) == 18 and {lb.zoo_config(s) for s in zoo} == {
+        p.stem for p in (ROOT / "configs" / "rl").glob("*.json")
+    }
 
 
 def test_training_seeds_and_too_few_seeds_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
