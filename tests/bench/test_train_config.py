@@ -51,9 +51,9 @@ def test_flags_given_override_the_file_and_the_file_overrides_the_defaults() -> 
     # Every flag reaches the run (a dropped --seed trained on seed 100 instead).
     s = settings(args_of("--seed", "105", "--eval-seeds", "90,91", "--keep", "last", "--torch-threads", "2"))
     assert (s["seed"], s["eval_seeds"], s["keep"], s["torch_threads"]) == (105, [90, 91], "last", 2)
-    assert set(s) | {"algo", "scenarios", "timesteps", "n_envs", "action", "residual_scale", "reward_scale"} == {
-        f.name for f in dataclasses.fields(train.TrainConfig)
-    }
+    # run_key is the zoo's (bench/zoo.py), never a flag of train.
+    from_file = {"algo", "scenarios", "timesteps", "n_envs", "action", "residual_scale", "reward_scale"}
+    assert set(s) | from_file | {"run_key"} == {f.name for f in dataclasses.fields(train.TrainConfig)}
 
 
 @pytest.mark.parametrize(

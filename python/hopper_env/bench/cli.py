@@ -1,7 +1,6 @@
 """``hopper-bench``: run, sweep, reproduce, score, tune, leaderboard, train, zoo and compare.
 
-This module declares the commands and their flags and dispatches; each command's body
-is ``main(args)`` of ``bench/commands/<command>.py`` (CONTRIBUTING.md, Adding a command).
+Declares the commands and their flags, and dispatches to ``main(args)`` of ``bench/commands/<command>.py``.
 
 Exit codes: 0 success (or a passing score), 1 a failing score, 2 a usage or input
 error (printed as one line, never a traceback): a bad argument, scenario or policy, a
@@ -205,40 +204,8 @@ def _train(sub: Any) -> None:
 
 
 def _zoo(sub: Any) -> None:
-    from hopper_env.bench import leaderboard as lb
-    from hopper_env.bench import zoo
-
     z = sub.add_parser("zoo", help="every hyperparameter file x training seeds (train), then zoo.md over the seeds")
-    z.add_argument("--config", action="append", help="repeatable hyperparameter file (default: configs/rl/*.json)")
-    z.add_argument(
-        "--seeds",
-        type=flags.seeds,
-        default=list(zoo.DEFAULT_SEEDS),
-        help=f"training seeds, each >= {TRAIN_SEED_MIN} (default {','.join(map(str, zoo.DEFAULT_SEEDS))})",
-    )
-    z.add_argument("--out", default="results/learned/zoo", help="default results/learned/zoo")
-    z.add_argument("--resume", action="store_true", help="skip the runs already finished in --out with the same key")
-    z.add_argument("--report-only", action="store_true", help="train nothing; report the finished runs")
-    z.add_argument("--timesteps", type=flags.integer, default=None, help="override every file's budget (smoke tests)")
-    z.add_argument("--n-envs", type=flags.integer, default=None, help="override every file's sub-environments")
-    z.add_argument("--scenario", action="append", help="override the training scenarios (repeatable)")
-    z.add_argument("--eval-seeds", type=flags.seeds, default=None, help="evaluation seeds during training (90-94)")
-    z.add_argument("--eval-every", type=flags.integer, default=None, help="hops between evaluations (a tenth)")
-    z.add_argument("--hyper", action="append", metavar="KEY=VALUE", help="override a hyperparameter in every file")
-    z.add_argument(
-        "--score-seeds",
-        type=flags.seeds,
-        default=list(lb.DEFAULT_SEEDS),
-        help="held-out seeds the report scores each actor on (default 0-9, the leaderboard's)",
-    )
-    z.add_argument(
-        "--score-scenario",
-        action="append",
-        help="a scenario the report scores on, repeatable (default: the leaderboard's six; others for smoke tests)",
-    )
-    z.add_argument("--workers", type=flags.integer, default=None, help="runs at once (default: one per core)")
-    z.add_argument("--quiet", action="store_true", help="no progress bar while scoring")
-    flags.add_engine_flags(z)
+    flags.add_zoo_flags(z)
 
 
 def _compare(sub: Any) -> None:

@@ -364,22 +364,7 @@ def markdown(
             c = cell[(r["policy"], s)]
             row.append(f"{fmt(c['mean_abs_error_cm'])} / {fmt(c['mean_rel_error_pct'], 2)} / {c['clipped_actions']}")
         lines.append("| " + " | ".join(row) + " |")
-    if seed_cells:
-        by_seed = {(c["policy"], c["scenario"]): c for c in seed_cells}
-        lines += [
-            "",
-            "## Zoo actors by training seed",
-            "",
-            "Each `zoo:` row's actors, one per training seed (`results/learned/zoo/<config>/seed_<n>/`).",
-            "",
-            "| actor | overall | " + " | ".join(heads) + " |",
-            "|---|---:|" + "---:|" * len(scenarios),
-        ]
-        for spec in dict.fromkeys(c["policy"] for c in seed_cells):
-            cs = [by_seed[(spec, s)] for s in scenarios]
-            row = [f"`{_label(spec)}`", fmt(float(np.mean([c["score_cm"] for c in cs])))]
-            row += [fmt(c["score_cm"]) + (f" ({c['falls']} falls)" if c["falls"] else "") for c in cs]
-            lines.append("| " + " | ".join(row) + " |")
+    lines += _zoo_seed_lines(seed_cells, scenarios, heads)
     labels = {
         _label(r["policy"]): r["policy"]
         for r in ranks
@@ -388,6 +373,30 @@ def markdown(
     if labels:
         lines += ["", "Policy files: " + ", ".join(f"`{k}` = `{v}`" for k, v in labels.items()) + "."]
     return "\n".join(lines) + "\n"
+
+
+def _zoo_seed_lines(
+    seed_cells: Sequence[Mapping[str, Any]], scenarios: Sequence[str], heads: Sequence[str]
+) -> list[str]:
+    """The section listing each zoo config's actors by training seed (none without)."""
+    if not seed_cells:
+        return []
+    by_seed = {(c["policy"], c["scenario"]): c for c in seed_cells}
+    lines = [
+        "",
+        "## Zoo actors by training seed",
+        "",
+        "Each `zoo:` row's actors, one per training seed (`results/learned/zoo/<config>/seed_<n>/`).",
+        "",
+        "| actor | overall | " + " | ".join(heads) + " |",
+        "|---|---:|" + "---:|" * len(scenarios),
+    ]
+    for spec in dict.fromkeys(c["policy"] for c in seed_cells):
+        cs = [by_seed[(spec, s)] for s in scenarios]
+        row = [f"`{_label(spec)}`", fmt(float(np.mean([c["score_cm"] for c in cs])))]
+        row += [fmt(c["score_cm"]) + (f" ({c['falls']} falls)" if c["falls"] else "") for c in cs]
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
 
 
 def command_line(

@@ -128,3 +128,43 @@ def add_action_mode_flag(p: argparse.ArgumentParser) -> None:
         default=None,
         help="units of the policy's output, for a policy without an action_mode attribute (default: metres)",
     )
+
+
+def add_zoo_flags(p: argparse.ArgumentParser) -> None:
+    """``zoo``'s flags (docs/harness.md, Zoo): the runs, the overrides of every
+    hyperparameter file (for smoke tests), the report's scoring grid, the engine."""
+    from hopper_env.bench import leaderboard as lb
+    from hopper_env.bench import zoo
+    from hopper_env.bench.seeds import TRAIN_SEED_MIN
+
+    p.add_argument("--config", action="append", help="repeatable hyperparameter file (default: configs/rl/*.json)")
+    p.add_argument(
+        "--seeds",
+        type=seeds,
+        default=list(zoo.DEFAULT_SEEDS),
+        help=f"training seeds, each >= {TRAIN_SEED_MIN} (default {','.join(map(str, zoo.DEFAULT_SEEDS))})",
+    )
+    p.add_argument("--out", default="results/learned/zoo", help="default results/learned/zoo")
+    p.add_argument("--resume", action="store_true", help="skip the runs already finished in --out with the same key")
+    p.add_argument("--report-only", action="store_true", help="train nothing; report the finished runs")
+
+    p.add_argument("--timesteps", type=integer, default=None, help="override every file's budget (smoke tests)")
+    p.add_argument("--n-envs", type=integer, default=None, help="override every file's sub-environments")
+    p.add_argument("--scenario", action="append", help="override the training scenarios (repeatable)")
+    p.add_argument("--eval-seeds", type=seeds, default=None, help="evaluation seeds during training (90-94)")
+    p.add_argument("--eval-every", type=integer, default=None, help="hops between evaluations (a tenth)")
+    p.add_argument("--hyper", action="append", metavar="KEY=VALUE", help="override a hyperparameter in every file")
+    p.add_argument(
+        "--score-seeds",
+        type=seeds,
+        default=list(lb.DEFAULT_SEEDS),
+        help="held-out seeds the report scores each actor on (default 0-9, the leaderboard's)",
+    )
+    p.add_argument(
+        "--score-scenario",
+        action="append",
+        help="a scenario the report scores on, repeatable (default: the leaderboard's six; others for smoke tests)",
+    )
+    p.add_argument("--workers", type=integer, default=None, help="runs at once (default: one per core)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar while scoring")
+    add_engine_flags(p)
