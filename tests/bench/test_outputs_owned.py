@@ -164,3 +164,22 @@ def test_the_research_outputs_beside_reproduces_survive_its_rewrite(tmp_path: Pa
     (out / "notes.md").write_text("mine")
     with pytest.raises(HarnessError, match="notes.md"):
         check_out(out)
+
+
+def test_every_committed_file_of_results_paper_is_reproduces_or_a_companion() -> None:
+    """`hopper-bench reproduce` (the README's main command) refuses an ``--out`` holding
+    a file it did not write: every file a research script adds to results/paper/ must be
+    one of the kept companions (commands/common.py, PAPER_COMPANIONS)."""
+    from hopper_env.bench.commands.common import PAPER_COMPANIONS
+    from hopper_env.bench.output import MANIFEST, read_manifest
+
+    out = Path(__file__).resolve().parents[2] / "results" / "paper"
+    found = read_manifest(out)
+    assert found is not None
+    listed = found[1]
+    strays = [
+        p.relative_to(out).as_posix()
+        for p in sorted(out.rglob("*"))
+        if p.is_file() and p.name != MANIFEST and p.relative_to(out).as_posix() not in listed
+    ]
+    assert [s for s in strays if s not in PAPER_COMPANIONS] == []

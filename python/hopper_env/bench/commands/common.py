@@ -33,7 +33,11 @@ MANAGED_FILES = frozenset(
 #: What other tools write into ``reproduce``'s ``results/paper/`` (research/README.md):
 #: kept as they are when the directory is written again.
 PAPER_COMPANIONS = frozenset(
-    {f"{stem}.{ext}" for stem in ("plant_sensitivity", "claims", "convergence") for ext in ("md", "json")}
+    {
+        f"{stem}.{ext}"
+        for stem in ("plant_sensitivity", "claims", "convergence", "oracle_lookahead", "oracle_lookahead_horizons")
+        for ext in ("md", "json")
+    }
 )
 
 #: The writer of ``run``, ``reproduce`` and ``leaderboard`` outputs: it refuses an `out`
