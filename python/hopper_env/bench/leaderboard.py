@@ -23,6 +23,7 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import check_held_out, seeds_text
 from hopper_env.bench.stats import bootstrap_ci
+from hopper_env.bench.stats import t_interval as stats_t_interval
 
 #: The scenarios of the leaderboard, in column order (docs/harness.md, Leaderboard,
 #: Protocol): each draws from its seed, the paper's runs through a seeded drop height.
@@ -186,15 +187,10 @@ def normalize(table: Sequence[dict[str, Any]]) -> None:
 
 
 def t_interval(values: Sequence[float]) -> tuple[float, float]:
-    """The 95 % Student-t interval of the mean of `values` over training seeds (a
-    bootstrap of three values says nothing); NaN for fewer than two."""
-    x = np.asarray(values, float)
-    if x.size < 2:
-        return math.nan, math.nan
-    from scipy import stats
-
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return float(x.mean()) - half, float(x.mean()) + half
+    """``stats.t_interval`` of `values` over training seeds, NaN where it has none
+    (fewer than two), as ``bootstrap_interval``."""
+    lo, hi = stats_t_interval(values)
+    return (math.nan if lo is None else lo, math.nan if hi is None else hi)
 
 
 def aggregate_zoo(table: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:

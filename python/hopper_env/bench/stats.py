@@ -1,4 +1,5 @@
-"""Statistics shared by the harness's tables: the bootstrap interval of a mean over seeds."""
+"""Statistics shared by the harness's tables: the bootstrap interval of a mean over seeds,
+and the Student-t interval of a mean over training seeds."""
 
 from __future__ import annotations
 
@@ -30,3 +31,17 @@ def bootstrap_ci(values: Sequence[float], seed: int) -> tuple[float | None, floa
     kw["rng" if "rng" in inspect.signature(stats.bootstrap).parameters else "random_state"] = rng
     res = stats.bootstrap((x,), np.mean, **kw)
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def t_interval(values: Sequence[float]) -> tuple[float | None, float | None]:
+    """The 95 % Student-t interval of the mean of `values` over training seeds (the
+    leaderboard's zoo rows, the zoo's report; a bootstrap of three values says
+    nothing); None for fewer than two."""
+    x = np.asarray(values, dtype=float)
+    if x.size < 2:
+        return None, None
+    from scipy import stats
+
+    half = float(stats.t.ppf(CONFIDENCE / 2 + 0.5, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+    m = float(x.mean())
+    return m - half, m + half

@@ -35,6 +35,7 @@ from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.output import atomic_write
 from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import seeds_text
+from hopper_env.bench.stats import t_interval
 
 #: Training seeds of a zoo run by default: env i of a run gets seed + i, so with up to
 #: 100 sub-environments no two runs share an environment seed.
@@ -213,19 +214,6 @@ def _ray(
 
 
 # --- The report ---------------------------------------------------------------------
-
-
-def t_interval(values: Sequence[float]) -> tuple[float | None, float | None]:
-    """The 95 % Student-t interval of the mean over training seeds (a bootstrap of three
-    values says nothing); None for fewer than two."""
-    x = np.asarray(values, float)
-    if x.size < 2:
-        return None, None
-    from scipy import stats
-
-    half = float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    m = float(x.mean())
-    return m - half, m + half
 
 
 def read_curve(path: Path) -> list[dict[str, float]]:
