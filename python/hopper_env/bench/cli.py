@@ -178,12 +178,7 @@ def _train(sub: Any) -> None:
         default=None,
         help="environment v1's residual on exact_td_1d (default) or its normalized setting",
     )
-    tr_.add_argument(
-        "--residual-scale",
-        type=float,
-        default=None,
-        help=f"m of setting per unit action (default {tr.DEFAULT_RESIDUAL_SCALE})",
-    )
+    tr_.add_argument("--residual-scale", type=float, help=f"m per unit action (default {tr.DEFAULT_RESIDUAL_SCALE})")
     tr_.add_argument(
         "--fall-penalty",
         type=float,
@@ -201,6 +196,7 @@ def _train(sub: Any) -> None:
     tr_.add_argument("--torch-threads", type=flags.integer, default=1, help="default 1")
     tr_.add_argument("--hyper", action="append", metavar="KEY=VALUE", help="override a hyperparameter (JSON value)")
     tr_.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr_.add_argument("--resume", action="store_true", help="continue the stopped run whose checkpoint --out holds")
 
 
 def _zoo(sub: Any) -> None:

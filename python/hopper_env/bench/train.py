@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hopper_env.bench import extras
+from hopper_env.bench import checkpoint, extras
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require_rl
 from hopper_env.bench.leaderboard import SCENARIOS_V1
@@ -51,8 +51,9 @@ DEFAULT_RESIDUAL_SCALE = 0.002
 #: The environment version trained in (docs/environment.md, Versions).
 ENV_VERSION = 1
 RESIDUAL_BASE = "exact_td_1d"
-#: 7.7 min of PPO at load 1.9 on 2 cores (docs/harness.md, Learned controllers, Wall time).
-DEFAULT_TIMESTEPS = 700_000
+#: About 8.5 min idle on 2 cores: 700k took 11.6 (results/learned/default_idle/), and the
+#: curve was within 0.001 cm of its best at 490k (docs/harness.md, Learned controllers).
+DEFAULT_TIMESTEPS = 500_000
 DEFAULT_REWARD_SCALE = TRAIN_REWARD_SCALE
 #: Hyperparameters by algorithm (SB3 keyword arguments); ``--gamma`` etc. override.
 DEFAULTS: dict[str, dict[str, Any]] = {
@@ -287,19 +288,27 @@ def evaluate_spec(spec: str, scenarios: Sequence[str], seeds: Sequence[int], run
     return {"mean_cm": float(np.mean(list(per.values()))), "per_scenario_cm": per, "falls": falls}
 
 
-def train(cfg: TrainConfig) -> dict[str, Any]:
+def train(cfg: TrainConfig, resume: bool = False) -> dict[str, Any]:
     """Trains, evaluates along the way, writes the outputs into ``cfg.out``; returns
-    the ``train.json`` document."""
+    the ``train.json`` document. With `resume`, continues from the checkpoint that an
+    interrupted run of the same settings left in ``cfg.out`` (docs/harness.md, Resuming
+    a run); without it, such a checkpoint is refused rather than overwritten."""
     check(cfg)
+    out = Path(cfg.out)
+    saved = checkpoint.read(out, checkpoint.key(cfg)) if resume else None
+    if not resume and (out / checkpoint.FILE).exists():
+        raise HarnessError(
+            f"{out} holds the checkpoint of an unfinished run ({checkpoint.FILE}): pass --resume to "
+            "continue it, or delete the file to start over"
+        )
     require_rl("train")
     from hopper_env.bench.episode import run_episode
 
-    out = Path(cfg.out)
     run = _setup(cfg, out)
     baseline = {
         name: evaluate_spec(name, run.eval_scenarios, cfg.eval_seeds, run_episode) for name in ("exact_td_1d", "oracle")
     }
-    learnt = _learn(cfg, run, out)
+    learnt = _learn(cfg, run, out, saved)
     doc = _document(cfg, run, learnt, baseline)
     atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
     atomic_write(out / "learning_curve.csv", curve_csv(learnt.curve, run.eval_scenarios))
@@ -308,6 +317,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         atomic_write(out / "learning_curve.png", png)
     except ImportError:
         pass
+    # Last: a run killed before here can still be resumed.
+    (out / checkpoint.FILE).unlink(missing_ok=True)
     return doc
 
 
@@ -371,24 +382,40 @@ class _Learnt:
     eval_time: float
     load_start: tuple[float, float, float]
     load_end: tuple[float, float, float]
+    resumed_at: list[int]
 
 
-def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
+def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path) -> tuple[Any, ...]:
+    """The training loop's state at its start: fresh, or `saved`'s (whose model and
+    env then replace `run`'s, and whose kept files go to `tmp`)."""
+    if saved is None:
+        return [], {"mean_cm": math.inf}, [0.0], os.getloadavg(), [], 0.0
+    run.model, run.venv = checkpoint.restore(saved, run, tmp)
+    st = saved.state
+    best = st["best"]
+    if "path" in best:
+        best["path"] = tmp / best["path"]
+    resumed_at = [*st["resumed_at"], int(run.model.num_timesteps)]
+    return st["curve"], best, [st["eval_time_s"]], tuple(st["loadavg_start"]), resumed_at, st["wall_s"]
+
+
+def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | None = None) -> _Learnt:
     """Learns for ``cfg.timesteps``, evaluating every ``cfg.eval_every`` steps, and
-    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip``."""
+    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip``. After
+    each evaluation, at the start of the next rollout (where SB3's state is whole: the
+    last update done, every transition stored), writes ``checkpoint.FILE`` into `out`;
+    `saved` is such a checkpoint to continue from."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from hopper_env import learned, sb3
 
-    model, venv = run.model, run.venv
     selection_seeds = list(cfg.eval_seeds) if cfg.keep == "best" else []
-    curve: list[dict[str, Any]] = []
-    best: dict[str, Any] = {"mean_cm": math.inf}
-    # Outside `out`: a run killed mid-way leaves no folder of checkpoints there.
+    # The kept actor and model live outside `out` until the run ends (the checkpoint
+    # carries them), so that a killed run leaves no folder there.
     tmp = Path(tempfile.mkdtemp(prefix="hopper-train-"))
-    t0 = time.monotonic()
-    eval_time = [0.0]
-    load_start = os.getloadavg()
+    curve, best, eval_time, load_start, resumed_at, elapsed = _start(run, saved, tmp)
+    model, venv = run.model, run.venv
+    t0 = time.monotonic() - elapsed
 
     def header_extra(steps: int) -> dict[str, Any]:
         return {"train_seeds": run.train_seeds, "timesteps": steps, "scenarios": [n for n, _ in run.named]}
@@ -407,12 +434,31 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
         eval_time[0] += time.monotonic() - te
         bar.set_postfix(eval_cm=f"{res['mean_cm']:.3f}", best_cm=f"{best['mean_cm']:.3f}")
 
+    def save_checkpoint(next_eval: int) -> None:
+        state = {
+            "curve": curve,
+            "best": {**best, "path": best["path"].name} if "path" in best else best,
+            "next_eval": next_eval,
+            "eval_time_s": eval_time[0],
+            "wall_s": time.monotonic() - t0,
+            "loadavg_start": list(load_start),
+            "resumed_at": resumed_at,
+        }
+        checkpoint.write(out, checkpoint.key(cfg), state, model, venv, tmp)
+
     bar = extras.progress(cfg.timesteps, cfg.progress, "hop", "train")  # tqdm: hops/s, time left
+    bar.update(min(int(model.num_timesteps), cfg.timesteps))
 
     class Progress(BaseCallback):  # type: ignore[misc,unused-ignore]
         def __init__(self) -> None:
             super().__init__()
-            self._next = cfg.eval_every
+            self._next = saved.state["next_eval"] if saved is not None else cfg.eval_every
+            self._unsaved = False
+
+        def _on_rollout_start(self) -> None:
+            if self._unsaved:
+                save_checkpoint(self._next)
+                self._unsaved = False
 
         def _on_step(self) -> bool:
             # The last rollout may run past the total; the bar stops at it.
@@ -420,11 +466,14 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
             if self.num_timesteps >= self._next:
                 self._next += cfg.eval_every
                 do_eval(self.num_timesteps)
+                self._unsaved = True
             return True
 
     final_seeds = sorted(set(run.train_seeds) | set(selection_seeds))
     try:
-        model.learn(total_timesteps=cfg.timesteps, callback=Progress())
+        # SB3 counts on from the loaded num_timesteps; the schedules see the same total.
+        remaining = cfg.timesteps - int(model.num_timesteps)
+        model.learn(total_timesteps=remaining, callback=Progress(), reset_num_timesteps=saved is None)
         if not curve or curve[-1]["timesteps"] != model.num_timesteps:
             do_eval(model.num_timesteps)
         wall = time.monotonic() - t0
@@ -438,7 +487,7 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path) -> _Learnt:
         bar.close()
         venv.close()
         shutil.rmtree(tmp, ignore_errors=True)
-    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end)
+    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end, resumed_at)
 
 
 def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, Any]) -> dict[str, Any]:
@@ -470,6 +519,8 @@ def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, 
         "eval_kept": {k: best[k] for k in ("mean_cm", "per_scenario_cm", "falls")},
         "eval_baselines": baseline,
         "wall_time_s": round(wall, 3),
+        # Hops at which the run was resumed from a checkpoint (docs/harness.md, Resuming a run).
+        "resumed_at": learnt.resumed_at,
         "eval_time_s": round(learnt.eval_time, 3),
         "steps_per_s": round(run.model.num_timesteps / max(wall - learnt.eval_time, 1e-9), 1),
         "machine": {

@@ -4,17 +4,26 @@ native vector env (bench/train.py; docs/harness.md, Learned controllers)."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
 from hopper_env import strict_json
-from hopper_env.bench import train
+from hopper_env.bench import checkpoint, train
 from hopper_env.bench.errors import HarnessError
 
 
 def main(args: argparse.Namespace) -> int:
     cfg = train.TrainConfig(**settings(args))
-    doc = train.train(cfg)
+    if args.resume and not (Path(args.out) / checkpoint.FILE).exists():
+        print(f"train: no checkpoint in {args.out}; training from the start", file=sys.stderr)
+    try:
+        doc = train.train(cfg, resume=args.resume)
+    except KeyboardInterrupt:
+        print(f"train: interrupted; the last checkpoint in {args.out} continues with --resume", file=sys.stderr)
+        return 130
+    if doc["resumed_at"]:
+        print(f"resumed at hop {doc['resumed_at'][-1]} from {args.out}/{checkpoint.FILE}")
     kept = doc["eval_kept"]
     per = ", ".join(f"{k} {v:.3f}" for k, v in kept["per_scenario_cm"].items())
     print(
