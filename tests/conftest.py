@@ -105,3 +105,11 @@ def policy_module(tmp_path: Path, name: str, body: str) -> str:
     """A policy module `name` under `tmp_path` with source `body`; its ``--policy`` spec."""
     (tmp_path / f"{name}.py").write_text(body)
     return f"{name}:policy"
+
+
+#: `hopper-bench zoo` on a tiny budget (tests/bench/test_zoo.py, test_engine_ray.py):
+#: 300 hops on 2 sub-environments of the 20-hop scenario in PPO rollouts of 64, evaluated
+#: on seed 90 and scored on seeds 0-4 of the same scenario.
+ZOO_TINY = ["--timesteps", "300", "--n-envs", "2", "--scenario", "vertical_short", "--eval-seeds", "90"]
+ZOO_TINY += ["--eval-every", "256", "--hyper", "n_steps=64", "--hyper", "batch_size=64"]
+ZOO_TINY += ["--score-seeds", "0-4", "--score-scenario", "vertical_short", "--quiet"]

@@ -13,6 +13,7 @@ from typing import Any
 import pytest
 import ray  # scripts/check.sh installs the [ray] extra; without it this module fails, not skips
 
+from conftest import ZOO_TINY
 from hopper_env.bench import output
 from hopper_env.bench.cli import main
 
@@ -146,21 +147,7 @@ def test_zoo_on_ray_trains_the_local_engines_actors(local_ray: None, tmp_path: P
     import numpy as np
 
     config = str(ROOT / "configs" / "rl" / "ppo_normalized.json")
-    tiny = ["--config", config, "--seeds", "100,200", "--timesteps", "300", "--n-envs", "2"]
-    tiny += ["--hyper", "n_steps=64", "--hyper", "batch_size=64"]
-    tiny += [
-        "--scenario",
-        "vertical_short",
-        "--eval-seeds",
-        "90",
-        "--eval-every",
-        "256",
-        "--score-seeds",
-        "0-4",
-        "--score-scenario",
-        "vertical_short",
-        "--quiet",
-    ]
+    tiny = ["--config", config, "--seeds", "100,200", *ZOO_TINY]
     for engine in ("local", "ray"):
         workers = ["--workers", "1"] if engine == "local" else []
         assert main(["zoo", *tiny, *workers, "--engine", engine, "--out", str(tmp_path / engine)]) == 0

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from conftest import ZOO_TINY
 from hopper_env import learned
 from hopper_env.bench import zoo
 from hopper_env.bench.cli import main
@@ -19,29 +20,7 @@ from hopper_env.bench.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = [str(ROOT / "configs" / "rl" / f"{c}.json") for c in ("ppo_normalized", "ppo_residual")]
 SEEDS = "100,200"
-#: 300 hops on 2 sub-environments of the 20-hop scenario in rollouts of 128, evaluated on seed 90.
-TINY = [
-    "--timesteps",
-    "300",
-    "--n-envs",
-    "2",
-    "--scenario",
-    "vertical_short",
-    "--eval-seeds",
-    "90",
-    "--eval-every",
-    "256",
-]
-TINY += ["--hyper", "n_steps=64", "--hyper", "batch_size=64"]
-TINY += [
-    "--score-seeds",
-    "0-4",
-    "--score-scenario",
-    "vertical_short",
-    "--workers",
-    "1",
-    "--quiet",
-]
+TINY = [*ZOO_TINY, "--workers", "1"]
 
 
 def argv(out: Path, *extra: str, configs: list[str] = CONFIGS, seeds: str = SEEDS) -> list[str]:
