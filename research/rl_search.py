@@ -34,31 +34,37 @@ ROOT = Path(__file__).resolve().parent.parent
 #: A training seed outside the zoo's (100, 200, 300): the search cannot pick a variant
 #: for the luck of a seed the zoo then reports.
 SEARCH_SEED = 400
-#: The hypothesis behind every variant but the first: with 12 environments and SB3's
+#: The hypothesis behind the gs4 variants: with 12 environments and SB3's
 #: train_freq = 1 (one call of the vector env), gradient_steps = 1 is one update per 12
 #: transitions, a twelfth of the replay ratio SAC and TD3 are usually run at.
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "sac_shipped": ("sac_normalized", {}),
     "sac_gs4": ("sac_normalized", {"gradient_steps": 4}),
-    "sac_gs12": ("sac_normalized", {"gradient_steps": 12}),
-    "sac_gs4_lr3e-4": ("sac_normalized", {"gradient_steps": 4, "learning_rate": 3e-4}),
+    # gs4 learnt the vertical runs and fell on every lateral one: SAC's automatic entropy
+    # keeps the training actions wide, so the lateral episodes end early in training.
+    "sac_gs4_ent0.01": ("sac_normalized", {"gradient_steps": 4, "ent_coef": 0.01}),
+    # ent0.01 lasted every lateral run; the shipped replay ratio, three times the hops.
+    "sac_ent0.01_240k": ("sac_normalized", {"ent_coef": 0.01, "timesteps": 240_000}),
     "td3_shipped": ("td3_normalized", {}),
     "td3_gs4": ("td3_normalized", {"gradient_steps": 4}),
-    "td3_gs12": ("td3_normalized", {"gradient_steps": 12}),
-    "td3_gs4_noise0.2": ("td3_normalized", {"gradient_steps": 4, "action_noise_std": 0.2}),
+    # The shipped file on seed 400 was still improving at its 80k hops.
+    "td3_240k": ("td3_normalized", {"timesteps": 240_000}),
 }
+#: Variant keys that are TrainConfig fields, not SB3 hyperparameters.
+_FIELDS = ("timesteps",)
 
 
 def _config(name: str) -> tr.TrainConfig:
     base, extra = VARIANTS[name]
     path = ROOT / "configs" / "rl" / f"{base}.json"
     fields = tr.load_config(path)
-    overrides = {**fields.pop("overrides"), **extra}
+    overrides = {**fields.pop("overrides"), **{k: v for k, v in extra.items() if k not in _FIELDS}}
+    fields.update({k: v for k, v in extra.items() if k in _FIELDS})
     return tr.TrainConfig(
         **fields,
         overrides=overrides,
         seed=SEARCH_SEED,
-        eval_every=8_000,
+        eval_every=8_000,  # the zoo's: a tenth of 80k
         config=str(path.relative_to(ROOT)),
         progress=False,
     )
@@ -98,7 +104,9 @@ def markdown(rows: list[dict[str, Any]], command: str) -> str:
     lines = [
         "# SAC and TD3 from scratch: the short search",
         "",
-        f"Written by `{command}` (research/rl_search.py) at commit {git_commit()}.",
+        f"Written by `{command}` (research/rl_search.py) at commit {git_commit()}. Each variant was "
+        "trained by `python -m research.rl_search --out results/learned/search --only VARIANT ...` "
+        "(at most two at a time, beside other jobs); its `<variant>/train.json` records the run.",
         "",
         f"Each variant is its config file with the changed values, trained once from training seed "
         f"{SEARCH_SEED} (not one of the zoo's). Scores are the run's own evaluation (tracking score in cm, "
