@@ -23,6 +23,7 @@ pub mod observation;
 pub mod options;
 pub mod params;
 pub mod planner;
+pub mod plant3d;
 pub mod reward;
 pub mod roots;
 pub mod scenario;

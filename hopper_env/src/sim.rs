@@ -97,7 +97,7 @@ pub struct Failure {
 
 /// The transitions, each with an event function g that triggers when it falls through 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Event {
+pub(crate) enum Event {
     Apex,
     TouchDown,
     StopEngage,
@@ -113,7 +113,7 @@ enum Event {
 impl Event {
     /// A failure, or an unloading, may already hold where a phase starts; the other
     /// guards start at (or rounding-close to) zero by their reset maps.
-    fn can_hold_at_start(self) -> bool {
+    pub(crate) fn can_hold_at_start(self) -> bool {
         matches!(
             self,
             Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch | Event::Unload
@@ -126,19 +126,19 @@ impl Event {
     /// step's ends cannot see. Only the stop engages this way: a free leg at lift-off
     /// or at the stop's release may leave the stop and come back within one step
     /// (docs/integrator.md, Event location).
-    fn passed_from_guard(self, g0: f64, g1: f64) -> bool {
+    pub(crate) fn passed_from_guard(self, g0: f64, g1: f64) -> bool {
         matches!(self, Event::StopEngage) && g0 <= 0.0 && g1 < -STOP_LENGTH_TOL
     }
 }
 
 /// Most events one phase watches: the size of the per-step arrays of event values.
-const MAX_EVENTS: usize = 6;
+pub(crate) const MAX_EVENTS: usize = 6;
 
 /// The events one phase watches, in a fixed-size array so that the event values need
 /// no allocation. Built only by [`EventList::new`], which rejects a list longer than
 /// [`MAX_EVENTS`] when the constants below are compiled.
 #[derive(Clone, Copy, Debug)]
-struct EventList {
+pub(crate) struct EventList {
     events: [Event; MAX_EVENTS],
     len: usize,
 }
@@ -155,13 +155,13 @@ impl EventList {
         Self { events, len: K }
     }
 
-    fn as_slice(&self) -> &[Event] {
+    pub(crate) fn as_slice(&self) -> &[Event] {
         &self.events[..self.len]
     }
 }
 
 /// Flight before the apex, leg free of the stop.
-const ASCENT_FREE_EVENTS: EventList = EventList::new([
+pub(crate) const ASCENT_FREE_EVENTS: EventList = EventList::new([
     Event::Apex,
     Event::TouchDown,
     Event::StopEngage,
@@ -170,7 +170,7 @@ const ASCENT_FREE_EVENTS: EventList = EventList::new([
     Event::FallPitch,
 ]);
 /// Flight before the apex, leg held at the stop.
-const ASCENT_STOP_EVENTS: EventList = EventList::new([
+pub(crate) const ASCENT_STOP_EVENTS: EventList = EventList::new([
     Event::Apex,
     Event::TouchDown,
     Event::StopRelease,
@@ -178,7 +178,7 @@ const ASCENT_STOP_EVENTS: EventList = EventList::new([
     Event::FallPitch,
 ]);
 /// Flight after the apex, leg free of the stop.
-const FLIGHT_FREE_EVENTS: EventList = EventList::new([
+pub(crate) const FLIGHT_FREE_EVENTS: EventList = EventList::new([
     Event::TouchDown,
     Event::StopEngage,
     Event::BottomOut,
@@ -186,13 +186,13 @@ const FLIGHT_FREE_EVENTS: EventList = EventList::new([
     Event::FallPitch,
 ]);
 /// Flight after the apex, leg held at the stop.
-const FLIGHT_STOP_EVENTS: EventList = EventList::new([
+pub(crate) const FLIGHT_STOP_EVENTS: EventList = EventList::new([
     Event::TouchDown,
     Event::StopRelease,
     Event::FallHip,
     Event::FallPitch,
 ]);
-const STANCE_EVENTS: EventList = EventList::new([
+pub(crate) const STANCE_EVENTS: EventList = EventList::new([
     Event::LiftOff,
     Event::Unload,
     Event::Slip,
@@ -202,18 +202,18 @@ const STANCE_EVENTS: EventList = EventList::new([
 ]);
 
 /// A leg within this of L_max counts as at the stop when the stop is settled, m.
-const STOP_LENGTH_TOL: f64 = 1e-9;
+pub(crate) const STOP_LENGTH_TOL: f64 = 1e-9;
 /// A leg shortening faster than this is leaving the stop when it is settled, m/s.
-const STOP_SPEED_TOL: f64 = 1e-12;
+pub(crate) const STOP_SPEED_TOL: f64 = 1e-12;
 /// While the stop holds, a leg length this far from L_max after a step is projected
 /// back onto it (integration drift), m.
-const STOP_DRIFT_TOL: f64 = 1e-12;
+pub(crate) const STOP_DRIFT_TOL: f64 = 1e-12;
 /// Points of the interpolant searched for the rise of a guard function that starts a
 /// phase at zero (`locate`).
 const GUARD_START_SAMPLES: usize = 16;
 /// Floor of the step length when the event tolerance is turned into a fraction of the
 /// step (keeps the division finite), s.
-const MIN_STEP_FOR_EVENT_TOL: f64 = 1e-300;
+pub(crate) const MIN_STEP_FOR_EVENT_TOL: f64 = 1e-300;
 /// Root-finder evaluations allowed to locate one event inside one step.
 const EVENT_MAX_ITER: u32 = 200;
 
@@ -479,14 +479,7 @@ impl Simulator {
     }
 
     fn events(&self) -> &'static [Event] {
-        let list = match (self.st.phase, self.st.stop_active) {
-            (Phase::Stance, _) => &STANCE_EVENTS,
-            (Phase::Ascent, false) => &ASCENT_FREE_EVENTS,
-            (Phase::Ascent, true) => &ASCENT_STOP_EVENTS,
-            (_, false) => &FLIGHT_FREE_EVENTS,
-            (_, true) => &FLIGHT_STOP_EVENTS,
-        };
-        list.as_slice()
+        event_list(self.st.phase, self.st.stop_active)
     }
 
     /// Root of event `ev` inside `step`, where g(theta = 0) >= 0 and g(1) <= 0; returns
@@ -499,37 +492,8 @@ impl Simulator {
         g0: f64,
         g1: f64,
     ) -> f64 {
-        let tol = self.cfg.integrator.event_tol / h.max(MIN_STEP_FOR_EVENT_TOL);
         let value = |th: f64| self.event_value(dynm, ev, &dense.at_fraction(th));
-        let mut bracket = ((0.0, 1.0), (g0, g1));
-        if ev.passed_from_guard(g0, g1) {
-            // Either the function rose and fell back within the step (the leg left its
-            // stop and came back to it), and the crossing is the first fall after the
-            // rise; or it never rose, and the stop engages at the start (see the
-            // `StopEngage` arm of `hop` for a leg that was at rest on it).
-            let mut rise = None;
-            let mut found = None;
-            for k in 1..GUARD_START_SAMPLES {
-                let th = k as f64 / GUARD_START_SAMPLES as f64;
-                let g = value(th);
-                if g > 0.0 {
-                    rise = Some((th, g));
-                } else if let Some(r) = rise {
-                    found = Some((r, (th, g)));
-                    break;
-                }
-            }
-            match (found, rise) {
-                (Some(((a, fa), (b, fb))), _) => bracket = ((a, b), (fa, fb)),
-                (None, Some((a, fa))) => bracket = ((a, 1.0), (fa, g1)),
-                (None, None) => return 0.0,
-            }
-        }
-        let g = |th: f64| Ok::<f64, std::convert::Infallible>(value(th));
-        match illinois(g, bracket.0, bracket.1, tol, 0.0, EVENT_MAX_ITER) {
-            Ok(root) => root.b,
-            Err(never) => match never {},
-        }
+        locate_root(ev, h, self.cfg.integrator.event_tol, g0, g1, value)
     }
 
     /// Integrates the current mode until one of its events, returning it with the state
@@ -662,9 +626,7 @@ impl Simulator {
             let g1 = Self::event_from(&self.cfg.plant, *ev, step.end_state(), fr1);
             g_new[i] = g1;
             let g0 = g_prev[i];
-            let crossed =
-                (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0) || ev.passed_from_guard(g0, g1);
-            if crossed {
+            if crossed(*ev, g0, g1) {
                 let d = dense.get_or_insert_with(|| M::dense(step, f));
                 let th = self.locate(dynm, *ev, (&*d, step.size()), g0, g1);
                 if best.is_none_or(|(_, tb)| th < tb) {
@@ -688,55 +650,19 @@ impl Simulator {
     }
 
     fn step_failure(&self, e: StepError) -> Failure {
-        match e {
-            StepError::Underflow { t, h } => Failure {
-                reason: FailureReason::Integrator,
-                t,
-                detail: format!("step size underflow (h = {h:e} s) in {:?}", self.st.phase),
-            },
-            StepError::NonFinite { t } => Failure {
-                reason: FailureReason::NonFinite,
-                t,
-                detail: format!("non-finite derivative in {:?}", self.st.phase),
-            },
-        }
+        step_failure(e, self.st.phase)
     }
 
     /// The hang guards: a phase that has lasted `elapsed` (s) or taken `steps` steps
     /// beyond the integrator options' limits is a failure at `t`.
     fn check_phase_limits(&self, t: f64, elapsed: f64, steps: u32) -> Result<(), Failure> {
-        let opts = &self.cfg.integrator;
-        if elapsed > opts.max_phase_time || steps > opts.max_phase_steps {
-            return Err(Failure {
-                reason: FailureReason::Integrator,
-                t,
-                detail: format!(
-                    "phase {:?} exceeded its limits ({elapsed:.3} s, {steps} steps)",
-                    self.st.phase
-                ),
-            });
-        }
-        Ok(())
+        check_phase_limits(&self.cfg.integrator, self.st.phase, t, elapsed, steps)
     }
 
-    /// The work budget of a hop: accepted + rejected steps and `transitions` beyond
-    /// `max_hop_steps` are a failure at `t` (see docs/integrator.md, Limits).
+    /// The work budget of a hop (see docs/integrator.md, Limits).
     fn check_hop_budget(&self, t: f64, rec: &HopRecord, transitions: u32) -> Result<(), Failure> {
-        let max = self.cfg.integrator.max_hop_steps;
-        let work =
-            u64::from(rec.accepted_steps) + u64::from(rec.rejected_steps) + u64::from(transitions);
-        if work > u64::from(max) {
-            return Err(Failure {
-                reason: FailureReason::Integrator,
-                t,
-                detail: format!(
-                    "hop exceeded its work budget: {} accepted + {} rejected steps + {transitions} \
-                     transitions > max_hop_steps = {max} (phase {:?})",
-                    rec.accepted_steps, rec.rejected_steps, self.st.phase
-                ),
-            });
-        }
-        Ok(())
+        let steps = (rec.accepted_steps, rec.rejected_steps);
+        check_hop_budget(&self.cfg.integrator, self.st.phase, t, steps, transitions)
     }
 
     /// Applies the setting `l_set` at the current apex and integrates to the next apex.
@@ -879,6 +805,129 @@ impl Simulator {
     pub fn theta(&self) -> f64 {
         Kinematics::of(&self.cfg.plant, &self.st.s).theta()
     }
+}
+
+/// The events watched in `phase` with the stop flag `stop` (docs/model.md, Events);
+/// shared with the 3-D plant (docs/model3d.md, Events).
+pub(crate) fn event_list(phase: Phase, stop: bool) -> &'static [Event] {
+    let list = match (phase, stop) {
+        (Phase::Stance, _) => &STANCE_EVENTS,
+        (Phase::Ascent, false) => &ASCENT_FREE_EVENTS,
+        (Phase::Ascent, true) => &ASCENT_STOP_EVENTS,
+        (_, false) => &FLIGHT_FREE_EVENTS,
+        (_, true) => &FLIGHT_STOP_EVENTS,
+    };
+    list.as_slice()
+}
+
+/// Whether event `ev` fired in a step where its function went from `g0` to `g1`: it
+/// fell through zero, or left an exact zero downwards, or passed its guard within the
+/// step ([`Event::passed_from_guard`]).
+#[inline]
+pub(crate) fn crossed(ev: Event, g0: f64, g1: f64) -> bool {
+    (g0 > 0.0 && g1 <= 0.0) || (g0 == 0.0 && g1 < 0.0) || ev.passed_from_guard(g0, g1)
+}
+
+/// Root of event `ev` inside a step of length `h` whose event function is `value` of
+/// the step fraction, where g(0) = `g0` >= 0 and g(1) = `g1` <= 0, to `event_tol`
+/// seconds; returns the fraction on the far side of the guard.
+pub(crate) fn locate_root(
+    ev: Event,
+    h: f64,
+    event_tol: f64,
+    g0: f64,
+    g1: f64,
+    value: impl Fn(f64) -> f64,
+) -> f64 {
+    let tol = event_tol / h.max(MIN_STEP_FOR_EVENT_TOL);
+    let mut bracket = ((0.0, 1.0), (g0, g1));
+    if ev.passed_from_guard(g0, g1) {
+        // Either the function rose and fell back within the step (the leg left its
+        // stop and came back to it), and the crossing is the first fall after the
+        // rise; or it never rose, and the stop engages at the start (see the
+        // `StopEngage` arm of `Simulator::hop` for a leg that was at rest on it).
+        let mut rise = None;
+        let mut found = None;
+        for k in 1..GUARD_START_SAMPLES {
+            let th = k as f64 / GUARD_START_SAMPLES as f64;
+            let g = value(th);
+            if g > 0.0 {
+                rise = Some((th, g));
+            } else if let Some(r) = rise {
+                found = Some((r, (th, g)));
+                break;
+            }
+        }
+        match (found, rise) {
+            (Some(((a, fa), (b, fb))), _) => bracket = ((a, b), (fa, fb)),
+            (None, Some((a, fa))) => bracket = ((a, 1.0), (fa, g1)),
+            (None, None) => return 0.0,
+        }
+    }
+    let g = |th: f64| Ok::<f64, std::convert::Infallible>(value(th));
+    match illinois(g, bracket.0, bracket.1, tol, 0.0, EVENT_MAX_ITER) {
+        Ok(root) => root.b,
+        Err(never) => match never {},
+    }
+}
+
+/// The failure for a step the integrator could not take in `phase`.
+pub(crate) fn step_failure(e: StepError, phase: Phase) -> Failure {
+    match e {
+        StepError::Underflow { t, h } => Failure {
+            reason: FailureReason::Integrator,
+            t,
+            detail: format!("step size underflow (h = {h:e} s) in {phase:?}"),
+        },
+        StepError::NonFinite { t } => Failure {
+            reason: FailureReason::NonFinite,
+            t,
+            detail: format!("non-finite derivative in {phase:?}"),
+        },
+    }
+}
+
+/// The hang guards: a phase that has lasted `elapsed` (s) or taken `steps` steps
+/// beyond the limits of `opts` is a failure at `t`.
+pub(crate) fn check_phase_limits(
+    opts: &crate::integrator::IntegratorOptions,
+    phase: Phase,
+    t: f64,
+    elapsed: f64,
+    steps: u32,
+) -> Result<(), Failure> {
+    if elapsed > opts.max_phase_time || steps > opts.max_phase_steps {
+        return Err(Failure {
+            reason: FailureReason::Integrator,
+            t,
+            detail: format!("phase {phase:?} exceeded its limits ({elapsed:.3} s, {steps} steps)"),
+        });
+    }
+    Ok(())
+}
+
+/// The work budget of a hop: `(accepted, rejected)` steps and `transitions` beyond
+/// `max_hop_steps` are a failure at `t` (see docs/integrator.md, Limits).
+pub(crate) fn check_hop_budget(
+    opts: &crate::integrator::IntegratorOptions,
+    phase: Phase,
+    t: f64,
+    (accepted, rejected): (u32, u32),
+    transitions: u32,
+) -> Result<(), Failure> {
+    let max = opts.max_hop_steps;
+    let work = u64::from(accepted) + u64::from(rejected) + u64::from(transitions);
+    if work > u64::from(max) {
+        return Err(Failure {
+            reason: FailureReason::Integrator,
+            t,
+            detail: format!(
+                "hop exceeded its work budget: {accepted} accepted + {rejected} rejected steps + \
+                 {transitions} transitions > max_hop_steps = {max} (phase {phase:?})"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Nominal stance duration for the virtual lift-off before the first hop, s.
