@@ -11,7 +11,8 @@ use std::time::Instant;
 
 use hopper_env::integrator::{IntegratorOptions, Method};
 use hopper_env::plant3d::{HopRecord3d, Sim3dConfig, Simulator3d};
-use hopper_env::sim::NOMINAL_STANCE_TIME;
+use hopper_env::sim::{HopRecord, Simulator, NOMINAL_STANCE_TIME};
+use hopper_env::SimConfig;
 use nalgebra::Vector3;
 
 /// Hops of one episode.
@@ -28,8 +29,22 @@ fn command(k: usize) -> f64 {
     }
 }
 
+/// The same run on the planar plant (heading 0), for the speed under the same load.
+fn planar_episode() -> Result<u32, String> {
+    let mut sim = Simulator::new(SimConfig::default(), 0.55, 0.0, NOMINAL_STANCE_TIME);
+    let mut rec = HopRecord::default();
+    let mut steps = 0;
+    for k in 0..HOPS {
+        sim.st.inputs.xdot_d = command(k);
+        sim.hop(SETTING, &mut rec, &mut ())
+            .map_err(|f| format!("hop {k}: {}", f.detail))?;
+        steps += rec.accepted_steps + rec.rejected_steps;
+    }
+    Ok(steps)
+}
+
 /// Apex heights of one episode, or the failure's text.
-fn episode(integrator: &IntegratorOptions) -> Result<Vec<f64>, String> {
+fn episode(integrator: &IntegratorOptions) -> Result<(Vec<f64>, u32), String> {
     let cfg = Sim3dConfig {
         integrator: integrator.clone(),
         ..Default::default()
@@ -37,14 +52,17 @@ fn episode(integrator: &IntegratorOptions) -> Result<Vec<f64>, String> {
     let heading = 30f64.to_radians();
     let mut sim = Simulator3d::new(cfg, 0.55, Vector3::zeros(), heading, NOMINAL_STANCE_TIME);
     let mut rec = HopRecord3d::default();
-    (0..HOPS)
-        .map(|k| {
-            sim.st.inputs.v_d = command(k);
-            sim.hop(SETTING, &mut rec, &mut ())
-                .map(|a| a.height)
-                .map_err(|f| format!("hop {k}: {}", f.detail))
-        })
-        .collect()
+    let mut steps = 0;
+    let mut apexes = Vec::with_capacity(HOPS);
+    for k in 0..HOPS {
+        sim.st.inputs.v_d = command(k);
+        let apex = sim
+            .hop(SETTING, &mut rec, &mut ())
+            .map_err(|f| format!("hop {k}: {}", f.detail))?;
+        apexes.push(apex.height);
+        steps += rec.accepted_steps + rec.rejected_steps;
+    }
+    Ok((apexes, steps))
 }
 
 fn main() -> ExitCode {
@@ -66,9 +84,10 @@ fn main() -> ExitCode {
     };
     let start = Instant::now();
     let mut apexes = Vec::new();
+    let mut steps = 0;
     for _ in 0..episodes {
         match episode(&default) {
-            Ok(a) => apexes = a,
+            Ok((a, n)) => (apexes, steps) = (a, n),
             Err(e) => {
                 eprintln!("error: the straight 3-D run failed at {e}");
                 return ExitCode::from(1);
@@ -77,7 +96,7 @@ fn main() -> ExitCode {
     }
     let secs = start.elapsed().as_secs_f64();
     let reference = match episode(&tight) {
-        Ok(a) => a,
+        Ok((a, _)) => a,
         Err(e) => {
             eprintln!("error: the tight-tolerance run failed at {e}");
             return ExitCode::from(1);
@@ -89,10 +108,28 @@ fn main() -> ExitCode {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0f64, f64::max);
     let hops = (episodes * HOPS) as f64;
+    let start = Instant::now();
+    let mut planar_steps = 0;
+    for _ in 0..episodes {
+        match planar_episode() {
+            Ok(n) => planar_steps = n,
+            Err(e) => {
+                eprintln!("error: the planar run failed at {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    let planar_secs = start.elapsed().as_secs_f64();
     println!("straight 3-D run: {episodes} episodes x {HOPS} hops in {secs:.3} s");
     println!(
         "hops/s (one thread, default tolerances): {:.0}",
         hops / secs
+    );
+    println!(
+        "steps per hop: {:.1} (planar plant on the same run at heading 0: {:.1}, {:.0} hops/s)",
+        f64::from(steps) / HOPS as f64,
+        f64::from(planar_steps) / HOPS as f64,
+        hops / planar_secs
     );
     println!("open-loop apex accuracy against rtol 1e-11: {worst:.3e} m");
     println!(

@@ -1,5 +1,6 @@
-//! A hop allocates nothing on the heap, with every method (docs/performance.md, Targets): the state, the
-//! stages and the event bookkeeping are fixed-size values on the stack. Counted with a
+//! A hop allocates nothing on the heap, with every method and on both plants
+//! (docs/performance.md, Targets; docs/model3d.md, At a glance): the state, the stages
+//! and the event bookkeeping are fixed-size values on the stack. Counted with a
 //! global allocator that counts the allocations of the calling thread; the one place in
 //! the project with `unsafe`, because `GlobalAlloc` is an unsafe trait. This file holds a
 //! single test, so no other test of the binary allocates while it counts.
@@ -8,7 +9,10 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use hopper_env::env::ActionMode;
-use hopper_env::{HopperEnv, Scenario};
+use hopper_env::plant3d::{HopRecord3d, Sim3dConfig, Simulator3d};
+use hopper_env::sim::NOMINAL_STANCE_TIME;
+use hopper_env::{HopperEnv, Method, Scenario};
+use nalgebra::Vector3;
 
 struct Counting;
 
@@ -73,6 +77,25 @@ fn a_hop_allocates_nothing() {
             let n = allocations() - before;
             assert_eq!(n, 0, "{name} {method}: {n} allocations in {hops} hops");
         }
+    }
+    // The 3-D plant (docs/model3d.md): along a heading, off the axes, with each method.
+    for method in [Method::Dop853, Method::Dopri5, Method::Rodas5p] {
+        let mut cfg = Sim3dConfig::default();
+        cfg.integrator.method = method;
+        let heading = 30f64.to_radians();
+        let mut sim = Simulator3d::new(cfg, 0.55, Vector3::zeros(), heading, NOMINAL_STANCE_TIME);
+        let mut rec = HopRecord3d::default();
+        let before = allocations();
+        for k in 0..60 {
+            sim.st.inputs.v_d = (k as f64 / 40.0).min(1.0);
+            let setting = if k % 2 == 0 { 0.27 } else { 0.285 };
+            assert!(
+                sim.hop(setting, &mut rec, &mut ()).is_ok(),
+                "3-D {method:?} hop {k}"
+            );
+        }
+        let n = allocations() - before;
+        assert_eq!(n, 0, "3-D {method:?}: {n} allocations in 60 hops");
     }
     // The counter counts: building an environment allocates.
     let before = allocations();

@@ -123,6 +123,8 @@ pub struct Kinematics3d {
     pub hip: Vector3<f64>,
     /// Leg length L = |h - f|, m.
     pub l: f64,
+    /// 1 / L, 1/m.
+    pub inv_l: f64,
     /// Unit vector from foot to hip.
     pub u: Vector3<f64>,
     /// dL/dt, m/s.
@@ -145,17 +147,19 @@ impl Kinematics3d {
         let hip = v3(s, POS) + hip_rel;
         let rv = hip - v3(s, FOOT);
         let l = rv.norm();
-        let u = rv / l;
+        let inv_l = 1.0 / l;
+        let u = rv * inv_l;
         let hip_vel = v3(s, VEL) + omega_w.cross(&hip_rel);
         let rdot = hip_vel - v3(s, FOOT_VEL);
         let ldot = u.dot(&rdot);
-        let omega_leg = u.cross(&rdot) / l;
+        let omega_leg = u.cross(&rdot) * inv_l;
         Self {
             r,
             omega_w,
             hip_rel,
             hip,
             l,
+            inv_l,
             u,
             ldot,
             omega_leg,
@@ -230,7 +234,7 @@ pub struct Forces3d {
     pub hip_y: f64,
 }
 
-/// The vector field of one mode with its parameters.
+/// The vector field of one mode with its parameters (build it with [`Dynamics3d::new`]).
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics3d<'a> {
     /// Configuration.
@@ -239,9 +243,25 @@ pub struct Dynamics3d<'a> {
     pub mode: Mode,
     /// Inputs of the loops, fixed within the phase.
     pub inputs: Inputs3d,
+    /// The commanded frame of `inputs` (`Inputs3d::frame`), computed once a phase: its
+    /// sine and cosine were a twentieth of the run time per evaluation.
+    pub(crate) frame: (Vector3<f64>, Vector3<f64>),
+    /// cos(fall_pitch), the tilt guard's threshold.
+    pub(crate) cos_fall: f64,
 }
 
 impl<'a> Dynamics3d<'a> {
+    /// The vector field of `mode` with the loop inputs `inputs`.
+    pub fn new(cfg: &'a Sim3dConfig, mode: Mode, inputs: Inputs3d) -> Self {
+        Self {
+            cfg,
+            mode,
+            inputs,
+            frame: inputs.frame(),
+            cos_fall: cfg.plant.fall_pitch.cos(),
+        }
+    }
+
     /// Horizontal foot offset from the hip of the placement rule, world, clipped to
     /// |d| <= x_f_clip L: the planar rule on each axis of the commanded frame
     /// (docs/model3d.md, Foot placement).
@@ -249,7 +269,7 @@ impl<'a> Dynamics3d<'a> {
     pub fn foot_offset(&self, s: &State3d, k: &Kinematics3d) -> Vector3<f64> {
         let g = &self.cfg.control;
         let inp = &self.inputs;
-        let (e_f, e_l) = inp.frame();
+        let (e_f, e_l) = self.frame;
         let v = v3(s, VEL);
         let (v_f, v_l) = (v.dot(&e_f), v.dot(&e_l));
         let half_t = inp.t_stance_prev * 0.5;
@@ -293,7 +313,7 @@ impl<'a> Dynamics3d<'a> {
     /// at d from below the hip at the current length (planar theta_d = pi/2 + asin(x_f / L)).
     #[inline]
     pub fn leg_direction_set(&self, s: &State3d, k: &Kinematics3d) -> Vector3<f64> {
-        let d = self.foot_offset(s, k) / k.l;
+        let d = self.foot_offset(s, k) * k.inv_l;
         let up = (1.0 - d.norm_squared()).sqrt();
         Vector3::new(-d.x, up, -d.z)
     }
@@ -425,9 +445,11 @@ fn accels(
     ext: &Vector3<f64>,
 ) -> Accels {
     let p = &cfg.plant;
-    let on_body = k.u * f_ax + tau.cross(&k.u) / k.l;
-    let body = on_body / p.m_s - UP * p.g;
-    let foot = -on_body / p.m_u - UP * p.g;
+    // Divisions were a sizeable part of an evaluation; the inverses are exact to
+    // round-off (docs/model3d.md, Benchmark).
+    let on_body = k.u * f_ax + tau.cross(&k.u) * k.inv_l;
+    let body = on_body * (1.0 / p.m_s) - UP * p.g;
+    let foot = on_body * (-1.0 / p.m_u) - UP * p.g;
     let torque_w = -tau + k.hip_rel.cross(&on_body) + ext;
     let torque_b = k.r.tr_mul(&torque_w);
     let j = inertia(cfg);
@@ -449,7 +471,7 @@ fn axial_accel(k: &Kinematics3d, acc: &Accels) -> f64 {
     let hip_acc =
         acc.body + acc.alpha_w.cross(&k.hip_rel) + k.omega_w.cross(&k.omega_w.cross(&k.hip_rel));
     let rdd = hip_acc - acc.foot;
-    k.u.dot(&rdd) + (k.rdot.norm_squared() - k.ldot * k.ldot) / k.l
+    k.u.dot(&rdd) + (k.rdot.norm_squared() - k.ldot * k.ldot) * k.inv_l
 }
 
 /// Plastic impact at the leg stop (docs/model3d.md, Impacts): the foot takes J u and

@@ -225,11 +225,7 @@ impl Simulator3d {
     }
 
     fn dynamics(&self) -> Dynamics3d<'_> {
-        Dynamics3d {
-            cfg: &self.cfg,
-            mode: self.mode(),
-            inputs: self.st.inputs,
-        }
+        Dynamics3d::new(&self.cfg, self.mode(), self.st.inputs)
     }
 
     /// Sets the stop from the sign of the free axial acceleration at L = L_max (the
@@ -241,11 +237,7 @@ impl Simulator3d {
             self.st.stop_active = false;
             return;
         }
-        let probe = Dynamics3d {
-            cfg: &self.cfg,
-            mode: Mode::Flight { stop: false },
-            inputs: self.st.inputs,
-        };
+        let probe = Dynamics3d::new(&self.cfg, Mode::Flight { stop: false }, self.st.inputs);
         self.st.stop_active = probe.eval(&self.st.s).1.lddot_free >= 0.0;
     }
 
@@ -256,7 +248,7 @@ impl Simulator3d {
         match ev {
             Event::Apex => s[VEL + 1],
             Event::TouchDown => s[FOOT + 1],
-            Event::FallPitch => tilt_margin(&self.cfg, s),
+            Event::FallPitch => tilt_margin(dynm, s),
             Event::StopEngage | Event::LiftOff | Event::BottomOut | Event::FallHip => {
                 let k = Kinematics3d::of(&self.cfg, s);
                 match ev {
@@ -266,15 +258,15 @@ impl Simulator3d {
                 }
             }
             Event::StopRelease | Event::Unload | Event::Slip => {
-                Self::event_from(&self.cfg, ev, s, &dynm.eval(s).1)
+                Self::event_from(dynm, ev, s, &dynm.eval(s).1)
             }
         }
     }
 
     /// Event function from a state and the forces already evaluated there.
     #[inline]
-    fn event_from(cfg: &Sim3dConfig, ev: Event, s: &State3d, fr: &Forces3d) -> f64 {
-        let p = &cfg.plant;
+    fn event_from(dynm: &Dynamics3d<'_>, ev: Event, s: &State3d, fr: &Forces3d) -> f64 {
+        let p = &dynm.cfg.plant;
         match ev {
             Event::Apex => s[VEL + 1],
             Event::TouchDown => s[FOOT + 1],
@@ -288,7 +280,7 @@ impl Simulator3d {
             }
             Event::BottomOut => fr.l - p.l_bottom,
             Event::FallHip => fr.hip_y - p.fall_hip_height,
-            Event::FallPitch => tilt_margin(cfg, s),
+            Event::FallPitch => tilt_margin(dynm, s),
         }
     }
 
@@ -362,7 +354,7 @@ impl Simulator3d {
             let mut dense: Option<M::Dense> = None;
             let mut g_new = [0.0f64; MAX_EVENTS];
             for (i, ev) in events.iter().enumerate() {
-                let g1 = Self::event_from(&self.cfg, *ev, &y1, &fr1);
+                let g1 = Self::event_from(&dynm, *ev, &y1, &fr1);
                 g_new[i] = g1;
                 let g0 = g_prev[i];
                 if crossed(*ev, g0, g1) {
@@ -563,6 +555,6 @@ impl Simulator3d {
 /// The tilt guard cos(tilt) - cos(fall_pitch): the body's up axis more than
 /// `fall_pitch` from the vertical, without an inverse cosine (docs/model3d.md, Events).
 #[inline]
-fn tilt_margin(cfg: &Sim3dConfig, s: &State3d) -> f64 {
-    body_up(s).y - cfg.plant.fall_pitch.cos()
+fn tilt_margin(dynm: &Dynamics3d<'_>, s: &State3d) -> f64 {
+    body_up(s).y - dynm.cos_fall
 }

@@ -266,10 +266,10 @@ fn integrate(
 }
 
 fn flight_dynamics(cfg: &Sim3dConfig, l_set: f64) -> Dynamics3d<'_> {
-    Dynamics3d {
+    Dynamics3d::new(
         cfg,
-        mode: Mode::Flight { stop: false },
-        inputs: Inputs3d {
+        Mode::Flight { stop: false },
+        Inputs3d {
             l_set,
             v_d: 0.3,
             heading: 0.4,
@@ -277,7 +277,7 @@ fn flight_dynamics(cfg: &Sim3dConfig, l_set: f64) -> Dynamics3d<'_> {
             err_sum: [0.01, -0.02],
             l_set_prev: None,
         },
-    }
+    )
 }
 
 #[test]
@@ -541,8 +541,9 @@ fn the_placement_rule_is_the_planar_one_per_axis() {
     // with zero commanded speed. Checked with the plain rule, whose terms are speeds.
     let mut cfg = Sim3dConfig::default();
     cfg.control.placement = FootPlacement::Raibert;
-    let mut dynm = flight_dynamics(&cfg, 0.27);
-    dynm.inputs.heading = 1.1;
+    let mut inputs = flight_dynamics(&cfg, 0.27).inputs;
+    inputs.heading = 1.1;
+    let dynm = Dynamics3d::new(&cfg, Mode::Flight { stop: false }, inputs);
     let (e_f, e_l) = dynm.inputs.frame();
     let mut s = tumbling_state(&cfg);
     put3(
