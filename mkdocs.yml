@@ -51,6 +51,7 @@ nav:
   - Install: install.md
   - Design:
       - Model: model.md
+      - Model (3-D): model3d.md
       - Integrator: integrator.md
       - Environment: environment.md
       - Baselines: baselines.md

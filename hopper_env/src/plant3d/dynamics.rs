@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, SVector, Vector3};
 
-use super::Sim3dConfig;
+use super::params::Sim3dConfig;
 use crate::dynamics::Mode;
 use crate::params::FootPlacement;
 

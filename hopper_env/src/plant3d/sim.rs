@@ -11,7 +11,7 @@ use super::dynamics::{
     Forces3d, Inputs3d, Kinematics3d, State3d, FAST_COMPONENTS_3D, FOOT, FOOT_VEL, OMEGA, POS,
     QUAT, STATE3D_DIM, VEL,
 };
-use super::Sim3dConfig;
+use super::params::Sim3dConfig;
 use crate::dynamics::{self as planar, Mode};
 use crate::integrator::stepper::{AcceptedStep, Interpolant, RkStepper, StepperState};
 use crate::params::FootPlacement;
@@ -349,28 +349,13 @@ impl Simulator3d {
             rec.rejected_steps += rejected;
             let y1 = *step.end_state();
             let fr1 = last_forces.get().unwrap_or_else(|| dynm.eval(&y1).1);
-            // Earliest event that fired in the step (the planar `first_crossing`).
-            let mut best: Option<(Event, f64)> = None;
-            let mut dense: Option<M::Dense> = None;
             let mut g_new = [0.0f64; MAX_EVENTS];
-            for (i, ev) in events.iter().enumerate() {
-                let g1 = Self::event_from(&dynm, *ev, &y1, &fr1);
-                g_new[i] = g1;
-                let g0 = g_prev[i];
-                if crossed(*ev, g0, g1) {
-                    let d = dense.get_or_insert_with(|| M::dense(&step, &f));
-                    let value = |th: f64| self.event_value(&dynm, *ev, &d.at_fraction(th));
-                    let th = locate_root(*ev, step.size(), opts.event_tol, g0, g1, value);
-                    if best.is_none_or(|(_, tb)| th < tb) {
-                        best = Some((*ev, th));
-                    }
-                }
-            }
-            if let (Some((ev, th)), Some(d)) = (best, dense) {
+            let first =
+                self.first_crossing::<M, _>(&dynm, events, &step, &f, &fr1, &g_prev, &mut g_new);
+            if let Some((ev, th, mut ye)) = first {
                 let te = step.start() + th * step.size();
                 // The dense output is a polynomial in each component: back to |q| = 1
                 // before a reset map or an observer sees the attitude.
-                let mut ye = d.at_fraction(th);
                 renormalise(&mut ye);
                 self.st.integrator = integ.into_state();
                 obs.on_step(te, &ye, phase);
@@ -404,6 +389,43 @@ impl Simulator3d {
         };
         rec.f_evals += evals.get();
         out
+    }
+
+    /// Earliest event whose function fell through zero in `step`, with the fraction of
+    /// the step where it did and the state there; `g_new` receives the values at the
+    /// step's end, where the forces are `fr1` (the planar `first_crossing`).
+    #[allow(clippy::too_many_arguments)]
+    fn first_crossing<M: RkStepper<STATE3D_DIM>, F>(
+        &self,
+        dynm: &Dynamics3d<'_>,
+        events: &[Event],
+        step: &M::Step,
+        f: &F,
+        fr1: &Forces3d,
+        g_prev: &[f64; MAX_EVENTS],
+        g_new: &mut [f64; MAX_EVENTS],
+    ) -> Option<(Event, f64, State3d)>
+    where
+        F: Fn(f64, &State3d) -> State3d,
+    {
+        let mut best: Option<(Event, f64)> = None;
+        let mut dense: Option<M::Dense> = None;
+        for (i, ev) in events.iter().enumerate() {
+            let g1 = Self::event_from(dynm, *ev, step.end_state(), fr1);
+            g_new[i] = g1;
+            let g0 = g_prev[i];
+            if crossed(*ev, g0, g1) {
+                let d = dense.get_or_insert_with(|| M::dense(step, f));
+                let value = |th: f64| self.event_value(dynm, *ev, &d.at_fraction(th));
+                let tol = self.cfg.integrator.event_tol;
+                let th = locate_root(*ev, step.size(), tol, g0, g1, value);
+                if best.is_none_or(|(_, tb)| th < tb) {
+                    best = Some((*ev, th));
+                }
+            }
+        }
+        let (ev, th) = best?;
+        dense.map(|d| (ev, th, d.at_fraction(th)))
     }
 
     /// Applies the setting `l_set` at the current apex and integrates to the next apex,

@@ -9,8 +9,8 @@ use super::dynamics::{
     system_com, touchdown_map, Dynamics3d, Inputs3d, Kinematics3d, State3d, FOOT, FOOT_VEL, OMEGA,
     POS, QUAT, VEL,
 };
+use super::params::{Body3dParams, Sim3dConfig};
 use super::sim::{HopRecord3d, Simulator3d, StepObserver3d};
-use super::{Body3dParams, Sim3dConfig};
 use crate::dynamics::Mode;
 use crate::integrator::dop853::Dop853;
 use crate::integrator::stepper::{AcceptedStep, RkStepper};
