@@ -724,16 +724,7 @@ impl Simulator {
                 }
                 Event::StopRelease => self.st.stop_active = false,
                 Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch => {
-                    let reason = match ev {
-                        Event::Slip => FailureReason::Slip,
-                        Event::BottomOut => FailureReason::BottomOut,
-                        _ => FailureReason::Fall,
-                    };
-                    return Err(Failure {
-                        reason,
-                        t: te,
-                        detail: format!("{ev:?} at t = {te:.6} s"),
-                    });
+                    return Err(event_failure(ev, te));
                 }
             }
         }
@@ -868,6 +859,21 @@ pub(crate) fn locate_root(
     match illinois(g, bracket.0, bracket.1, tol, 0.0, EVENT_MAX_ITER) {
         Ok(root) => root.b,
         Err(never) => match never {},
+    }
+}
+
+/// The failure a failure event `ev` (slip, bottom-out, a fall) located at `te` ends
+/// the hop with.
+pub(crate) fn event_failure(ev: Event, te: f64) -> Failure {
+    let reason = match ev {
+        Event::Slip => FailureReason::Slip,
+        Event::BottomOut => FailureReason::BottomOut,
+        _ => FailureReason::Fall,
+    };
+    Failure {
+        reason,
+        t: te,
+        detail: format!("{ev:?} at t = {te:.6} s"),
     }
 }
 

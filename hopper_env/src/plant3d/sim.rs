@@ -16,9 +16,9 @@ use crate::dynamics::{self as planar, Mode};
 use crate::integrator::stepper::{AcceptedStep, Interpolant, RkStepper, StepperState};
 use crate::params::FootPlacement;
 use crate::sim::{
-    check_hop_budget, check_phase_limits, crossed, event_list, locate_root, step_failure, Event,
-    Failure, FailureReason, Phase, SimState, MAX_EVENTS, STOP_DRIFT_TOL, STOP_LENGTH_TOL,
-    STOP_SPEED_TOL,
+    check_hop_budget, check_phase_limits, crossed, event_failure, event_list, locate_root,
+    step_failure, Event, Failure, FailureReason, Phase, SimState, MAX_EVENTS, STOP_DRIFT_TOL,
+    STOP_LENGTH_TOL, STOP_SPEED_TOL,
 };
 
 /// The state at a transition.
@@ -506,16 +506,7 @@ impl Simulator3d {
                 }
                 Event::StopRelease => self.st.stop_active = false,
                 Event::Slip | Event::BottomOut | Event::FallHip | Event::FallPitch => {
-                    let reason = match ev {
-                        Event::Slip => FailureReason::Slip,
-                        Event::BottomOut => FailureReason::BottomOut,
-                        _ => FailureReason::Fall,
-                    };
-                    return Err(Failure {
-                        reason,
-                        t: te,
-                        detail: format!("{ev:?} at t = {te:.6} s"),
-                    });
+                    return Err(event_failure(ev, te));
                 }
             }
         }
