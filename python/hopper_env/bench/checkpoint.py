@@ -81,8 +81,11 @@ def write(out: Path, settings: dict[str, Any], state: dict[str, Any], model: Any
             "action_space": model.action_space.np_random.bit_generator.state,
         }
     )
-    for f in sorted(kept_dir.iterdir()):
-        members[f"kept/{f.name}"] = f.read_bytes()
+    # Only the kept actor and model: `kept_dir` also holds every evaluated actor.
+    best = state["best"].get("path")
+    for name in ([best] if best else []) + ["best_model.zip"]:
+        if (kept_dir / name).exists():
+            members[f"kept/{name}"] = (kept_dir / name).read_bytes()
     doc = {"format": FORMAT, "settings": settings, "state": state, "versions": versions(*_VERSIONS)}
     members["state.json"] = json.dumps(doc, allow_nan=True).encode()
     zbuf = io.BytesIO()
