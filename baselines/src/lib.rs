@@ -45,7 +45,9 @@ pub use lookahead::{
     ORACLE_LOOKAHEAD_NAME,
 };
 pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
-pub use oracle::{greedy_setting, oracle_setting, try_oracle_setting, ORACLE_NAME};
+pub use oracle::{
+    greedy_setting, oracle_setting, oracle_setting_3d, try_oracle_setting, ORACLE_NAME,
+};
 pub use paper::{Paper1d, Paper2d};
 pub use policy::{BaselineError, Policy};
 pub use readings::{PaperReading, Reading, READINGS};

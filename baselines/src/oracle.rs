@@ -3,6 +3,7 @@
 //! target. Not a controller one could build: an upper bound on what any policy can do.
 
 use hopper_env::env::Status;
+use hopper_env::plant3d::HopperEnv3d;
 use hopper_env::roots::illinois;
 use hopper_env::{HopperEnv, Planner};
 
@@ -42,12 +43,34 @@ pub fn oracle_setting(env: &HopperEnv, tol: f64) -> f64 {
 /// [`oracle_setting`] on a preview: the setting whose coming apex is the preview's
 /// target (docs/baselines.md, oracle).
 pub fn greedy_setting(p: &Planner<'_>, tol: f64) -> f64 {
-    let (lo, hi) = p.setting_bounds();
-    let Some((y_d, _)) = p.target() else {
-        return hi;
-    };
+    match p.target() {
+        Some((y_d, _)) => greedy_search(p.setting_bounds(), y_d, |s| p.apex(s), tol),
+        None => p.setting_bounds().1,
+    }
+}
+
+/// [`oracle_setting`] on the 3-D environment: the same search over its noise-free
+/// preview of the coming apex (docs/baselines.md, oracle).
+pub fn oracle_setting_3d(env: &HopperEnv3d, tol: f64) -> f64 {
+    let bounds = env.setting_bounds();
+    match env.next_target() {
+        Some(t) if matches!(env.status(), Status::Running) => {
+            greedy_search(bounds, t.y_d, |s| env.preview_apex(s), tol)
+        }
+        _ => bounds.1,
+    }
+}
+
+/// The setting in `(lo, hi)` whose apex (`apex`, None on a failure) is `y_d`, to `tol`
+/// m, or the bound nearest to it when it is out of reach in one hop.
+fn greedy_search(
+    (lo, hi): (f64, f64),
+    y_d: f64,
+    apex: impl Fn(f64) -> Option<f64>,
+    tol: f64,
+) -> f64 {
     // A failing probe (bottom-out on a short leg) means too much energy: count it high.
-    let f = |s: f64| p.apex(s).map(|y| y - y_d).unwrap_or(1.0);
+    let f = |s: f64| apex(s).map(|y| y - y_d).unwrap_or(1.0);
     let (a, b) = (lo, hi);
     let (fa, fb) = (f(a), f(b));
     if fb >= 0.0 {

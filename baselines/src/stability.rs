@@ -160,6 +160,8 @@ pub fn return_map(
         xdot_d: 0.0,
         y_d_end: None,
         xdot_d_end: None,
+        heading_deg: None,
+        heading_deg_end: None,
     }];
     sc.random_targets = None;
     sc.noise = Noise::default();

@@ -9,10 +9,10 @@ use std::f64::consts::FRAC_PI_2;
 use crate::action::{map_action, no_base, BaseFactory};
 use crate::dynamics::{PHI, PHID, XD, Y};
 use crate::error::HopperError;
-use crate::observation::{NoiseKind, Observation, OBS_FIELDS};
+use crate::observation::{NoiseKind, ObsField, Observation, OBS_FIELDS};
 use crate::params::{PlantParams, SimConfig};
 use crate::planner::Planner;
-use crate::scenario::Scenario;
+use crate::scenario::{Model, Noise, Scenario};
 use crate::sim::{HopRecord, Simulator, StepObserver, NOMINAL_STANCE_TIME};
 use crate::strict_json::from_str_named;
 
@@ -87,20 +87,122 @@ const MIN_DROP_CLEARANCE: f64 = 1e-3;
 
 /// Standard normal draw by Box-Muller (rand_distr is not among the project's
 /// dependencies, and two lines do not justify one).
-fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u1 = ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64);
     let u2 = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
-fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn uniform(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Sensor noise on the entries `a`, drawn in index order with the standard deviation
+/// that `fields` names for each (none drawn when the scenario has no noise).
+pub(crate) fn add_sensor_noise(
+    n: &Noise,
+    rng: &mut ChaCha8Rng,
+    a: &mut [f64],
+    fields: &[ObsField],
+) {
+    if n.is_zero() {
+        return;
+    }
+    for (v, field) in a.iter_mut().zip(fields) {
+        let sd = match field.noise {
+            NoiseKind::Height => n.height,
+            NoiseKind::Speed => n.speed,
+            NoiseKind::Angle => n.angle,
+            NoiseKind::Rate => n.rate,
+            NoiseKind::Length => n.length,
+            NoiseKind::Time => n.time,
+            NoiseKind::Exact => 0.0,
+        };
+        if sd > 0.0 {
+            *v += sd * gaussian(rng);
+        }
+    }
+}
+
+/// The setting the leg receives: `setting` with the actuator noise, kept in the action
+/// box of `sc`.
+pub(crate) fn actuate(sc: &Scenario, rng: &mut ChaCha8Rng, setting: f64) -> f64 {
+    let sd = sc.noise.action;
+    if sd > 0.0 {
+        (setting + sd * gaussian(rng)).clamp(sc.action_low, sc.action_high)
+    } else {
+        setting
+    }
+}
+
+/// The drop height of a reset: `initial.y0` with its jitter drawn from `rng`, kept
+/// above the lift-off height.
+pub(crate) fn drop_height(sc: &Scenario, p: &PlantParams, rng: &mut ChaCha8Rng) -> f64 {
+    let ini = &sc.initial;
+    if ini.y0_jitter > 0.0 {
+        (ini.y0 + ini.y0_jitter * (2.0 * uniform(rng) - 1.0))
+            .max(p.l_max + p.d_hip + MIN_DROP_CLEARANCE)
+    } else {
+        ini.y0
+    }
+}
+
+/// An error unless the episode is running.
+pub(crate) fn check_running(status: &Status) -> Result<(), HopperError> {
+    match status {
+        Status::NotReset => Err(HopperError::NotReset),
+        Status::Terminated(r) => Err(HopperError::EpisodeOver { reason: r.clone() }),
+        Status::Truncated => Err(HopperError::EpisodeOver {
+            reason: "hop limit reached".into(),
+        }),
+        Status::Running => Ok(()),
+    }
+}
+
+/// Heights of the random target levels (and, for a 3-D scenario with
+/// `random_targets.speed_max`, a speed and heading per level) written over `targets`
+/// and `headings` (rad), drawn from `rng` in hold-block order: level, hold, then speed
+/// and heading.
+pub(crate) fn draw_random_targets(
+    sc: &Scenario,
+    rng: &mut ChaCha8Rng,
+    targets: &mut [(f64, f64)],
+    headings: &mut [f64],
+) {
+    let Some(r) = &sc.random_targets else {
+        return;
+    };
+    let mut i = 0;
+    while i < targets.len() {
+        let level = r.y_min + (r.y_max - r.y_min) * uniform(rng);
+        let span = (r.hold_max - r.hold_min + 1) as f64;
+        let hold = r.hold_min + ((uniform(rng) * span) as u32).min(r.hold_max - r.hold_min);
+        let velocity = r.speed_max.map(|v_max| {
+            let speed = v_max * uniform(rng);
+            let turn = r.heading_deg_max.unwrap_or(0.0) * (2.0 * uniform(rng) - 1.0);
+            (speed, turn.to_radians())
+        });
+        let end = (i + hold as usize).min(targets.len());
+        for j in i..end {
+            targets[j].0 = level;
+            if let Some((speed, turn)) = velocity {
+                targets[j].1 = speed;
+                headings[j] += turn;
+            }
+        }
+        i = end;
+    }
 }
 
 /// The observation before the first hop: the drop from rest at `y0` (m) with speed
 /// `xdot0` (m/s) reads as a virtual vertical lift-off at L_max that would reach `y0`,
 /// after a stance of the nominal duration; `target` is the first hop's.
-fn drop_observation(p: &PlantParams, y0: f64, xdot0: f64, target: (f64, f64)) -> Observation {
+pub(crate) fn drop_observation(
+    p: &PlantParams,
+    y0: f64,
+    xdot0: f64,
+    target: (f64, f64),
+) -> Observation {
     let y_lo = p.l_max + p.d_hip;
     let ydot_lo_plus = (2.0 * p.g * (y0 - y_lo)).max(0.0).sqrt();
     Observation {
@@ -148,6 +250,15 @@ impl HopperEnv {
             _ => None,
         };
         scenario.validate()?;
+        if scenario.model == Model::Spatial {
+            return Err(HopperError::Invalid {
+                field: "model".into(),
+                message: format!(
+                    "scenario '{}' is written for the 3-D plant: run it on hopper_env/PneumaticHopper3D-v1",
+                    scenario.name
+                ),
+            });
+        }
         let cfg = scenario.sim_config()?;
         let sim = Simulator::new(
             cfg.clone(),
@@ -243,25 +354,10 @@ impl HopperEnv {
         }
         let rng = &mut self.state.rng;
         let ini = &self.scenario.initial;
-        let y0 = if ini.y0_jitter > 0.0 {
-            (ini.y0 + ini.y0_jitter * (2.0 * uniform(rng) - 1.0))
-                .max(self.cfg.plant.l_max + self.cfg.plant.d_hip + MIN_DROP_CLEARANCE)
-        } else {
-            ini.y0
-        };
+        let y0 = drop_height(&self.scenario, &self.cfg.plant, rng);
         let mut targets = self.scenario.targets();
-        if let Some(r) = &self.scenario.random_targets {
-            let mut i = 0;
-            while i < targets.len() {
-                let level = r.y_min + (r.y_max - r.y_min) * uniform(rng);
-                let span = (r.hold_max - r.hold_min + 1) as f64;
-                let hold = r.hold_min + ((uniform(rng) * span) as u32).min(r.hold_max - r.hold_min);
-                for t in targets.iter_mut().skip(i).take(hold as usize) {
-                    t.0 = level;
-                }
-                i += hold as usize;
-            }
-        }
+        let mut headings = vec![0.0; targets.len()];
+        draw_random_targets(&self.scenario, rng, &mut targets, &mut headings);
         self.sim = Simulator::new(self.cfg.clone(), y0, ini.xdot0, NOMINAL_STANCE_TIME);
         self.sim.st.inputs.xdot_d = targets[0].1;
         self.state.obs_true = drop_observation(&self.cfg.plant, y0, ini.xdot0, targets[0]);
@@ -281,29 +377,15 @@ impl HopperEnv {
         };
     }
 
-    /// Sensor noise on the true observation (targets are exact), drawn in index order
-    /// with the standard deviation that `OBS_FIELDS` names for each entry.
+    /// Sensor noise on the true observation (targets are exact).
     fn sense(&mut self) -> Observation {
-        let n = &self.scenario.noise;
-        if n.is_zero() {
-            return self.state.obs_true;
-        }
-        let rng = &mut self.state.rng;
         let mut a = self.state.obs_true.to_array();
-        for (v, field) in a.iter_mut().zip(&OBS_FIELDS) {
-            let sd = match field.noise {
-                NoiseKind::Height => n.height,
-                NoiseKind::Speed => n.speed,
-                NoiseKind::Angle => n.angle,
-                NoiseKind::Rate => n.rate,
-                NoiseKind::Length => n.length,
-                NoiseKind::Time => n.time,
-                NoiseKind::Exact => 0.0,
-            };
-            if sd > 0.0 {
-                *v += sd * gaussian(rng);
-            }
-        }
+        add_sensor_noise(
+            &self.scenario.noise,
+            &mut self.state.rng,
+            &mut a,
+            &OBS_FIELDS,
+        );
         Observation::from_array(a)
     }
 
@@ -336,7 +418,7 @@ impl HopperEnv {
         let (setting, clipped) = self.action_to_setting(action)?;
         let k = self.state.hop as usize;
         let (y_d, xdot_d) = self.state.targets[k];
-        let applied = self.actuate(setting);
+        let applied = actuate(&self.scenario, &mut self.state.rng, setting);
         self.sim.st.inputs.xdot_d = xdot_d;
         let mut rec = HopRecord::default();
         let outcome = self.sim.hop(applied, &mut rec, observer);
@@ -397,26 +479,7 @@ impl HopperEnv {
 
     /// An error unless the episode is running.
     fn check_running(&self) -> Result<(), HopperError> {
-        match &self.state.status {
-            Status::NotReset => Err(HopperError::NotReset),
-            Status::Terminated(r) => Err(HopperError::EpisodeOver { reason: r.clone() }),
-            Status::Truncated => Err(HopperError::EpisodeOver {
-                reason: "hop limit reached".into(),
-            }),
-            Status::Running => Ok(()),
-        }
-    }
-
-    /// The setting the leg receives: `setting` with the actuator noise, kept in the
-    /// action box.
-    fn actuate(&mut self, setting: f64) -> f64 {
-        let sd = self.scenario.noise.action;
-        if sd > 0.0 {
-            (setting + sd * gaussian(&mut self.state.rng))
-                .clamp(self.scenario.action_low, self.scenario.action_high)
-        } else {
-            setting
-        }
+        check_running(&self.state.status)
     }
 
     /// The observation at a failure is the state where it happened (the previous

@@ -51,6 +51,13 @@ pub struct Segment {
     /// Target speed at the segment's last hop (linear ramp from `xdot_d`), m/s; `None` holds `xdot_d`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub xdot_d_end: Option<f64>,
+    /// 3-D only: heading of the commanded velocity, degrees, a rotation about the up
+    /// axis from +x (docs/model3d.md, Frames); `None` is 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_deg: Option<f64>,
+    /// 3-D only: heading at the segment's last hop (linear ramp, a turn), degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_deg_end: Option<f64>,
 }
 
 /// Random piecewise-constant apex targets drawn at each reset (for training): each
@@ -67,6 +74,45 @@ pub struct RandomTargets {
     pub hold_min: u32,
     /// Most hops a random level holds.
     pub hold_max: u32,
+    /// 3-D only: each level also draws a commanded speed, uniform in [0, speed_max]
+    /// m/s (replacing the profile's speed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_max: Option<f64>,
+    /// 3-D only: and a heading uniform in +-heading_deg_max degrees about the
+    /// profile's (needs `speed_max`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_deg_max: Option<f64>,
+}
+
+/// 3-D only: lateral pushes (docs/environment3d.md, Pushes). At each apex after the
+/// first `skip_hops`, with `probability`, the whole robot's horizontal velocity (body
+/// and foot alike, an impulse through the system's c.m.) changes by a normal draw of
+/// standard deviation `speed_sd` along the commanded lateral axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pushes {
+    /// Chance of a push at an apex, in [0, 1].
+    pub probability: f64,
+    /// Standard deviation of the velocity change, m/s.
+    pub speed_sd: f64,
+}
+
+/// Which plant a scenario is written for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Model {
+    /// The planar plant (docs/model.md); also runs on the 3-D one as its special case.
+    #[default]
+    #[serde(rename = "planar")]
+    Planar,
+    /// The 3-D plant only (docs/model3d.md): may use headings, pushes and `body`.
+    #[serde(rename = "3d")]
+    Spatial,
+}
+
+impl Model {
+    fn is_planar(&self) -> bool {
+        *self == Model::Planar
+    }
 }
 
 /// Gaussian noise: standard deviations of the sensed observation entries and of the
@@ -120,6 +166,10 @@ pub struct Overrides {
     /// Integrator options to replace (keys of [`crate::IntegratorOptions`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<serde_json::Map<String, serde_json::Value>>,
+    /// 3-D only: body parameters to replace (keys of
+    /// [`crate::plant3d::Body3dParams`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<serde_json::Map<String, serde_json::Value>>,
 }
 
 /// An episode definition: the drop, the target profile, noise, parameter overrides and the action box (see docs/environment.md).
@@ -157,6 +207,13 @@ pub struct Scenario {
     /// Upper action bound of the leg setting, m.
     #[serde(default = "default_action_high")]
     pub action_high: f64,
+    /// 3-D only: lateral pushes at seeded random apexes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pushes: Option<Pushes>,
+    /// The plant it is written for; `"3d"` allows the 3-D fields (last, so that the
+    /// older fields keep their positions in a positional array, which is refused).
+    #[serde(default, skip_serializing_if = "Model::is_planar")]
+    pub model: Model,
 }
 
 fn default_fall_penalty() -> f64 {
@@ -174,7 +231,7 @@ fn default_action_high() -> f64 {
 pub const MAX_TOTAL_HOPS: u32 = 1_000_000;
 
 /// Scenarios shipped in `configs/`, embedded so that a name works from anywhere.
-pub const BUILTIN: [(&str, &str); 21] = [
+pub const BUILTIN: [(&str, &str); 27] = [
     ("vertical", include_str!("../../configs/vertical.json")),
     (
         "lateral_050",
@@ -256,6 +313,27 @@ pub const BUILTIN: [(&str, &str); 21] = [
         "lateral_045_ramp150",
         include_str!("../../configs/lateral_045_ramp150.json"),
     ),
+    (
+        "vertical_3d",
+        include_str!("../../configs/vertical_3d.json"),
+    ),
+    (
+        "heading_30_3d",
+        include_str!("../../configs/heading_30_3d.json"),
+    ),
+    ("turn_3d", include_str!("../../configs/turn_3d.json")),
+    (
+        "side_step_3d",
+        include_str!("../../configs/side_step_3d.json"),
+    ),
+    (
+        "push_recovery_3d",
+        include_str!("../../configs/push_recovery_3d.json"),
+    ),
+    (
+        "random_targets_3d",
+        include_str!("../../configs/random_targets_3d.json"),
+    ),
 ];
 
 fn merge(
@@ -312,6 +390,16 @@ pub fn plant_with_overrides(
     let plant: PlantParams = section("plant", &PlantParams::default(), &Some(over.clone()))?;
     plant.validate()?;
     Ok(plant)
+}
+
+/// Hop `i` of `hops` on the linear ramp from `a` to `b`.
+fn ramp(a: f64, b: f64, i: u32, hops: u32) -> f64 {
+    let f = if hops > 1 {
+        i as f64 / (hops - 1) as f64
+    } else {
+        0.0
+    };
+    a + (b - a) * f
 }
 
 impl Scenario {
@@ -381,6 +469,63 @@ impl Scenario {
         Ok(cfg)
     }
 
+    /// The 3-D simulator configuration: [`Scenario::sim_config`] with the body's
+    /// parameters and their overrides (docs/model3d.md, Parameters).
+    pub fn sim3d_config(&self) -> Result<crate::plant3d::params::Sim3dConfig, HopperError> {
+        let planar = self.sim_config()?;
+        let body = section(
+            "body",
+            &crate::plant3d::params::Body3dParams::default(),
+            &self.overrides.body,
+        )?;
+        body.validate()?;
+        Ok(crate::plant3d::params::Sim3dConfig {
+            plant: planar.plant,
+            control: planar.control,
+            integrator: planar.integrator,
+            body,
+        })
+    }
+
+    /// Commanded heading of each hop in order, rad (0 for a planar scenario), before
+    /// random replacement.
+    pub fn headings(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.hops() as usize);
+        for seg in &self.profile {
+            let h0 = seg.heading_deg.unwrap_or(0.0);
+            let h1 = seg.heading_deg_end.unwrap_or(h0);
+            out.extend((0..seg.hops).map(|i| ramp(h0, h1, i, seg.hops).to_radians()));
+        }
+        out
+    }
+
+    /// The first field that only a 3-D scenario may set, if any.
+    pub fn spatial_field(&self) -> Option<String> {
+        for (i, seg) in self.profile.iter().enumerate() {
+            if seg.heading_deg.is_some() {
+                return Some(format!("profile[{i}].heading_deg"));
+            }
+            if seg.heading_deg_end.is_some() {
+                return Some(format!("profile[{i}].heading_deg_end"));
+            }
+        }
+        if let Some(r) = &self.random_targets {
+            if r.speed_max.is_some() {
+                return Some("random_targets.speed_max".into());
+            }
+            if r.heading_deg_max.is_some() {
+                return Some("random_targets.heading_deg_max".into());
+            }
+        }
+        if self.pushes.is_some() {
+            return Some("pushes".into());
+        }
+        self.overrides
+            .body
+            .as_ref()
+            .map(|_| "overrides.body".into())
+    }
+
     /// Target (apex height, speed) of each hop in order, before random replacement.
     pub fn targets(&self) -> Vec<(f64, f64)> {
         let mut out = Vec::with_capacity(self.hops() as usize);
@@ -388,14 +533,9 @@ impl Scenario {
             let y1 = seg.y_d_end.unwrap_or(seg.y_d);
             let v1 = seg.xdot_d_end.unwrap_or(seg.xdot_d);
             for i in 0..seg.hops {
-                let f = if seg.hops > 1 {
-                    i as f64 / (seg.hops - 1) as f64
-                } else {
-                    0.0
-                };
                 out.push((
-                    seg.y_d + (y1 - seg.y_d) * f,
-                    seg.xdot_d + (v1 - seg.xdot_d) * f,
+                    ramp(seg.y_d, y1, i, seg.hops),
+                    ramp(seg.xdot_d, v1, i, seg.hops),
                 ));
             }
         }
@@ -441,6 +581,28 @@ impl Scenario {
             if let Some(v) = seg.xdot_d_end {
                 check_range(&format!("profile[{i}].xdot_d_end"), v, -5.0, 5.0)?;
             }
+            for (key, v) in [
+                ("heading_deg", seg.heading_deg),
+                ("heading_deg_end", seg.heading_deg_end),
+            ] {
+                if let Some(v) = v {
+                    check_range(&format!("profile[{i}].{key}"), v, -3600.0, 3600.0)?;
+                }
+            }
+        }
+        if self.model.is_planar() {
+            if let Some(field) = self.spatial_field() {
+                return Err(HopperError::Invalid {
+                    field,
+                    message: "a 3-D field: the scenario needs \"model\": \"3d\"".into(),
+                });
+            }
+        } else {
+            self.sim3d_config()?;
+        }
+        if let Some(p) = &self.pushes {
+            check_range("pushes.probability", p.probability, 0.0, 1.0)?;
+            check_range("pushes.speed_sd", p.speed_sd, 0.0, 2.0)?;
         }
         let total = self.total_hops();
         if total > u64::from(MAX_TOTAL_HOPS) {
@@ -452,6 +614,18 @@ impl Scenario {
         if let Some(r) = &self.random_targets {
             check_range("random_targets.y_min", r.y_min, floor, 5.0)?;
             check_range("random_targets.y_max", r.y_max, r.y_min, 5.0)?;
+            if let Some(v) = r.speed_max {
+                check_range("random_targets.speed_max", v, 0.0, 5.0)?;
+            }
+            if let Some(v) = r.heading_deg_max {
+                if r.speed_max.is_none() {
+                    return Err(HopperError::Invalid {
+                        field: "random_targets.heading_deg_max".into(),
+                        message: "needs random_targets.speed_max".into(),
+                    });
+                }
+                check_range("random_targets.heading_deg_max", v, 0.0, 180.0)?;
+            }
             if r.hold_min == 0 || r.hold_max < r.hold_min {
                 return Err(HopperError::Invalid {
                     field: "random_targets.hold_min".into(),

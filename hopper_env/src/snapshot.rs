@@ -58,7 +58,7 @@ pub struct EnvState {
 }
 
 /// The RNG in rand_chacha's own serialised layout, with unknown keys rejected.
-mod rng_serde {
+pub(crate) mod rng_serde {
     use rand_chacha::rand_core::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};

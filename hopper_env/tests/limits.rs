@@ -3,9 +3,10 @@
 
 use std::time::Instant;
 
-use hopper_env::env::{ActionMode, HopperEnv};
+use hopper_env::env::{ActionMode, EnvOptions, EnvVersion, HopperEnv};
 use hopper_env::integrator::MAX_HOP_STEPS_DEFAULT;
-use hopper_env::scenario::{Scenario, MAX_TOTAL_HOPS};
+use hopper_env::plant3d::HopperEnv3d;
+use hopper_env::scenario::{Model, Scenario, MAX_TOTAL_HOPS};
 use hopper_env::HopperError;
 
 fn stiff_scenario(max_hop_steps: Option<u32>) -> Scenario {
@@ -68,6 +69,19 @@ fn shipped_scenarios_stay_far_below_the_hop_budget() {
             0.5 * (sc.action_low + sc.action_high),
             sc.action_high,
         ] {
+            if sc.model == Model::Spatial {
+                let opts = EnvOptions::new(EnvVersion::V1, ActionMode::Metres);
+                let mut env = HopperEnv3d::new(sc.clone(), opts, None).unwrap();
+                env.reset(Some(0));
+                for _ in 0..env.max_hops() {
+                    let r = env.step(setting).unwrap();
+                    worst = worst.max(r.info.integrator_steps);
+                    if r.terminated || r.truncated {
+                        break;
+                    }
+                }
+                continue;
+            }
             let mut env = HopperEnv::new(sc.clone(), ActionMode::Metres).unwrap();
             env.reset(Some(0));
             for _ in 0..env.max_hops() {

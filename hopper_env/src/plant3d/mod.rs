@@ -7,6 +7,8 @@
 //! planar plant (docs/model3d.md, Planar special case).
 
 pub mod dynamics;
+pub mod env;
+pub mod observation;
 pub mod params;
 pub mod sim;
 
@@ -14,5 +16,7 @@ pub mod sim;
 mod tests;
 
 pub use dynamics::{Dynamics3d, Inputs3d, Kinematics3d, State3d, STATE3D_DIM};
+pub use env::{EnvState3d, HopperEnv3d, StepResult3d, Target3d};
+pub use observation::{Observation3d, OBS3D_DIM, OBS3D_FIELDS};
 pub use params::{Body3dParams, Sim3dConfig};
 pub use sim::{Apex3d, HopRecord3d, Simulator3d, Transition3d};
