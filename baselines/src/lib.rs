@@ -52,4 +52,6 @@ pub use paper::{Paper1d, Paper2d};
 pub use policy::{BaselineError, Policy};
 pub use readings::{PaperReading, Reading, READINGS};
 pub use registry::{canonical_name, is_model_baseline, make, DEPRECATED_ALIASES, NAMES};
-pub use residual::{env_from_json, residual_base, vec_env_from_json, ResidualBase};
+pub use residual::{
+    env3d_from_json, env_from_json, residual_base, vec_env_from_json, ResidualBase,
+};

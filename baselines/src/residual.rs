@@ -65,6 +65,11 @@ pub fn env_from_json(text: &str) -> Result<HopperEnv, HopperError> {
     HopperEnv::from_json_with(text, &factory)
 }
 
+/// [`HopperEnv3d::from_json`] that rebuilds a residual base by its name.
+pub fn env3d_from_json(text: &str) -> Result<hopper_env::plant3d::HopperEnv3d, HopperError> {
+    hopper_env::plant3d::HopperEnv3d::from_json_with(text, &factory)
+}
+
 /// [`VecHopperEnv::from_json`] that rebuilds a residual base by its name.
 pub fn vec_env_from_json(text: &str) -> Result<VecHopperEnv, HopperError> {
     VecHopperEnv::from_json_with(text, &factory)

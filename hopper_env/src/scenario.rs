@@ -581,6 +581,46 @@ impl Scenario {
             if let Some(v) = seg.xdot_d_end {
                 check_range(&format!("profile[{i}].xdot_d_end"), v, -5.0, 5.0)?;
             }
+        }
+        self.validate_spatial()?;
+        let total = self.total_hops();
+        if total > u64::from(MAX_TOTAL_HOPS) {
+            return Err(HopperError::TooManyHops {
+                total,
+                max: MAX_TOTAL_HOPS,
+            });
+        }
+        if let Some(r) = &self.random_targets {
+            check_range("random_targets.y_min", r.y_min, floor, 5.0)?;
+            check_range("random_targets.y_max", r.y_max, r.y_min, 5.0)?;
+            if r.hold_min == 0 || r.hold_max < r.hold_min {
+                return Err(HopperError::Invalid {
+                    field: "random_targets.hold_min".into(),
+                    message: format!(
+                        "need 1 <= hold_min <= hold_max, got {} and {}",
+                        r.hold_min, r.hold_max
+                    ),
+                });
+            }
+        }
+        let n = &self.noise;
+        check_range("noise.height", n.height, 0.0, 1.0)?;
+        check_range("noise.speed", n.speed, 0.0, 1.0)?;
+        check_range("noise.angle", n.angle, 0.0, 1.0)?;
+        check_range("noise.rate", n.rate, 0.0, 10.0)?;
+        check_range("noise.length", n.length, 0.0, 0.1)?;
+        check_range("noise.time", n.time, 0.0, 0.1)?;
+        check_range("noise.action", n.action, 0.0, 0.1)?;
+        check_range("fall_penalty", self.fall_penalty, 0.0, 1e6)?;
+        check_range("action_low", self.action_low, cfg.plant.l_bottom, l_max)?;
+        check_range("action_high", self.action_high, self.action_low, l_max)?;
+        Ok(())
+    }
+
+    /// The 3-D fields: allowed only with `"model": "3d"`, each in its range, and the
+    /// body's overrides valid (docs/environment3d.md, Scenarios).
+    fn validate_spatial(&self) -> Result<(), HopperError> {
+        for (i, seg) in self.profile.iter().enumerate() {
             for (key, v) in [
                 ("heading_deg", seg.heading_deg),
                 ("heading_deg_end", seg.heading_deg_end),
@@ -604,16 +644,7 @@ impl Scenario {
             check_range("pushes.probability", p.probability, 0.0, 1.0)?;
             check_range("pushes.speed_sd", p.speed_sd, 0.0, 2.0)?;
         }
-        let total = self.total_hops();
-        if total > u64::from(MAX_TOTAL_HOPS) {
-            return Err(HopperError::TooManyHops {
-                total,
-                max: MAX_TOTAL_HOPS,
-            });
-        }
         if let Some(r) = &self.random_targets {
-            check_range("random_targets.y_min", r.y_min, floor, 5.0)?;
-            check_range("random_targets.y_max", r.y_max, r.y_min, 5.0)?;
             if let Some(v) = r.speed_max {
                 check_range("random_targets.speed_max", v, 0.0, 5.0)?;
             }
@@ -626,27 +657,7 @@ impl Scenario {
                 }
                 check_range("random_targets.heading_deg_max", v, 0.0, 180.0)?;
             }
-            if r.hold_min == 0 || r.hold_max < r.hold_min {
-                return Err(HopperError::Invalid {
-                    field: "random_targets.hold_min".into(),
-                    message: format!(
-                        "need 1 <= hold_min <= hold_max, got {} and {}",
-                        r.hold_min, r.hold_max
-                    ),
-                });
-            }
         }
-        let n = &self.noise;
-        check_range("noise.height", n.height, 0.0, 1.0)?;
-        check_range("noise.speed", n.speed, 0.0, 1.0)?;
-        check_range("noise.angle", n.angle, 0.0, 1.0)?;
-        check_range("noise.rate", n.rate, 0.0, 10.0)?;
-        check_range("noise.length", n.length, 0.0, 0.1)?;
-        check_range("noise.time", n.time, 0.0, 0.1)?;
-        check_range("noise.action", n.action, 0.0, 0.1)?;
-        check_range("fall_penalty", self.fall_penalty, 0.0, 1e6)?;
-        check_range("action_low", self.action_low, cfg.plant.l_bottom, l_max)?;
-        check_range("action_high", self.action_high, self.action_low, l_max)?;
         Ok(())
     }
 

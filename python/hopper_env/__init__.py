@@ -3,7 +3,7 @@ control (Harbick & Sukhatme, ICRA 2002), simulated exactly in Rust.
 
 Importing the package registers ``hopper_env/PneumaticHopper-v0`` and ``-v1`` (v1:
 failures charged the hops lost, normalized actions centred, see the environment's
-Version History)::
+Version History), and ``hopper_env/PneumaticHopper3D-v1``, the 3-D plant::
 
     import gymnasium as gym
     import hopper_env
@@ -24,6 +24,11 @@ from ._core import (
     INFO_INT_KEYS,
     INFO_KEYS,
     INFO_UNITS,
+    OBS3D_DIM,
+    OBS3D_HIGH,
+    OBS3D_LOW,
+    OBS3D_NAMES,
+    OBS3D_UNITS,
     OBS_DIM,
     OBS_HIGH,
     OBS_LOW,
@@ -32,19 +37,22 @@ from ._core import (
     PATH_COLUMNS,
     PHASE_NAMES,
     PLANT_VERSION,
+    STATE3D_NAMES,
     STATE_DIM,
     STATE_NAMES,
     HopperEnvError,
     __version__,
 )
 from .env import PneumaticHopperEnv
-from .registration import ENV_ID, ENV_ID_V0, ENV_ID_V1, register_envs
+from .env3d import PneumaticHopper3DEnv
+from .registration import ENV_ID, ENV_ID_3D_V1, ENV_ID_V0, ENV_ID_V1, register_envs
 from .render import render_frame
 from .scenarios import builtin_scenarios, load_scenario, scenario_json
 from .vector import VectorPneumaticHopperEnv
 
 __all__ = [
     "ENV_ID",
+    "ENV_ID_3D_V1",
     "ENV_ID_V0",
     "ENV_ID_V1",
     "FAILURE_REASONS",
@@ -52,6 +60,11 @@ __all__ = [
     "INFO_INT_KEYS",
     "INFO_KEYS",
     "INFO_UNITS",
+    "OBS3D_DIM",
+    "OBS3D_HIGH",
+    "OBS3D_LOW",
+    "OBS3D_NAMES",
+    "OBS3D_UNITS",
     "OBS_DIM",
     "OBS_HIGH",
     "OBS_LOW",
@@ -61,8 +74,10 @@ __all__ = [
     "PHASE_NAMES",
     "PLANT_VERSION",
     "STATE_DIM",
+    "STATE3D_NAMES",
     "STATE_NAMES",
     "HopperEnvError",
+    "PneumaticHopper3DEnv",
     "PneumaticHopperEnv",
     "VectorPneumaticHopperEnv",
     "__version__",

@@ -89,7 +89,12 @@ class BaselinePolicy:
         self.params = None if params is None else dict(params)
 
     def __call__(self, obs: Sequence[float] | np.ndarray, env: Any = None) -> float:
-        return self._policy.act(np.asarray(obs, dtype=np.float64).reshape(-1))
+        arr = np.asarray(obs, dtype=np.float64).reshape(-1)
+        # On the 3-D plant a planar controller reads the planar entries, which the
+        # observation gives in the commanded frame (docs/environment3d.md, Baselines).
+        if arr.shape[0] == _core.OBS3D_DIM:
+            arr = arr[: _core.OBS_DIM]
+        return self._policy.act(arr)
 
     def reset(self) -> None:
         self._policy.reset()
@@ -116,6 +121,8 @@ class OraclePolicy:
         core = getattr(getattr(env, "unwrapped", env), "core", None)
         if core is None:
             raise TypeError("the oracle needs the environment: call policy(obs, env=env)")
+        if isinstance(core, _core.Env3d):
+            return _core.oracle_setting_3d(core, self.tol)
         return _core.oracle_setting(core, self.tol)
 
     def reset(self) -> None:
@@ -146,6 +153,8 @@ class OracleLookaheadPolicy:
         core = getattr(getattr(env, "unwrapped", env), "core", None)
         if core is None:
             raise TypeError("the lookahead oracle needs the environment: call policy(obs, env=env)")
+        if isinstance(core, _core.Env3d):
+            raise ValueError("oracle_lookahead has no 3-D version; the 3-D plant's upper bound is 'oracle'")
         return _core.oracle_lookahead_setting(core, self.tol, self.horizon)
 
     def reset(self) -> None:

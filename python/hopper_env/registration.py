@@ -12,12 +12,15 @@ ENV_ID_V1 = "hopper_env/PneumaticHopper-v1"
 #: The default id stays v0, so that code and results written against it keep their
 #: meaning; new training code should use ENV_ID_V1.
 ENV_ID = ENV_ID_V0
-#: Every registered id with the ``env_version`` it passes.
+#: The 3-D plant (issue 26; docs/environment3d.md): the planar v1's actions and reward.
+ENV_ID_3D_V1 = "hopper_env/PneumaticHopper3D-v1"
+#: Every registered planar id with the ``env_version`` it passes.
 ENV_IDS: dict[str, int] = {ENV_ID_V0: 0, ENV_ID_V1: 1}
 
 
 def register_envs() -> None:
-    """Registers ``hopper_env/PneumaticHopper-v0`` and ``-v1`` (once; called on import).
+    """Registers ``hopper_env/PneumaticHopper-v0``, ``-v1`` and
+    ``hopper_env/PneumaticHopper3D-v1`` (once; called on import).
 
     - No ``max_episode_steps``: the environment truncates itself at the scenario's hop
       count, which a fixed TimeLimit could not know.
@@ -43,4 +46,13 @@ def register_envs() -> None:
             order_enforce=False,
             nondeterministic=False,
             kwargs={"env_version": version},
+        )
+    if ENV_ID_3D_V1 not in gym.registry:
+        # No native vector env yet: gym.make_vec's "sync" and "async" modes serve it.
+        gym.register(
+            id=ENV_ID_3D_V1,
+            entry_point="hopper_env.env3d:PneumaticHopper3DEnv",
+            max_episode_steps=None,
+            order_enforce=False,
+            nondeterministic=False,
         )

@@ -17,11 +17,24 @@ ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 #: Sections of a scenario's ``overrides`` (see ``configs/*.json`` and the core's
 #: ``PlantParams``, ``ControlGains`` and ``IntegratorOptions``).
 OVERRIDE_SECTIONS = ("plant", "control", "integrator")
+#: The plants a scenario's ``model`` names (absent: ``"planar"``; docs/environment3d.md).
+MODELS = ("planar", "3d")
 
 
-def builtin_scenarios() -> list[str]:
-    """Names of the scenarios shipped in ``configs/`` (embedded in the extension)."""
-    return list(_core.builtin_scenario_names())
+def builtin_scenarios(model: str | None = None) -> list[str]:
+    """Names of the scenarios shipped in ``configs/`` (embedded in the extension); with
+    `model` (``"planar"`` or ``"3d"``) only those written for that plant."""
+    names = list(_core.builtin_scenario_names())
+    if model is None:
+        return names
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {list(MODELS)}, got {model!r}")
+    return [n for n in names if scenario_model(_core.builtin_scenario(n)) == model]
+
+
+def scenario_model(text: str) -> str:
+    """``"planar"`` or ``"3d"``: the plant a scenario's JSON `text` is written for."""
+    return str(json.loads(text).get("model", "planar"))
 
 
 def load_scenario(scenario: ScenarioLike) -> dict[str, Any]:
@@ -105,10 +118,10 @@ def resolve_scenario(spec: str | Mapping[str, Any]) -> tuple[str, str]:
 
 def draws_from_seed(text: str) -> bool:
     """Whether a validated scenario (its JSON `text`, from ``resolve_scenario``) draws
-    anything from its seed: a jittered drop height, random targets or any noise. One that
+    anything from its seed: a jittered drop height, random targets, pushes or any noise. One that
     does not flies the same episode under every seed (docs/harness.md, Leaderboard,
     Protocol); tests/env/test_scenarios_seed.py checks this rule against the core."""
     sc = json.loads(text)
     jitter = float(sc.get("initial", {}).get("y0_jitter", 0.0)) > 0.0
     noise = any(float(v) > 0.0 for v in sc.get("noise", {}).values())
-    return jitter or noise or sc.get("random_targets") is not None
+    return jitter or noise or sc.get("random_targets") is not None or sc.get("pushes") is not None

@@ -11,6 +11,7 @@
 
 mod conversions;
 mod env;
+mod env3d;
 mod error;
 mod options;
 mod policy;
@@ -24,6 +25,8 @@ use pyo3::types::PyTuple;
 use hopper_env::dynamics::{STATE_DIM, STATE_NAMES};
 use hopper_env::info::{InfoKind, INFO_FIELDS};
 use hopper_env::observation::{OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_UNITS};
+use hopper_env::plant3d::dynamics::STATE3D_NAMES;
+use hopper_env::plant3d::{OBS3D_DIM, OBS3D_FIELDS};
 use hopper_env::sim::{FailureReason, Phase, PATH_COLUMNS};
 
 /// The core's layout tables, as tuples of the module.
@@ -56,6 +59,21 @@ fn add_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBS_UNITS", PyTuple::new(py, OBS_UNITS)?)?;
     m.add("OBS_LOW", PyTuple::new(py, OBS_LOW)?)?;
     m.add("OBS_HIGH", PyTuple::new(py, OBS_HIGH)?)?;
+    m.add("OBS3D_DIM", OBS3D_DIM)?;
+    m.add(
+        "OBS3D_NAMES",
+        PyTuple::new(py, OBS3D_FIELDS.map(|f| f.name))?,
+    )?;
+    m.add(
+        "OBS3D_UNITS",
+        PyTuple::new(py, OBS3D_FIELDS.map(|f| f.unit))?,
+    )?;
+    m.add("OBS3D_LOW", PyTuple::new(py, OBS3D_FIELDS.map(|f| f.low))?)?;
+    m.add(
+        "OBS3D_HIGH",
+        PyTuple::new(py, OBS3D_FIELDS.map(|f| f.high))?,
+    )?;
+    m.add("STATE3D_NAMES", PyTuple::new(py, STATE3D_NAMES)?)?;
     m.add("STATE_DIM", STATE_DIM)?;
     m.add("STATE_NAMES", PyTuple::new(py, STATE_NAMES)?)?;
     m.add("PATH_COLUMNS", PyTuple::new(py, PATH_COLUMNS)?)?;
@@ -93,6 +111,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BUILD_COMMIT", (!commit.is_empty()).then_some(commit))?;
     m.add("HopperEnvError", py.get_type::<error::HopperEnvError>())?;
     m.add_class::<env::Env>()?;
+    m.add_class::<env3d::Env3d>()?;
+    m.add_function(wrap_pyfunction!(env3d::oracle_setting_3d, m)?)?;
     m.add_class::<vec_env::VecEnv>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(policy::baseline_names, m)?)?;

@@ -169,7 +169,7 @@ pub fn oracle_lookahead_setting(
 }
 
 /// An oracle's height tolerance: a positive number of metres.
-fn check_tol(tol: &Bound<'_, PyAny>) -> BindResult<f64> {
+pub fn check_tol(tol: &Bound<'_, PyAny>) -> BindResult<f64> {
     let tol = extract_float(tol, "tol")?;
     if !(tol.is_finite() && tol > 0.0) {
         return Err(BindError::Value(format!(

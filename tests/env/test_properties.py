@@ -60,7 +60,7 @@ SEGMENT = st.fixed_dictionaries(
 
 @st.composite
 def scenarios(draw: st.DrawFn) -> dict[str, Any]:
-    base = json.loads(_core.builtin_scenario(draw(st.sampled_from(hopper_env.builtin_scenarios()))))
+    base = json.loads(_core.builtin_scenario(draw(st.sampled_from(hopper_env.builtin_scenarios("planar")))))
     base["profile"] = draw(st.lists(SEGMENT, min_size=1, max_size=3))
     base["skip_hops"] = 0
     base["overrides"] = {"plant": draw(PLANT), "control": draw(CONTROL)}

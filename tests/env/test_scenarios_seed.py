@@ -11,16 +11,22 @@ import pytest
 
 from hopper_env import baselines
 from hopper_env.env import PneumaticHopperEnv
-from hopper_env.scenarios import builtin_scenarios, draws_from_seed, resolve_scenario
+from hopper_env.env3d import PneumaticHopper3DEnv
+from hopper_env.scenarios import builtin_scenarios, draws_from_seed, resolve_scenario, scenario_model
 
 
 def _episode(scenario: str, seed: int) -> np.ndarray:
-    env = PneumaticHopperEnv(scenario=scenario)
+    _, text = resolve_scenario(scenario)
+    env = (
+        PneumaticHopper3DEnv(scenario=scenario)
+        if scenario_model(text) == "3d"
+        else PneumaticHopperEnv(scenario=scenario)
+    )
     policy = baselines.make("exact_td_1d")
     obs, _ = env.reset(seed=seed)
     out = [obs]
     for _ in range(25):
-        obs, _, term, trunc, _ = env.step(np.array([policy(obs)], dtype=np.float64))
+        obs, _, term, trunc, _ = env.step(np.array([policy(obs[:16])], dtype=np.float64))
         out.append(obs)
         if term or trunc:
             break

@@ -61,7 +61,10 @@ def _sweep(sub: Any) -> None:
 
 def _reproduce(sub: Any) -> None:
     rp = sub.add_parser("reproduce", help="the paper's experiments into results/paper/")
-    rp.add_argument("--out", default="results/paper")
+    rp.add_argument("--out", default=None, help="default results/paper, with --3d results/paper3d")
+    rp.add_argument(
+        "--3d", dest="three_d", action="store_true", help="the baselines on the 3-D scenarios into results/paper3d/"
+    )
     rp.add_argument("--workers", type=int, default=None)
     rp.add_argument("--quiet", action="store_true")
 

@@ -190,9 +190,14 @@ def _make_env(
     policy_spec: str = "",
     kwargs: dict[str, Any] | None = None,
 ) -> PneumaticHopperEnv:
-    from hopper_env import PneumaticHopperEnv
+    from hopper_env import PneumaticHopper3DEnv, PneumaticHopperEnv
+    from hopper_env.scenarios import scenario_model
 
     try:
+        if scenario_model(text) == "3d":
+            # The 3-D environment has one version (v1): the planar version flag is moot.
+            kw = {k: v for k, v in (kwargs or {}).items() if k != "env_version"}
+            return PneumaticHopper3DEnv(scenario=json.loads(text), action_mode=action_mode, **kw)  # type: ignore[return-value]
         return PneumaticHopperEnv(scenario=json.loads(text), action_mode=action_mode, **(kwargs or {}))
     except ValueError as e:
         # A bad residual_base or residual_scale that the policy declared.

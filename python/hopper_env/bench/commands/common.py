@@ -13,6 +13,7 @@ from hopper_env.bench.action_mode import clipped_warnings, env_kwargs, policy_ac
 from hopper_env.bench.leaderboard import FILES as LEADERBOARD_FILES
 from hopper_env.bench.output import RUN_FILES, Owner, writes
 from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
+from hopper_env.bench.paper3d import FILES_3D
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.seeds import check_held_out
 
@@ -26,6 +27,7 @@ MANAGED_FILES = frozenset(
         *(f"{s}.png" for s in REPRODUCE_SCENARIOS),
         *READINGS_FILES,
         *LEADERBOARD_FILES,
+        *FILES_3D,
     }
 )
 
