@@ -54,6 +54,7 @@ nav:
       - Model (3-D): model3d.md
       - Integrator: integrator.md
       - Environment: environment.md
+      - Environment (3-D): environment3d.md
       - Baselines: baselines.md
       - Harness: harness.md
       - CI scoring: ci.md

@@ -1,0 +1,82 @@
+"""The leaderboard's 3-D section (docs/harness.md, Leaderboard, The 3-D section): the
+policies that run on the 3-D plant, on the 3-D scenarios, ranked by their mean
+tracking score; cells and ranks as the planar board's, without a normalized score (its
+anchor, the lookahead oracle, has no 3-D version)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from hopper_env.bench import leaderboard as lb
+from hopper_env.bench.episode import RunResult
+from hopper_env.bench.reports import fmt
+
+#: The 3-D scenarios of the default board, in column order (each draws from its seed).
+SCENARIOS_3D = ("vertical_3d", "heading_30_3d", "turn_3d", "side_step_3d", "push_recovery_3d", "random_targets_3d")
+
+
+#: Baselines with no 3-D version (docs/environment3d.md, Baselines on the 3-D plant).
+NO_3D_VERSION = ("oracle_lookahead",)
+
+
+def runs_on_3d(spec: str) -> bool:
+    """Whether the policy `spec` runs on the 3-D plant: the baselines (a planar
+    controller reads the observation's planar entries) and the oracle. Tuned, learned
+    and other controllers were made for the planar observation and are left out."""
+    from hopper_env import baselines
+
+    return (spec in baselines.NAMES or spec == "oracle") and spec not in NO_3D_VERSION
+
+
+def section(results: Sequence[RunResult], scenarios: Sequence[str], left_out: Sequence[str]) -> dict[str, Any]:
+    """The section's cells, ranks and the policies it leaves out (for the JSON)."""
+    table = lb.cells(results)
+    for c in table:
+        c.pop("normalized", None)
+    ranks = lb.ranking(table, scenarios) if table else []
+    for r in ranks:
+        r.pop("normalized_mean", None)
+    return {"scenarios": list(scenarios), "cells": table, "ranking": ranks, "not_on_3d": list(left_out)}
+
+
+def markdown(sec: Mapping[str, Any]) -> str:
+    """The section as Markdown, appended to leaderboard.md."""
+    scenarios = sec["scenarios"]
+    cell = {(c["policy"], c["scenario"]): c for c in sec["cells"]}
+    lines = [
+        "",
+        "## The 3-D plant",
+        "",
+        "`hopper_env/PneumaticHopper3D-v1` (docs/environment3d.md): the same seeds and tracking "
+        "score, ranked by the mean over the 3-D scenarios; no normalized score (its anchor, "
+        "`oracle_lookahead`, has no 3-D version).",
+        "",
+        "| rank | policy | overall (cm) | falls | " + " | ".join(scenarios) + " |",
+        "|" + "---|" * (4 + len(scenarios)),
+    ]
+    for r in sec["ranking"]:
+        cs = [cell[(r["policy"], s)] for s in scenarios]
+        vals = [f"{fmt(c['score_cm'])} [{fmt(c['ci95_cm'][0])}, {fmt(c['ci95_cm'][1])}]" for c in cs]
+        lines.append(
+            f"| {r['rank']} | {r['policy']} | {fmt(r['overall_score_cm'])} | {r['falls']} | " + " | ".join(vals) + " |"
+        )
+    if sec["not_on_3d"]:
+        lines += [
+            "",
+            "Not on the 3-D plant (made for the planar observation, or with no 3-D version): "
+            + ", ".join(f"`{p}`" for p in sec["not_on_3d"])
+            + ".",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def with_section(doc: str, sec: Mapping[str, Any]) -> str:
+    """leaderboard.json's text `doc` with the section under ``section_3d``."""
+    import json
+
+    from hopper_env.bench.output import strict_json
+
+    data = json.loads(doc)
+    data["section_3d"] = strict_json(dict(sec))
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"

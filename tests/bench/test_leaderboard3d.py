@@ -1,0 +1,36 @@
+"""The leaderboard's 3-D section (bench/leaderboard3d.py; docs/harness.md, Leaderboard)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hopper_env.bench.cli import main
+
+
+def test_3d_scenarios_form_a_section_with_the_policies_that_run_there(tmp_path: Path) -> None:
+    out = tmp_path / "board"
+    argv = ["leaderboard", "--no-shipped", "--seeds", "0-4", "--workers", "1", "--quiet", "--out", str(out)]
+    argv += ["--policy", "paper_1d", "--policy", "exact_td_1d", "--policy", "oracle_lookahead", "--policy", "oracle"]
+    argv += ["--scenario", "vertical_short", "--scenario", "turn_3d", "--scenario", "push_recovery_3d"]
+    assert main(argv) == 0
+    doc = json.loads((out / "leaderboard.json").read_text())
+    # The planar table has the planar scenario only; the section the 3-D ones.
+    assert {c["scenario"] for c in doc["cells"]} == {"vertical_short"}
+    sec = doc["section_3d"]
+    assert sec["scenarios"] == ["turn_3d", "push_recovery_3d"]
+    assert sec["not_on_3d"] == ["oracle_lookahead"]
+    ranked = [r["policy"] for r in sec["ranking"]]
+    assert ranked[0] == "oracle" and set(ranked) == {"oracle", "exact_td_1d", "paper_1d"}
+    assert all(len(c["seeds"]) == 5 and c["ci95_cm"][0] <= c["score_cm"] <= c["ci95_cm"][1] for c in sec["cells"])
+    md = (out / "leaderboard.md").read_text()
+    assert "## The 3-D plant" in md and "`oracle_lookahead`" in md.split("## The 3-D plant", 1)[1]
+    summary = json.loads((out / "summary.json").read_text())
+    assert {r["scenario"] for r in summary["runs"]} == {"vertical_short", "turn_3d", "push_recovery_3d"}
+
+
+def test_a_board_of_3d_scenarios_only_is_refused_with_one_line(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    argv = ["leaderboard", "--no-shipped", "--policy", "fixed", "--seeds", "0-4", "--quiet"]
+    code = main([*argv, "--scenario", "turn_3d", "--out", str(tmp_path / "b")])
+    assert code == 2
+    assert "needs a planar scenario" in capsys.readouterr().err
