@@ -37,7 +37,9 @@ def section(results: Sequence[RunResult], scenarios: Sequence[str], left_out: Se
     ranks = lb.ranking(table, scenarios) if table else []
     for r in ranks:
         r.pop("normalized_mean", None)
-    return {"scenarios": list(scenarios), "cells": table, "ranking": ranks, "not_on_3d": list(left_out)}
+    # A zoo config's actors are one entry, as on the planar board.
+    names = [lb.ZOO_PREFIX + c if (c := lb.zoo_config(s)) else s for s in left_out]
+    return {"scenarios": list(scenarios), "cells": table, "ranking": ranks, "not_on_3d": list(dict.fromkeys(names))}
 
 
 def markdown(sec: Mapping[str, Any]) -> str:
