@@ -36,3 +36,28 @@ def test_reproduce_3d_writes_the_table_and_the_twins_agree_at_tight_tolerances(t
     # A second run replaces only what the first wrote.
     (out / "mine.txt").write_text("user file")
     assert main(["reproduce", "--3d", "--out", str(out), "--quiet"]) == 2
+
+
+def test_run_score_and_sweep_take_a_3d_scenario(tmp_path: Path) -> None:
+    assert (
+        main(["run", "--scenario", "side_step_3d", "--policy", "exact_td_1d", "--out", str(tmp_path / "r"), "--quiet"])
+        == 0
+    )
+    run = json.loads((tmp_path / "r" / "summary.json").read_text())["runs"][0]
+    assert run["scenario"] == "side_step_3d" and run["metrics"]["falls"] == 0
+    assert main(["score", "--scenario", "turn_3d", "--policy", "oracle", "--max-abs-error-cm", "0.01"]) == 0
+    assert main(["score", "--scenario", "turn_3d", "--policy", "paper_1d", "--max-abs-error-cm", "0.5"]) == 1
+    sweep = {
+        "format": "hopper_env.sweep/1",
+        "name": "t3",
+        "seeds": "0-1",
+        "mode": "one_at_a_time",
+        "policies": ["paper_1d"],
+        "axes": [{"path": "plant.m_s", "scale": True, "values": [0.9, 1.1]}],
+        "grids": [{"name": "turn", "scenarios": ["turn_3d"]}],
+    }
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(sweep))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "s"), "--quiet"]) == 0
+    cells = (tmp_path / "s" / "cells.jsonl").read_text().splitlines()
+    assert len(cells) == 6  # the nominal plant and two variants, two seeds each

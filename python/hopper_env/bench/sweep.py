@@ -396,7 +396,8 @@ def _base_values(scenario: Mapping[str, Any]) -> dict[str, Any]:
     docs/model.md, Parameters), by section."""
     from hopper_env import _core
 
-    env = _core.Env(json.dumps(scenario))
+    text = json.dumps(scenario)
+    env = _core.Env3d(text) if scenario.get("model") == "3d" else _core.Env(text)
     cfg: dict[str, Any] = json.loads(env.config_json())
     return cfg
 
