@@ -107,6 +107,32 @@ fn finite_obs(field: &str, o: &Observation) -> Result<(), HopperError> {
     Ok(())
 }
 
+/// The hop counter `hop` against the status of an episode of `n` hops (also the 3-D
+/// environment's snapshot check).
+pub(crate) fn validate_counters(status: &Status, hop: u32, n: u32) -> Result<(), HopperError> {
+    let (lo, hi) = match status {
+        Status::NotReset => (0, 0),
+        Status::Running => (0, n.saturating_sub(1)),
+        Status::Terminated(reason) => {
+            if !FailureReason::ALL.iter().any(|r| r.as_str() == reason) {
+                let known: Vec<_> = FailureReason::ALL.iter().map(|r| r.as_str()).collect();
+                return Err(bad(format!(
+                    "status: unknown failure reason '{reason}'; known: {}",
+                    known.join(", ")
+                )));
+            }
+            (1, n)
+        }
+        Status::Truncated => (n, n),
+    };
+    if !(lo..=hi).contains(&hop) {
+        return Err(bad(format!(
+            "hop = {hop} is out of range for status {status:?}; allowed [{lo}, {hi}]"
+        )));
+    }
+    Ok(())
+}
+
 impl EnvState {
     /// Checks that the snapshot fits an environment of `scenario` (validated) with the
     /// configuration `cfg`; the error names the field and its allowed range.
@@ -138,29 +164,7 @@ impl EnvState {
     }
 
     fn validate_counters(&self) -> Result<(), HopperError> {
-        let n = self.targets.len() as u32;
-        let (lo, hi) = match &self.status {
-            Status::NotReset => (0, 0),
-            Status::Running => (0, n.saturating_sub(1)),
-            Status::Terminated(reason) => {
-                if !FailureReason::ALL.iter().any(|r| r.as_str() == reason) {
-                    let known: Vec<_> = FailureReason::ALL.iter().map(|r| r.as_str()).collect();
-                    return Err(bad(format!(
-                        "status: unknown failure reason '{reason}'; known: {}",
-                        known.join(", ")
-                    )));
-                }
-                (1, n)
-            }
-            Status::Truncated => (n, n),
-        };
-        if !(lo..=hi).contains(&self.hop) {
-            return Err(bad(format!(
-                "hop = {} is out of range for status {:?}; allowed [{lo}, {hi}]",
-                self.hop, self.status
-            )));
-        }
-        Ok(())
+        validate_counters(&self.status, self.hop, self.targets.len() as u32)
     }
 
     fn validate_sim(&self, scenario: &Scenario, cfg: &SimConfig) -> Result<(), HopperError> {

@@ -69,25 +69,27 @@ fn shipped_scenarios_stay_far_below_the_hop_budget() {
             0.5 * (sc.action_low + sc.action_high),
             sc.action_high,
         ] {
-            if sc.model == Model::Spatial {
+            // (steps, episode over) of one hop at `setting`, on the scenario's plant.
+            let mut hop: Box<dyn FnMut() -> (f64, bool)> = if sc.model == Model::Spatial {
                 let opts = EnvOptions::new(EnvVersion::V1, ActionMode::Metres);
                 let mut env = HopperEnv3d::new(sc.clone(), opts, None).unwrap();
                 env.reset(Some(0));
-                for _ in 0..env.max_hops() {
+                Box::new(move || {
                     let r = env.step(setting).unwrap();
-                    worst = worst.max(r.info.integrator_steps);
-                    if r.terminated || r.truncated {
-                        break;
-                    }
-                }
-                continue;
-            }
-            let mut env = HopperEnv::new(sc.clone(), ActionMode::Metres).unwrap();
-            env.reset(Some(0));
-            for _ in 0..env.max_hops() {
-                let r = env.step(setting).unwrap();
-                worst = worst.max(r.info.integrator_steps);
-                if r.terminated || r.truncated {
+                    (r.info.integrator_steps, r.terminated || r.truncated)
+                })
+            } else {
+                let mut env = HopperEnv::new(sc.clone(), ActionMode::Metres).unwrap();
+                env.reset(Some(0));
+                Box::new(move || {
+                    let r = env.step(setting).unwrap();
+                    (r.info.integrator_steps, r.terminated || r.truncated)
+                })
+            };
+            for _ in 0..sc.hops() {
+                let (steps, over) = hop();
+                worst = worst.max(steps);
+                if over {
                     break;
                 }
             }

@@ -156,7 +156,98 @@ class CoreOptions:
         return self._core.residual_scale
 
 
-class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class _SingleCore(_OptionsCore, Protocol):
+    def reset(self, seed: int | None = None) -> NDArray[np.float64]: ...
+    def step(self, action: float) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]: ...
+    def observation(self) -> NDArray[np.float64]: ...
+    def observation32(self) -> NDArray[np.float32]: ...
+    def true_observation(self) -> NDArray[np.float64]: ...
+    @property
+    def max_hops(self) -> int: ...
+    @property
+    def base_action(self) -> float: ...
+    def scenario_json(self) -> str: ...
+    def config_json(self) -> str: ...
+    def get_state(self) -> str: ...
+    def set_state(self, state_json: str) -> None: ...
+
+
+class SingleEnvMethods(CoreOptions):
+    """What the planar and the 3-D single environments share over their Rust core: the
+    Gymnasium reset and step, and the methods beyond the API."""
+
+    _core: _SingleCore
+    _rust_seeded: bool
+    _last_info: dict[str, Any]
+    np_random: np.random.Generator
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Starts an episode at the first apex. `options` is accepted and unused."""
+        if isinstance(seed, bool):
+            # gymnasium takes True as seed 1; a bool is never a seed (as the vector env).
+            raise TypeError("seed must be an int or None, got bool")
+        super().reset(seed=seed)  # type: ignore[misc]
+        if seed is not None or not self._rust_seeded:
+            self._core.reset(rust_seed(self.np_random))
+            self._rust_seeded = True
+        else:
+            self._core.reset(None)
+        self._last_info = {}
+        return self._core.observation32(), {}
+
+    def step(self, action: Any) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
+        _, reward, terminated, truncated, info = self._core.step(action_to_float(action))
+        self._last_info = info
+        return self._core.observation32(), reward, terminated, truncated, info
+
+    def observation64(self) -> NDArray[np.float64]:
+        """The current observation, float64 and unclipped (with sensor noise if any)."""
+        return self._core.observation()
+
+    def true_observation(self) -> NDArray[np.float64]:
+        """The noise-free observation at the current apex, float64."""
+        return self._core.true_observation()
+
+    @property
+    def max_hops(self) -> int:
+        """Hops of an episode (the truncation limit)."""
+        return self._core.max_hops
+
+    @property
+    def base_action(self) -> float:
+        """The base policy's setting at the current apex, m (0 outside the residual
+        mode or a running episode)."""
+        return self._core.base_action
+
+    @property
+    def scenario(self) -> dict[str, Any]:
+        """The scenario in effect (with the overrides merged), as a dict."""
+        out: dict[str, Any] = json.loads(self._core.scenario_json())
+        return out
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The simulator configuration (plant, control, integrator), as a dict."""
+        out: dict[str, Any] = json.loads(self._core.config_json())
+        return out
+
+    def get_state(self) -> str:
+        """A JSON snapshot of the whole simulation (state, RNG, targets, counters)."""
+        return self._core.get_state()
+
+    def set_state(self, state: str) -> None:
+        """Continues from a `get_state()` snapshot of an environment of the same
+        scenario; the next `step` is bit-identical to the one after the snapshot."""
+        if not isinstance(state, str):
+            raise TypeError(f"state must be the str from get_state(), got {type(state).__name__}")
+        self._core.set_state(state)
+        self._rust_seeded = True
+        self._last_info = {}
+
+
+class PneumaticHopperEnv(SingleEnvMethods, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Hopping-height control of a planar pneumatic one-legged hopper.
 
     ## Description
@@ -403,27 +494,6 @@ class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.fl
 
     # ---- the Gymnasium API -------------------------------------------------------
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """Starts an episode at the first apex. `options` is accepted and unused."""
-        if isinstance(seed, bool):
-            # gymnasium takes True as seed 1; a bool is never a seed (as the vector env).
-            raise TypeError("seed must be an int or None, got bool")
-        super().reset(seed=seed)
-        if seed is not None or not self._rust_seeded:
-            self._core.reset(rust_seed(self.np_random))
-            self._rust_seeded = True
-        else:
-            self._core.reset(None)
-        self._last_info = {}
-        return self._core.observation32(), {}
-
-    def step(self, action: Any) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
-        _, reward, terminated, truncated, info = self._core.step(action_to_float(action))
-        self._last_info = info
-        return self._core.observation32(), reward, terminated, truncated, info
-
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
             gym.logger.warn(
@@ -450,14 +520,6 @@ class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.fl
 
     # ---- beyond the Gymnasium API ------------------------------------------------
 
-    def observation64(self) -> NDArray[np.float64]:
-        """The current observation, float64 and unclipped (with sensor noise if any)."""
-        return self._core.observation()
-
-    def true_observation(self) -> NDArray[np.float64]:
-        """The noise-free observation at the current apex, float64."""
-        return self._core.true_observation()
-
     @property
     def targets(self) -> NDArray[np.float64]:
         """Targets (apex height m, speed m/s) of every hop of the episode, (hops, 2)
@@ -465,45 +527,9 @@ class PneumaticHopperEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.fl
         return self._core.targets()
 
     @property
-    def max_hops(self) -> int:
-        """Hops of an episode (the truncation limit)."""
-        return self._core.max_hops
-
-    @property
-    def base_action(self) -> float:
-        """The base policy's setting at the current apex, m (0 outside the residual
-        mode or a running episode)."""
-        return self._core.base_action
-
-    @property
-    def scenario(self) -> dict[str, Any]:
-        """The scenario in effect (with the overrides merged), as a dict."""
-        out: dict[str, Any] = json.loads(self._core.scenario_json())
-        return out
-
-    @property
-    def config(self) -> dict[str, Any]:
-        """The simulator configuration (plant, control, integrator), as a dict."""
-        out: dict[str, Any] = json.loads(self._core.config_json())
-        return out
-
-    @property
     def core(self) -> CoreEnv:
         """The Rust environment."""
         return self._core
-
-    def get_state(self) -> str:
-        """A JSON snapshot of the whole simulation (state, RNG, targets, counters)."""
-        return self._core.get_state()
-
-    def set_state(self, state: str) -> None:
-        """Continues from a `get_state()` snapshot of an environment of the same
-        scenario; the next `step` is bit-identical to the one after the snapshot."""
-        if not isinstance(state, str):
-            raise TypeError(f"state must be the str from get_state(), got {type(state).__name__}")
-        self._core.set_state(state)
-        self._rust_seeded = True
-        self._last_info = {}
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

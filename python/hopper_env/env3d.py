@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from typing import Any, SupportsFloat
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -18,12 +18,10 @@ from .env import (
     DEFAULT_RESIDUAL_BASE,
     DEFAULT_RESIDUAL_SCALE,
     RENDER_FPS,
-    CoreOptions,
-    action_to_float,
+    SingleEnvMethods,
     check_modes,
     check_render_size,
     check_version_args,
-    rust_seed,
 )
 from .render3d import render_frame_3d
 from .scenarios import ScenarioLike, scenario_json
@@ -32,7 +30,7 @@ OBS3D_LOW = np.array(_core.OBS3D_LOW, dtype=np.float32)
 OBS3D_HIGH = np.array(_core.OBS3D_HIGH, dtype=np.float32)
 
 
-class PneumaticHopper3DEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class PneumaticHopper3DEnv(SingleEnvMethods, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Hopping-height control of a 3-D pneumatic one-legged hopper.
 
     ## Description
@@ -159,26 +157,6 @@ class PneumaticHopper3DEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.
         self._d_hip = float(json.loads(self._core.config_json())["plant"]["d_hip"])
         self._last_info: dict[str, Any] = {}
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """Starts an episode at the first apex. `options` is accepted and unused."""
-        if isinstance(seed, bool):
-            raise TypeError("seed must be an int or None, got bool")
-        super().reset(seed=seed)
-        if seed is not None or not self._rust_seeded:
-            self._core.reset(rust_seed(self.np_random))
-            self._rust_seeded = True
-        else:
-            self._core.reset(None)
-        self._last_info = {}
-        return self._core.observation32(), {}
-
-    def step(self, action: Any) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
-        _, reward, terminated, truncated, info = self._core.step(action_to_float(action))
-        self._last_info = info
-        return self._core.observation32(), reward, terminated, truncated, info
-
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
             gym.logger.warn(
@@ -204,57 +182,15 @@ class PneumaticHopper3DEnv(CoreOptions, gym.Env[NDArray[np.float32], NDArray[np.
             failure=self._last_info.get("failure"),
         )
 
-    def observation64(self) -> NDArray[np.float64]:
-        """The current observation, float64 and unclipped."""
-        return self._core.observation()
-
-    def true_observation(self) -> NDArray[np.float64]:
-        """The noise-free observation at the current apex, float64."""
-        return self._core.true_observation()
-
     @property
     def targets(self) -> NDArray[np.float64]:
         """Targets (apex height m, commanded speed m/s, heading rad) of every hop, (hops, 3)."""
         return self._core.targets()
 
     @property
-    def max_hops(self) -> int:
-        """Hops of an episode (the truncation limit)."""
-        return self._core.max_hops
-
-    @property
-    def base_action(self) -> float:
-        """The residual base's setting at the current apex, m (0 outside the residual mode)."""
-        return self._core.base_action
-
-    @property
-    def scenario(self) -> dict[str, Any]:
-        """The scenario in effect, as a dict."""
-        out: dict[str, Any] = json.loads(self._core.scenario_json())
-        return out
-
-    @property
-    def config(self) -> dict[str, Any]:
-        """The 3-D simulator configuration (plant, control, integrator, body), as a dict."""
-        out: dict[str, Any] = json.loads(self._core.config_json())
-        return out
-
-    @property
     def core(self) -> CoreEnv3d:
         """The Rust environment."""
         return self._core
-
-    def get_state(self) -> str:
-        """A JSON snapshot of the whole simulation."""
-        return self._core.get_state()
-
-    def set_state(self, state: str) -> None:
-        """Continues from a `get_state()` snapshot of an environment of the same scenario."""
-        if not isinstance(state, str):
-            raise TypeError(f"state must be the str from get_state(), got {type(state).__name__}")
-        self._core.set_state(state)
-        self._rust_seeded = True
-        self._last_info = {}
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

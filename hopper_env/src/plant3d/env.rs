@@ -19,7 +19,7 @@ use crate::error::HopperError;
 use crate::options::EnvOptions;
 use crate::reward::reward;
 use crate::scenario::Scenario;
-use crate::sim::{FailureReason, NOMINAL_STANCE_TIME};
+use crate::sim::NOMINAL_STANCE_TIME;
 use crate::snapshot::Status;
 use crate::strict_json::from_str_named;
 
@@ -483,23 +483,7 @@ impl HopperEnv3d {
                 }
             }
         }
-        let (lo, hi) = match &state.status {
-            Status::NotReset => (0, 0),
-            Status::Running => (0, n.saturating_sub(1) as u32),
-            Status::Terminated(r) => {
-                if !FailureReason::ALL.iter().any(|f| f.as_str() == r) {
-                    return bad(format!("status: unknown failure reason '{r}'"));
-                }
-                (1, n as u32)
-            }
-            Status::Truncated => (n as u32, n as u32),
-        };
-        if !(lo..=hi).contains(&state.hop) {
-            return bad(format!(
-                "hop = {} is out of range for status {:?}; allowed [{lo}, {hi}]",
-                state.hop, state.status
-            ));
-        }
+        crate::snapshot::validate_counters(&state.status, state.hop, n as u32)?;
         validate_sim_state(&self.cfg, &state.sim)?;
         for (name, o) in [("obs_true", &state.obs_true), ("obs", &state.obs)] {
             for (v, f) in o.to_array().iter().zip(&OBS3D_FIELDS) {

@@ -38,7 +38,7 @@ def section(results: Sequence[RunResult], scenarios: Sequence[str], left_out: Se
     for r in ranks:
         r.pop("normalized_mean", None)
     # A zoo config's actors are one entry, as on the planar board.
-    names = [lb.ZOO_PREFIX + c if (c := lb.zoo_config(s)) else s for s in left_out]
+    names = [lb.ZOO_PREFIX + cfg if (cfg := lb.zoo_config(s)) else s for s in left_out]
     return {"scenarios": list(scenarios), "cells": table, "ranking": ranks, "not_on_3d": list(dict.fromkeys(names))}
 
 
