@@ -53,5 +53,6 @@ pub use policy::{BaselineError, Policy};
 pub use readings::{PaperReading, Reading, READINGS};
 pub use registry::{canonical_name, is_model_baseline, make, DEPRECATED_ALIASES, NAMES};
 pub use residual::{
-    env3d_from_json, env_from_json, residual_base, vec_env_from_json, ResidualBase,
+    env3d_from_json, env_from_json, residual_base, vec_env3d_from_json, vec_env_from_json,
+    ResidualBase,
 };

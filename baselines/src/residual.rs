@@ -70,6 +70,13 @@ pub fn env3d_from_json(text: &str) -> Result<hopper_env::plant3d::HopperEnv3d, H
     hopper_env::plant3d::HopperEnv3d::from_json_with(text, &factory)
 }
 
+/// [`VecHopperEnv3d::from_json`] that rebuilds a residual base by its name.
+///
+/// [`VecHopperEnv3d::from_json`]: hopper_env::plant3d::VecHopperEnv3d::from_json
+pub fn vec_env3d_from_json(text: &str) -> Result<hopper_env::plant3d::VecHopperEnv3d, HopperError> {
+    hopper_env::plant3d::VecHopperEnv3d::from_json_with(text, &factory)
+}
+
 /// [`VecHopperEnv::from_json`] that rebuilds a residual base by its name.
 pub fn vec_env_from_json(text: &str) -> Result<VecHopperEnv, HopperError> {
     VecHopperEnv::from_json_with(text, &factory)
@@ -113,6 +120,22 @@ mod tests {
         }
         let copy = env_from_json(&res.to_json()).unwrap();
         assert_eq!(copy.to_json(), res.to_json());
+    }
+
+    #[test]
+    fn a_residual_3d_vector_env_rebuilds_its_base_from_json() {
+        use hopper_env::plant3d::{HopperEnv3d, VecHopperEnv3d};
+        let sc = Scenario::builtin("push_recovery_3d").unwrap();
+        let opts = EnvOptions::new(EnvVersion::V1, ActionMode::Residual);
+        let proto = HopperEnv3d::new(sc, opts, Some(residual_base("exact_td_1d").unwrap()));
+        let mut v = VecHopperEnv3d::new(&proto.unwrap(), 2, 2).unwrap();
+        v.reset(&[Some(1), Some(2)], &[true; 2]).unwrap();
+        v.step(&[0.1, -0.1]).unwrap();
+        let mut copy = vec_env3d_from_json(&v.to_json()).unwrap();
+        assert_eq!(copy.first().residual_base(), Some("exact_td_1d"));
+        let a = format!("{:?}", v.step(&[0.0; 2]).unwrap());
+        assert_eq!(a, format!("{:?}", copy.step(&[0.0; 2]).unwrap()));
+        assert!(VecHopperEnv3d::from_json(&v.to_json()).is_err());
     }
 
     #[test]

@@ -11,6 +11,7 @@ pub mod env;
 pub mod observation;
 pub mod params;
 pub mod sim;
+pub mod vec_env;
 
 #[cfg(test)]
 mod tests;
@@ -20,3 +21,4 @@ pub use env::{EnvState3d, HopperEnv3d, StepResult3d, Target3d};
 pub use observation::{Observation3d, OBS3D_DIM, OBS3D_FIELDS};
 pub use params::{Body3dParams, Sim3dConfig};
 pub use sim::{Apex3d, HopRecord3d, Simulator3d, Transition3d};
+pub use vec_env::{Slot3d, SlotOutput3d, VecHopperEnv3d};
