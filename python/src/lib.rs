@@ -18,6 +18,7 @@ mod policy;
 mod scenario;
 mod stability;
 mod vec_env;
+mod vec_env3d;
 
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -114,6 +115,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env3d::Env3d>()?;
     m.add_function(wrap_pyfunction!(env3d::oracle_setting_3d, m)?)?;
     m.add_class::<vec_env::VecEnv>()?;
+    m.add_class::<vec_env3d::VecEnv3d>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(policy::baseline_names, m)?)?;
     m.add_function(wrap_pyfunction!(policy::baseline_aliases, m)?)?;
