@@ -49,6 +49,7 @@ from .registration import ENV_ID, ENV_ID_3D_V1, ENV_ID_V0, ENV_ID_V1, register_e
 from .render import render_frame
 from .scenarios import builtin_scenarios, load_scenario, scenario_json
 from .vector import VectorPneumaticHopperEnv
+from .vector3d import VectorPneumaticHopper3DEnv
 
 __all__ = [
     "ENV_ID",
@@ -79,6 +80,7 @@ __all__ = [
     "HopperEnvError",
     "PneumaticHopper3DEnv",
     "PneumaticHopperEnv",
+    "VectorPneumaticHopper3DEnv",
     "VectorPneumaticHopperEnv",
     "__version__",
     "builtin_scenarios",

@@ -27,7 +27,8 @@ def register_envs() -> None:
     - ``order_enforce=False``: the environment itself raises a ``ValueError``
       (``HopperEnvError``) for ``step()`` before ``reset()``.
     - ``vector_entry_point``: ``gym.make_vec(..., vectorization_mode="vector_entry_point")``
-      builds the native :class:`hopper_env.VectorPneumaticHopperEnv`.
+      builds the native :class:`hopper_env.VectorPneumaticHopperEnv` (the 3-D id:
+      :class:`hopper_env.VectorPneumaticHopper3DEnv`).
     - ``kwargs={"env_version": v}``: the id chooses the version, for single and vector
       environments alike.
 
@@ -48,10 +49,10 @@ def register_envs() -> None:
             kwargs={"env_version": version},
         )
     if ENV_ID_3D_V1 not in gym.registry:
-        # No native vector env yet: gym.make_vec's "sync" and "async" modes serve it.
         gym.register(
             id=ENV_ID_3D_V1,
             entry_point="hopper_env.env3d:PneumaticHopper3DEnv",
+            vector_entry_point="hopper_env.vector3d:VectorPneumaticHopper3DEnv",
             max_episode_steps=None,
             order_enforce=False,
             nondeterministic=False,

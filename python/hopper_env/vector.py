@@ -39,6 +39,59 @@ except ImportError:  # pragma: no cover - gymnasium 1.0 has next-step autoreset 
     _NEXT_STEP = "next_step"
 
 
+def vector_rust_seeds(
+    seed: int | Sequence[int | None] | NDArray[np.integer[Any]] | None,
+    options: dict[str, Any] | None,
+    seeded: NDArray[np.bool_],
+) -> tuple[list[int | None], NDArray[np.bool_] | None]:
+    """The Rust seed of every sub-environment (None: continue its stream) and the
+    reset mask, from a vector `reset`'s arguments, as `SyncVectorEnv` seeds: an int s
+    gives sub-environment i the seed s + i, a list or an integer array one seed each.
+    Marks the seeded sub-environments in `seeded`."""
+    n = len(seeded)
+    if seed is None:
+        seeds: list[int | None] = [None] * n
+    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        seeds = [int(seed) + i for i in range(n)]
+    elif isinstance(seed, np.ndarray):
+        # As gymnasium's vector envs: an integer array gives one seed each.
+        if seed.dtype.kind not in "iu" or seed.ndim != 1:
+            raise TypeError(f"a seed array must be 1-D of integers, got dtype {seed.dtype}, shape {seed.shape}")
+        seeds = [int(s) for s in seed]
+        if len(seeds) != n:
+            raise ValueError(
+                f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
+            )
+    elif isinstance(seed, Sequence) and not isinstance(seed, str):
+        seeds = list(seed)
+        if len(seeds) != n:
+            raise ValueError(
+                f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
+            )
+    else:
+        raise TypeError(f"seed must be None, an int, a list of ints or an integer array, got {type(seed).__name__}")
+    mask = None
+    if options is not None and "reset_mask" in options:
+        mask = options["reset_mask"]
+        if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+            raise TypeError("options['reset_mask'] must be a numpy array of dtype bool")
+        if mask.shape != (n,):
+            raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
+    rust_seeds: list[int | None] = []
+    for i, s in enumerate(seeds):
+        if mask is not None and not mask[i]:
+            rust_seeds.append(None)
+        elif s is not None or not seeded[i]:
+            # The single environment's seeding: np_random from the seed, the Rust
+            # seed drawn from it.
+            rng, _ = seeding.np_random(s)
+            rust_seeds.append(rust_seed(rng))
+            seeded[i] = True
+        else:
+            rust_seeds.append(None)
+    return rust_seeds, mask
+
+
 class VectorPneumaticHopperEnv(CoreOptions, gym.vector.VectorEnv):
     """`num_envs` copies of :class:`hopper_env.PneumaticHopperEnv` stepped in Rust.
 
@@ -132,50 +185,11 @@ class VectorPneumaticHopperEnv(CoreOptions, gym.vector.VectorEnv):
         options: dict[str, Any] | None = None,
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Resets all sub-environments (or those in `options["reset_mask"]`)."""
-        n = self.num_envs
-        if seed is None:
-            seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(n)]
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             super().reset(seed=int(seed))
-        elif isinstance(seed, np.ndarray):
-            # As gymnasium's vector envs: an integer array gives one seed each.
-            if seed.dtype.kind not in "iu" or seed.ndim != 1:
-                raise TypeError(f"a seed array must be 1-D of integers, got dtype {seed.dtype}, shape {seed.shape}")
-            seeds = [int(s) for s in seed]
-            if len(seeds) != n:
-                raise ValueError(
-                    f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
-                )
-        elif isinstance(seed, Sequence) and not isinstance(seed, str):
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(
-                    f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}."
-                )
-        else:
-            raise TypeError(f"seed must be None, an int, a list of ints or an integer array, got {type(seed).__name__}")
-        mask = None
-        if options is not None and "reset_mask" in options:
-            mask = options["reset_mask"]
-            if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
-                raise TypeError("options['reset_mask'] must be a numpy array of dtype bool")
-            if mask.shape != (n,):
-                raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
-        rust_seeds: list[int | None] = []
-        for i, s in enumerate(seeds):
-            if mask is not None and not mask[i]:
-                rust_seeds.append(None)
-            elif s is not None or not self._seeded[i]:
-                # The single environment's seeding: np_random from the seed, the Rust
-                # seed drawn from it.
-                rng, _ = seeding.np_random(s)
-                rust_seeds.append(rust_seed(rng))
-                self._seeded[i] = True
-            else:
-                rust_seeds.append(None)
+        rust_seeds, mask = vector_rust_seeds(seed, options, self._seeded)
         obs = self._core.reset(rust_seeds, mask)
-        for i in range(n):
+        for i in range(self.num_envs):
             if mask is None or mask[i]:
                 self._last_failure[i] = None
         return obs, {}

@@ -1,0 +1,206 @@
+"""The native vector environment on the 3-D plant: N hoppers stepped together in Rust."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from . import _core
+from ._core import VecEnv3d as CoreVecEnv3d
+from .env import (
+    DEFAULT_RENDER_SIZE,
+    DEFAULT_RESIDUAL_BASE,
+    DEFAULT_RESIDUAL_SCALE,
+    RENDER_FPS,
+    CoreOptions,
+    check_modes,
+    check_render_size,
+    check_version_args,
+)
+from .env3d import OBS3D_HIGH, OBS3D_LOW
+from .render3d import render_frame_3d
+from .scenarios import ScenarioLike, scenario_json
+from .vector import _NEXT_STEP, vector_rust_seeds
+
+
+class VectorPneumaticHopper3DEnv(CoreOptions, gym.vector.VectorEnv):
+    """`num_envs` copies of :class:`hopper_env.PneumaticHopper3DEnv` stepped in Rust.
+
+    `step` releases the GIL and steps all sub-environments on `num_threads` threads
+    (default: one per core), each thread a contiguous share. Autoreset is gymnasium's
+    next-step mode: a sub-environment whose episode ended in the previous step is reset
+    in this one (its action is ignored; its RNG stream continues) and returns its reset
+    observation with reward 0 and both flags False.
+
+    Returns numpy arrays only: observations `(num_envs, 23)` float32, rewards float64,
+    `terminated` and `truncated` bool, and `info` as a dict of arrays with
+    gymnasium's `_key` masks (False for sub-environments reset in that step, whose
+    values are 0): the keys of :class:`hopper_env.VectorPneumaticHopperEnv`'s info,
+    then `lateral_speed` and `push` (float64, as the single 3-D environment's).
+
+    Seeding follows `SyncVectorEnv`: `reset(seed=s)` seeds sub-environment i with
+    `s + i`, a list gives one seed each; sub-environment i then behaves bit for bit
+    like `PneumaticHopper3DEnv` reset with the same seed and given the same actions,
+    whatever `num_threads`.
+
+    Arguments: `num_envs`, and `scenario`, `overrides`, `action_mode`, `render_mode`,
+    `render_size`, `env_version` (must be 1), `lost_hop_cost`, `residual_base`,
+    `residual_scale` as for the single 3-D environment; `num_threads` (None: one per
+    core). `render()` returns one frame per sub-environment (side and top view, as
+    the single environment's). Pickling keeps every sub-environment's state, RNG and
+    pending autoreset.
+    """
+
+    _core: CoreVecEnv3d
+
+    metadata: dict[str, Any] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": RENDER_FPS,
+        "autoreset_mode": _NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: ScenarioLike = "vertical_3d",
+        overrides: Mapping[str, Any] | None = None,
+        action_mode: str = "metres",
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = DEFAULT_RENDER_SIZE,
+        num_threads: int | None = None,
+        env_version: int = 1,
+        lost_hop_cost: float | None = None,
+        residual_base: str = DEFAULT_RESIDUAL_BASE,
+        residual_scale: float = DEFAULT_RESIDUAL_SCALE,
+    ) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
+            raise TypeError(f"num_envs must be an int, got {type(num_envs).__name__}")
+        if num_threads is not None and (not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
+            raise ValueError(f"num_threads must be None or a positive int, got {num_threads!r}")
+        check_modes(render_mode, action_mode, self.metadata["render_modes"])
+        if check_version_args(env_version, residual_base) != 1:
+            raise ValueError(f"env_version must be 1 for the 3-D environment, got {env_version}")
+        self.render_mode = render_mode
+        self.render_size = check_render_size(render_size)
+        self._core = _core.VecEnv3d(
+            scenario_json(scenario, overrides),
+            int(num_envs),
+            action_mode,
+            num_threads=int(num_threads or 0),
+            lost_hop_cost=lost_hop_cost,
+            residual_base=residual_base,
+            residual_scale=residual_scale,
+        )
+        self.num_envs = int(num_envs)
+        lo, hi = self._core.action_bounds()
+        self.single_action_space = spaces.Box(low=np.float32(lo), high=np.float32(hi), shape=(1,), dtype=np.float32)
+        self.single_observation_space = spaces.Box(low=OBS3D_LOW, high=OBS3D_HIGH, dtype=np.float32)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._seeded = np.zeros(self.num_envs, dtype=bool)
+        self._d_hip = float(json.loads(self._core.config_json())["plant"]["d_hip"])
+        self._last_failure: list[str | None] = [None] * self.num_envs
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | NDArray[np.integer[Any]] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Resets all sub-environments (or those in `options["reset_mask"]`)."""
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            super().reset(seed=int(seed))
+        rust_seeds, mask = vector_rust_seeds(seed, options, self._seeded)
+        obs = self._core.reset(rust_seeds, mask)
+        for i in range(self.num_envs):
+            if mask is None or mask[i]:
+                self._last_failure[i] = None
+        return obs, {}
+
+    def step(
+        self, actions: Any
+    ) -> tuple[
+        NDArray[np.float32],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        a = np.asarray(actions)
+        if a.dtype.kind not in "fiu":
+            raise TypeError(f"actions must be numeric, got an array of dtype {a.dtype}")
+        if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), got shape {a.shape}")
+        out = self._core.step(np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs))
+        if self.render_mode is not None:
+            self._last_failure = [str(f) or None for f in out[4]["failure"]]
+        return out
+
+    def render(self) -> tuple[NDArray[np.uint8], ...] | None:
+        """One frame per sub-environment (as `SyncVectorEnv.render`)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'You can specify the render_mode at initialization, e.g. render_mode="rgb_array"'
+            )
+            return None
+        core = self._core
+        frames = []
+        for i in range(self.num_envs):
+            obs = core.true_observation(i)
+            hop = core.hop_index(i)
+            # The frame of the hop just flown (its heading), as the observation reads it.
+            heading = float(core.targets(i)[max(hop - 1, 0), 2])
+            frames.append(
+                render_frame_3d(
+                    state=core.sim_state(i),
+                    heading=heading,
+                    target_height=float(obs[4]),
+                    commanded_velocity=(float(obs[21]), float(obs[22])),
+                    d_hip=self._d_hip,
+                    size=self.render_size,
+                    hop=hop,
+                    max_hops=core.max_hops,
+                    failure=self._last_failure[i],
+                )
+            )
+        return tuple(frames)
+
+    def base_action(self, index: int) -> float:
+        """The base policy's setting at sub-environment `index`'s apex, m (0 outside
+        the residual mode or a running episode)."""
+        return self._core.base_action(index)
+
+    @property
+    def core(self) -> CoreVecEnv3d:
+        """The Rust vector environment."""
+        return self._core
+
+    def get_state(self, index: int) -> str:
+        """JSON snapshot of sub-environment `index` (as `PneumaticHopper3DEnv.get_state`)."""
+        return self._core.get_state(index)
+
+    def set_state(self, index: int, state: str) -> None:
+        """Restores sub-environment `index`; the snapshot of an ended episode is
+        autoreset on the next step."""
+        self._core.set_state(index, state)
+        self._seeded[index] = True
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Every sub-environment's state, RNG and pending autoreset travel in the JSON.
+        state = self.__dict__.copy()
+        state["_core"] = self._core.to_json()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        core_json = state.pop("_core")
+        self.__dict__.update(state)
+        self._core = _core.VecEnv3d.from_json(core_json)
