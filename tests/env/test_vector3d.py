@@ -157,3 +157,20 @@ def test_bad_input_is_one_value_error_naming_the_field() -> None:
     with pytest.raises(ValueError, match="reset_mask"):
         envs.reset(options={"reset_mask": np.ones(3, dtype=bool)})
     assert envs.core.to_json() == before
+
+
+def test_residual_mode_matches_the_single_environment_and_survives_pickling() -> None:
+    kwargs = {"scenario": "heading_30_3d", "action_mode": "residual", "residual_base": "exact_td_1d"}
+    envs = gym.make_vec(ID, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    single = gym.make(ID, **kwargs).unwrapped
+    obs, _ = envs.reset(seed=[5, 6])
+    o, _ = single.reset(seed=5)
+    assert o.tobytes() == obs[0].tobytes()
+    assert envs.residual_base == "exact_td_1d" and envs.base_action(0) == single.base_action
+    copy = pickle.loads(pickle.dumps(envs))
+    a = np.array([[0.1], [-0.2]], dtype=np.float32)
+    for _ in range(5):
+        obs, rew, *_ = envs.step(a)
+        o, r, *_ = single.step(a[0])
+        assert o.tobytes() == obs[0].tobytes() and np.float64(r) == rew[0]
+        assert copy.step(a)[0].tobytes() == obs.tobytes()
