@@ -167,9 +167,8 @@ class PneumaticHopper3DEnv(SingleEnvMethods, gym.Env[NDArray[np.float32], NDArra
         core = self._core
         obs = core.true_observation()
         targets = core.targets()
-        k = min(core.hop_index, max(core.max_hops - 1, 0))
         # The frame of the hop just flown (its heading), as the observation reads it.
-        heading = float(targets[max(k - 1, 0) if core.hop_index else 0, 2])
+        heading = float(targets[max(core.hop_index - 1, 0), 2])
         return render_frame_3d(
             state=core.sim_state(),
             heading=heading,

@@ -34,3 +34,20 @@ def test_a_board_of_3d_scenarios_only_is_refused_with_one_line(tmp_path: Path, c
     code = main([*argv, "--scenario", "turn_3d", "--out", str(tmp_path / "b")])
     assert code == 2
     assert "needs a planar scenario" in capsys.readouterr().err
+
+
+def test_a_tuned_file_made_on_3d_scenarios_is_in_the_section(tmp_path: Path) -> None:
+    from hopper_env.bench import leaderboard3d as lb3d
+
+    root = Path(__file__).resolve().parents[2]
+    shipped = lb3d.shipped_policies_3d(root)
+    assert len(shipped) == 2 and all(lb3d.runs_on_3d(s) for s in shipped)
+    assert not lb3d.runs_on_3d(f"tuned:{root / 'results/tuned/model_correction.json'}")
+    assert not lb3d.runs_on_3d("tuned:does/not/exist.json")
+    tuned = f"tuned:{root / 'results/tuned3d/model_correction_3d.json'}"
+    out = tmp_path / "board"
+    argv = ["leaderboard", "--no-shipped", "--seeds", "0-4", "--workers", "1", "--quiet", "--out", str(out)]
+    argv += ["--policy", "exact_td_1d", "--policy", tuned, "--scenario", "vertical_short", "--scenario", "turn_3d"]
+    assert main(argv) == 0
+    sec = json.loads((out / "leaderboard.json").read_text())["section_3d"]
+    assert {r["policy"] for r in sec["ranking"]} == {"exact_td_1d", tuned}

@@ -29,7 +29,8 @@ class Evaluator:
     one vector environment per scenario, reused across generations."""
 
     def __init__(self, family_name: str, scenarios: Sequence[str], seeds: Sequence[int], popsize: int) -> None:
-        from hopper_env import VectorPneumaticHopperEnv, tuned
+        from hopper_env import VectorPneumaticHopper3DEnv, VectorPneumaticHopperEnv, tuned
+        from hopper_env.scenarios import scenario_model
 
         self.family = tuned.family(family_name)
         self.seeds = list(seeds)
@@ -39,7 +40,9 @@ class Evaluator:
         for spec in scenarios:
             name, text = resolve_scenario(spec)
             sc = json.loads(text)
-            venv = VectorPneumaticHopperEnv(popsize * len(self.seeds), scenario=sc, action_mode="metres")
+            # A 3-D scenario is tuned on the 3-D plant (its policies read obs[:16] as planar).
+            make = VectorPneumaticHopper3DEnv if scenario_model(text) == "3d" else VectorPneumaticHopperEnv
+            venv = make(popsize * len(self.seeds), scenario=sc, action_mode="metres")
             self._envs.append(venv)
             hops = len(venv.core.targets(0))
             self.cells.append((name, scenario_hash(text), int(sc.get("skip_hops", 0)), hops))

@@ -5,11 +5,14 @@ anchor, the lookahead oracle, has no 3-D version)."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from hopper_env.bench import leaderboard as lb
 from hopper_env.bench.episode import RunResult
+from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.reports import fmt
 
 #: The 3-D scenarios of the default board, in column order (each draws from its seed).
@@ -20,13 +23,38 @@ SCENARIOS_3D = ("vertical_3d", "heading_30_3d", "turn_3d", "side_step_3d", "push
 NO_3D_VERSION = ("oracle_lookahead",)
 
 
+#: Where the tuned controllers made on the 3-D plant are (``hopper-bench tune`` on 3-D
+#: scenarios): shipped in the 3-D section only.
+TUNED_3D_DIR = Path("results") / "tuned3d"
+
+
+def shipped_policies_3d(root: Path) -> list[str]:
+    """The tuned parameter files of ``results/tuned3d/`` under `root`, in a fixed order."""
+    return [f"tuned:{p.as_posix()}" for p in sorted((root / TUNED_3D_DIR).glob("*.json"))]
+
+
 def runs_on_3d(spec: str) -> bool:
     """Whether the policy `spec` runs on the 3-D plant: the baselines (a planar
-    controller reads the observation's planar entries) and the oracle. Tuned, learned
-    and other controllers were made for the planar observation and are left out."""
+    controller reads the observation's planar entries), the oracle, and a tuned file
+    tuned on 3-D scenarios only. Other tuned, learned and user controllers were made for
+    the planar observation and are left out."""
     from hopper_env import baselines
 
+    if spec.startswith("tuned:"):
+        return _tuned_on_3d(spec.removeprefix("tuned:"))
     return (spec in baselines.NAMES or spec == "oracle") and spec not in NO_3D_VERSION
+
+
+def _tuned_on_3d(path: str) -> bool:
+    """Whether the tuned file at `path` was tuned on 3-D scenarios only (False for a
+    file that does not read; the pre-flight reports it)."""
+    from hopper_env.scenarios import resolve_scenario, scenario_model
+
+    try:
+        names = json.loads(Path(path).read_text())["scenarios"]
+        return bool(names) and all(scenario_model(resolve_scenario(n)[1]) == "3d" for n in names)
+    except (OSError, ValueError, KeyError, TypeError, HarnessError):
+        return False
 
 
 def section(results: Sequence[RunResult], scenarios: Sequence[str], left_out: Sequence[str]) -> dict[str, Any]:
@@ -75,8 +103,6 @@ def markdown(sec: Mapping[str, Any]) -> str:
 
 def with_section(doc: str, sec: Mapping[str, Any]) -> str:
     """leaderboard.json's text `doc` with the section under ``section_3d``."""
-    import json
-
     from hopper_env.bench.output import strict_json
 
     data = json.loads(doc)

@@ -34,14 +34,16 @@ def main(args: argparse.Namespace) -> int:
     if len(texts) != len(specs_sc):
         twice = next(n for n in scenarios if scenarios.count(n) > 1)
         raise HarnessError(f"two --scenario files are both named '{twice}'; the board keys scenarios by name")
-    policies = [preflight(s) for s in specs]
-    lb.check_seeds(args.seeds, policies, specs)
+    # The tuned controllers made on the 3-D plant: its section only.
+    extra3 = [s for s in ([] if args.no_shipped else lb3d.shipped_policies_3d(Path("."))) if s not in specs]
+    policies = [preflight(s) for s in specs + extra3]
+    lb.check_seeds(args.seeds, policies, specs + extra3)
     # Protocol 2: a scenario that draws nothing from its seed is scored once.
     per_sc = {sc: lb.scored_seeds(texts[name], args.seeds) for sc, name in zip(specs_sc, scenarios)}
     names = dict(zip(specs_sc, scenarios))
     flat_sc = [sc for sc in specs_sc if names[sc] not in spatial]
     jobs = [(sc, spec, seed) for spec in specs for sc in flat_sc for seed in per_sc[sc]]
-    on_3d = [spec for spec in specs if lb3d.runs_on_3d(spec)]
+    on_3d = [spec for spec in specs if lb3d.runs_on_3d(spec)] + extra3
     jobs3 = [(sc, spec, seed) for spec in on_3d for sc in specs_sc if names[sc] in spatial for seed in per_sc[sc]]
     if not flat_sc:
         raise HarnessError("leaderboard needs a planar scenario; the 3-D ones form its 3-D section")
