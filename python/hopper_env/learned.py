@@ -24,8 +24,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import strict_json
-from ._core import OBS_DIM
+from ._core import OBS3D_DIM, OBS_DIM
 from .bench.seeds import seed_set
+
+#: The observation sizes an actor may take: the planar environment's and the 3-D one's
+#: (docs/environment3d.md, Observation).
+INPUT_SIZES = (OBS_DIM, OBS3D_DIM)
 
 #: Format tag of an exported actor.
 FILE_FORMAT = "hopper_env.learned/2"
@@ -107,19 +111,24 @@ class ObsNorm:
     """VecNormalize's observation normalisation with frozen statistics: the header's
     ``obs_norm`` (``mean``, ``var``, ``epsilon``, ``clip``), or None for none."""
 
-    def __init__(self, doc: Mapping[str, Any] | None) -> None:
+    def __init__(self, doc: Mapping[str, Any] | None, dim: int = OBS_DIM) -> None:
         self.doc = None if doc is None else dict(doc)
+        self.dim = dim
         if doc is None:
-            self._mean, self._std, self._clip = np.zeros(OBS_DIM), np.ones(OBS_DIM), math.inf
+            self._mean, self._std, self._clip = np.zeros(dim), np.ones(dim), math.inf
             return
         self._mean = np.asarray(doc["mean"], np.float64)
         self._std = np.sqrt(np.asarray(doc["var"], np.float64) + float(doc["epsilon"]))
         self._clip = float(doc["clip"])
-        if self._mean.shape != (OBS_DIM,) or self._std.shape != (OBS_DIM,) or not np.all(np.isfinite(self._std)):
-            raise ValueError(f"field 'obs_norm' must hold {OBS_DIM} finite means and variances")
+        if self._mean.shape != (dim,) or self._std.shape != (dim,) or not np.all(np.isfinite(self._std)):
+            raise ValueError(f"field 'obs_norm' must hold {dim} finite means and variances")
 
     def __call__(self, obs: NDArray[Any]) -> NDArray[np.float32]:
-        x = np.asarray(obs, dtype=np.float64).reshape(-1, OBS_DIM)
+        x = np.asarray(obs, dtype=np.float64)
+        if x.size % self.dim or (x.ndim > 1 and x.shape[-1] != self.dim):
+            plant = "the 3-D plant's" if self.dim == OBS3D_DIM else "the planar plant's"
+            raise ValueError(f"the actor takes {self.dim} observation entries ({plant}), got shape {x.shape}")
+        x = x.reshape(-1, self.dim)
         # As VecNormalize: the normalised observation is float32 before the network.
         return np.clip((x - self._mean) / self._std, -self._clip, self._clip).astype(np.float32)
 
@@ -147,7 +156,9 @@ class Actor:
         self.name = name
         self._layers = [(np.asarray(w, np.float64), np.asarray(b, np.float64)) for w, b in weights]
         self._acts = [ACTIVATIONS[a] for a in header["activations"]]
-        self.obs_norm = ObsNorm(header.get("obs_norm"))
+        #: Observation entries the actor takes: 16 (planar) or 23 (the 3-D plant).
+        self.obs_dim = int(np.shape(weights[0][0])[1])
+        self.obs_norm = ObsNorm(header.get("obs_norm"), self.obs_dim)
         self._squash = header["squash"]
         self._low = np.asarray(header["action_low"], np.float64)
         self._high = np.asarray(header["action_high"], np.float64)
@@ -271,8 +282,11 @@ def _load(p: Path, arrays: _Npz) -> Actor:
         acts = header["activations"]
         if len(acts) != len(sizes) - 1 or any(a not in ACTIVATIONS for a in acts):
             raise ValueError(f"field 'activations' must list one of {', '.join(ACTIVATIONS)} per layer")
-        if sizes[0] != OBS_DIM or sizes[-1] != 1:
-            raise ValueError(f"field 'layer_sizes' must run from {OBS_DIM} inputs to 1 output, got {sizes}")
+        if sizes[0] not in INPUT_SIZES or sizes[-1] != 1:
+            raise ValueError(
+                f"field 'layer_sizes' must run from {OBS_DIM} (planar) or {OBS3D_DIM} (3-D) inputs "
+                f"to 1 output, got {sizes}"
+            )
         if header["squash"] not in SQUASHES:
             raise ValueError(f"field 'squash' must be one of {', '.join(SQUASHES)}")
         weights = []

@@ -25,9 +25,9 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from . import learned
-from ._core import OBS_DIM
-from .scenarios import ScenarioLike
+from .scenarios import ScenarioLike, scenario_json, scenario_model
 from .vector import VectorPneumaticHopperEnv
+from .vector3d import VectorPneumaticHopper3DEnv
 from .wrappers import OBS_CLIP, TRAIN_REWARD_SCALE
 
 #: Per-step info entries copied into SB3's list of info dicts.
@@ -83,8 +83,13 @@ class HopperVecEnv(VecEnv):  # type: ignore[misc,unused-ignore]
     ) -> None:
         names: list[Any] = [scenarios] if isinstance(scenarios, (str, Path, dict)) else list(scenarios)  # type: ignore[arg-type]
         counts = split(int(n_envs), len(names))
+        # 3-D scenarios train on the 3-D plant (docs/environment3d.md); one plant per VecEnv.
+        models = {scenario_model(scenario_json(sc)) for sc in names}
+        if len(models) > 1:
+            raise ValueError("planar and 3-D scenarios cannot share one VecEnv (their observations differ)")
+        make: Any = VectorPneumaticHopper3DEnv if models == {"3d"} else VectorPneumaticHopperEnv
         self.venvs = [
-            VectorPneumaticHopperEnv(c, scenario=sc, action_mode=action_mode, num_threads=num_threads, **env_kwargs)
+            make(c, scenario=sc, action_mode=action_mode, num_threads=num_threads, **env_kwargs)
             for sc, c in zip(names, counts)
         ]
         self._slices = []
@@ -100,7 +105,7 @@ class HopperVecEnv(VecEnv):  # type: ignore[misc,unused-ignore]
         self.render_mode: str | None = None  # read by VecEnv.__init__ through get_attr
         super().__init__(int(n_envs), obs_space, act_space)
         self.reward_scale = float(reward_scale)
-        self._obs: NDArray[np.float32] = np.zeros((self.num_envs, OBS_DIM), dtype=np.float32)
+        self._obs: NDArray[np.float32] = np.zeros((self.num_envs, obs_space.shape[0]), dtype=np.float32)
         self._actions: NDArray[Any] | None = None
         self._started = False
 

@@ -41,7 +41,9 @@ def test_a_tuned_file_made_on_3d_scenarios_is_in_the_section(tmp_path: Path) -> 
 
     root = Path(__file__).resolve().parents[2]
     shipped = lb3d.shipped_policies_3d(root)
-    assert len(shipped) == 2 and all(lb3d.runs_on_3d(s) for s in shipped)
+    assert sorted({s.split(":")[0] for s in shipped}) == ["learned", "tuned"] and all(
+        lb3d.runs_on_3d(s) for s in shipped
+    )
     assert not lb3d.runs_on_3d(f"tuned:{root / 'results/tuned/model_correction.json'}")
     assert not lb3d.runs_on_3d("tuned:does/not/exist.json")
     tuned = f"tuned:{root / 'results/tuned3d/model_correction_3d.json'}"

@@ -23,26 +23,42 @@ SCENARIOS_3D = ("vertical_3d", "heading_30_3d", "turn_3d", "side_step_3d", "push
 NO_3D_VERSION = ("oracle_lookahead",)
 
 
-#: Where the tuned controllers made on the 3-D plant are (``hopper-bench tune`` on 3-D
-#: scenarios): shipped in the 3-D section only.
+#: Where the tuned and learned controllers made on the 3-D plant are (``hopper-bench
+#: tune`` and ``train`` on 3-D scenarios): shipped in the 3-D section only.
 TUNED_3D_DIR = Path("results") / "tuned3d"
+LEARNED_3D_DIR = Path("results") / "learned3d"
 
 
 def shipped_policies_3d(root: Path) -> list[str]:
-    """The tuned parameter files of ``results/tuned3d/`` under `root`, in a fixed order."""
-    return [f"tuned:{p.as_posix()}" for p in sorted((root / TUNED_3D_DIR).glob("*.json"))]
+    """The tuned parameter files of ``results/tuned3d/`` and the exported actors of
+    ``results/learned3d/`` under `root`, in a fixed order."""
+    specs = [f"tuned:{p.as_posix()}" for p in sorted((root / TUNED_3D_DIR).glob("*.json"))]
+    return specs + [f"learned:{p.as_posix()}" for p in sorted((root / LEARNED_3D_DIR).glob("*/actor.npz"))]
 
 
 def runs_on_3d(spec: str) -> bool:
     """Whether the policy `spec` runs on the 3-D plant: the baselines (a planar
-    controller reads the observation's planar entries), the oracle, and a tuned file
-    tuned on 3-D scenarios only. Other tuned, learned and user controllers were made for
-    the planar observation and are left out."""
+    controller reads the observation's planar entries), the oracle, a tuned file tuned
+    on 3-D scenarios only and an actor that takes the 3-D observation. Other tuned,
+    learned and user controllers were made for the planar observation and are left out."""
     from hopper_env import baselines
 
     if spec.startswith("tuned:"):
         return _tuned_on_3d(spec.removeprefix("tuned:"))
+    if spec.startswith("learned:"):
+        return _learned_on_3d(spec.removeprefix("learned:"))
     return (spec in baselines.NAMES or spec == "oracle") and spec not in NO_3D_VERSION
+
+
+def _learned_on_3d(path: str) -> bool:
+    """Whether the actor at `path` takes the 3-D observation (False for a file that does
+    not read; the pre-flight reports it)."""
+    from hopper_env import _core, learned
+
+    try:
+        return learned.load(path).obs_dim == _core.OBS3D_DIM
+    except (OSError, ValueError):
+        return False
 
 
 def _tuned_on_3d(path: str) -> bool:
