@@ -156,6 +156,29 @@ class CoreOptions:
         return self._core.residual_scale
 
 
+class JsonPickled:
+    """Pickling through the Rust core's JSON (state, RNG, counters, bit exact): the
+    instance's attributes with ``_core`` as its ``to_json()``, rebuilt by the class's
+    `_core_from_json` (its core class's ``from_json``)."""
+
+    _core: Any
+
+    @staticmethod
+    def _core_from_json(text: str) -> Any:
+        raise NotImplementedError
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_core"] = self._core.to_json()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        core_json = state.pop("_core")
+        self.__dict__.update(state)
+        self._core = self._core_from_json(core_json)
+
+
 class _SingleCore(_OptionsCore, Protocol):
     def reset(self, seed: int | None = None) -> NDArray[np.float64]: ...
     def step(self, action: float) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]: ...

@@ -18,19 +18,20 @@ from .env import (
     DEFAULT_RESIDUAL_BASE,
     DEFAULT_RESIDUAL_SCALE,
     RENDER_FPS,
+    JsonPickled,
     SingleEnvMethods,
     check_modes,
     check_render_size,
     check_version_args,
 )
-from .render3d import render_frame_3d
+from .render3d import frame_at_apex
 from .scenarios import ScenarioLike, scenario_json
 
 OBS3D_LOW = np.array(_core.OBS3D_LOW, dtype=np.float32)
 OBS3D_HIGH = np.array(_core.OBS3D_HIGH, dtype=np.float32)
 
 
-class PneumaticHopper3DEnv(SingleEnvMethods, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class PneumaticHopper3DEnv(SingleEnvMethods, JsonPickled, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Hopping-height control of a 3-D pneumatic one-legged hopper.
 
     ## Description
@@ -165,19 +166,14 @@ class PneumaticHopper3DEnv(SingleEnvMethods, gym.Env[NDArray[np.float32], NDArra
             )
             return None
         core = self._core
-        obs = core.true_observation()
-        targets = core.targets()
-        # The frame of the hop just flown (its heading), as the observation reads it.
-        heading = float(targets[max(core.hop_index - 1, 0), 2])
-        return render_frame_3d(
+        return frame_at_apex(
             state=core.sim_state(),
-            heading=heading,
-            target_height=float(obs[4]),
-            commanded_velocity=(float(obs[21]), float(obs[22])),
-            d_hip=self._d_hip,
-            size=self.render_size,
+            true_obs=core.true_observation(),
+            targets=core.targets(),
             hop=core.hop_index,
             max_hops=core.max_hops,
+            d_hip=self._d_hip,
+            size=self.render_size,
             failure=self._last_info.get("failure"),
         )
 
@@ -191,13 +187,6 @@ class PneumaticHopper3DEnv(SingleEnvMethods, gym.Env[NDArray[np.float32], NDArra
         """The Rust environment."""
         return self._core
 
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_core"] = self._core.to_json()
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        core_json = state.pop("_core")
-        self.__dict__.update(state)
-        self._core = _core.Env3d.from_json(core_json)
+    @staticmethod
+    def _core_from_json(text: str) -> CoreEnv3d:
+        return _core.Env3d.from_json(text)

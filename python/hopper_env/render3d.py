@@ -32,6 +32,33 @@ def _rotation(q: NDArray[np.float64]) -> NDArray[np.float64]:
     )
 
 
+def frame_at_apex(
+    *,
+    state: NDArray[np.float64],
+    true_obs: NDArray[np.float64],
+    targets: NDArray[np.float64],
+    hop: int,
+    max_hops: int,
+    d_hip: float,
+    size: tuple[int, int],
+    failure: str | None,
+) -> NDArray[np.uint8]:
+    """The frame of one 3-D environment at its current apex, from its core's state,
+    noise-free observation, targets (hops, 3) and hop index: drawn in the frame of the
+    hop just flown (its heading), as the observation reads it."""
+    return render_frame_3d(
+        state=state,
+        heading=float(targets[max(hop - 1, 0), 2]),
+        target_height=float(true_obs[4]),
+        commanded_velocity=(float(true_obs[21]), float(true_obs[22])),
+        d_hip=d_hip,
+        size=size,
+        hop=hop,
+        max_hops=max_hops,
+        failure=failure,
+    )
+
+
 def render_frame_3d(
     *,
     state: NDArray[np.float64],

@@ -23,6 +23,7 @@ from .env import (
     OBS_LOW,
     RENDER_FPS,
     CoreOptions,
+    JsonPickled,
     check_modes,
     check_render_size,
     check_version_args,
@@ -92,7 +93,34 @@ def vector_rust_seeds(
     return rust_seeds, mask
 
 
-class VectorPneumaticHopperEnv(CoreOptions, gym.vector.VectorEnv):
+class VectorEnvMethods(CoreOptions, JsonPickled):
+    """What the planar and the 3-D native vector environments share over their Rust
+    core: per-sub-environment snapshots and base settings, and pickling through the
+    core's JSON (every sub-environment's state, RNG and pending autoreset; not recorded
+    paths, the next step records a new one). A subclass names its core's
+    ``from_json`` as `_core_from_json`."""
+
+    _core: Any
+    _seeded: Any
+
+    def base_action(self, index: int) -> float:
+        """The base policy's setting at sub-environment `index`'s apex, m (0 outside
+        the residual mode or a running episode)."""
+        return float(self._core.base_action(index))
+
+    def get_state(self, index: int) -> str:
+        """JSON snapshot of sub-environment `index` (as the single environment's
+        `get_state`)."""
+        return str(self._core.get_state(index))
+
+    def set_state(self, index: int, state: str) -> None:
+        """Restores sub-environment `index`; the snapshot of an ended episode is
+        autoreset on the next step."""
+        self._core.set_state(index, state)
+        self._seeded[index] = True
+
+
+class VectorPneumaticHopperEnv(VectorEnvMethods, gym.vector.VectorEnv):
     """`num_envs` copies of :class:`hopper_env.PneumaticHopperEnv` stepped in Rust.
 
     `step` releases the GIL and steps all sub-environments on `num_threads` threads
@@ -242,35 +270,11 @@ class VectorPneumaticHopperEnv(CoreOptions, gym.vector.VectorEnv):
             )
         return tuple(frames)
 
-    def base_action(self, index: int) -> float:
-        """The base policy's setting at sub-environment `index`'s apex, m (0 outside
-        the residual mode or a running episode)."""
-        return self._core.base_action(index)
-
     @property
     def core(self) -> CoreVecEnv:
         """The Rust vector environment."""
         return self._core
 
-    def get_state(self, index: int) -> str:
-        """JSON snapshot of sub-environment `index` (as `PneumaticHopperEnv.get_state`)."""
-        return self._core.get_state(index)
-
-    def set_state(self, index: int, state: str) -> None:
-        """Restores sub-environment `index`; the snapshot of an ended episode is
-        autoreset on the next step."""
-        self._core.set_state(index, state)
-        self._seeded[index] = True
-
-    def __getstate__(self) -> dict[str, Any]:
-        # Every sub-environment's state, RNG and pending autoreset travel in the JSON;
-        # recorded paths do not (the next step records a new one).
-        state = self.__dict__.copy()
-        state["_core"] = self._core.to_json()
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        core_json = state.pop("_core")
-        self.__dict__.update(state)
-        self._core = _core.VecEnv.from_json(core_json)
+    @staticmethod
+    def _core_from_json(text: str) -> CoreVecEnv:
+        return _core.VecEnv.from_json(text)

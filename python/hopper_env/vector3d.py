@@ -19,18 +19,17 @@ from .env import (
     DEFAULT_RESIDUAL_BASE,
     DEFAULT_RESIDUAL_SCALE,
     RENDER_FPS,
-    CoreOptions,
     check_modes,
     check_render_size,
     check_version_args,
 )
 from .env3d import OBS3D_HIGH, OBS3D_LOW
-from .render3d import render_frame_3d
+from .render3d import frame_at_apex
 from .scenarios import ScenarioLike, scenario_json
-from .vector import _NEXT_STEP, vector_rust_seeds
+from .vector import _NEXT_STEP, VectorEnvMethods, vector_rust_seeds
 
 
-class VectorPneumaticHopper3DEnv(CoreOptions, gym.vector.VectorEnv):
+class VectorPneumaticHopper3DEnv(VectorEnvMethods, gym.vector.VectorEnv):
     """`num_envs` copies of :class:`hopper_env.PneumaticHopper3DEnv` stepped in Rust.
 
     `step` releases the GIL and steps all sub-environments on `num_threads` threads
@@ -152,55 +151,25 @@ class VectorPneumaticHopper3DEnv(CoreOptions, gym.vector.VectorEnv):
             )
             return None
         core = self._core
-        frames = []
-        for i in range(self.num_envs):
-            obs = core.true_observation(i)
-            hop = core.hop_index(i)
-            # The frame of the hop just flown (its heading), as the observation reads it.
-            heading = float(core.targets(i)[max(hop - 1, 0), 2])
-            frames.append(
-                render_frame_3d(
-                    state=core.sim_state(i),
-                    heading=heading,
-                    target_height=float(obs[4]),
-                    commanded_velocity=(float(obs[21]), float(obs[22])),
-                    d_hip=self._d_hip,
-                    size=self.render_size,
-                    hop=hop,
-                    max_hops=core.max_hops,
-                    failure=self._last_failure[i],
-                )
+        return tuple(
+            frame_at_apex(
+                state=core.sim_state(i),
+                true_obs=core.true_observation(i),
+                targets=core.targets(i),
+                hop=core.hop_index(i),
+                max_hops=core.max_hops,
+                d_hip=self._d_hip,
+                size=self.render_size,
+                failure=self._last_failure[i],
             )
-        return tuple(frames)
-
-    def base_action(self, index: int) -> float:
-        """The base policy's setting at sub-environment `index`'s apex, m (0 outside
-        the residual mode or a running episode)."""
-        return self._core.base_action(index)
+            for i in range(self.num_envs)
+        )
 
     @property
     def core(self) -> CoreVecEnv3d:
         """The Rust vector environment."""
         return self._core
 
-    def get_state(self, index: int) -> str:
-        """JSON snapshot of sub-environment `index` (as `PneumaticHopper3DEnv.get_state`)."""
-        return self._core.get_state(index)
-
-    def set_state(self, index: int, state: str) -> None:
-        """Restores sub-environment `index`; the snapshot of an ended episode is
-        autoreset on the next step."""
-        self._core.set_state(index, state)
-        self._seeded[index] = True
-
-    def __getstate__(self) -> dict[str, Any]:
-        # Every sub-environment's state, RNG and pending autoreset travel in the JSON.
-        state = self.__dict__.copy()
-        state["_core"] = self._core.to_json()
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        core_json = state.pop("_core")
-        self.__dict__.update(state)
-        self._core = _core.VecEnv3d.from_json(core_json)
+    @staticmethod
+    def _core_from_json(text: str) -> CoreVecEnv3d:
+        return _core.VecEnv3d.from_json(text)

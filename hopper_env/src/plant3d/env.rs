@@ -98,11 +98,11 @@ pub struct HopperEnv3d {
     base_action: f64,
 }
 
-/// Speed and heading targets of a scenario, before random replacement.
-fn scenario_targets(sc: &Scenario) -> Vec<Target3d> {
-    sc.targets()
+/// The targets of every hop from the (height, speed) pairs and the headings (rad).
+fn targets3d(pairs: Vec<(f64, f64)>, headings: Vec<f64>) -> Vec<Target3d> {
+    pairs
         .into_iter()
-        .zip(sc.headings())
+        .zip(headings)
         .map(|((y_d, v_d), heading)| Target3d { y_d, v_d, heading })
         .collect()
 }
@@ -128,7 +128,7 @@ impl HopperEnv3d {
         };
         scenario.validate()?;
         let cfg = scenario.sim3d_config()?;
-        let targets = scenario_targets(&scenario);
+        let targets = targets3d(scenario.targets(), scenario.headings());
         let t0 = targets[0];
         let sim = Simulator3d::new(
             cfg.clone(),
@@ -230,11 +230,7 @@ impl HopperEnv3d {
         let mut pairs = self.scenario.targets();
         let mut headings = self.scenario.headings();
         draw_random_targets(&self.scenario, rng, &mut pairs, &mut headings);
-        self.st.targets = pairs
-            .into_iter()
-            .zip(headings)
-            .map(|((y_d, v_d), heading)| Target3d { y_d, v_d, heading })
-            .collect();
+        self.st.targets = targets3d(pairs, headings);
         let t0 = self.st.targets[0];
         let frame = Frame::of(t0.heading);
         let xdot0 = self.scenario.initial.xdot0;

@@ -11,12 +11,14 @@ from pathlib import Path
 from typing import Any
 
 from hopper_env.bench import leaderboard as lb
+from hopper_env.bench import paper3d
 from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.reports import fmt
 
-#: The 3-D scenarios of the default board, in column order (each draws from its seed).
-SCENARIOS_3D = ("vertical_3d", "heading_30_3d", "turn_3d", "side_step_3d", "push_recovery_3d", "random_targets_3d")
+#: The 3-D scenarios of the default board, in column order (each draws from its seed):
+#: those of ``reproduce --3d``.
+SCENARIOS_3D = paper3d.SCENARIOS_3D
 
 
 #: Baselines with no 3-D version (docs/environment3d.md, Baselines on the 3-D plant).
