@@ -49,6 +49,15 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "td3_gs4": ("td3_normalized", {"gradient_steps": 4}),
     # The shipped file on seed 400 was still improving at its 80k hops.
     "td3_240k": ("td3_normalized", {"timesteps": 240_000}),
+    # The settings that score well span a few mm of the [-1, 1] = 93 mm range: TD3's
+    # action noise (0.1, about 5 mm) and target smoothing (0.2 clipped at 0.5) blur the
+    # critic over a wider band than the one the actor has to find.
+    "td3_lownoise": (
+        "td3_normalized",
+        {"action_noise_std": 0.03, "target_policy_noise": 0.05, "target_noise_clip": 0.1},
+    ),
+    # The same reasoning for SAC: a fixed entropy weight ten times below ent0.01's.
+    "sac_ent0.001": ("sac_normalized", {"ent_coef": 0.001}),
 }
 #: Variant keys that are TrainConfig fields, not SB3 hyperparameters.
 _FIELDS = ("timesteps",)

@@ -92,13 +92,19 @@ fn the_3d_plant_replays_every_baselines_planar_settings() {
                 "{policy} on {scenario} ({} hops), tight: apex {dh:e} m, speed {dv:e} m/s",
                 seq.len()
             );
-            // At the default tolerances each plant is off its tight run by its own
-            // error: printed beside the difference of the plants, not asserted
-            // (docs/model3d.md, Checks).
+            // At the default tolerances these sequences take the planar plant itself past
+            // 1e-7 off its tight run (docs/model3d.md, Checks), so the 3-D plant is held
+            // to the planar plant's own accuracy there: off the planar tight run by at most
+            // ten times the planar plant's error (worst measured 6.8 times), or 1e-7.
             let [planar, spatial] = replay(&sc, &seq, &default);
             let (dh, dv) = max_diff([&planar, &spatial]);
             let (ph, pv) = max_diff([&planar, &planar_tight]);
             let (sh, sv) = max_diff([&spatial, &planar_tight]);
+            assert!(
+                sh <= (10.0 * ph).max(1e-7) && sv <= (10.0 * pv).max(1e-7),
+                "{policy} on {scenario}, default: 3-D off tight {sh:e} m, {sv:e} m/s; \
+                 planar off tight {ph:e} m, {pv:e} m/s"
+            );
             eprintln!(
                 "{policy} on {scenario} ({} hops), default: plants apart {dh:.1e} m, \
                  {dv:.1e} m/s; planar off tight {ph:.1e} m, {pv:.1e} m/s; 3-D off tight \

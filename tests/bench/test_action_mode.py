@@ -19,6 +19,13 @@ class Normalized:
     def __call__(self, obs):
         return 0.8
 
+class NormalizedV1:
+    """The same value in the normalized mode of environment version 1."""
+    action_mode = "normalized"
+    env_version = 1
+    def __call__(self, obs):
+        return 0.8
+
 class Undeclared:
     """The same value, without saying it is normalized."""
     def __call__(self, obs):
@@ -71,6 +78,21 @@ def test_declared_normalized_policy_runs_in_normalized_mode(ctrl: str) -> None:
     assert res.metrics["clipped_actions"] == 0
     # 0.8 on [-1, 1] maps linearly onto [0.15, 0.285] m.
     assert [r["action_applied"] for r in res.rows] == pytest.approx([0.15 + (0.8 + 1) / 2 * 0.135] * len(res.rows))
+
+
+def test_the_3d_plant_refuses_a_mode_of_version_0(ctrl: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # v0 maps a normalized action onto the whole box, v1 piecewise onto [0.192, 0.285] m; the
+    # 3-D environment has v1 only, so an undeclared version (read as 0) is refused.
+    args = ["--scenario", "vertical_3d", "--max-abs-error-cm", "100"]
+    assert main(["score", *args, "--policy", f"{ctrl}:Normalized"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "normalized mode of env_version 0" in err[0], err
+    res = run_episode("vertical_3d", f"{ctrl}:NormalizedV1", 0)
+    assert res.action_mode == "normalized"
+    v1 = 0.282 + 0.003 * 0.8  # docs/environment.md, Action space
+    assert [r["action_applied"] for r in res.rows] == pytest.approx([v1] * len(res.rows))
+    # In metres the versions differ only in the reward, which is not scored.
+    assert run_episode("vertical_3d", f"{ctrl}:metres", 0).metrics["hops"] > 0
 
 
 def test_flag_gives_the_mode_of_an_undeclared_policy(ctrl: str) -> None:

@@ -195,8 +195,16 @@ def _make_env(
 
     try:
         if scenario_model(text) == "3d":
-            # The 3-D environment has one version (v1): the planar version flag is moot.
-            kw = {k: v for k, v in (kwargs or {}).items() if k != "env_version"}
+            # The 3-D environment has one version, the planar v1's. An undeclared version
+            # reads as 0, which in metres differs from v1 only in the reward (not scored);
+            # v0's normalized and residual actions map differently, so those are refused.
+            kw = dict(kwargs or {})
+            version = kw.pop("env_version", 1)
+            if version != 1 and action_mode != "metres":
+                raise HarnessError(
+                    f"policy {policy_spec} acts in the {action_mode} mode of env_version {version}; "
+                    "the 3-D environment has that mode in version 1 only"
+                )
             return PneumaticHopper3DEnv(scenario=json.loads(text), action_mode=action_mode, **kw)  # type: ignore[return-value]
         return PneumaticHopperEnv(scenario=json.loads(text), action_mode=action_mode, **(kwargs or {}))
     except ValueError as e:
