@@ -62,6 +62,7 @@ nav:
   - Environments:
       - PneumaticHopper-v0: envs/pneumatic-hopper-v0.md
       - PneumaticHopper-v1: envs/pneumatic-hopper-v1.md
+      - PneumaticHopper3D-v1: envs/pneumatic-hopper3d-v1.md
   - Command line: cli.md
   - API reference:
       - hopper_env.env: api/env.md

@@ -58,6 +58,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     ),
     # The same reasoning for SAC: a fixed entropy weight ten times below ent0.01's.
     "sac_ent0.001": ("sac_normalized", {"ent_coef": 0.001}),
+    # td3_240k was still improving; on the idle machine 80k hops take about a minute, so
+    # nine times the zoo's budget fits the issue's 15 minutes a seed.
+    "td3_720k": ("td3_normalized", {"timesteps": 720_000}),
+    # SAC's shipped values at three times the hops (only ent0.01 was run that long).
+    "sac_240k": ("sac_normalized", {"timesteps": 240_000}),
 }
 #: Variant keys that are TrainConfig fields, not SB3 hyperparameters.
 _FIELDS = ("timesteps",)

@@ -100,18 +100,25 @@ def env_slug(env_id: str) -> str:
     return re.sub(r"(?<=[a-z])(?=[A-Z])", "-", name).lower()
 
 
-def frame_png(env_id: str) -> bytes:
-    """The first hop's end of `vertical_short`, seed 0, rendered by the env (rgb_array)."""
+def env_ids() -> dict[str, tuple[int, str]]:
+    """Every registered id with its `env_version` and the scenario of its card's frame."""
+    from hopper_env.registration import ENV_ID_3D_V1, ENV_IDS
+
+    return {**{e: (v, "vertical_short") for e, v in ENV_IDS.items()}, ENV_ID_3D_V1: (1, "heading_30_3d")}
+
+
+def frame_png(env_id: str, scenario: str = "vertical_short") -> bytes:
+    """The first hop's end of `scenario`, seed 0, rendered by the env (rgb_array)."""
     import gymnasium as gym
     import matplotlib.image
     import numpy as np
 
     from hopper_env import baselines
 
-    env = gym.make(env_id, scenario="vertical_short", render_mode="rgb_array")
+    env = gym.make(env_id, scenario=scenario, render_mode="rgb_array")
     try:
         obs, _ = env.reset(seed=0)
-        env.step(np.array([baselines.make("exact_td_1d")(obs)], dtype=np.float32))
+        env.step(np.array([baselines.make("exact_td_1d")(obs[:16])], dtype=np.float32))
         frame = env.render()
     finally:
         env.close()
@@ -128,15 +135,18 @@ def _table_md(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join([_row(header), _row(["---"] * len(header)), *(_row(r) for r in rows)])
 
 
-def leaderboard_rows() -> str:
+def leaderboard_rows(spatial: bool = False) -> str:
+    """The board's top rows: the planar table, or its 3-D section."""
     data = json.loads((ROOT / "results/leaderboard/leaderboard.json").read_text(encoding="utf-8"))
+    ranking = data["section_3d"]["ranking"] if spatial else data["ranking"]
     rows = [
         [str(r["rank"]), f"`{r['policy']}`", f"{r['overall_score_cm']:.3f}", str(r["falls"]), str(r["clipped_actions"])]
-        for r in data["ranking"][:LEADERBOARD_ROWS]
+        for r in ranking[:LEADERBOARD_ROWS]
     ]
     head = ["rank", "policy", "overall score (cm)", "falls", "clipped actions"]
+    where = "the 3-D section of the leaderboard" if spatial else "the leaderboard"
     return (
-        f"The top {LEADERBOARD_ROWS} of [the leaderboard](../../results/leaderboard/leaderboard.md)"
+        f"The top {LEADERBOARD_ROWS} of [{where}](../../results/leaderboard/leaderboard.md)"
         f" (`{data['command']}`, seeds {data['seeds'][0]}-{data['seeds'][-1]}, plant version"
         f" {data['plant_version']}); the tracking score and its cap are defined in [CI scoring](../ci.md).\n\n"
         + _table_md(head, rows)
@@ -144,7 +154,7 @@ def leaderboard_rows() -> str:
     )
 
 
-def env_card(env_id: str, version: int, image: str) -> str:
+def env_card(env_id: str, version: int, image: str, scenario: str = "vertical_short") -> str:
     """One environment id's page: summary table, frame, the docstring's sections (tables
     re-laid from the rows the schema test checks), the leaderboard's top rows."""
     import gymnasium as gym
@@ -153,34 +163,37 @@ def env_card(env_id: str, version: int, image: str) -> str:
     from hopper_env import doc_tables
 
     env = gym.make(env_id)
+    cls = type(env.unwrapped)
+    spatial = cls is hopper_env.PneumaticHopper3DEnv
+    low, high = ("OBS3D_LOW", "OBS3D_HIGH") if spatial else ("OBS_LOW", "OBS_HIGH")
     try:
         summary = [
             ["Action Space", f"`{env.action_space}`"],
-            ["Observation Space", f"`Box(OBS_LOW, OBS_HIGH, {env.observation_space.shape}, float32)`"],
+            ["Observation Space", f"`Box({low}, {high}, {env.observation_space.shape}, float32)`"],
             ["`lost_hop_cost` default", f"{env.unwrapped.lost_hop_cost} m"],
             ["Import", f'`gym.make("{env_id}")` after `import hopper_env`'],
             ["Package", f"`hopper_env` {hopper_env.__version__}, plant version {hopper_env.PLANT_VERSION}"],
         ]
     finally:
         env.close()
-    sections = dict(doc_tables.sections())
+    sections = dict(doc_tables.sections(cls))
     order = [t for t in CARD_ORDER if t in sections] + [t for t in sections if t not in CARD_ORDER]
     parts = [
         f"# `{env_id}`\n",
         f"Generated at build time from the environment (`env_version={version}`) and its class docstring"
         " (scripts/mkdocs_hooks.py); the same page structure as Gymnasium's environment cards.\n",
         _table_md(["", ""], summary) + "\n",
-        f"![A frame of {env_id}: vertical_short, seed 0, after one hop]({image})\n",
+        f"![A frame of {env_id}: {scenario}, seed 0, after one hop]({image})\n",
     ]
     for title in order:
         body = sections[title].strip("\n")
-        if title in ("Observation Space", "Info"):
+        if title in ("Observation Space", "Info") and any(ln.lstrip().startswith("|") for ln in body.splitlines()):
             # The table from its parsed rows, so that the card shows what test_schema.py checks.
             kept = [ln for ln in body.splitlines() if not ln.strip().startswith("|")]
             text = "\n".join(kept).strip("\n")
-            body = text + "\n\n" + _table_md(doc_tables.header(title), doc_tables.table(title))
+            body = text + "\n\n" + _table_md(doc_tables.header(title, cls), doc_tables.table(title, cls))
         if title == "Version History":
-            parts.append("## Leaderboard\n\n" + leaderboard_rows())
+            parts.append("## Leaderboard\n\n" + leaderboard_rows(spatial))
         parts.append(f"## {title}\n\n{body}\n")
     return "\n".join(parts)
 
@@ -227,16 +240,14 @@ def outside_links(markdown: str, page_src: str, docs_dir: Path, repo_url: str) -
 
 
 def on_files(files: Files, config: MkDocsConfig) -> Files:
-    from hopper_env.registration import ENV_IDS
-
     files.append(File.generated(config, "cli.md", content=cli_page()))
-    for env_id, version in ENV_IDS.items():
+    for env_id, (version, scenario) in env_ids().items():
         slug = env_slug(env_id)
         with warnings.catch_warnings():
             # Gymnasium's "v0 is out of date": the v0 card is meant.
             warnings.simplefilter("ignore", DeprecationWarning)
-            png = frame_png(env_id)
-            card = env_card(env_id, version, f"{slug}.png")
+            png = frame_png(env_id, scenario)
+            card = env_card(env_id, version, f"{slug}.png", scenario)
         files.append(File.generated(config, f"envs/{slug}.png", content=png))
         files.append(File.generated(config, f"envs/{slug}.md", content=card))
     return files

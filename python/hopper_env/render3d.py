@@ -133,5 +133,5 @@ def render_frame_3d(
     if hop is not None and max_hops is not None:
         text(img, 6 * sc, 16 * sc, f"hop {hop}/{max_hops}", TEXT, sc)
     if failure:
-        text(img, 6 * sc, 26 * sc, failure, TARGET, sc)
+        text(img, 6 * sc, 26 * sc, f"failed: {failure.replace('_', ' ')}", TARGET, sc)
     return img

@@ -53,3 +53,6 @@ def test_a_tuned_file_made_on_3d_scenarios_is_in_the_section(tmp_path: Path) -> 
     assert main(argv) == 0
     sec = json.loads((out / "leaderboard.json").read_text())["section_3d"]
     assert {r["policy"] for r in sec["ranking"]} == {"exact_td_1d", tuned}
+    # Its row says it is one tuning run, as on the planar board.
+    section_md = (out / "leaderboard.md").read_text().split("## The 3-D plant", 1)[1]
+    assert "`tuned:model_correction_3d (1 tuning run)`" in section_md

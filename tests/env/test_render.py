@@ -90,3 +90,13 @@ def test_failure_frame_is_drawn() -> None:
     assert term and info["failure"]
     frame = env.render()
     assert frame.shape == (480, 640, 3) and frame.std() > 10
+
+
+@pytest.mark.parametrize(
+    "label",
+    ["side view", "top view", "hop 150/150", "apex 0.512 m", "target 0.550 m", "flight", "stance"]
+    + [f"failed: {r.replace('_', ' ')}" for r in hopper_env.FAILURE_REASONS],
+)
+def test_every_label_has_its_glyphs(label: str) -> None:
+    # A character without a glyph is drawn as a space ("side  ie" for "side view").
+    assert set(label.lower()) <= set(r._GLYPHS), sorted(set(label.lower()) - set(r._GLYPHS))

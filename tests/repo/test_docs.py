@@ -81,3 +81,16 @@ def test_links_outside_docs_point_to_the_repository_and_missing_files_are_report
     assert "(https://example.invalid/hopper_env/blob/main/results/perf/perf.md)" in text
     assert "(model.md#apex)" in text and "(https://example.org/x)" in text and "[code](../nope.md)" in text
     assert missing == ["../no_such_file.md"]
+
+
+def test_the_3d_id_has_a_card_with_its_observation_table_and_the_3d_board(site: Path) -> None:
+    from hopper_env import PneumaticHopper3DEnv
+
+    page = (site / "envs" / "pneumatic-hopper3d-v1" / "index.html").read_text()
+    for title in ("Action Space", "Observation Space", "Rewards", "Starting State", "Episode End", "Arguments"):
+        assert title in page, title
+    for row in doc_tables.table("Observation Space", PneumaticHopper3DEnv):
+        assert f"<code>{row[1].strip('`')}</code>" in page, row
+    assert "OBS3D_LOW" in page and "(23,)" in page
+    assert "3-D section of the leaderboard" in page and "<code>oracle</code>" in page
+    assert (site / "envs" / "pneumatic-hopper3d-v1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -22,14 +22,12 @@ def _generated_pages() -> set[Path]:
     """The docs pages the site generates at build time (scripts/mkdocs_hooks.py: the CLI
     page and one card per env id): not in the repository, so a link to one is checked by
     `mkdocs build --strict` (tests/repo/test_docs.py), not here."""
-    from hopper_env.registration import ENV_IDS
-
     spec = importlib.util.spec_from_file_location("mkdocs_hooks", ROOT / "scripts" / "mkdocs_hooks.py")
     assert spec is not None and spec.loader is not None
     hooks = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(hooks)
     docs = ROOT / "docs"
-    return {docs / "cli.md"} | {docs / "envs" / f"{hooks.env_slug(e)}.md" for e in ENV_IDS}
+    return {docs / "cli.md"} | {docs / "envs" / f"{hooks.env_slug(e)}.md" for e in hooks.env_ids()}
 
 
 GENERATED = _generated_pages()

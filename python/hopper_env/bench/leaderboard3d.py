@@ -107,7 +107,10 @@ def markdown(sec: Mapping[str, Any]) -> str:
         cs = [cell[(r["policy"], s)] for s in scenarios]
         vals = [f"{fmt(c['score_cm'])} [{fmt(c['ci95_cm'][0])}, {fmt(c['ci95_cm'][1])}]" for c in cs]
         lines.append(
-            f"| {r['rank']} | {r['policy']} | {fmt(r['overall_score_cm'])} | {r['falls']} | " + " | ".join(vals) + " |"
+            # Labelled as on the planar board: a tuned or learned row says it is one run.
+            f"| {r['rank']} | `{lb._label(r['policy'])}` | {fmt(r['overall_score_cm'])} | {r['falls']} | "
+            + " | ".join(vals)
+            + " |"
         )
     if sec["not_on_3d"]:
         lines += [
