@@ -1,7 +1,7 @@
-"""The short search of SAC's and TD3's hyperparameters from scratch (issue 24, item 1;
-docs/harness.md, Hyperparameter files): variants of ``configs/rl/sac_normalized.json``
-and ``td3_normalized.json``, each trained from one training seed that the zoo does not
-use, ranked by the run's own learning curve (the evaluation seeds 90-94 of the
+"""The short search of hyperparameters from scratch (issue 24, item 1; docs/harness.md,
+Hyperparameter files): variants of ``configs/rl/sac_normalized.json``,
+``td3_normalized.json`` and ``ppo_normalized.json``, each trained from one training
+seed that the zoo does not use, ranked by the run's own learning curve (the evaluation seeds 90-94 of the
 training scenarios, which every kept actor names among its training seeds). No
 leaderboard seed (0-9) is flown, so the zoo's held-out scores stay held out.
 
@@ -63,6 +63,14 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "td3_720k": ("td3_normalized", {"timesteps": 720_000}),
     # SAC's shipped values at three times the hops (only ent0.01 was run that long).
     "sac_240k": ("sac_normalized", {"timesteps": 240_000}),
+    # PPO from scratch: log_std_init -1 is an initial std of 0.37, about 33 mm below the
+    # centre in the v1 map (90 mm per unit there), ten times the band that scores well;
+    # -2.5 (0.08, about 7 mm). Twice the budget, so that its curve also shows the zoo's
+    # 300k (the learning rate is constant: the first half is the 300k run).
+    "ppo_logstd-2.5_600k": (
+        "ppo_normalized",
+        {"policy_kwargs": {"net_arch": [64, 64], "log_std_init": -2.5}, "timesteps": 600_000},
+    ),
 }
 #: Variant keys that are TrainConfig fields, not SB3 hyperparameters.
 _FIELDS = ("timesteps",)
@@ -116,7 +124,7 @@ def _row(name: str, doc: dict[str, Any]) -> dict[str, Any]:
 
 def markdown(rows: list[dict[str, Any]], command: str) -> str:
     lines = [
-        "# SAC and TD3 from scratch: the short search",
+        "# SAC, TD3 and PPO from scratch: the short search",
         "",
         f"Written by `{command}` (research/rl_search.py) at commit {git_commit()}. Each variant was "
         "trained by `python -m research.rl_search --out results/learned/search --only VARIANT ...` "

@@ -41,8 +41,8 @@ pub use exact::{ExactTd1d, ExactTd2d};
 pub use fixed::Fixed;
 pub use hopper_env::Observation;
 pub use lookahead::{
-    oracle_lookahead_setting, try_oracle_lookahead_setting, LOOKAHEAD_HORIZON,
-    ORACLE_LOOKAHEAD_NAME,
+    oracle_lookahead_setting, oracle_lookahead_setting_with, try_oracle_lookahead_setting,
+    try_oracle_lookahead_setting_with, Preview, LOOKAHEAD_HORIZON, ORACLE_LOOKAHEAD_NAME,
 };
 pub use model::{ModelError, ModelParams, ThetadotRule, Tolerance, L_SET_MIN};
 pub use oracle::{

@@ -24,12 +24,32 @@ pub const LOOKAHEAD_OFFSETS: [f64; 4] = [-2e-3, -5e-4, 5e-4, 2e-3];
 /// `lost_hop_cost` is 0).
 pub const LOOKAHEAD_MIN_LOST_HOP_COST: f64 = 1.0;
 
+/// What the lookahead oracle's horizon knows of the targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preview {
+    /// The scenario's coming targets, random ones included (the shipped oracle).
+    Targets,
+    /// Only the coming hop's target, taken to hold over the horizon: what an agent's
+    /// observation tells (docs/baselines.md, oracle_lookahead, Information).
+    HeldTarget,
+}
+
 /// [`oracle_lookahead_setting`] on a running episode and a horizon in
 /// 1..=[`LOOKAHEAD_MAX_HORIZON`] only.
 pub fn try_oracle_lookahead_setting(
     env: &HopperEnv,
     tol: f64,
     horizon: usize,
+) -> Result<f64, BaselineError> {
+    try_oracle_lookahead_setting_with(env, tol, horizon, Preview::Targets)
+}
+
+/// [`try_oracle_lookahead_setting`] with the horizon's knowledge of the targets chosen.
+pub fn try_oracle_lookahead_setting_with(
+    env: &HopperEnv,
+    tol: f64,
+    horizon: usize,
+    preview: Preview,
 ) -> Result<f64, BaselineError> {
     if !(1..=LOOKAHEAD_MAX_HORIZON).contains(&horizon) {
         return Err(BaselineError::BadHorizon {
@@ -38,7 +58,7 @@ pub fn try_oracle_lookahead_setting(
         });
     }
     let state = match env.status() {
-        Status::Running => return Ok(oracle_lookahead_setting(env, tol, horizon)),
+        Status::Running => return Ok(oracle_lookahead_setting_with(env, tol, horizon, preview)),
         Status::NotReset => "was never reset".to_string(),
         Status::Terminated(reason) => format!("has ended ({reason})"),
         Status::Truncated => "has ended (hop limit reached)".to_string(),
@@ -49,9 +69,23 @@ pub fn try_oracle_lookahead_setting(
 /// This hop's setting (m) of the candidate whose horizon cost (see [`horizon_cost`]) is
 /// least; the greedy root unless another is strictly cheaper.
 pub fn oracle_lookahead_setting(env: &HopperEnv, tol: f64, horizon: usize) -> f64 {
+    oracle_lookahead_setting_with(env, tol, horizon, Preview::Targets)
+}
+
+/// [`oracle_lookahead_setting`] with the horizon's knowledge of the targets chosen.
+pub fn oracle_lookahead_setting_with(
+    env: &HopperEnv,
+    tol: f64,
+    horizon: usize,
+    preview: Preview,
+) -> f64 {
     let Ok(p) = env.planner() else {
         // No coming hop: the greedy oracle's answer.
         return env.setting_bounds().1;
+    };
+    let p = match preview {
+        Preview::Targets => p,
+        Preview::HeldTarget => p.holding_target(),
     };
     lookahead_setting(&p, tol, horizon, lost_hop_charge(env))
 }
@@ -128,6 +162,36 @@ mod tests {
     use std::convert::Infallible;
 
     const TOL: f64 = 1e-7;
+
+    #[test]
+    fn a_held_preview_takes_the_coming_target_for_every_later_hop() {
+        let mut env = env("random_targets");
+        let targets = env.targets().to_vec();
+        let (mut same, mut differs) = (0, 0);
+        for k in 0..60 {
+            let full = env.planner().unwrap();
+            let held = full.clone().holding_target();
+            let (mut f, mut h) = (full.clone(), held.clone());
+            for ahead in 0..4 {
+                assert_eq!(h.target(), Some(targets[k]), "hop {k}, {ahead} ahead");
+                assert_eq!(f.target(), Some(targets[k + ahead]));
+                let s = greedy_setting(&f, TOL);
+                assert_eq!(f.advance(s), h.advance(s), "the same flight");
+            }
+            let a = lookahead_setting(&full, TOL, 4, 1.0);
+            let b = lookahead_setting(&held, TOL, 4, 1.0);
+            if targets[k..k + 4].iter().all(|t| *t == targets[k]) {
+                // The whole horizon at one target: the same search.
+                assert_eq!(a.to_bits(), b.to_bits(), "hop {k}");
+                same += 1;
+            } else if a != b {
+                differs += 1;
+            }
+            env.step(a).unwrap();
+        }
+        // Before a change of target only the full preview sees it coming.
+        assert!(same > 0 && differs > 0, "{same} same, {differs} differ");
+    }
 
     fn env(name: &str) -> HopperEnv {
         let mut env = HopperEnv::new(Scenario::builtin(name).unwrap(), ActionMode::Metres).unwrap();

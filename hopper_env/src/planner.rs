@@ -16,6 +16,9 @@ pub struct Planner<'a> {
     /// hop has failed.
     hop: usize,
     bounds: (f64, f64),
+    /// When set, every later hop's target is taken to be this one (see
+    /// [`Planner::holding_target`]).
+    held: Option<(f64, f64)>,
 }
 
 impl<'a> Planner<'a> {
@@ -30,13 +33,23 @@ impl<'a> Planner<'a> {
             targets,
             hop: hop.min(targets.len()),
             bounds,
+            held: None,
         }
+    }
+
+    /// The same preview, except that every later hop's target (height and speed) is
+    /// taken to be the coming hop's: what an agent's observation tells of the targets
+    /// (`y_d_next`, `xdot_d_next`), without the scenario's later ones.
+    pub fn holding_target(mut self) -> Self {
+        self.held = self.targets.get(self.hop).copied();
+        self
     }
 
     /// Target (apex height m, forward speed m/s) of the coming hop; `None` when no hop
     /// is left to fly.
     pub fn target(&self) -> Option<(f64, f64)> {
-        self.targets.get(self.hop).copied()
+        let t = self.targets.get(self.hop).copied();
+        t.and(self.held).or(t)
     }
 
     /// Hops the preview can still fly (the episode's, less those flown or lost).
@@ -52,14 +65,14 @@ impl<'a> Planner<'a> {
     /// Apex height the coming hop reaches with the leg setting `setting_m` (metres,
     /// unclipped), flown on a copy; `None` when it fails or no hop is left.
     pub fn apex(&self, setting_m: f64) -> Option<f64> {
-        let &(_, xdot_d) = self.targets.get(self.hop)?;
+        let (_, xdot_d) = self.target()?;
         fly(&mut self.sim.clone().into_owned(), xdot_d, setting_m)
     }
 
     /// Flies the coming hop with `setting_m` and keeps the state at its apex (the next
     /// hop comes next); on a failure the preview ends (`target()` is `None`).
     pub fn advance(&mut self, setting_m: f64) -> Option<f64> {
-        let &(_, xdot_d) = self.targets.get(self.hop)?;
+        let (_, xdot_d) = self.target()?;
         let apex = fly(self.sim.to_mut(), xdot_d, setting_m);
         self.hop = if apex.is_some() {
             self.hop + 1

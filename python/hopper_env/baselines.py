@@ -55,6 +55,9 @@ NAMES: tuple[str, ...] = tuple(_core.baseline_names())
 MODEL_NAMES: tuple[str, ...] = tuple(_core.model_baseline_names())
 #: The baselines that act on the environment (``needs_env``), not on the observation.
 ENV_NAMES: tuple[str, ...] = ("oracle", "oracle_lookahead")
+#: What the lookahead oracle's horizon knows of the targets (docs/baselines.md,
+#: oracle_lookahead, Information).
+PREVIEWS: tuple[str, ...] = ("targets", "held")
 #: Hops the lookahead oracle scores each candidate over by default (docs/baselines.md,
 #: oracle_lookahead), and the longest horizon it takes.
 LOOKAHEAD_HORIZON: int = _core.LOOKAHEAD_HORIZON
@@ -141,13 +144,18 @@ class OracleLookaheadPolicy:
     needs_env = True
     name = "oracle_lookahead"
 
-    def __init__(self, tol: float = 1e-7, horizon: int = LOOKAHEAD_HORIZON) -> None:
+    def __init__(self, tol: float = 1e-7, horizon: int = LOOKAHEAD_HORIZON, preview: str = "targets") -> None:
         if not (tol > 0 and np.isfinite(tol)):
             raise ValueError(f"tol must be a positive number of metres, got {tol}")
         if isinstance(horizon, bool) or not isinstance(horizon, int) or not 1 <= horizon <= LOOKAHEAD_MAX_HORIZON:
             raise ValueError(f"horizon = {horizon!r} is out of range; allowed [1, {LOOKAHEAD_MAX_HORIZON}] hops")
+        if preview not in PREVIEWS:
+            raise ValueError(f"preview = {preview!r}; allowed: {', '.join(map(repr, PREVIEWS))}")
         self.tol = float(tol)
         self.horizon = horizon
+        #: "targets": the horizon sees the scenario's coming targets (the shipped oracle);
+        #: "held": only the coming hop's, taken to hold, as an agent's observation tells.
+        self.preview = preview
 
     def __call__(self, obs: Any, env: Any = None) -> float:
         core = getattr(getattr(env, "unwrapped", env), "core", None)
@@ -155,13 +163,14 @@ class OracleLookaheadPolicy:
             raise TypeError("the lookahead oracle needs the environment: call policy(obs, env=env)")
         if isinstance(core, _core.Env3d):
             raise ValueError("oracle_lookahead has no 3-D version; the 3-D plant's upper bound is 'oracle'")
-        return _core.oracle_lookahead_setting(core, self.tol, self.horizon)
+        return _core.oracle_lookahead_setting(core, self.tol, self.horizon, self.preview == "held")
 
     def reset(self) -> None:
         pass
 
     def __repr__(self) -> str:
-        return f"OracleLookaheadPolicy(horizon={self.horizon})"
+        held = ", preview='held'" if self.preview == "held" else ""
+        return f"OracleLookaheadPolicy(horizon={self.horizon}{held})"
 
 
 def plant_overrides_json(params: Mapping[str, Any]) -> str:
@@ -177,7 +186,7 @@ def plant_overrides_json(params: Mapping[str, Any]) -> str:
 
 def make(name: str, **kwargs: Any) -> BaselinePolicy | OraclePolicy | OracleLookaheadPolicy:
     """A baseline by name; ``fixed`` takes ``setting`` (m), ``oracle`` takes ``tol``,
-    ``oracle_lookahead`` takes ``tol`` and ``horizon`` (hops),
+    ``oracle_lookahead`` takes ``tol``, ``horizon`` (hops) and ``preview`` (``PREVIEWS``),
     the model baselines (``MODEL_NAMES``) take ``params``: plant overrides their model
     is told (default: the nominal plant). A deprecated alias builds its new name."""
     name = canonical(name)

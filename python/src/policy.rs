@@ -148,13 +148,16 @@ pub fn oracle_setting(
 
 /// The lookahead oracle's setting (m) for the environment's coming hop: the candidate
 /// cheapest over `horizon` hops, greedy searches to `tol` m (docs/baselines.md,
-/// oracle_lookahead).
+/// oracle_lookahead); with `held_target` the horizon knows only the coming hop's
+/// target, taken to hold.
 #[pyfunction]
+#[pyo3(signature = (env, tol, horizon, held_target = false))]
 pub fn oracle_lookahead_setting(
     py: Python<'_>,
     env: &Bound<'_, Env>,
     tol: &Bound<'_, PyAny>,
     horizon: &Bound<'_, PyAny>,
+    held_target: bool,
 ) -> BindResult<f64> {
     let tol = check_tol(tol)?;
     let horizon = extract_count(
@@ -165,7 +168,12 @@ pub fn oracle_lookahead_setting(
     )?;
     let cell = env.get().lock()?;
     let inner = &cell.inner;
-    Ok(py.detach(|| baselines::try_oracle_lookahead_setting(inner, tol, horizon))?)
+    let preview = if held_target {
+        baselines::Preview::HeldTarget
+    } else {
+        baselines::Preview::Targets
+    };
+    Ok(py.detach(|| baselines::try_oracle_lookahead_setting_with(inner, tol, horizon, preview))?)
 }
 
 /// An oracle's height tolerance: a positive number of metres.

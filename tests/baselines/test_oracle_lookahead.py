@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import hopper_env
@@ -74,3 +75,25 @@ def test_hopper_bench_runs_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert main([*argv, "--out", str(out)]) == 0
     assert "oracle_lookahead seed 0: tracking score" in capsys.readouterr().out
     assert (out / "summary.json").exists()
+
+
+def test_a_held_preview_sees_only_the_coming_target() -> None:
+    held = baselines.make("oracle_lookahead", preview="held")
+    assert held.preview == "held" and "preview='held'" in repr(held)
+    with pytest.raises(ValueError, match=r"^preview = 'future'; allowed: 'targets', 'held'$"):
+        baselines.make("oracle_lookahead", preview="future")
+    # While the horizon (4 hops) stays at one target the two searches are one; the full
+    # preview may act on a change before it comes, the held one cannot see it.
+    full = baselines.make("oracle_lookahead")
+    env = gym.make(hopper_env.ENV_ID, scenario="random_targets")
+    env.reset(seed=0)
+    targets = np.asarray(env.unwrapped.targets)  # type: ignore[attr-defined]
+    differ = 0
+    for k in range(40):
+        a, b = full(None, env=env), held(None, env=env)
+        if (targets[k : k + 4] == targets[k]).all():
+            assert a == b, k
+        else:
+            differ += a != b
+        env.step(a)
+    assert differ > 0
