@@ -25,11 +25,8 @@ def test_the_committed_report_is_its_json() -> None:
 
 
 def test_held_equals_greedy_reads_the_per_seed_scores() -> None:
-    cells = [
-        {"policy": p, "scenario": s, "tracking_score_cm": [0.5, 0.25]}
-        for p in ("oracle", oi.HELD)
-        for s in lb.SCENARIOS
-    ]
+    pairs = [(p, s) for p in ("oracle", oi.HELD) for s in lb.SCENARIOS]
+    cells = [{"policy": p, "scenario": s, "tracking_score_cm": [0.5, 0.25]} for p, s in pairs]
     assert oi.held_equals_greedy(cells) == list(lb.SCENARIOS)
     cells[-1]["tracking_score_cm"] = [0.5, 0.2500001]
     assert oi.held_equals_greedy(cells) == list(lb.SCENARIOS)[:-1]
