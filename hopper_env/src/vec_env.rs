@@ -1,10 +1,14 @@
 //! N environments stepped together on worker threads, with Gymnasium's next-step
 //! autoreset: a sub-environment whose episode ended in one step is reset in the next,
-//! which returns its first observation with reward 0 and no flags.
+//! which returns its first observation with reward 0 and no flags. One implementation,
+//! [`VecEnv`], serves both plants through [`VecMember`]: the planar [`HopperEnv`]
+//! ([`VecHopperEnv`], here) and the 3-D environment
+//! ([`crate::plant3d::VecHopperEnv3d`], in its own module).
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::action::{no_base, BaseFactory};
+use crate::action::{no_base, BaseFactory, BasePolicy};
 use crate::env::{EnvOptions, EnvState, HopperEnv, Status, StepInfo, StepResult};
 use crate::error::HopperError;
 use crate::observation::Observation;
@@ -14,18 +18,74 @@ use crate::strict_json::from_str_named;
 use crate::worker_pool::{StealQueues, WorkerPool};
 use std::sync::{Arc, Mutex};
 
+/// An environment that [`VecEnv`] can hold: what the vector environment needs of it
+/// beyond its own inherent methods of the same names.
+pub trait VecMember: Clone + Send + 'static {
+    /// Its snapshot.
+    type State: Serialize + DeserializeOwned;
+    /// What one sub-environment produced in a step.
+    type Output: Clone + Default + Send + 'static;
+    /// What a slot records of its last hop (`()` for an environment that records
+    /// nothing).
+    type Path: Default + Send + 'static;
+    /// The vector environment's JSON form: the pickled fields in their order.
+    type Json: Serialize
+        + DeserializeOwned
+        + From<VecJson<Self::State>>
+        + Into<VecJson<Self::State>>;
+
+    /// An environment for `scenario` with `options` and the residual mode's `base`.
+    fn from_parts(
+        scenario: Scenario,
+        options: EnvOptions,
+        base: Option<Box<dyn BasePolicy>>,
+    ) -> Result<Self, HopperError>;
+    /// Its scenario.
+    fn scenario(&self) -> &Scenario;
+    /// Its options.
+    fn options(&self) -> &EnvOptions;
+    /// Name of the residual mode's base policy.
+    fn residual_base(&self) -> Option<&str>;
+    /// Where its episode stands.
+    fn status(&self) -> &Status;
+    /// Hops in an episode.
+    fn max_hops(&self) -> u32;
+    /// Its snapshot.
+    fn snapshot(&self) -> Self::State;
+    /// Continues from `state`.
+    fn restore(&mut self, state: &Self::State) -> Result<(), HopperError>;
+    /// Starts an episode; `seed` re-seeds the RNG, `None` continues its stream.
+    fn reset_seeded(&mut self, seed: Option<u64>);
+    /// Resets, continuing the RNG stream; the output of the step that did it.
+    fn autoreset(&mut self) -> Self::Output;
+    /// Whether `action` maps to a setting at the current apex.
+    fn check_action(&self, action: f64) -> Result<(), HopperError>;
+    /// One hop, recording it into `path` when given; its output and whether the
+    /// episode ended.
+    fn step_output(
+        &mut self,
+        action: f64,
+        path: Option<&mut Self::Path>,
+    ) -> Result<(Self::Output, bool), HopperError>;
+    /// Forgets the recorded hop.
+    fn clear_path(path: &mut Self::Path);
+}
+
 /// One sub-environment with the path of its last hop.
-pub struct Slot {
+pub struct VecSlot<M: VecMember> {
     /// The environment.
-    pub env: HopperEnv,
+    pub env: M,
     /// Accepted integrator states of the last hop, from its starting apex (when
     /// recording).
-    pub path: PathRecorder,
+    pub path: M::Path,
     /// The episode ended in the previous step: the next step resets it.
     pub pending_reset: bool,
 }
 
-/// What one sub-environment produced in a step.
+/// A planar sub-environment.
+pub type Slot = VecSlot<HopperEnv>;
+
+/// What one planar sub-environment produced in a step.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SlotOutput {
     /// Observation after the step (the reset one after an autoreset).
@@ -43,32 +103,35 @@ pub struct SlotOutput {
 }
 
 /// A sub-environment handed to a thread for one step: its index, itself, its action.
-type Job = (usize, Box<Slot>, f64);
+type Job<M> = (usize, Box<VecSlot<M>>, f64);
 /// A stepped sub-environment with its index and output.
-type Stepped = (usize, Box<Slot>, SlotOutput);
+type Stepped<M> = (usize, Box<VecSlot<M>>, <M as VecMember>::Output);
 
 /// The work of one threaded step, kept from step to step so that a step allocates
 /// nothing: each thread's share of the sub-environments, and what came back.
-struct Shares {
-    todo: StealQueues<Job>,
-    done: Mutex<Vec<Stepped>>,
+struct Shares<M: VecMember> {
+    todo: StealQueues<Job<M>>,
+    done: Mutex<Vec<Stepped<M>>>,
 }
 
 /// Sub-environments of one scenario stepped together, in threads.
-pub struct VecHopperEnv {
-    /// Boxed, so that handing one to a thread and back moves a pointer (a `Slot` is
-    /// about 1.8 kB).
+pub struct VecEnv<M: VecMember> {
+    /// Boxed, so that handing one to a thread and back moves a pointer (a planar
+    /// `Slot` is about 1.8 kB).
     #[allow(clippy::vec_box)]
-    slots: Vec<Box<Slot>>,
-    outs: Vec<SlotOutput>,
+    slots: Vec<Box<VecSlot<M>>>,
+    outs: Vec<M::Output>,
     threads: usize,
     record_path: bool,
     /// Threads beyond the caller's, kept from step to step.
     pool: WorkerPool<()>,
-    shares: Arc<Shares>,
+    shares: Arc<Shares<M>>,
     /// The stepped sub-environments with their indices, to be put back in order.
-    order: Vec<(usize, Box<Slot>)>,
+    order: Vec<(usize, Box<VecSlot<M>>)>,
 }
+
+/// Planar sub-environments stepped together.
+pub type VecHopperEnv = VecEnv<HopperEnv>;
 
 /// One hop, recording the path (starting at the current apex) when asked.
 pub fn step_recording(
@@ -89,23 +152,60 @@ pub fn step_recording(
     }
 }
 
-fn step_slot(slot: &mut Slot, action: f64, record: bool, out: &mut SlotOutput) {
-    if slot.pending_reset {
-        let obs = slot.env.reset(None);
-        slot.path.points.clear();
-        slot.pending_reset = false;
-        *out = SlotOutput {
-            obs,
+impl VecMember for HopperEnv {
+    type State = EnvState;
+    type Output = SlotOutput;
+    type Path = PathRecorder;
+    type Json = VecJson<EnvState>;
+
+    fn from_parts(
+        scenario: Scenario,
+        options: EnvOptions,
+        base: Option<Box<dyn BasePolicy>>,
+    ) -> Result<Self, HopperError> {
+        Self::with_options(scenario, options, base)
+    }
+    fn scenario(&self) -> &Scenario {
+        HopperEnv::scenario(self)
+    }
+    fn options(&self) -> &EnvOptions {
+        HopperEnv::options(self)
+    }
+    fn residual_base(&self) -> Option<&str> {
+        HopperEnv::residual_base(self)
+    }
+    fn status(&self) -> &Status {
+        HopperEnv::status(self)
+    }
+    fn max_hops(&self) -> u32 {
+        HopperEnv::max_hops(self)
+    }
+    fn snapshot(&self) -> EnvState {
+        HopperEnv::snapshot(self)
+    }
+    fn restore(&mut self, state: &EnvState) -> Result<(), HopperError> {
+        HopperEnv::restore(self, state)
+    }
+    fn reset_seeded(&mut self, seed: Option<u64>) {
+        self.reset(seed);
+    }
+    fn autoreset(&mut self) -> SlotOutput {
+        SlotOutput {
+            obs: self.reset(None),
             autoreset: true,
             ..Default::default()
-        };
-        return;
+        }
     }
-    let path = if record { Some(&mut slot.path) } else { None };
-    // The actions were validated before any slot was stepped, so this cannot fail.
-    if let Ok(r) = step_recording(&mut slot.env, action, path) {
-        slot.pending_reset = r.terminated || r.truncated;
-        *out = SlotOutput {
+    fn check_action(&self, action: f64) -> Result<(), HopperError> {
+        self.action_to_setting(action).map(|_| ())
+    }
+    fn step_output(
+        &mut self,
+        action: f64,
+        path: Option<&mut PathRecorder>,
+    ) -> Result<(SlotOutput, bool), HopperError> {
+        let r = step_recording(self, action, path)?;
+        let out = SlotOutput {
             obs: r.obs,
             reward: r.reward,
             terminated: r.terminated,
@@ -113,32 +213,64 @@ fn step_slot(slot: &mut Slot, action: f64, record: bool, out: &mut SlotOutput) {
             autoreset: false,
             info: r.info,
         };
+        Ok((out, r.terminated || r.truncated))
     }
+    fn clear_path(path: &mut PathRecorder) {
+        path.points.clear();
+    }
+}
+
+fn step_slot<M: VecMember>(slot: &mut VecSlot<M>, action: f64, record: bool, out: &mut M::Output) {
+    if slot.pending_reset {
+        *out = slot.env.autoreset();
+        M::clear_path(&mut slot.path);
+        slot.pending_reset = false;
+        return;
+    }
+    let path = if record { Some(&mut slot.path) } else { None };
+    // The actions were validated before any slot was stepped, so this cannot fail.
+    if let Ok((o, ended)) = slot.env.step_output(action, path) {
+        slot.pending_reset = ended;
+        *out = o;
+    }
+}
+
+fn ended(status: &Status) -> bool {
+    matches!(status, Status::Terminated(_) | Status::Truncated)
 }
 
 /// Most sub-environments a vector environment holds.
 pub const MAX_ENVS: usize = 1_000_000;
 /// Most per-hop targets all sub-environments hold together (`num_envs` x hops), 16
-/// bytes each: the vector environment's memory stays under about 1 GB.
+/// bytes each on the planar plant (24 on the 3-D one): the vector environment's memory
+/// stays under about 1 GB (1.2 GB).
 pub const MAX_VEC_TARGETS: u64 = 50_000_000;
 
 /// The serialised vector environment (for pickling): one scenario, each slot's state.
+/// The planar form; another member's [`VecMember::Json`] converts to and from it.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct VecJson {
-    scenario: Scenario,
-    options: EnvOptions,
-    residual_base: Option<String>,
-    threads: usize,
-    record_path: bool,
-    states: Vec<EnvState>,
-    pending_reset: Vec<bool>,
+pub struct VecJson<S> {
+    /// The scenario of every sub-environment.
+    pub scenario: Scenario,
+    /// Their options.
+    pub options: EnvOptions,
+    /// Name of the residual mode's base policy.
+    pub residual_base: Option<String>,
+    /// Threads used to step.
+    pub threads: usize,
+    /// Whether the hop paths are recorded.
+    pub record_path: bool,
+    /// Each sub-environment's snapshot.
+    pub states: Vec<S>,
+    /// Each sub-environment's pending autoreset.
+    pub pending_reset: Vec<bool>,
 }
 
-impl VecHopperEnv {
+impl<M: VecMember> VecEnv<M> {
     /// `num_envs` copies of `proto`; `threads = 0` uses every core.
-    pub fn new(
-        proto: &HopperEnv,
+    pub(crate) fn build(
+        proto: &M,
         num_envs: usize,
         threads: usize,
         record_path: bool,
@@ -170,16 +302,16 @@ impl VecHopperEnv {
         .clamp(1, num_envs);
         let slots = (0..num_envs)
             .map(|_| {
-                Box::new(Slot {
+                Box::new(VecSlot {
                     env: proto.clone(),
-                    path: PathRecorder::default(),
+                    path: M::Path::default(),
                     pending_reset: false,
                 })
             })
             .collect();
         Ok(Self {
             slots,
-            outs: vec![SlotOutput::default(); num_envs],
+            outs: vec![M::Output::default(); num_envs],
             threads,
             record_path,
             pool: WorkerPool::default(),
@@ -208,15 +340,15 @@ impl VecHopperEnv {
         self.record_path
     }
     /// The sub-environments, in order.
-    pub fn slots(&self) -> impl ExactSizeIterator<Item = &Slot> {
+    pub fn slots(&self) -> impl ExactSizeIterator<Item = &VecSlot<M>> {
         self.slots.iter().map(|s| &**s)
     }
     /// Sub-environment `index`, if there is one.
-    pub fn slot(&self, index: usize) -> Option<&Slot> {
+    pub fn slot(&self, index: usize) -> Option<&VecSlot<M>> {
         self.slots.get(index).map(|s| &**s)
     }
-    /// The first sub-environment (all share scenario, configuration and action mode).
-    pub fn first(&self) -> &HopperEnv {
+    /// The first sub-environment (all share scenario, configuration and options).
+    pub fn first(&self) -> &M {
         &self.slots[0].env
     }
 
@@ -234,8 +366,8 @@ impl VecHopperEnv {
         }
         for ((slot, seed), &reset) in self.slots.iter_mut().zip(seeds).zip(mask) {
             if reset {
-                slot.env.reset(*seed);
-                slot.path.points.clear();
+                slot.env.reset_seeded(*seed);
+                M::clear_path(&mut slot.path);
                 slot.pending_reset = false;
             }
         }
@@ -244,11 +376,7 @@ impl VecHopperEnv {
 
     /// Restores sub-environment `index`; a snapshot of an ended episode is reset on the
     /// next step, as after a step that ended it.
-    pub fn restore(
-        &mut self,
-        index: usize,
-        state: &crate::env::EnvState,
-    ) -> Result<(), HopperError> {
+    pub fn restore(&mut self, index: usize, state: &M::State) -> Result<(), HopperError> {
         let n = self.slots.len();
         let slot = self
             .slots
@@ -258,16 +386,17 @@ impl VecHopperEnv {
                 message: format!("{index} is out of range for {n} environments"),
             })?;
         slot.env.restore(state)?;
-        slot.path.points.clear();
-        slot.pending_reset = matches!(slot.env.status(), Status::Terminated(_) | Status::Truncated);
+        M::clear_path(&mut slot.path);
+        slot.pending_reset = ended(slot.env.status());
         Ok(())
     }
 
-    /// The whole vector environment as JSON (scenario, options, base policy name, each
-    /// slot's state and pending reset; not the recorded paths).
+    /// The whole vector environment as JSON: the scenario, options and base policy
+    /// name once, each slot's state and pending reset (not N copies of the scenario,
+    /// not the recorded paths).
     pub fn to_json(&self) -> String {
         let first = self.first();
-        serde_json::to_string(&VecJson {
+        let json = VecJson {
             scenario: first.scenario().clone(),
             options: *first.options(),
             residual_base: first.residual_base().map(str::to_string),
@@ -275,19 +404,21 @@ impl VecHopperEnv {
             record_path: self.record_path,
             states: self.slots.iter().map(|s| s.env.snapshot()).collect(),
             pending_reset: self.slots.iter().map(|s| s.pending_reset).collect(),
-        })
-        .expect("vector environment serialises")
+        };
+        serde_json::to_string(&M::Json::from(json)).expect("vector environment serialises")
     }
 
-    /// A vector environment from [`VecHopperEnv::to_json`]; every state is validated.
-    /// Not the residual mode: see [`VecHopperEnv::from_json_with`].
+    /// A vector environment from [`VecEnv::to_json`]; every state is validated. Not
+    /// the residual mode: see [`VecEnv::from_json_with`].
     pub fn from_json(text: &str) -> Result<Self, HopperError> {
         Self::from_json_with(text, &no_base)
     }
 
-    /// [`VecHopperEnv::from_json`], the base policy built by `make_base`.
+    /// [`VecEnv::from_json`], the base policy built by `make_base`.
     pub fn from_json_with(text: &str, make_base: BaseFactory<'_>) -> Result<Self, HopperError> {
-        let v: VecJson = from_str_named(text).map_err(HopperError::BadSnapshot)?;
+        let v: VecJson<M::State> = from_str_named::<M::Json>(text)
+            .map_err(HopperError::BadSnapshot)?
+            .into();
         if v.pending_reset.len() != v.states.len() {
             return Err(HopperError::BadSnapshot(format!(
                 "{} states but {} pending_reset flags",
@@ -296,23 +427,18 @@ impl VecHopperEnv {
             )));
         }
         let base = v.residual_base.as_deref().map(make_base).transpose()?;
-        let proto = HopperEnv::with_options(v.scenario, v.options, base)?;
-        let mut out = Self::new(&proto, v.states.len(), v.threads, v.record_path)?;
-        for (i, (state, pending)) in v.states.iter().zip(&v.pending_reset).enumerate() {
+        let proto = M::from_parts(v.scenario, v.options, base)?;
+        let mut out = Self::build(&proto, v.states.len(), v.threads, v.record_path)?;
+        for (i, (state, &pending)) in v.states.iter().zip(&v.pending_reset).enumerate() {
             out.restore(i, state)?;
-            let ended = matches!(
-                out.slots[i].env.status(),
-                Status::Terminated(_) | Status::Truncated
-            );
             // Only an ended episode can wait for its autoreset.
-            out.slots[i].pending_reset = *pending && ended;
+            out.slots[i].pending_reset = pending && ended(out.slots[i].env.status());
         }
         Ok(out)
     }
 
-    /// Steps every sub-environment with its action. Everything is validated before
-    /// anything is stepped, so an error leaves every sub-environment as it was.
-    pub fn step(&mut self, actions: &[f64]) -> Result<&[SlotOutput], HopperError> {
+    /// Everything a step needs, checked before anything is stepped.
+    fn validate(&self, actions: &[f64]) -> Result<(), HopperError> {
         let n = self.slots.len();
         if actions.len() != n {
             return Err(HopperError::Invalid {
@@ -321,25 +447,35 @@ impl VecHopperEnv {
             });
         }
         for (i, (slot, &v)) in self.slots.iter().zip(actions).enumerate() {
+            // A pending reset's episode has ended (it was set so), and its action is
+            // not used.
+            if slot.pending_reset {
+                continue;
+            }
             match slot.env.status() {
                 Status::NotReset => return Err(HopperError::NotReset),
-                Status::Terminated(_) | Status::Truncated if !slot.pending_reset => {
+                Status::Terminated(_) | Status::Truncated => {
                     return Err(HopperError::Invalid {
                         field: format!("sub-environment {i}"),
                         message: "its episode has ended; reset it".into(),
                     })
                 }
-                _ => {}
+                Status::Running => {}
             }
-            if !slot.pending_reset {
-                slot.env
-                    .action_to_setting(v)
-                    .map_err(|e| HopperError::Invalid {
-                        field: format!("actions[{i}]"),
-                        message: e.to_string(),
-                    })?;
-            }
+            slot.env.check_action(v).map_err(|e| HopperError::Invalid {
+                field: format!("actions[{i}]"),
+                message: e.to_string(),
+            })?;
         }
+        Ok(())
+    }
+
+    /// Steps every sub-environment with its action (ignored for one being reset).
+    /// Everything is validated first, so an error leaves every sub-environment as it
+    /// was. Each sub-environment is stepped alone, so the bits do not depend on the
+    /// thread count.
+    pub fn step(&mut self, actions: &[f64]) -> Result<&[M::Output], HopperError> {
+        self.validate(actions)?;
         let record = self.record_path;
         // Handing a sub-environment to a worker costs more than an autoreset step.
         let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
@@ -357,6 +493,21 @@ impl VecHopperEnv {
                 message: "could not start a worker thread; no sub-environment was stepped".into(),
             });
         }
+        if !self.step_threaded(actions, threads) {
+            return Err(HopperError::Invalid {
+                field: "threads".into(),
+                message: "a worker thread failed; the vector environment lost sub-environments"
+                    .into(),
+            });
+        }
+        Ok(&self.outs)
+    }
+
+    /// Steps on `threads` threads (the pool holds the workers); false when a worker
+    /// failed and sub-environments were lost.
+    fn step_threaded(&mut self, actions: &[f64], threads: usize) -> bool {
+        let n = self.slots.len();
+        let record = self.record_path;
         // Thread k's share is the k-th contiguous chunk, the same every step, so each
         // mostly steps the same sub-environments (their data stays in its cache); one
         // that is done takes from the end of another's share, so the threads finish
@@ -367,9 +518,9 @@ impl VecHopperEnv {
         for (i, (slot, &act)) in self.slots.drain(..).zip(actions).enumerate() {
             self.shares.todo.push(i / chunk, (i, slot, act));
         }
-        let work = move |shares: &Shares, k: usize| {
+        let work = move |shares: &Shares<M>, k: usize| {
             while let Some((i, mut slot, act)) = shares.todo.take(k) {
-                let mut out = SlotOutput::default();
+                let mut out = M::Output::default();
                 step_slot(&mut slot, act, record, &mut out);
                 shares
                     .done
@@ -402,14 +553,20 @@ impl VecHopperEnv {
         self.order.sort_unstable_by_key(|&(i, _)| i);
         self.slots
             .extend(self.order.drain(..).map(|(_, slot)| slot));
-        if lost {
-            return Err(HopperError::Invalid {
-                field: "threads".into(),
-                message: "a worker thread failed; the vector environment lost sub-environments"
-                    .into(),
-            });
-        }
-        Ok(&self.outs)
+        !lost
+    }
+}
+
+impl VecEnv<HopperEnv> {
+    /// `num_envs` copies of `proto`; `threads = 0` uses every core; `record_path`
+    /// keeps each sub-environment's last hop path.
+    pub fn new(
+        proto: &HopperEnv,
+        num_envs: usize,
+        threads: usize,
+        record_path: bool,
+    ) -> Result<Self, HopperError> {
+        Self::build(proto, num_envs, threads, record_path)
     }
 }
 
@@ -479,6 +636,26 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(e.contains("MAX_VEC_TARGETS"), "{e}");
+    }
+
+    #[test]
+    fn the_json_form_keeps_its_pickled_fields_in_order() {
+        let mut v = VecHopperEnv::new(&proto(), 2, 1, true).unwrap();
+        v.reset(&[Some(1), Some(2)], &[true; 2]).unwrap();
+        let text = v.to_json();
+        // Pickles written before must load: the fields and their order are fixed.
+        let keys = [
+            "{\"scenario\":{",
+            "},\"options\":{",
+            "},\"residual_base\":null,\"threads\":1,\"record_path\":true,\"states\":[{",
+            "}],\"pending_reset\":[false,false]}",
+        ];
+        let places: Vec<usize> = keys.iter().map(|k| text.find(k).unwrap()).collect();
+        assert_eq!(places[0], 0);
+        assert!(places.windows(2).all(|w| w[0] < w[1]), "{places:?}");
+        assert!(text.ends_with(keys[3]));
+        let missing = text.replace("\"record_path\":true,", "");
+        assert!(VecHopperEnv::from_json(&missing).is_err());
     }
 
     #[test]

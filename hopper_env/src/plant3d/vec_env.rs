@@ -1,29 +1,26 @@
 //! N environments on the 3-D plant stepped together, with Gymnasium's next-step
-//! autoreset, as the planar [`crate::vec_env::VecHopperEnv`]: a sub-environment whose
-//! episode ended in one step is reset in the next (continuing its RNG stream), which
-//! returns its first observation with reward 0 and no flags.
+//! autoreset: the planar vector environment's machinery ([`crate::vec_env::VecEnv`],
+//! its worker threads, autoreset, snapshots and JSON) holding [`HopperEnv3d`]s. A
+//! sub-environment whose episode ended in one step is reset in the next (continuing
+//! its RNG stream), which returns its first observation with reward 0 and no flags.
 
 use serde::{Deserialize, Serialize};
 
 use super::env::{EnvState3d, HopperEnv3d};
 use super::observation::Observation3d;
-use crate::action::{no_base, BaseFactory};
+use crate::action::BasePolicy;
 use crate::env::StepInfo;
 use crate::error::HopperError;
 use crate::options::EnvOptions;
 use crate::scenario::Scenario;
 use crate::snapshot::Status;
-use crate::strict_json::from_str_named;
-use crate::vec_env::{MAX_ENVS, MAX_VEC_TARGETS};
+use crate::vec_env::{VecEnv, VecJson, VecMember, VecSlot};
 
-/// One sub-environment.
-#[derive(Clone)]
-pub struct Slot3d {
-    /// The environment.
-    pub env: HopperEnv3d,
-    /// The episode ended in the previous step: the next step resets it.
-    pub pending_reset: bool,
-}
+/// One sub-environment on the 3-D plant (its `path` is `()`: nothing is recorded).
+pub type Slot3d = VecSlot<HopperEnv3d>;
+
+/// Sub-environments of one scenario on the 3-D plant, stepped together.
+pub type VecHopperEnv3d = VecEnv<HopperEnv3d>;
 
 /// What one sub-environment produced in a step.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -46,10 +43,11 @@ pub struct SlotOutput3d {
     pub push: f64,
 }
 
-/// The serialised vector environment (for pickling): one scenario, each slot's state.
+/// The serialised 3-D vector environment (for pickling): the planar form without
+/// `record_path` (no path is recorded), as pickled before the two shared their code.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct VecJson3d {
+pub struct VecJson3d {
     scenario: Scenario,
     options: EnvOptions,
     residual_base: Option<String>,
@@ -58,29 +56,87 @@ struct VecJson3d {
     pending_reset: Vec<bool>,
 }
 
-/// Sub-environments of one scenario on the 3-D plant, stepped together.
-pub struct VecHopperEnv3d {
-    slots: Vec<Slot3d>,
-    outs: Vec<SlotOutput3d>,
-    threads: usize,
+impl From<VecJson<EnvState3d>> for VecJson3d {
+    fn from(v: VecJson<EnvState3d>) -> Self {
+        Self {
+            scenario: v.scenario,
+            options: v.options,
+            residual_base: v.residual_base,
+            threads: v.threads,
+            states: v.states,
+            pending_reset: v.pending_reset,
+        }
+    }
 }
 
-fn step_slot(slot: &mut Slot3d, action: f64, out: &mut SlotOutput3d) {
-    if slot.pending_reset {
-        // No seed: the sub-environment continues its RNG stream.
-        let obs = slot.env.reset(None);
-        slot.pending_reset = false;
-        *out = SlotOutput3d {
-            obs,
+impl From<VecJson3d> for VecJson<EnvState3d> {
+    fn from(v: VecJson3d) -> Self {
+        Self {
+            scenario: v.scenario,
+            options: v.options,
+            residual_base: v.residual_base,
+            threads: v.threads,
+            record_path: false,
+            states: v.states,
+            pending_reset: v.pending_reset,
+        }
+    }
+}
+
+impl VecMember for HopperEnv3d {
+    type State = EnvState3d;
+    type Output = SlotOutput3d;
+    type Path = ();
+    type Json = VecJson3d;
+
+    fn from_parts(
+        scenario: Scenario,
+        options: EnvOptions,
+        base: Option<Box<dyn BasePolicy>>,
+    ) -> Result<Self, HopperError> {
+        Self::new(scenario, options, base)
+    }
+    fn scenario(&self) -> &Scenario {
+        HopperEnv3d::scenario(self)
+    }
+    fn options(&self) -> &EnvOptions {
+        HopperEnv3d::options(self)
+    }
+    fn residual_base(&self) -> Option<&str> {
+        HopperEnv3d::residual_base(self)
+    }
+    fn status(&self) -> &Status {
+        HopperEnv3d::status(self)
+    }
+    fn max_hops(&self) -> u32 {
+        HopperEnv3d::max_hops(self)
+    }
+    fn snapshot(&self) -> EnvState3d {
+        HopperEnv3d::snapshot(self)
+    }
+    fn restore(&mut self, state: &EnvState3d) -> Result<(), HopperError> {
+        HopperEnv3d::restore(self, state)
+    }
+    fn reset_seeded(&mut self, seed: Option<u64>) {
+        self.reset(seed);
+    }
+    fn autoreset(&mut self) -> SlotOutput3d {
+        SlotOutput3d {
+            obs: self.reset(None),
             autoreset: true,
             ..Default::default()
-        };
-        return;
+        }
     }
-    // The actions were validated before any slot was stepped, so this cannot fail.
-    if let Ok(r) = slot.env.step(action) {
-        slot.pending_reset = r.terminated || r.truncated;
-        *out = SlotOutput3d {
+    fn check_action(&self, action: f64) -> Result<(), HopperError> {
+        self.action_to_setting(action).map(|_| ())
+    }
+    fn step_output(
+        &mut self,
+        action: f64,
+        _path: Option<&mut ()>,
+    ) -> Result<(SlotOutput3d, bool), HopperError> {
+        let r = self.step(action)?;
+        let out = SlotOutput3d {
             obs: r.obs,
             reward: r.reward,
             terminated: r.terminated,
@@ -90,256 +146,15 @@ fn step_slot(slot: &mut Slot3d, action: f64, out: &mut SlotOutput3d) {
             lateral_speed: r.lateral_speed,
             push: r.push,
         };
+        Ok((out, r.terminated || r.truncated))
     }
+    fn clear_path(_path: &mut ()) {}
 }
 
-fn step_chunk(slots: &mut [Slot3d], outs: &mut [SlotOutput3d], actions: &[f64]) {
-    for ((slot, out), &a) in slots.iter_mut().zip(outs.iter_mut()).zip(actions) {
-        step_slot(slot, a, out);
-    }
-}
-
-fn ended(env: &HopperEnv3d) -> bool {
-    matches!(env.status(), Status::Terminated(_) | Status::Truncated)
-}
-
-fn lost_thread() -> HopperError {
-    HopperError::Invalid {
-        field: "threads".into(),
-        message: "a stepping thread could not start or failed; sub-environments may be \
-                  part-stepped"
-            .into(),
-    }
-}
-
-impl VecHopperEnv3d {
+impl VecEnv<HopperEnv3d> {
     /// `num_envs` copies of `proto`; `threads = 0` uses every core.
     pub fn new(proto: &HopperEnv3d, num_envs: usize, threads: usize) -> Result<Self, HopperError> {
-        if !(1..=MAX_ENVS).contains(&num_envs) {
-            return Err(HopperError::OutOfRange {
-                field: "num_envs".into(),
-                value: num_envs as f64,
-                lo: 1.0,
-                hi: MAX_ENVS as f64,
-            });
-        }
-        // Each target is 24 bytes here; the planar cap keeps memory to about 1.2 GB.
-        let targets = num_envs as u64 * u64::from(proto.max_hops());
-        if targets > MAX_VEC_TARGETS {
-            return Err(HopperError::Invalid {
-                field: "num_envs".into(),
-                message: format!(
-                    "{num_envs} environments x {} hops = {targets} targets; allowed at most \
-                     {MAX_VEC_TARGETS} (MAX_VEC_TARGETS)",
-                    proto.max_hops()
-                ),
-            });
-        }
-        let threads = if threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        } else {
-            threads
-        }
-        .clamp(1, num_envs);
-        let slot = Slot3d {
-            env: proto.clone(),
-            pending_reset: false,
-        };
-        Ok(Self {
-            slots: vec![slot; num_envs],
-            outs: vec![SlotOutput3d::default(); num_envs],
-            threads,
-        })
-    }
-
-    /// Number of sub-environments.
-    pub fn len(&self) -> usize {
-        self.slots.len()
-    }
-    /// True when there are none.
-    pub fn is_empty(&self) -> bool {
-        self.slots.is_empty()
-    }
-    /// Threads used to step.
-    pub fn threads(&self) -> usize {
-        self.threads
-    }
-    /// The sub-environments, in order.
-    pub fn slots(&self) -> impl ExactSizeIterator<Item = &Slot3d> {
-        self.slots.iter()
-    }
-    /// Sub-environment `index`, if there is one.
-    pub fn slot(&self, index: usize) -> Option<&Slot3d> {
-        self.slots.get(index)
-    }
-    /// The first sub-environment (all share scenario, configuration and options).
-    pub fn first(&self) -> &HopperEnv3d {
-        &self.slots[0].env
-    }
-
-    /// Resets the sub-environments where `mask` is true, each with its seed (`None`
-    /// continues its RNG stream).
-    pub fn reset(&mut self, seeds: &[Option<u64>], mask: &[bool]) -> Result<(), HopperError> {
-        let n = self.slots.len();
-        for (field, len) in [("seeds", seeds.len()), ("mask", mask.len())] {
-            if len != n {
-                return Err(HopperError::Invalid {
-                    field: field.into(),
-                    message: format!("needs one entry per sub-environment ({n}), got {len}"),
-                });
-            }
-        }
-        for ((slot, seed), &reset) in self.slots.iter_mut().zip(seeds).zip(mask) {
-            if reset {
-                slot.env.reset(*seed);
-                slot.pending_reset = false;
-            }
-        }
-        Ok(())
-    }
-
-    /// Restores sub-environment `index`; a snapshot of an ended episode is reset on the
-    /// next step, as after a step that ended it.
-    pub fn restore(&mut self, index: usize, state: &EnvState3d) -> Result<(), HopperError> {
-        let n = self.slots.len();
-        let slot = self
-            .slots
-            .get_mut(index)
-            .ok_or_else(|| HopperError::Invalid {
-                field: "index".into(),
-                message: format!("{index} is out of range for {n} environments"),
-            })?;
-        slot.env.restore(state)?;
-        slot.pending_reset = ended(&slot.env);
-        Ok(())
-    }
-
-    /// The whole vector environment as JSON: the scenario and options once, each slot's
-    /// [`HopperEnv3d::snapshot`] and pending reset (not N copies of the scenario).
-    pub fn to_json(&self) -> String {
-        let first = self.first();
-        serde_json::to_string(&VecJson3d {
-            scenario: first.scenario().clone(),
-            options: *first.options(),
-            residual_base: first.residual_base().map(str::to_string),
-            threads: self.threads,
-            states: self.slots.iter().map(|s| s.env.snapshot()).collect(),
-            pending_reset: self.slots.iter().map(|s| s.pending_reset).collect(),
-        })
-        .expect("vector environment serialises")
-    }
-
-    /// A vector environment from [`VecHopperEnv3d::to_json`]; every state is
-    /// validated. Not the residual mode: see [`VecHopperEnv3d::from_json_with`].
-    pub fn from_json(text: &str) -> Result<Self, HopperError> {
-        Self::from_json_with(text, &no_base)
-    }
-
-    /// [`VecHopperEnv3d::from_json`], the base policy built by `make_base`.
-    pub fn from_json_with(text: &str, make_base: BaseFactory<'_>) -> Result<Self, HopperError> {
-        let v: VecJson3d = from_str_named(text).map_err(HopperError::BadSnapshot)?;
-        if v.pending_reset.len() != v.states.len() {
-            return Err(HopperError::BadSnapshot(format!(
-                "{} states but {} pending_reset flags",
-                v.states.len(),
-                v.pending_reset.len()
-            )));
-        }
-        let base = v.residual_base.as_deref().map(make_base).transpose()?;
-        let proto = HopperEnv3d::new(v.scenario, v.options, base)?;
-        let mut out = Self::new(&proto, v.states.len(), v.threads)?;
-        for (i, (state, &pending)) in v.states.iter().zip(&v.pending_reset).enumerate() {
-            out.restore(i, state)?;
-            // Only an ended episode can wait for its autoreset.
-            out.slots[i].pending_reset = pending && ended(&out.slots[i].env);
-        }
-        Ok(out)
-    }
-
-    /// Everything a step needs, checked before anything is stepped.
-    fn validate(&self, actions: &[f64]) -> Result<(), HopperError> {
-        let n = self.slots.len();
-        if actions.len() != n {
-            return Err(HopperError::Invalid {
-                field: "actions".into(),
-                message: format!("must have shape ({n},), got ({},)", actions.len()),
-            });
-        }
-        for (i, (slot, &v)) in self.slots.iter().zip(actions).enumerate() {
-            if slot.pending_reset {
-                continue;
-            }
-            match slot.env.status() {
-                Status::NotReset => return Err(HopperError::NotReset),
-                Status::Terminated(_) | Status::Truncated => {
-                    return Err(HopperError::Invalid {
-                        field: format!("sub-environment {i}"),
-                        message: "its episode has ended; reset it".into(),
-                    })
-                }
-                Status::Running => {}
-            }
-            slot.env
-                .action_to_setting(v)
-                .map_err(|e| HopperError::Invalid {
-                    field: format!("actions[{i}]"),
-                    message: e.to_string(),
-                })?;
-        }
-        Ok(())
-    }
-
-    /// Steps every sub-environment with its action (ignored for one being reset).
-    /// Everything is validated first, so an error leaves every sub-environment as it
-    /// was. Each sub-environment is stepped alone, so the bits do not depend on the
-    /// thread count.
-    pub fn step(&mut self, actions: &[f64]) -> Result<&[SlotOutput3d], HopperError> {
-        self.validate(actions)?;
-        let n = self.slots.len();
-        // Starting a thread costs more than an autoreset step.
-        let hops = self.slots.iter().filter(|s| !s.pending_reset).count();
-        let threads = if hops >= 2 { self.threads.min(hops) } else { 1 };
-        if threads <= 1 {
-            step_chunk(&mut self.slots, &mut self.outs, actions);
-            return Ok(&self.outs);
-        }
-        let chunk = n.div_ceil(threads);
-        let mut lost = false;
-        std::thread::scope(|s| {
-            let mut handles = Vec::with_capacity(threads);
-            let parts = self
-                .slots
-                .chunks_mut(chunk)
-                .zip(self.outs.chunks_mut(chunk))
-                .zip(actions.chunks(chunk));
-            let mut mine = None;
-            for (k, ((slots, outs), acts)) in parts.enumerate() {
-                if k == 0 {
-                    // The caller's thread steps the first chunk.
-                    mine = Some((slots, outs, acts));
-                    continue;
-                }
-                // `Builder::spawn_scoped` reports a failure to start where `spawn`
-                // would panic.
-                let h = std::thread::Builder::new()
-                    .spawn_scoped(s, move || step_chunk(slots, outs, acts));
-                match h {
-                    Ok(h) => handles.push(h),
-                    Err(_) => lost = true,
-                }
-            }
-            if let Some((slots, outs, acts)) = mine {
-                step_chunk(slots, outs, acts);
-            }
-            // Joined here, so a panicked thread is reported, not re-raised by the scope.
-            for h in handles {
-                lost |= h.join().is_err();
-            }
-        });
-        if lost {
-            return Err(lost_thread());
-        }
-        Ok(&self.outs)
+        Self::build(proto, num_envs, threads, false)
     }
 }
 
@@ -347,6 +162,7 @@ impl VecHopperEnv3d {
 mod tests {
     use super::*;
     use crate::env::{ActionMode, EnvVersion};
+    use crate::vec_env::MAX_ENVS;
 
     fn proto(name: &str) -> HopperEnv3d {
         let opts = EnvOptions::new(EnvVersion::V1, ActionMode::Metres);
@@ -459,6 +275,11 @@ mod tests {
             .to_json()
             .replace("\"pending_reset\":[", "\"pending_reset\":[true,");
         assert!(VecHopperEnv3d::from_json(&bad).is_err());
+        // The 3-D form, pickled before it shared the planar code, has no record_path.
+        let text = v.to_json();
+        assert!(text.contains(",\"threads\":2,\"states\":[{"), "{text}");
+        let recorded = text.replace("\"threads\":2,", "\"threads\":2,\"record_path\":false,");
+        assert!(VecHopperEnv3d::from_json(&recorded).is_err());
     }
 
     #[test]
@@ -488,7 +309,7 @@ mod tests {
     fn a_restored_ended_episode_is_reset_on_the_next_step() {
         let mut single = proto("vertical_short");
         single.reset(Some(5));
-        while !ended(&single) {
+        while *single.status() == Status::Running {
             single.step(0.27).unwrap();
         }
         let mut v = VecHopperEnv3d::new(&proto("vertical_short"), 2, 1).unwrap();
