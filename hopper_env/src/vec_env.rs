@@ -643,17 +643,18 @@ mod tests {
         let mut v = VecHopperEnv::new(&proto(), 2, 1, true).unwrap();
         v.reset(&[Some(1), Some(2)], &[true; 2]).unwrap();
         let text = v.to_json();
-        // Pickles written before must load: the fields and their order are fixed.
+        // Pickles written before must load: the fields and their order are fixed. (No
+        // braces in these strings: scripts/module_cycles.py counts them.)
         let keys = [
-            "{\"scenario\":{",
-            "},\"options\":{",
-            "},\"residual_base\":null,\"threads\":1,\"record_path\":true,\"states\":[{",
-            "}],\"pending_reset\":[false,false]}",
+            "\"scenario\":",
+            ",\"options\":",
+            ",\"residual_base\":null,\"threads\":1,\"record_path\":true,\"states\":[",
+            ",\"pending_reset\":[false,false]",
         ];
         let places: Vec<usize> = keys.iter().map(|k| text.find(k).unwrap()).collect();
-        assert_eq!(places[0], 0);
+        assert_eq!(places[0], 1);
         assert!(places.windows(2).all(|w| w[0] < w[1]), "{places:?}");
-        assert!(text.ends_with(keys[3]));
+        assert_eq!(places[3] + keys[3].len() + 1, text.len());
         let missing = text.replace("\"record_path\":true,", "");
         assert!(VecHopperEnv::from_json(&missing).is_err());
     }

@@ -277,7 +277,7 @@ mod tests {
         assert!(VecHopperEnv3d::from_json(&bad).is_err());
         // The 3-D form, pickled before it shared the planar code, has no record_path.
         let text = v.to_json();
-        assert!(text.contains(",\"threads\":2,\"states\":[{"), "{text}");
+        assert!(text.contains(",\"threads\":2,\"states\":["), "{text}");
         let recorded = text.replace("\"threads\":2,", "\"threads\":2,\"record_path\":false,");
         assert!(VecHopperEnv3d::from_json(&recorded).is_err());
     }
