@@ -33,10 +33,11 @@ class VectorPneumaticHopper3DEnv(VectorEnvMethods, gym.vector.VectorEnv):
     """`num_envs` copies of :class:`hopper_env.PneumaticHopper3DEnv` stepped in Rust.
 
     `step` releases the GIL and steps all sub-environments on `num_threads` threads
-    (default: one per core), each thread a contiguous share. Autoreset is gymnasium's
-    next-step mode: a sub-environment whose episode ended in the previous step is reset
-    in this one (its action is ignored; its RNG stream continues) and returns its reset
-    observation with reward 0 and both flags False.
+    (default: one per core), as :class:`hopper_env.VectorPneumaticHopperEnv` does (the
+    same Rust code). Autoreset is gymnasium's next-step mode: a sub-environment whose
+    episode ended in the previous step is reset in this one (its action is ignored; its
+    RNG stream continues) and returns its reset observation with reward 0 and both flags
+    False.
 
     Returns numpy arrays only: observations `(num_envs, 23)` float32, rewards float64,
     `terminated` and `truncated` bool, and `info` as a dict of arrays with
