@@ -18,8 +18,8 @@ use crate::strict_json::from_str_named;
 use crate::worker_pool::{StealQueues, WorkerPool};
 use std::sync::{Arc, Mutex};
 
-/// An environment that [`VecEnv`] can hold: what the vector environment needs of it
-/// beyond its own inherent methods of the same names.
+/// An environment that [`VecEnv`] can hold. A method named as one of the
+/// environment's own calls it.
 pub trait VecMember: Clone + Send + 'static {
     /// Its snapshot.
     type State: Serialize + DeserializeOwned;
