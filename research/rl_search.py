@@ -63,6 +63,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "td3_720k": ("td3_normalized", {"timesteps": 720_000}),
     # SAC's shipped values at three times the hops (only ent0.01 was run that long).
     "sac_240k": ("sac_normalized", {"timesteps": 240_000}),
+    # sac_240k was still improving (3.34 cm): nine times the zoo's budget, as td3_720k.
+    "sac_720k": ("sac_normalized", {"timesteps": 720_000}),
     # PPO from scratch: log_std_init -1 is an initial std of 0.37, about 33 mm below the
     # centre in the v1 map (90 mm per unit there), ten times the band that scores well;
     # -2.5 (0.08, about 7 mm). Twice the budget, so that its curve also shows the zoo's
