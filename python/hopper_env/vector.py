@@ -93,15 +93,51 @@ def vector_rust_seeds(
     return rust_seeds, mask
 
 
+#: What `step` returns: observations, rewards, terminations, truncations, info.
+VectorStep = tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]
+
+
 class VectorEnvMethods(CoreOptions, JsonPickled):
     """What the planar and the 3-D native vector environments share over their Rust
     core: per-sub-environment snapshots and base settings, and pickling through the
     core's JSON (every sub-environment's state, RNG and pending autoreset; not recorded
-    paths, the next step records a new one). A subclass names its core's
-    ``from_json`` as `_core_from_json`."""
+    paths, the next step records a new one), and reset and step over the core. A
+    subclass names its core's ``from_json`` as `_core_from_json`."""
 
     _core: Any
     _seeded: Any
+    _last_failure: list[str | None]
+    num_envs: int
+    render_mode: str | None
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | NDArray[np.integer[Any]] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Resets all sub-environments (or those in `options["reset_mask"]`)."""
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            # gym.vector.VectorEnv, next in the subclasses' order, seeds np_random.
+            super().reset(seed=int(seed))  # type: ignore[misc]
+        rust_seeds, mask = vector_rust_seeds(seed, options, self._seeded)
+        obs = self._core.reset(rust_seeds, mask)
+        for i in range(self.num_envs):
+            if mask is None or mask[i]:
+                self._last_failure[i] = None
+        return obs, {}
+
+    def step(self, actions: Any) -> VectorStep:
+        a = np.asarray(actions)
+        if a.dtype.kind not in "fiu":
+            raise TypeError(f"actions must be numeric, got an array of dtype {a.dtype}")
+        if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), got shape {a.shape}")
+        out: VectorStep = self._core.step(np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs))
+        if self.render_mode is not None:
+            # The failures of this step, for render().
+            self._last_failure = [str(f) or None for f in out[4]["failure"]]
+        return out
 
     def base_action(self, index: int) -> float:
         """The base policy's setting at sub-environment `index`'s apex, m (0 outside
@@ -205,42 +241,6 @@ class VectorPneumaticHopperEnv(VectorEnvMethods, gym.vector.VectorEnv):
             heights.append(float(sc["random_targets"]["y_max"]))
         self._y_top = max(max(heights), self._l_max + self._d_hip + 0.1) + 0.2
         self._last_failure: list[str | None] = [None] * self.num_envs
-
-    def reset(
-        self,
-        *,
-        seed: int | Sequence[int | None] | NDArray[np.integer[Any]] | None = None,
-        options: dict[str, Any] | None = None,
-    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """Resets all sub-environments (or those in `options["reset_mask"]`)."""
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            super().reset(seed=int(seed))
-        rust_seeds, mask = vector_rust_seeds(seed, options, self._seeded)
-        obs = self._core.reset(rust_seeds, mask)
-        for i in range(self.num_envs):
-            if mask is None or mask[i]:
-                self._last_failure[i] = None
-        return obs, {}
-
-    def step(
-        self, actions: Any
-    ) -> tuple[
-        NDArray[np.float32],
-        NDArray[np.float64],
-        NDArray[np.bool_],
-        NDArray[np.bool_],
-        dict[str, Any],
-    ]:
-        a = np.asarray(actions)
-        if a.dtype.kind not in "fiu":
-            raise TypeError(f"actions must be numeric, got an array of dtype {a.dtype}")
-        if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), got shape {a.shape}")
-        out = self._core.step(np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs))
-        if self.render_mode is not None:
-            failure = out[4]["failure"]
-            self._last_failure = [str(f) or None for f in failure]
-        return out
 
     def render(self) -> tuple[NDArray[np.uint8], ...] | None:
         """One frame per sub-environment (as `SyncVectorEnv.render`)."""

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -26,7 +26,7 @@ from .env import (
 from .env3d import OBS3D_HIGH, OBS3D_LOW
 from .render3d import frame_at_apex
 from .scenarios import ScenarioLike, scenario_json
-from .vector import _NEXT_STEP, VectorEnvMethods, vector_rust_seeds
+from .vector import _NEXT_STEP, VectorEnvMethods
 
 
 class VectorPneumaticHopper3DEnv(VectorEnvMethods, gym.vector.VectorEnv):
@@ -107,41 +107,6 @@ class VectorPneumaticHopper3DEnv(VectorEnvMethods, gym.vector.VectorEnv):
         self._seeded = np.zeros(self.num_envs, dtype=bool)
         self._d_hip = float(json.loads(self._core.config_json())["plant"]["d_hip"])
         self._last_failure: list[str | None] = [None] * self.num_envs
-
-    def reset(
-        self,
-        *,
-        seed: int | Sequence[int | None] | NDArray[np.integer[Any]] | None = None,
-        options: dict[str, Any] | None = None,
-    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """Resets all sub-environments (or those in `options["reset_mask"]`)."""
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            super().reset(seed=int(seed))
-        rust_seeds, mask = vector_rust_seeds(seed, options, self._seeded)
-        obs = self._core.reset(rust_seeds, mask)
-        for i in range(self.num_envs):
-            if mask is None or mask[i]:
-                self._last_failure[i] = None
-        return obs, {}
-
-    def step(
-        self, actions: Any
-    ) -> tuple[
-        NDArray[np.float32],
-        NDArray[np.float64],
-        NDArray[np.bool_],
-        NDArray[np.bool_],
-        dict[str, Any],
-    ]:
-        a = np.asarray(actions)
-        if a.dtype.kind not in "fiu":
-            raise TypeError(f"actions must be numeric, got an array of dtype {a.dtype}")
-        if a.shape not in ((self.num_envs, 1), (self.num_envs,)):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), got shape {a.shape}")
-        out = self._core.step(np.ascontiguousarray(a, dtype=np.float64).reshape(self.num_envs))
-        if self.render_mode is not None:
-            self._last_failure = [str(f) or None for f in out[4]["failure"]]
-        return out
 
     def render(self) -> tuple[NDArray[np.uint8], ...] | None:
         """One frame per sub-environment (as `SyncVectorEnv.render`)."""
