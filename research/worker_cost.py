@@ -38,7 +38,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=20)
     args = ap.parse_args()
     from hopper_env.bench import engine, worker
-    from hopper_env.bench.episode import run_episode
+    from hopper_env.bench.referee import run_episode
 
     task = worker.Task(_nothing, (), "nothing")
     rows = []

@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> None:
         json.dump(doc, f)
 
     os.environ["LINEAR_POLICY"] = args.out
-    from hopper_env.bench.episode import run_episode
+    from hopper_env.bench.referee import run_episode
 
     scores = [
         run_episode("random_targets", "linear_cem:policy", s).metrics["tracking_score_cm"]

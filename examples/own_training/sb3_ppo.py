@@ -17,7 +17,7 @@ from report import finish
 from stable_baselines3 import PPO
 
 from hopper_env import learned, sb3
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.wrappers import TRAIN_GAMMA
 
 PACKAGES = ("stable-baselines3", "torch", "numpy", "gymnasium")

@@ -11,7 +11,7 @@ import pytest
 import hopper_env
 from hopper_env import _core, baselines
 from hopper_env.bench.cli import main
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 
 
 def test_it_is_registered_needs_the_env_and_takes_a_horizon() -> None:

@@ -12,7 +12,7 @@ import pytest
 from hopper_env import HopperEnvError, baselines
 from hopper_env.bench import stability_figure
 from hopper_env.bench.cli import main
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.stability import return_map
 
 #: The readings beside the literal paper_1d / paper_2d_theta_behind (docs/baselines.md, Readings).

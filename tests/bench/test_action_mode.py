@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from hopper_env.bench.cli import main
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.bench.reports import metrics_table
 
 CTRL = '''

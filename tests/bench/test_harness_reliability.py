@@ -16,7 +16,7 @@ import pytest
 from conftest import bench, one_line_exit_2, policy_module
 from hopper_env.bench import cli, output, provenance
 from hopper_env.bench.cli import main
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.bench.errors import HarnessError
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecNormal
 
 from hopper_env import PneumaticHopperEnv, learned, sb3
 from hopper_env.bench.cli import main
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.bench.policies import resolve_policy
 
 # vertical_short with sensor and actuator noise and drop jitter: every reset and step
@@ -195,7 +195,7 @@ def test_learned_policy_runs_without_torch(tmp_path: Path) -> None:
     learned.save(path, header, w)
     code = (
         "import sys\n"
-        "from hopper_env.bench.episode import run_episode\n"
+        "from hopper_env.bench.referee import run_episode\n"
         f"r = run_episode('lateral_050', 'learned:{path}', 0)\n"
         "b = run_episode('lateral_050', 'exact_td_1d', 0)\n"
         "assert r.metrics['hops'] == b.metrics['hops'] > 0, r.metrics\n"

@@ -11,7 +11,7 @@ import pytest
 
 from hopper_env import PneumaticHopperEnv, tuned
 from hopper_env.bench.cli import main
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.bench.metrics import compute_metrics
 
 

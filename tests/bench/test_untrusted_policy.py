@@ -17,7 +17,7 @@ from test_harness_reliability import SCORE
 
 from conftest import bench, one_line_exit_2, policy_module
 from hopper_env.bench import engine, engine_ray, worker
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.bench.errors import HarnessError
 
 # Case 1: SystemExit outside the policy call.
@@ -55,7 +55,7 @@ def test_os_exit_0_with_one_seed_and_one_worker_is_exit_2(tmp_path: Path, when: 
     )
     pol = policy_module(tmp_path, f"os_exit_at_{when}", body)
     p = bench(*SCORE, "--policy", pol, "--workers", "1", path=tmp_path)
-    one_line_exit_2(p, "the worker process died without a result (exit code 0)")
+    one_line_exit_2(p, "process died without a result (exit code 0)")
     assert f"policy {pol}" in p.stderr
 
 

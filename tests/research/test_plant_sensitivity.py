@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from hopper_env.bench.episode import run_episode
+from hopper_env.bench.referee import run_episode
 from hopper_env.scenarios import load_scenario
 from research import plant_sensitivity as ps
 

@@ -12,8 +12,8 @@ import os
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-from hopper_env.bench import extras, worker
-from hopper_env.bench.episode import RunResult, run_episode
+from hopper_env.bench import extras, referee, worker
+from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 
 #: One episode to run: (scenario: a name, a path or a scenario dict; policy spec; seed).
@@ -22,10 +22,35 @@ Job = tuple["str | Mapping[str, Any]", str, int]
 ENGINES = ("local", "ray")
 
 
-def _job(
-    args: Job, timeout_s: float | None = None, action_mode: str | None = None, model_knows_plant: bool = False
-) -> RunResult:
-    return run_episode(*args, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant)
+def _chunk(
+    spec: str,
+    chunk: list[tuple[int, Any, int]],
+    timeout_s: float | None = None,
+    action_mode: str | None = None,
+    model_knows_plant: bool = False,
+    contestant: referee.Contestant | None = None,
+) -> list[tuple[int, RunResult]]:
+    return referee.fly(chunk, spec, timeout_s, action_mode, model_knows_plant, contestant)
+
+
+#: Backstop past a chunk's own per-episode limits, s: the referee enforces those.
+_CHUNK_GRACE_S = 30.0
+
+
+def chunks(jobs: Sequence[Job], workers: int) -> list[tuple[str, list[tuple[int, Any, int]]]]:
+    """The jobs grouped by policy (in order of first appearance), each group split into
+    as many chunks as it takes for at least two chunks a worker: a chunk is one referee
+    task with one contestant, every episode of it flown at once."""
+    groups: dict[str, list[tuple[int, Any, int]]] = {}
+    for i, (sc, policy, seed) in enumerate(jobs):
+        groups.setdefault(policy, []).append((i, sc, seed))
+    per = max(1, -(-2 * workers // max(1, len(groups))))
+    out = []
+    for policy, group in groups.items():
+        k = min(per, len(group))
+        size = -(-len(group) // k)
+        out += [(policy, group[j : j + size]) for j in range(0, len(group), size)]
+    return out
 
 
 def run_many(
@@ -88,9 +113,15 @@ def iter_results(
     policy is untrusted code (docs/harness.md, Untrusted controllers). The first failure
     ends the iteration with its HarnessError."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
-    job = functools.partial(_job, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant)
-    tasks = [worker.Task(job, (j,), _label(j), timeout_s) for j in jobs]
-    yield from worker.run_tasks(tasks, workers)
+    tasks = []
+    for policy, chunk in chunks(jobs, workers):
+        fn = functools.partial(
+            _chunk, policy, chunk, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant
+        )
+        limit = None if timeout_s is None else timeout_s * (len(chunk) + 1) + _CHUNK_GRACE_S
+        tasks.append(worker.Task(fn, (), _label(jobs[chunk[0][0]]), limit, contestant=not referee.is_trusted(policy)))
+    for _, results in worker.run_tasks(tasks, workers):
+        yield from results
 
 
 def _label(job: Job) -> str:

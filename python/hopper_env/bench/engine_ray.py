@@ -14,11 +14,12 @@ import threading
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from hopper_env.bench.episode import RunResult, run_episode
+from hopper_env.bench.episode import RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.evaluator import Evaluator
 from hopper_env.bench.extras import require
 from hopper_env.bench.policies import describe
+from hopper_env.bench.referee import run_episode
 
 #: Tries of a task after its first failure (an exception or a lost worker).
 RETRIES = 1

@@ -1,4 +1,5 @@
-"""The episode loop: one policy on one scenario with one seed, a row per hop."""
+"""One episode's record (RunResult, its CSV columns, a row per hop) and the helpers the
+referee flies it with (referee.py, which has ``run_episode``)."""
 
 from __future__ import annotations
 
@@ -8,16 +9,12 @@ import json
 import math
 import signal
 import threading
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
-from hopper_env.bench.action_mode import DEFAULT_ACTION_MODE, env_kwargs, policy_action_mode
+from hopper_env.bench.action_mode import DEFAULT_ACTION_MODE
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.metrics import compute_metrics
-from hopper_env.bench.policies import as_setting, describe, resolve_policy
-from hopper_env.bench.provenance import scenario_hash
-from hopper_env.bench.seeds import check_held_out
-from hopper_env.scenarios import resolve_scenario
+from hopper_env.bench.policies import as_setting, describe
 
 if TYPE_CHECKING:
     from hopper_env import PneumaticHopperEnv
@@ -53,9 +50,16 @@ class RunResult:
     #: Plant overrides a model baseline was told (``--model-knows-plant``); None: the
     #: nominal plant (or not a model baseline).
     model_plant: dict[str, Any] | None = None
+    #: Whether the policy read the simulator (``needs_env``): the privileged track,
+    #: never ranked among observation-only controllers (docs/harness.md).
+    privileged: bool = False
 
 
-def _hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
+#: The mark of a privileged policy on boards, reports and verdict lines.
+PRIVILEGED_MARK = "privileged: sees the simulator"
+
+
+def hop_row(hop: int, action: float, info: dict[str, Any]) -> dict[str, Any]:
     """The row of hop number `hop` (from 1) from the setting asked for and the step's info."""
     return {
         "hop": hop,
@@ -81,7 +85,7 @@ class EpisodeTimeout(HarnessError):
 
 
 @contextlib.contextmanager
-def _deadline(timeout_s: float | None, message: Callable[[], str]) -> Iterator[None]:
+def deadline(timeout_s: float | None, message: Callable[[], str]) -> Iterator[None]:
     """Raises EpisodeTimeout(message()) in the block once `timeout_s` seconds have passed.
 
     SIGALRM interrupts Python code (a policy in an endless loop); a call into native code
@@ -105,7 +109,7 @@ def _deadline(timeout_s: float | None, message: Callable[[], str]) -> Iterator[N
         signal.signal(signal.SIGALRM, previous)
 
 
-def _ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: Any) -> float:
+def ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: Any) -> float:
     """The policy's setting for this hop; any failure of the policy is a HarnessError."""
     try:
         value = policy(obs, env=env) if env is not None else policy(obs)
@@ -125,55 +129,7 @@ def _ask(policy: Callable[..., Any], policy_spec: str, hop: int, obs: Any, env: 
     return action
 
 
-def run_episode(
-    scenario_spec: str | Mapping[str, Any],
-    policy_spec: str,
-    seed: int,
-    timeout_s: float | None = None,
-    action_mode: str | None = None,
-    model_knows_plant: bool = False,
-) -> RunResult:
-    """One episode of one policy on one scenario, ended with EpisodeTimeout after
-    `timeout_s` seconds (None: no limit), in the policy's action mode (`action_mode`:
-    the ``--action-mode`` flag, None for the policy's own or metres). With
-    `model_knows_plant` a model baseline is told the scenario's plant overrides; by
-    default it models the nominal plant."""
-    hop = 0
-
-    def late() -> str:
-        return f"policy {policy_spec} did not finish the episode within {timeout_s} s (stopped at hop {hop})"
-
-    with _deadline(timeout_s, late):
-        name, text = resolve_scenario(scenario_spec)
-        model_plant = _model_plant(text, policy_spec) if model_knows_plant else None
-        policy = resolve_policy(policy_spec, model_plant)
-        mode = policy_action_mode(policy, policy_spec, action_mode)
-        check_held_out(policy, policy_spec, [seed])
-        env = _make_env(text, mode, policy_spec, env_kwargs(policy, policy_spec, mode))
-        obs, _ = env.reset(seed=seed)
-        if hasattr(policy, "reset"):
-            try:
-                policy.reset()
-            except (KeyboardInterrupt, HarnessError):
-                raise
-            except BaseException as e:
-                raise HarnessError(f"policy {policy_spec} failed in reset(): {describe(e)}") from None
-        pass_env = env if getattr(policy, "needs_env", False) else None
-        rows: list[dict[str, Any]] = []
-        while True:
-            action = _ask(policy, policy_spec, hop, obs, pass_env)
-            obs, _reward, terminated, truncated, info = env.step(action)
-            rows.append(_hop_row(hop + 1, action, info))
-            hop += 1
-            if terminated or truncated:
-                break
-    skip = int(json.loads(text).get("skip_hops", 0))
-    metrics = compute_metrics(rows, skip, total_hops=len(env.targets))
-    env.close()
-    return RunResult(name, scenario_hash(text), policy_spec, seed, rows, skip, metrics, mode, model_plant)
-
-
-def _model_plant(text: str, policy_spec: str) -> dict[str, Any] | None:
+def model_plant_of(text: str, policy_spec: str) -> dict[str, Any] | None:
     """The scenario's plant overrides ({} when it has none), for a model baseline;
     None for any other policy."""
     from hopper_env import baselines
@@ -184,7 +140,7 @@ def _model_plant(text: str, policy_spec: str) -> dict[str, Any] | None:
     return dict(plant)
 
 
-def _make_env(
+def make_env(
     text: str,
     action_mode: str = DEFAULT_ACTION_MODE,
     policy_spec: str = "",

@@ -9,12 +9,13 @@ policy loading (``policies``), scenario resolution (``hopper_env.scenarios``), t
 from __future__ import annotations
 
 from hopper_env.bench.engine import Job, run_many
-from hopper_env.bench.episode import CSV_COLUMNS, RunResult, run_episode
+from hopper_env.bench.episode import CSV_COLUMNS, RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import LOST_HOP_CAP_CM, compute_metrics
 from hopper_env.bench.output import atomic_write, rows_to_csv, summary_record, write_results
 from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.provenance import git_commit, package_version, scenario_hash
+from hopper_env.bench.referee import run_episode
 from hopper_env.scenarios import resolve_scenario
 
 __all__ = [

@@ -270,7 +270,7 @@ def env_spec(cfg: TrainConfig) -> EnvSpec:
 def evaluate(actor_path: Path, scenarios: Sequence[str], seeds: Sequence[int]) -> dict[str, Any]:
     """Mean tracking score (cm) per scenario over `seeds` of the actor file, and the
     falls, through the harness's episode loop."""
-    from hopper_env.bench.episode import run_episode
+    from hopper_env.bench.referee import run_episode
 
     return evaluate_spec(f"learned:{actor_path}", scenarios, seeds, run_episode)
 
@@ -302,7 +302,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> dict[str, Any]:
             "continue it, or delete the file to start over"
         )
     require_rl("train")
-    from hopper_env.bench.episode import run_episode
+    from hopper_env.bench.referee import run_episode
 
     run = _setup(cfg, out)
     baseline = {

@@ -46,6 +46,10 @@ class Task:
     args: tuple[Any, ...]
     label: str
     timeout_s: float | None = None
+    #: Run in a worker of its own, which before it is sent the task forks a contestant
+    #: (referee.py) and calls ``fn(*args, contestant=...)``: the contestant's memory
+    #: then holds nothing of the task, and no other task's policy ever ran beside it.
+    contestant: bool = False
 
 
 def _context() -> Any:
@@ -58,11 +62,23 @@ def _context() -> Any:
     return forkserver_context()
 
 
+#: Modules the forkserver's server imports besides the harness (`preload`).
+_EXTRA_PRELOAD: list[str] = []
+
+
+def preload(modules: Sequence[str]) -> None:
+    """`modules` imported once in the forkserver's server (when it has not started yet),
+    not in every worker it forks: torch and SB3 for ``sb3:`` policies."""
+    for m in modules:
+        if m not in _EXTRA_PRELOAD:
+            _EXTRA_PRELOAD.append(m)
+
+
 def forkserver_context() -> Any:
     """The forkserver context, its server preloaded with the harness: imported once in
     the server, not in every worker it forks."""
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["hopper_env.bench.episode", "hopper_env.bench.commands.common"])
+    ctx.set_forkserver_preload(["hopper_env.bench.referee", "hopper_env.bench.commands.common", *_EXTRA_PRELOAD])
     return ctx
 
 
@@ -70,11 +86,12 @@ def _die_with_parent(driver: int) -> None:
     """Ends this worker when its parent dies (the driver; under forkserver the server,
     which ends with the driver): at once on Linux (the kernel's PR_SET_PDEATHSIG), else
     within `_WATCH_S` (a daemon thread watching the parent's pid)."""
+    deathsig = False
     if sys.platform == "linux":
         with contextlib.suppress(Exception):
             import ctypes
 
-            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+            deathsig = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL) == 0
     parent = os.getppid()
     try:
         os.kill(driver, 0)  # the driver died before the death signal was set
@@ -82,6 +99,8 @@ def _die_with_parent(driver: int) -> None:
         os._exit(1)
     except OSError:
         pass
+    if deathsig:
+        return  # no thread: a worker may fork its contestant
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -91,47 +110,61 @@ def _die_with_parent(driver: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _flush() -> None:
+def flush() -> None:
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(BaseException):
             stream.flush()
 
 
-def _serve(conn: Connection, driver: int) -> None:
+def _serve(conn: Connection, driver: int, fresh: bool = False) -> None:
     """The worker's loop: a task in, ("ok", value) or ("error", text) out, until told
     to stop; it then leaves with os._exit, so a thread the policy left running cannot
-    hold it."""
+    hold it. A `fresh` worker serves one task, with a contestant forked first."""
     _die_with_parent(driver)
     os.dup2(2, 1)  # the policy's prints go to stderr (the log), not to the verdict lines
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     from hopper_env.bench.policies import describe
 
     while True:
+        contestant = None
+        if fresh:
+            from hopper_env.bench import referee
+
+            referee.not_dumpable()
+            contestant = referee.Contestant.fork()
         try:
             task = conn.recv()
         except BaseException:
             os._exit(0)
         if task is None:
-            _flush()
+            flush()
             os._exit(0)
         try:
-            reply: tuple[str, Any] = ("ok", task.fn(*task.args))
+            kw = {"contestant": contestant} if task.contestant else {}
+            if contestant is not None and not task.contestant:
+                contestant.close()
+            reply: tuple[str, Any] = ("ok", task.fn(*task.args, **kw))
         except HarnessError as e:
             reply = ("error", str(e))
         except BaseException as e:  # SystemExit or anything else outside a policy call
             reply = ("error", f"{task.label}: {describe(e)}")
-        _flush()
+        flush()
         try:
             conn.send(reply)
         except BaseException:
             os._exit(1)
+        if fresh:
+            flush()
+            os._exit(0)
 
 
 class _Worker:
-    def __init__(self, ctx: Any) -> None:
+    def __init__(self, ctx: Any, fresh: bool = False) -> None:
         self.conn, child = ctx.Pipe()
-        _flush()  # a forked child must not inherit (and print again) the parent's buffer
-        self.proc = ctx.Process(target=_serve, args=(child, os.getpid()), daemon=True)
+        flush()  # a forked child must not inherit (and print again) the parent's buffer
+        self.fresh = fresh
+        # A fresh worker starts its contestant, which a daemonic process may not.
+        self.proc = ctx.Process(target=_serve, args=(child, os.getpid(), fresh), daemon=not fresh)
         self.proc.start()
         child.close()
         self.task: tuple[int, Task] | None = None
@@ -168,8 +201,11 @@ def run_tasks(tasks: Sequence[Task], workers: int) -> Iterator[tuple[int, Any]]:
     across tasks. The first task that fails, dies, or runs past its timeout ends the
     iteration with a HarnessError naming it; every worker is killed then (and on
     Ctrl-C or a consumer that stops early)."""
-    ctx = _context()
-    pool = [_Worker(ctx) for _ in range(max(1, min(workers, len(tasks))))]
+    # A task with a contestant gets a worker of its own from the forkserver, whose
+    # server is a fresh interpreter: nothing of this process's memory is in it.
+    fresh = any(t.contestant for t in tasks)
+    ctx = forkserver_context() if fresh else _context()
+    pool = [_Worker(ctx, fresh) for _ in range(max(1, min(workers, len(tasks))))]
     todo = list(enumerate(tasks))[::-1]
     done = 0
     clean = False
@@ -199,6 +235,10 @@ def run_tasks(tasks: Sequence[Task], workers: int) -> Iterator[tuple[int, Any]]:
                     done += 1
                     yield i, value
                     if todo:
+                        if w.fresh:
+                            w.proc.join(1)
+                            w.conn.close()
+                            pool[pool.index(w)] = w = _Worker(ctx, True)
                         w.give(*todo.pop())
                 elif w.proc.sentinel in ready:
                     w.proc.join(1)

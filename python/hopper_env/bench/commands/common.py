@@ -4,17 +4,17 @@ warnings and the files the harness manages in ``--out``."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import sys
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from hopper_env.bench import worker
-from hopper_env.bench.action_mode import clipped_warnings, env_kwargs, policy_action_mode
+from hopper_env.bench import referee, worker
+from hopper_env.bench.action_mode import clipped_warnings
 from hopper_env.bench.leaderboard import FILES as LEADERBOARD_FILES
 from hopper_env.bench.output import RUN_FILES, Owner, writes
 from hopper_env.bench.paper import READINGS_FILES, REPRODUCE_SCENARIOS
 from hopper_env.bench.paper3d import FILES_3D
-from hopper_env.bench.policies import resolve_policy
 from hopper_env.bench.seeds import check_held_out
 
 #: What ``run``, ``reproduce`` and ``leaderboard`` write into ``--out`` (one set, so
@@ -53,17 +53,27 @@ check_score_out: Owner = writes({"summary.json"}, family="score")
 @dataclasses.dataclass(frozen=True)
 class PolicyInfo:
     """What the driver learns of a policy from its pre-flight: the seeds it lists as
-    its ``train_seeds``, as ints (the policy object itself never leaves the worker)."""
+    its ``train_seeds``, as ints, and whether it reads the simulator (``needs_env``: the
+    privileged track). The policy object itself never leaves its contestant."""
 
     train_seeds: tuple[int, ...]
+    privileged: bool = False
 
 
-def _check_policy(spec: str, action_mode: str | None) -> PolicyInfo:
-    # Runs in a worker process: importing the policy is running untrusted code.
-    policy = resolve_policy(spec)
-    env_kwargs(policy, spec, policy_action_mode(policy, spec, action_mode))
-    # Plain ints: an object of the policy's own would need its module to unpickle.
-    return PolicyInfo(tuple(int(s) for s in getattr(policy, "train_seeds", ())))
+#: What the forkserver imports once when an ``sb3:`` policy is to be scored: torch and
+#: SB3, which every contestant would import again otherwise.
+SB3_PRELOAD = ("hopper_env.sb3",)
+
+
+def _check_policy(
+    spec: str, action_mode: str | None, timeout_s: float | None, contestant: referee.Contestant | None = None
+) -> PolicyInfo:
+    # In a referee worker (a user policy) or here (the project's own): loading a user
+    # policy is running untrusted code, which happens in its contestant only.
+    info, c = referee.load(spec, action_mode, timeout_s, contestant)
+    if c is not None:
+        c.close()
+    return PolicyInfo(info.train_seeds, info.needs_env)
 
 
 def preflight(
@@ -75,10 +85,17 @@ def preflight(
 ) -> PolicyInfo:
     """A policy checked before any episode runs, so that a bad one is one line: it
     loads, its action mode and declared environment arguments are valid, and none of
-    `seeds` is one it was tuned or trained on (`where` as for ``check_held_out``). The
-    policy is loaded in a worker process (docs/harness.md, Untrusted controllers),
-    stopped after `timeout_s` seconds (None: no limit)."""
-    info: PolicyInfo = worker.run_one(worker.Task(_check_policy, (spec, action_mode), f"policy {spec}", timeout_s))
+    `seeds` is one it was tuned or trained on (`where` as for ``check_held_out``). A
+    user policy is loaded in a contestant process (docs/harness.md, The referee and the
+    contestant), stopped after `timeout_s` seconds (None: no limit)."""
+    if spec.startswith("sb3:"):
+        worker.preload(SB3_PRELOAD)
+    if referee.is_trusted(spec):
+        info = _check_policy(spec, action_mode, timeout_s)
+    else:
+        fn = functools.partial(_check_policy, spec, action_mode, timeout_s)
+        limit = None if timeout_s is None else timeout_s + worker.GRACE_S
+        info = worker.run_one(worker.Task(fn, (), f"policy {spec}", limit, contestant=True))
     check_held_out(info, spec, seeds, where)
     return info
 

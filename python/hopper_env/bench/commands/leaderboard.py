@@ -36,7 +36,7 @@ def main(args: argparse.Namespace) -> int:
         raise HarnessError(f"two --scenario files are both named '{twice}'; the board keys scenarios by name")
     # The tuned controllers made on the 3-D plant: its section only.
     extra3 = [s for s in ([] if args.no_shipped else lb3d.shipped_policies_3d(Path("."))) if s not in specs]
-    policies = [preflight(s) for s in specs + extra3]
+    policies = [preflight(s, timeout_s=args.timeout_s) for s in specs + extra3]
     lb.check_seeds(args.seeds, policies, specs + extra3)
     # Protocol 2: a scenario that draws nothing from its seed is scored once.
     per_sc = {sc: lb.scored_seeds(texts[name], args.seeds) for sc, name in zip(specs_sc, scenarios)}

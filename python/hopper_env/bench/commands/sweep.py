@@ -24,7 +24,7 @@ def main(args: argparse.Namespace) -> int:
     # Every policy once in the driver, so that a bad one is one line before any cell runs.
     for g in sw.grids:
         for pol in g.policies:
-            preflight(pol, seeds=g.seeds)
+            preflight(pol, seeds=g.seeds, timeout_s=getattr(args, "timeout_s", None))
     out = Path(args.out)
     with locked(out, check=sweep_results.check_ours):
         store = sweep_results.Store(out, sw, resume=args.resume)

@@ -69,7 +69,7 @@ def _report(args: argparse.Namespace, runs: list[zoo.Run], out: Path) -> None:
     specs = [f"learned:{(r.directory(out) / 'actor.npz').as_posix()}" for r in runs]
     anchors = [lb.NORMALIZED_ZERO, lb.NORMALIZED_ONE]
     all_specs = anchors + specs
-    policies = [preflight(s) for s in all_specs]
+    policies = [preflight(s, timeout_s=getattr(args, "timeout_s", None)) for s in all_specs]
     lb.check_seeds(args.score_seeds, policies, all_specs)
     from hopper_env.scenarios import resolve_scenario
 
