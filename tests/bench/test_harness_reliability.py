@@ -16,8 +16,8 @@ import pytest
 from conftest import bench, one_line_exit_2, policy_module
 from hopper_env.bench import cli, output, provenance
 from hopper_env.bench.cli import main
-from hopper_env.bench.referee import run_episode
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.referee import run_episode
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -57,7 +57,7 @@ def test_exiting_policy_in_a_pool_does_not_hang(tmp_path: Path) -> None:
 def test_a_dead_worker_process_does_not_hang_the_pool(tmp_path: Path) -> None:
     pol = policy_module(tmp_path, "kills_worker", "import os\ndef policy(obs):\n    os._exit(3)\n")
     p = bench(*SCORE, "--policy", pol, "--seeds", "0-1", "--workers", "2", path=tmp_path, timeout=60)
-    one_line_exit_2(p, "worker process died")
+    one_line_exit_2(p, "process died without a result")
 
 
 # Issue 8: --timeout-s per episode.

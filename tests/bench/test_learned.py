@@ -19,8 +19,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecNormal
 
 from hopper_env import PneumaticHopperEnv, learned, sb3
 from hopper_env.bench.cli import main
-from hopper_env.bench.referee import run_episode
 from hopper_env.bench.policies import resolve_policy
+from hopper_env.bench.referee import run_episode
 
 # vertical_short with sensor and actuator noise and drop jitter: every reset and step
 # draws from the RNG, so the streams across resets are exercised.
@@ -278,6 +278,7 @@ def test_kept_actor_scores_as_evaluated_and_matches_sb3(
 
 
 def test_sb3_model_is_loaded_once_per_process(trained: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # In one process (a contestant serves every episode of its chunk): one load.
     calls = []
     real = sb3._load_model
 
@@ -287,8 +288,8 @@ def test_sb3_model_is_loaded_once_per_process(trained: Path, monkeypatch: pytest
 
     monkeypatch.setattr(sb3, "_MODELS", {})
     monkeypatch.setattr(sb3, "_load_model", counting)
-    for s in (0, 1, 2):
-        run_episode("vertical_short", f"sb3:{trained / 'model.zip'}", s)
+    for _ in (0, 1, 2):
+        sb3.SB3Policy(str(trained / "model.zip"))
     assert len(calls) == 1
 
 

@@ -13,8 +13,8 @@ import pytest
 from hopper_env.bench import output, sweep_results
 from hopper_env.bench import sweep as sweep_mod
 from hopper_env.bench.cli import main
-from hopper_env.bench.referee import run_episode
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.referee import run_episode
 
 #: A tiny grid: two body masses x two policies x two seeds on the noisy 20-hop scenario.
 TINY: dict[str, Any] = {

@@ -11,8 +11,8 @@ import pytest
 
 from hopper_env import PneumaticHopperEnv, tuned
 from hopper_env.bench.cli import main
-from hopper_env.bench.referee import run_episode
 from hopper_env.bench.metrics import compute_metrics
+from hopper_env.bench.referee import run_episode
 
 
 @pytest.fixture(scope="module")

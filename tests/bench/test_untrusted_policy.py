@@ -17,8 +17,8 @@ from test_harness_reliability import SCORE
 
 from conftest import bench, one_line_exit_2, policy_module
 from hopper_env.bench import engine, engine_ray, worker
-from hopper_env.bench.referee import run_episode
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.referee import run_episode
 
 # Case 1: SystemExit outside the policy call.
 
@@ -67,7 +67,7 @@ def test_a_policy_cannot_switch_off_the_timeout(tmp_path: Path, defeat: str) -> 
     body = f"import signal\ndef policy(obs):\n    {defeat}\n    while True:\n        pass\n"
     pol = policy_module(tmp_path, "no_alarm", body)
     p = bench(*SCORE, "--policy", pol, "--timeout-s", "1", path=tmp_path, timeout=30)
-    one_line_exit_2(p, f"policy {pol} on vertical_short seed 0 did not finish within 1.0 s")
+    one_line_exit_2(p, f"policy {pol} on vertical_short seed 0 did not finish the episode within 1.0 s")
 
 
 def test_a_non_daemon_thread_left_running_does_not_hang_the_command(tmp_path: Path) -> None:

@@ -31,6 +31,20 @@ def require(what: str, extra: str, *modules: str) -> Any:
     return found[0]
 
 
+def check_installed(what: str, extra: str, *modules: str) -> None:
+    """``missing(what, extra)`` unless `modules` can be found, none imported: the
+    driver's check before a contestant imports them."""
+    import importlib.util
+
+    for m in modules:
+        try:
+            found = importlib.util.find_spec(m) is not None
+        except (ImportError, ValueError):  # a None entry in sys.modules
+            found = False
+        if not found:
+            raise missing(what, extra)
+
+
 def require_rl(what: str) -> None:
     """stable-baselines3 and torch, the ``[rl]`` extra."""
     require(f"{what} needs stable-baselines3 and torch", "rl", "stable_baselines3", "torch")

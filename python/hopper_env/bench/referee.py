@@ -410,7 +410,7 @@ def _fly_contestant(
         except EpisodeTimeout:
             slow = max(live, key=lambda e: e.spent_s)
             raise EpisodeTimeout(
-                f"policy {spec} did not finish the episode on {slow.name} seed {slow.seed} within {timeout_s} s "
+                f"policy {spec} on {slow.name} seed {slow.seed} did not finish the episode within {timeout_s} s "
                 f"(stopped at hop {slow.hop}; its contestant process was killed)"
             ) from None
         dt = time.monotonic() - t0

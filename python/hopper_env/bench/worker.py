@@ -100,6 +100,7 @@ def _die_with_parent(driver: int) -> None:
     except OSError:
         pass
     if deathsig:
+        _release_forkserver()
         return  # no thread: a worker may fork its contestant
 
     def watch() -> None:
@@ -108,6 +109,21 @@ def _die_with_parent(driver: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, daemon=True).start()
+
+
+def _release_forkserver() -> None:
+    """A forkserver's child holds the server's liveness pipe, so that the server outlives
+    its driver while the child lives; this one dies with the server (PR_SET_PDEATHSIG),
+    so it lets the pipe go: the driver's death then ends the server, and with it this
+    worker and its contestant."""
+    with contextlib.suppress(Exception):
+        from multiprocessing import forkserver
+
+        server = forkserver._forkserver  # type: ignore[attr-defined]
+        fd = server._forkserver_alive_fd
+        if fd is not None and multiprocessing.parent_process() is not None and server._forkserver_pid is None:
+            os.close(fd)
+            server._forkserver_alive_fd = None
 
 
 def flush() -> None:
