@@ -32,8 +32,8 @@ from typing import Any
 from hopper_env import baselines
 from hopper_env.bench import leaderboard as lb
 from hopper_env.bench.episode import RunResult
-from hopper_env.bench.referee import run_episode
 from hopper_env.bench.provenance import git_commit, versions
+from hopper_env.bench.referee import run_episode
 from hopper_env.bench.reports import fmt
 from hopper_env.scenarios import load_scenario
 

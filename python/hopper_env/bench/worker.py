@@ -119,7 +119,7 @@ def _release_forkserver() -> None:
     with contextlib.suppress(Exception):
         from multiprocessing import forkserver
 
-        server = forkserver._forkserver  # type: ignore[attr-defined]
+        server: Any = forkserver._forkserver
         fd = server._forkserver_alive_fd
         if fd is not None and multiprocessing.parent_process() is not None and server._forkserver_pid is None:
             os.close(fd)
