@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from hopper_env.bench.episode import RunResult
+from hopper_env.bench.episode import PRIVILEGED_MARK, RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import check_held_out, seeds_text
@@ -168,6 +168,7 @@ def cells(results: Sequence[RunResult]) -> list[dict[str, Any]]:
                 "mean_rel_error_pct": _mean([r.metrics["mean_rel_error_pct"] for r in rs]),
                 "max_abs_error_cm": max((r.metrics["max_abs_error_cm"] or 0.0) for r in rs),
                 "clipped_actions": sum(r.metrics["clipped_actions"] for r in rs),
+                "privileged": any(getattr(r, "privileged", False) for r in rs),
             }
         )
     normalize(out)
@@ -232,9 +233,16 @@ def aggregate_zoo(table: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]]
     return board, seed_cells
 
 
+#: The two tracks of a board: a policy that reads the simulator (``needs_env``: the
+#: oracles, a user policy that asks for it) is ranked in the privileged one, never among
+#: the observation-only controllers (docs/harness.md, The referee and the contestant).
+TRACKS = ("observation", "privileged")
+
+
 def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> list[dict[str, Any]]:
-    """Policies by the mean of their cell scores over `scenarios` (best first); ties keep
-    the order of the policy list."""
+    """Policies by the mean of their cell scores over `scenarios` (best first), ranked
+    within their track (`TRACKS`): the observation-only ones first, then the privileged
+    ones; ties keep the order of the policy list."""
     by_policy: dict[str, dict[str, Mapping[str, Any]]] = {}
     for c in table:
         by_policy.setdefault(c["policy"], {})[c["scenario"]] = c
@@ -245,6 +253,7 @@ def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> lis
         norm_mean = float(np.mean(normalized)) if len(normalized) == len(scenarios) else None
         row = {
             "policy": policy,
+            "track": TRACKS[1] if any(c.get("privileged") for c in cs.values()) else TRACKS[0],
             "overall_score_cm": overall,
             "normalized_mean": norm_mean,
             "falls": sum(cs[s]["falls"] for s in scenarios),
@@ -256,10 +265,16 @@ def ranking(table: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> lis
             per_seed = np.mean([cs[s]["tracking_score_cm"] for s in scenarios], axis=0)
             row.update(training_runs=len(runs), overall_ci95_cm=list(t_interval(per_seed.tolist())))
         rows.append(row)
-    rows.sort(key=lambda r: r["overall_score_cm"])
-    for i, r in enumerate(rows, 1):
-        r["rank"] = i
+    rows.sort(key=lambda r: (TRACKS.index(r["track"]), r["overall_score_cm"]))
+    for track in TRACKS:
+        for i, r in enumerate((r for r in rows if r["track"] == track), 1):
+            r["rank"] = i
     return rows
+
+
+def track_label(label: str, row: Mapping[str, Any]) -> str:
+    """A row's label, marked when it is in the privileged track."""
+    return f"{label} ({PRIVILEGED_MARK})" if row.get("track") == TRACKS[1] else label
 
 
 def _label(spec: str, runs: int | None = None) -> str:
@@ -312,15 +327,29 @@ def markdown(
         f"hopper_env {meta['package_version']}, plant version {meta['plant_version']}, "
         f"commit {meta['git_commit'] or 'unknown'}.",
         "",
+    ]
+    head = [
         "| rank | policy | normalized | overall | " + " | ".join(heads) + " |",
         "|---:|---|---:|---:|" + "---:|" * len(scenarios),
     ]
+    lines += head
+    track = TRACKS[0]
     for r in ranks:
+        if r.get("track", TRACKS[0]) != track:
+            track = r["track"]
+            lines += [
+                "",
+                f"Privileged track ({PRIVILEGED_MARK}): the policies that read the simulator, ranked apart,",
+                "never among the observation-only controllers above (docs/harness.md, The referee and the",
+                "contestant).",
+                "",
+                *head,
+            ]
         norm = r.get("normalized_mean")
         overall = fmt(r["overall_score_cm"])
         if "overall_ci95_cm" in r:
             overall += f" [{fmt(r['overall_ci95_cm'][0])}, {fmt(r['overall_ci95_cm'][1])}]"
-        label = _label(r["policy"], r.get("training_runs"))
+        label = track_label(_label(r["policy"], r.get("training_runs")), r)
         row = [str(r["rank"]), f"`{label}`", fmt(norm, 3), overall]
         for s in scenarios:
             c = cell[(r["policy"], s)]
@@ -341,7 +370,7 @@ def markdown(
         "|---|" + "---:|" * len(scenarios),
     ]
     for r in ranks:
-        row = [f"`{_label(r['policy'], r.get('training_runs'))}`"]
+        row = [f"`{track_label(_label(r['policy'], r.get('training_runs')), r)}`"]
         row += [fmt(cell[(r["policy"], s)].get("normalized"), 3) for s in scenarios]
         lines.append("| " + " | ".join(row) + " |")
     lines += [
@@ -355,7 +384,7 @@ def markdown(
         "|---|" + "---:|" * len(scenarios),
     ]
     for r in ranks:
-        row = [f"`{_label(r['policy'], r.get('training_runs'))}`"]
+        row = [f"`{track_label(_label(r['policy'], r.get('training_runs')), r)}`"]
         for s in scenarios:
             c = cell[(r["policy"], s)]
             row.append(f"{fmt(c['mean_abs_error_cm'])} / {fmt(c['mean_rel_error_pct'], 2)} / {c['clipped_actions']}")

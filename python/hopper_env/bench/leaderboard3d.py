@@ -108,7 +108,8 @@ def markdown(sec: Mapping[str, Any]) -> str:
         vals = [f"{fmt(c['score_cm'])} [{fmt(c['ci95_cm'][0])}, {fmt(c['ci95_cm'][1])}]" for c in cs]
         lines.append(
             # Labelled as on the planar board: a tuned or learned row says it is one run.
-            f"| {r['rank']} | `{lb._label(r['policy'])}` | {fmt(r['overall_score_cm'])} | {r['falls']} | "
+            f"| {r['rank']} | `{lb.track_label(lb._label(r['policy']), r)}` | "
+            f"{fmt(r['overall_score_cm'])} | {r['falls']} | "
             + " | ".join(vals)
             + " |"
         )

@@ -103,6 +103,9 @@ def summary_record(res: RunResult) -> dict[str, Any]:
     if res.model_plant is not None:
         # Only with --model-knows-plant: the plant overrides the model was told.
         rec["model_plant"] = res.model_plant
+    if res.privileged:
+        # The policy read the simulator: the privileged track (docs/harness.md).
+        rec["privileged"] = True
     return rec
 
 

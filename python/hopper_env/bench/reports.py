@@ -18,7 +18,7 @@ import math
 import os
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +123,13 @@ def merge_cases(cases: Sequence[Case]) -> list[Case]:
     return list(out.values())
 
 
+def policy_label(record: Mapping[str, Any]) -> str:
+    """A summary record's policy, marked when it read the simulator (the privileged track)."""
+    from hopper_env.bench.episode import PRIVILEGED_MARK
+
+    return f"{record['policy']} ({PRIVILEGED_MARK})" if record.get("privileged") else str(record["policy"])
+
+
 def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[Case]:
     """Cases of the fixed gate: mean absolute error within `limit_cm` and no fall."""
     out = []
@@ -142,7 +149,7 @@ def threshold_cases(records: Sequence[dict[str, Any]], limit_cm: float) -> list[
                 r["scenario"],
                 f"seed {r['seed']}",
                 fails,
-                f"{r['policy']} on {r['scenario']} seed {r['seed']}: mean abs error {fmt(err, 4)} cm, "
+                f"{policy_label(r)} on {r['scenario']} seed {r['seed']}: mean abs error {fmt(err, 4)} cm, "
                 f"tracking score {fmt(m.get('tracking_score_cm'), 4)} cm, falls {m['falls']}",
             )
         )

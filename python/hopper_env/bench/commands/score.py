@@ -71,6 +71,7 @@ def _gate(args: argparse.Namespace, results: list[Any], records: list[dict[str, 
     limit = args.max_abs_error_cm
     lines: list[str] = []
     cases: list[reports.Case] = []
+    label = reports.policy_label({"policy": args.policy, "privileged": any(r.privileged for r in results)})
     comp = None
     if limit is not None:
         for sc in dict.fromkeys(r.scenario for r in results):
@@ -80,7 +81,7 @@ def _gate(args: argparse.Namespace, results: list[Any], records: list[dict[str, 
             falls = sum(r.metrics["falls"] for r in rs)
             ok = falls == 0 and math.isfinite(worst) and worst <= limit
             lines.append(
-                f"{'PASS' if ok else 'FAIL'}: {args.policy} on {sc} seeds {','.join(str(r.seed) for r in rs)}: "
+                f"{'PASS' if ok else 'FAIL'}: {label} on {sc} seeds {','.join(str(r.seed) for r in rs)}: "
                 f"mean abs error {fmt(worst)} cm (limit {limit} cm), falls {falls}"
             )
         cases += reports.threshold_cases(records, limit)
@@ -92,6 +93,6 @@ def _gate(args: argparse.Namespace, results: list[Any], records: list[dict[str, 
     cases = reports.merge_cases(cases)
     for ln in lines:
         print(ln)
-    title = f"hopper-bench score {args.policy}"
+    title = f"hopper-bench score {label}"
     reports.write_reports("score", title, cases, lines, comp, args.junit, args.json, args.github)
     return 0 if all(c.ok for c in cases) else 1
