@@ -1,5 +1,5 @@
 """What running every policy in a worker process costs a short ``score``
-(docs/harness.md, Untrusted controllers).
+(docs/harness.md, The referee and the contestant).
 
     python -m research.worker_cost [--repeats 20]
 

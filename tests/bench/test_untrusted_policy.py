@@ -1,6 +1,6 @@
 """A controller is untrusted code and the verdict is the parent's (issue 22, What to
 build 1 and 6): every policy runs in a worker process, and any way that worker ends
-without a result is one line and exit 2 (docs/harness.md, Untrusted controllers)."""
+without a result is one line and exit 2 (docs/harness.md, The referee and the contestant)."""
 
 from __future__ import annotations
 

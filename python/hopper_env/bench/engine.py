@@ -110,7 +110,7 @@ def iter_results(
 ) -> Iterator[tuple[int, RunResult]]:
     """(job index, result) as each run finishes, across `workers` worker processes
     (default: one per core, capped by the jobs), also for one job or one worker: the
-    policy is untrusted code (docs/harness.md, Untrusted controllers). The first failure
+    policy is untrusted code (docs/harness.md, The referee and the contestant). The first failure
     ends the iteration with its HarnessError."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
     tasks = []

@@ -77,6 +77,6 @@ def progress(total: int, enabled: bool, unit: str, desc: str | None = None) -> A
     except ImportError:
         return _NoBar()
     # No monitor thread: a driver without threads forks its workers, the cheap start
-    # (docs/harness.md, Untrusted controllers).
+    # (docs/harness.md, The referee and the contestant).
     tqdm.monitor_interval = 0
     return tqdm(total=total, unit=unit, desc=desc, leave=False)

@@ -1,14 +1,13 @@
-"""Worker processes: a controller is untrusted code, and the verdict is the parent's
-(docs/harness.md, Untrusted controllers).
+"""Worker processes: the referee workers that fly the episodes (docs/harness.md, The
+referee and the contestant), and the pool that runs them.
 
-Every policy is imported and run in a worker process, also with one seed or one
-worker. The parent reads only results sent back over a pipe; any other way a worker
-ends (an exit of any code, SystemExit anywhere, a signal, a timeout) is a HarnessError
-in the parent. Timeouts are the parent killing the worker, so nothing a policy does
-with signals or threads stops them; workers die with their driver (PR_SET_PDEATHSIG
-and a watch of the parent's pid); a worker's stdout is its stderr, so a policy's
-prints never fall between the verdict lines. This is isolation from mistakes, not a
-sandbox: a policy can still forge a result or harm the machine.
+A task runs in a worker process and sends its value back over a pipe; any other way a
+worker ends (an exit of any code, SystemExit anywhere, a signal, a timeout) is a
+HarnessError in the parent. A task that flies a user policy (``Task.contestant``) gets
+a worker of its own from the forkserver, which forks the policy's contestant before it
+is sent the task (referee.py). Workers die with their driver (PR_SET_PDEATHSIG, else a
+watch of the parent's pid); a worker's stdout is its stderr, so nothing printed there
+falls between the verdict lines.
 """
 
 from __future__ import annotations
@@ -53,7 +52,7 @@ class Task:
 
 
 def _context() -> Any:
-    # fork is the cheapest start (docs/harness.md, Untrusted controllers: its cost); a
+    # fork is the cheapest start (docs/harness.md, The referee and the contestant: its cost); a
     # driver with threads (Ray's, a notebook's) forks unsafely, so it uses forkserver.
     if sys.platform == "linux" and threading.active_count() == 1:
         return multiprocessing.get_context("fork")
