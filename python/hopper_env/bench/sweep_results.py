@@ -10,9 +10,12 @@ whatever order they finished, in one go or resumed.
 from __future__ import annotations
 
 import hashlib
+import importlib.machinery
 import io
 import json
+import os
 import shutil
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -50,31 +53,123 @@ def cell_path(cell: Cell) -> str:
     return f"{CELLS_DIR}/{path_part(cell.variant.name)}__{path_part(cell.policy)}__seed{cell.seed}.json"
 
 
-#: Policies given by a file, whose bytes are part of their cells' keys.
-FILE_POLICIES = ("tuned:", "learned:", "sb3:")
+#: Policies given by a model file that may read files beside it (``train.json`` of an
+#: SB3 zip): every file of its directory is part of its cells' keys (``tuned:``: the
+#: file alone).
+MODEL_POLICIES = ("learned:", "sb3:")
+#: Directories never part of a key: Python's bytecode caches, which the workers'
+#: imports write (a key must not change because the cells ran).
+SKIPPED_DIRS = frozenset({"__pycache__"})
+
+
+def policy_files(spec: str) -> list[tuple[str, Path]]:
+    """The files a policy's cells depend on, each with the name it is keyed by, found by
+    path alone: nothing is imported or executed (docs/harness.md, Sweeps).
+
+    ``tuned:PATH``: the file. ``learned:PATH`` and ``sb3:PATH``: every file of the
+    model's directory (the ``train.json`` beside it, ...). ``module:attr``: for a
+    package, every file under its top-level package's directory; for a top-level
+    module ``m.py``, every ``.py`` file of its directory. A baseline: none (its name
+    alone keys it). Names are relative to the directory searched, sorted."""
+    if spec.startswith("tuned:"):
+        p = Path(spec.removeprefix("tuned:"))
+        return [(p.name, p)]
+    for prefix in MODEL_POLICIES:
+        if spec.startswith(prefix):
+            p = Path(spec.removeprefix(prefix))
+            files = _files_in(p.parent, recursive=False) if p.parent.is_dir() else []
+            return files if (p.name, p) in files else sorted([*files, (p.name, p)])
+    if ":" not in spec:
+        return []
+    found = find_module(spec.split(":", 1)[0].split(".", 1)[0])
+    if found is None:
+        return []
+    kind, paths = found
+    if kind == "module":
+        module = paths[0]
+        files = [(n, f) for n, f in _files_in(module.parent, recursive=False) if n.endswith(".py")]
+        return files if any(f == module for _, f in files) else sorted([*files, (module.name, module)])
+    # A package: every file under each of its directories (one, or a namespace
+    # package's portions), named from the directory holding it.
+    out: list[tuple[str, Path]] = []
+    for i, d in enumerate(paths):
+        out += [(f"{i}:{d.name}/{n}" if len(paths) > 1 else f"{d.name}/{n}", f) for n, f in _files_in(d, True)]
+    return out
+
+
+def find_module(name: str) -> tuple[str, list[Path]] | None:
+    """Where the import system would find the top-level module `name`, found by path
+    without importing it: ``("package", [DIR])`` for a package (a directory with an
+    ``__init__``), ``("module", [FILE])`` for a module file, ``("package", [DIR, ...])``
+    for a namespace package's portions; None when no directory of ``sys.path`` (``""``
+    the current directory) or the current directory itself holds it (a built-in
+    module, or one a custom finder provides: keyed by its name alone). As the import
+    system's path finder: the first entry holding a package or a module wins, in that
+    order within an entry; the directories without ``__init__`` are a namespace
+    package when no entry holds either."""
+    if not name.isidentifier() or name in sys.builtin_module_names:
+        return None
+    suffixes = importlib.machinery.all_suffixes()
+    cwd = os.getcwd()
+    # "" is the current directory, a relative entry is relative to it.
+    entries = [os.path.normpath(os.path.join(cwd, e)) for e in sys.path]
+    portions: list[Path] = []
+    for entry in dict.fromkeys([*entries, cwd]):
+        d = Path(entry)
+        if not d.is_dir():
+            continue  # a zip file, or missing
+        pkg = d / name
+        if pkg.is_dir():
+            if any((pkg / f"__init__{s}").is_file() for s in suffixes):
+                return ("package", [pkg])
+        for s in suffixes:
+            if (d / f"{name}{s}").is_file():
+                return ("module", [d / f"{name}{s}"])
+        if pkg.is_dir():
+            portions.append(pkg)
+    return ("package", portions) if portions else None
+
+
+def _files_in(d: Path, recursive: bool) -> list[tuple[str, Path]]:
+    """The regular files of `d` (and with `recursive` of its subdirectories, symlinks
+    followed once, bytecode caches skipped), named relative to `d` with ``/``, sorted."""
+    out: list[tuple[str, Path]] = []
+    seen: set[str] = set()
+    for root, dirs, names in os.walk(d, followlinks=True):
+        real = os.path.realpath(root)
+        if real in seen:
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs[:] = sorted(x for x in dirs if x not in SKIPPED_DIRS) if recursive else []
+        rel = Path(root).relative_to(d)
+        for n in names:
+            f = Path(root) / n
+            if f.is_file():
+                out.append(((rel / n).as_posix(), f))
+    return sorted(out)
 
 
 def policy_digest(spec: str) -> str:
-    """What a policy is: a file policy's bytes (so a cell of an older ``tuned:`` file is
-    never resumed), a module policy's source file, else its name alone."""
-    path: str | None = None
-    for prefix in FILE_POLICIES:
-        if spec.startswith(prefix):
-            path = spec.removeprefix(prefix)
-    if path is None and ":" in spec:
-        import importlib.util
-
+    """What a policy is, beyond its name: the digest of the names and bytes of its
+    files (``policy_files``); a ``tuned:`` file's is its bytes' sha256, as before; ""
+    for a policy without files."""
+    files = policy_files(spec)
+    if spec.startswith("tuned:"):
         try:
-            found = importlib.util.find_spec(spec.split(":", 1)[0])
-        except (ImportError, ValueError):
-            found = None
-        path = found.origin if found is not None and found.has_location else None
-    if path is None:
+            return hashlib.sha256(files[0][1].read_bytes()).hexdigest()
+        except OSError:
+            return ""
+    if not files:
         return ""
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return ""
+    h = hashlib.sha256()
+    for name, f in files:
+        try:
+            content = hashlib.sha256(f.read_bytes()).hexdigest()
+        except OSError as e:
+            content = f"unreadable: {e.strerror}"
+        h.update(json.dumps([name, content]).encode() + b"\n")
+    return h.hexdigest()
 
 
 def cell_key(cell: Cell, policy_digests: Mapping[str, str]) -> str:

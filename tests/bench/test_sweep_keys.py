@@ -1,0 +1,198 @@
+"""A sweep cell's key covers what its result depends on, found without running the
+policy's code (issue 34, cases 6 and 7; docs/harness.md, Sweeps). Real runs of the
+CLI, each a few seconds."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+BASE: dict[str, Any] = {"scenarios": ["vertical_short"], "seeds": [0]}
+
+#: A controller module's body: paper_1d's setting plus the offset of `import_line`.
+CONTROLLER = (
+    "from hopper_env import baselines\n"
+    "{import_line}\n"
+    "_b = baselines.make('paper_1d')\n"
+    "def policy(obs):\n"
+    "    return _b(obs) + OFFSET\n"
+)
+
+
+def sweep(
+    tmp_path: Path, doc: dict[str, Any], *extra: str, path: Path | None = None, timeout: float = 120
+) -> subprocess.CompletedProcess[str]:
+    """`hopper-bench sweep` on `doc` into tmp_path/out, `path` (if given) first on
+    PYTHONPATH, run from `tmp_path`."""
+    f = tmp_path / "sweep.json"
+    f.write_text(json.dumps(doc))
+    argv = [sys.executable, "-m", "hopper_env.bench.cli", "sweep", str(f), "--out", str(tmp_path / "out")]
+    p = subprocess.run(
+        [*argv, "--quiet", "--workers", "1", *extra],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=tmp_path,
+        env=_env(path),
+    )
+    assert p.returncode == 0, p.stderr
+    return p
+
+
+def _env(path: Path | None) -> dict[str, str]:
+    env = dict(os.environ)
+    if path is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(path), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+def cells(tmp_path: Path) -> list[dict[str, Any]]:
+    return [json.loads(ln) for ln in (tmp_path / "out" / "cells.jsonl").read_text().splitlines()]
+
+
+def kept(p: subprocess.CompletedProcess[str]) -> str:
+    """The resume's count line, e.g. '1 of 1 cells already in ...'."""
+    return next(ln for ln in p.stdout.splitlines() if "cells already in" in ln)
+
+
+# Case 6: the driver never imports the policy's code.
+
+
+def test_the_driver_never_imports_a_dotted_module_policy(tmp_path: Path) -> None:
+    # A package whose import leaves a thread running (and says which process imported
+    # it): imported in the driver, the thread would hold the finished sweep open.
+    pkg = tmp_path / "mods" / "threadpkg"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text(
+        "import os, threading, time\n"
+        "with open(os.path.join(os.path.dirname(__file__), '..', 'imported_by'), 'a') as f:\n"
+        "    f.write(f'{os.getpid()}\\n')\n"
+        "threading.Thread(target=time.sleep, args=(600,)).start()\n"
+    )
+    (pkg / "ctrl.py").write_text(CONTROLLER.format(import_line="OFFSET = 0.0"))
+    (tmp_path / "sweep.json").write_text(json.dumps({**BASE, "policies": ["threadpkg.ctrl:policy"]}))
+    argv = [sys.executable, "-m", "hopper_env.bench.cli", "sweep", "sweep.json", "--out", "out", "--quiet"]
+    proc = subprocess.Popen(
+        [*argv, "--workers", "1"],
+        cwd=tmp_path,
+        env=_env(tmp_path / "mods"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "out" / "summary.md").exists() and proc.poll() is None:
+            assert time.monotonic() < deadline, "the sweep did not finish"
+            time.sleep(0.1)
+        # The summary is the sweep's last file: the driver then exits at once.
+        out, err = proc.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail("the finished sweep was held open (the driver imported the policy's package)")
+    assert proc.returncode == 0, err
+    importers = {int(x) for x in (tmp_path / "mods" / "imported_by").read_text().split()}
+    assert importers and proc.pid not in importers  # the workers imported it, never the driver
+    assert cells(tmp_path)[0]["metrics"]["hops"] > 0
+
+
+# Case 7: a cell's key covers every file its result depends on.
+
+
+def _module_policy(mods: Path) -> tuple[str, Path]:
+    """A top-level module importing its offset from a helper module beside it."""
+    (mods / "ctrl_top.py").write_text(CONTROLLER.format(import_line="from ctrl_helper import OFFSET"))
+    (mods / "ctrl_helper.py").write_text("OFFSET = 0.0\n")
+    return "ctrl_top:policy", mods / "ctrl_helper.py"
+
+
+def _package_policy(mods: Path) -> tuple[str, Path]:
+    """A package module whose offset is a data file in a subdirectory of the package."""
+    pkg = mods / "ctrlpkg"
+    (pkg / "sub" / "data").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "data" / "offset.txt").write_text("0.0\n")
+    line = "import pathlib\nOFFSET = float((pathlib.Path(__file__).parent / 'data' / 'offset.txt').read_text())"
+    (pkg / "sub" / "ctrl.py").write_text(CONTROLLER.format(import_line=line))
+    return "ctrlpkg.sub.ctrl:policy", pkg / "sub" / "data" / "offset.txt"
+
+
+@pytest.mark.parametrize("make", [_module_policy, _package_policy], ids=["top_level_module", "package"])
+def test_resume_reruns_a_module_policy_whose_helper_changed(tmp_path: Path, make: Any) -> None:
+    mods = tmp_path / "mods"
+    mods.mkdir()
+    spec, helper = make(mods)
+    doc = {**BASE, "policies": [spec]}
+    sweep(tmp_path, doc, path=mods)
+    first = cells(tmp_path)[0]
+    # Unchanged (the workers' bytecode caches written meanwhile): the cell is kept.
+    assert kept(sweep(tmp_path, doc, "--resume", path=mods)).startswith("1 of 1 cells")
+    helper.write_text(helper.read_text().replace("0.0", "0.02"))
+    assert kept(sweep(tmp_path, doc, "--resume", path=mods)).startswith("0 of 1 cells")
+    again = cells(tmp_path)[0]
+    assert again["key"] != first["key"]
+    assert again["metrics"]["tracking_score_cm"] != first["metrics"]["tracking_score_cm"]
+    # And it is the cell a fresh sweep writes.
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    sweep(fresh, doc, path=mods)
+    assert cells(fresh)[0] == again
+
+
+def test_resume_reruns_an_sb3_model_whose_train_json_changed(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    model = tmp_path / "model"
+    model.mkdir()
+    for name in ("model.zip", "train.json"):
+        shutil.copy(ROOT / "results" / "learned" / "ppo_residual" / name, model / name)
+    doc = {**BASE, "policies": [f"sb3:{model / 'model.zip'}"]}
+    sweep(tmp_path, doc)
+    first = cells(tmp_path)[0]
+    # The residual's scale, read from the train.json beside the zip, ten times larger.
+    train = json.loads((model / "train.json").read_text())
+    train["env"]["residual_scale"] *= 10
+    (model / "train.json").write_text(json.dumps(train))
+    assert kept(sweep(tmp_path, doc, "--resume")).startswith("0 of 1 cells")
+    again = cells(tmp_path)[0]
+    assert again["key"] != first["key"]
+    assert again["metrics"]["tracking_score_cm"] != first["metrics"]["tracking_score_cm"]
+
+
+def test_policy_files_are_found_by_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from hopper_env.bench import sweep_results
+
+    mods = tmp_path / "mods"
+    (mods / "ns" / "deep").mkdir(parents=True)
+    (mods / "ns" / "deep" / "m.py").write_text("raise SystemExit('imported')\n")
+    (mods / "top.py").write_text("raise SystemExit('imported')\n")
+    (mods / "other.py").write_text("")
+    (mods / "notes.txt").write_text("")
+    (mods / "__pycache__").mkdir()
+    (mods / "__pycache__" / "top.cpython-311.pyc").write_bytes(b"")
+    (tmp_path / "actor").mkdir()
+    for name in ("actor.npz", "train.json"):
+        (tmp_path / "actor" / name).write_text(name)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(mods))
+    names = {spec: [n for n, _ in sweep_results.policy_files(spec)] for spec in ("top:p", "ns.deep.m:p")}
+    assert names == {"top:p": ["other.py", "top.py"], "ns.deep.m:p": ["ns/deep/m.py"]}
+    assert [n for n, _ in sweep_results.policy_files("learned:actor/actor.npz")] == ["actor.npz", "train.json"]
+    assert sweep_results.policy_files("paper_1d") == [] and sweep_results.policy_files("sys:exit") == []
+    assert "top" not in sys.modules and "ns" not in sys.modules
+    # Found in the current directory too, as `python -m` would.
+    (tmp_path / "here.py").write_text("")
+    assert [n for n, _ in sweep_results.policy_files("here:p")][-1] == "here.py"
+    before = sweep_results.policy_digest("learned:actor/actor.npz")
+    (tmp_path / "actor" / "train.json").write_text("changed")
+    assert sweep_results.policy_digest("learned:actor/actor.npz") != before
