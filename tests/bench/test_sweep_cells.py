@@ -154,6 +154,7 @@ def test_a_variant_shared_by_two_grids_is_summarised_per_grid(tmp_path: Path) ->
     assert [c["seed"] for c in cells] == [0, 1, 2, 3, 4, 5]  # the shared cells run once
     score = {c["seed"]: c["metrics"]["tracking_score_cm"] for c in cells}
     rows = json.loads((out / "summary.json").read_text())["rows"]
-    assert [(r.get("grid"), r["seeds"]) for r in rows] == [(None, [0, 1, 2]), ("b", [0, 1, 2, 3, 4, 5])]
+    # Over different seeds, each grid's row names its grid.
+    assert [(r.get("grid"), r["seeds"]) for r in rows] == [("a", [0, 1, 2]), ("b", [0, 1, 2, 3, 4, 5])]
     assert rows[0]["tracking_score_cm"] == pytest.approx(sum(score[s] for s in range(3)) / 3, rel=1e-12)
     assert rows[1]["tracking_score_cm"] == pytest.approx(sum(score.values()) / 6, rel=1e-12)

@@ -1,6 +1,6 @@
 """A sweep cell's key covers what its result depends on, found without running the
-policy's code (issue 34, cases 6 and 7; docs/harness.md, Sweeps). Real runs of the
-CLI, each a few seconds."""
+policy's code, and each grid's summary is over its own seeds (issue 34, cases 6, 7
+and 19; docs/harness.md, Sweeps). Real runs of the CLI, each a few seconds."""
 
 from __future__ import annotations
 
@@ -196,3 +196,54 @@ def test_policy_files_are_found_by_path(tmp_path: Path, monkeypatch: pytest.Monk
     before = sweep_results.policy_digest("learned:actor/actor.npz")
     (tmp_path / "actor" / "train.json").write_text("changed")
     assert sweep_results.policy_digest("learned:actor/actor.npz") != before
+
+
+# Case 19: each grid's rows are over its own seeds.
+
+
+def _noisy(tmp_path: Path) -> str:
+    """vertical_short with sensor and actuator noise, so that every seed scores differently."""
+    sc = json.loads((ROOT / "configs" / "vertical_short.json").read_text())
+    path = tmp_path / "noisy_short.json"
+    noise = {"height": 0.002, "speed": 0.01, "action": 0.002}
+    path.write_text(json.dumps({**sc, "name": "noisy_short", "noise": noise}))
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    "seeds",
+    [["0-2", "0-5"], ["0-5", "0-2"], ["0-2", "0-5", "0-5"], ["0-5", "0-2", "0-2"]],
+    ids=["a_first", "b_first", "three_grids", "three_grids_b_first"],
+)
+def test_each_grids_nominal_point_is_over_its_own_seeds(tmp_path: Path, seeds: list[str]) -> None:
+    scenario = _noisy(tmp_path)
+    grids = [
+        {
+            "name": f"g{i}",
+            "seeds": s,
+            "mode": "one_at_a_time",
+            "axes": [{"path": f"plant.{p}", "scale": True, "values": [1.0]}],
+        }
+        for i, (s, p) in enumerate(zip(seeds, ("m_s", "m_u", "mu_k")))
+    ]
+    doc = {"scenarios": [scenario], "policies": ["paper_1d"], "grids": grids}
+    sweep(tmp_path, doc)
+    score = {c["seed"]: c["metrics"]["tracking_score_cm"] for c in cells(tmp_path) if c["variant"] == "noisy_short"}
+    assert len(set(score.values())) == 6  # the seeds score differently
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    rows = summary["rows"]
+    for grid, want in summary["seeds"].items():
+        # A grid's row: the one naming it, else the one naming no grid (docs/harness.md).
+        mine = [r for r in rows if r["variant"] == "noisy_short" and r.get("grid") == grid]
+        mine = mine or [r for r in rows if r["variant"] == "noisy_short" and "grid" not in r]
+        assert [r["seeds"] for r in mine] == [want], grid
+        assert mine[0]["tracking_score_cm"] == pytest.approx(sum(score[s] for s in want) / len(want), rel=1e-12)
+        point = [p for p in summary["points"] if p["grid"] == grid and p["value"] == 1.0]
+        assert [p["variant"] for p in point] == ["noisy_short"]
+    # Held over different seeds, the nominal variant has a row per grid, each naming it:
+    # no row of another grid's seeds is read as this grid's.
+    nominal = [r for r in rows if r["variant"] == "noisy_short"]
+    assert sorted(r.get("grid", "") for r in nominal) == sorted(summary["seeds"])
+    md = (tmp_path / "out" / "summary.md").read_text()
+    for grid in summary["seeds"]:
+        assert f"| noisy_short ({grid}) | paper_1d |" in md

@@ -341,23 +341,27 @@ class Store:
 def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The summary: provenance and one row per variant x policy, in cell order."""
     require("sweep's bootstrap intervals need scipy", "ci", "scipy")
-    # One row per grid x variant x policy, over that grid's seeds only (a variant two
-    # grids share has a row in each).
+    # One row per grid x variant x policy, over that grid's seeds only: a variant x
+    # policy that every grid holding it runs over the same seeds is one row, naming no
+    # grid; one that grids hold over different seeds has a row per grid, each naming
+    # its grid (so no grid's point is read from another grid's seeds).
     by_key = {(r["variant"], r["policy"], r["seed"]): r for r in records}
     groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for grid, keys in sweep.grid_cells:
         for key in keys:
             groups.setdefault((grid, key[0], key[1]), []).append(by_key[key])
+    seed_lists: dict[tuple[str, str], set[tuple[int, ...]]] = {}
+    for (_, variant, policy), rs in groups.items():
+        seed_lists.setdefault((variant, policy), set()).add(tuple(r["seed"] for r in rs))
     rows = []
-    seen: dict[tuple[str, str], set[tuple[int, ...]]] = {}
+    merged: set[tuple[str, str]] = set()
     for (grid, variant, policy), rs in groups.items():
-        seeds = tuple(r["seed"] for r in rs)
-        earlier = seen.setdefault((variant, policy), set())
-        if seeds in earlier:
-            continue  # the same row from another grid, same seeds
-        # A later grid's row of a shared variant over other seeds names its grid.
-        named = {"grid": grid} if earlier else {}
-        earlier.add(seeds)
+        per_grid = len(seed_lists[(variant, policy)]) > 1
+        if not per_grid:
+            if (variant, policy) in merged:
+                continue  # the same row from another grid, same seeds
+            merged.add((variant, policy))
+        named = {"grid": grid} if per_grid else {}
         scores = [r["metrics"]["tracking_score_cm"] for r in rs]
         valid = [float(s) for s in scores if s is not None]
         lo, hi = bootstrap_ci(valid, sweep.bootstrap_seed)
@@ -424,7 +428,8 @@ def _axis_unit(sweep: Sweep, path: str) -> str:
 
 
 def _rows_of(summary: Mapping[str, Any], grid: str) -> dict[tuple[str, str], Mapping[str, Any]]:
-    """Grid `grid`'s rows by (variant, policy): its own row of a shared variant first."""
+    """Grid `grid`'s rows by (variant, policy): the rows naming it (of a variant x policy
+    that grids hold over different seeds), else the rows naming no grid."""
     rows = summary["rows"]
     by = {(r["variant"], r["policy"]): r for r in rows if "grid" not in r}
     by.update({(r["variant"], r["policy"]): r for r in rows if r.get("grid") == grid})
@@ -469,8 +474,9 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
     ]
     for r in summary["rows"]:
         ci = "–" if r["ci95_low_cm"] is None else f"[{fmt(r['ci95_low_cm'])}, {fmt(r['ci95_high_cm'])}]"
+        variant = f"{r['variant']} ({r['grid']})" if "grid" in r else r["variant"]
         out.append(
-            f"| {r['variant']} | {r['policy']} | {len(r['seeds'])} | {fmt(r['tracking_score_cm'])} | {ci} "
+            f"| {variant} | {r['policy']} | {len(r['seeds'])} | {fmt(r['tracking_score_cm'])} | {ci} "
             f"| {fmt(r['mean_abs_error_cm'])} | {r['falls']} | {r['clipped_actions']} |"
         )
     return "\n".join(out) + "\n"
