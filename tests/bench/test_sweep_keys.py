@@ -187,6 +187,11 @@ def test_policy_files_are_found_by_path(tmp_path: Path, monkeypatch: pytest.Monk
     monkeypatch.syspath_prepend(str(mods))
     names = {spec: [n for n, _ in sweep_results.policy_files(spec)] for spec in ("top:p", "ns.deep.m:p")}
     assert names == {"top:p": ["other.py", "top.py"], "ns.deep.m:p": ["ns/deep/m.py"]}
+    # A sweep's output inside the package, which its cells fill, is not the policy's.
+    (mods / "ns" / "out").mkdir()
+    (mods / "ns" / "out" / "cells.jsonl").write_text("")
+    skip = [n for n, _ in sweep_results.policy_files("ns.deep.m:p", skip=mods / "ns" / "out")]
+    assert skip == ["ns/deep/m.py"] and len(sweep_results.policy_files("ns.deep.m:p")) == 2
     assert [n for n, _ in sweep_results.policy_files("learned:actor/actor.npz")] == ["actor.npz", "train.json"]
     assert sweep_results.policy_files("paper_1d") == [] and sweep_results.policy_files("sys:exit") == []
     assert "top" not in sys.modules and "ns" not in sys.modules

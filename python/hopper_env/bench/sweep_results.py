@@ -62,7 +62,7 @@ MODEL_POLICIES = ("learned:", "sb3:")
 SKIPPED_DIRS = frozenset({"__pycache__"})
 
 
-def policy_files(spec: str) -> list[tuple[str, Path]]:
+def policy_files(spec: str, skip: Path | None = None) -> list[tuple[str, Path]]:
     """The files a policy's cells depend on, each with the name it is keyed by, found by
     path alone: nothing is imported or executed (docs/harness.md, Sweeps).
 
@@ -70,7 +70,8 @@ def policy_files(spec: str) -> list[tuple[str, Path]]:
     model's directory (the ``train.json`` beside it, ...). ``module:attr``: for a
     package, every file under its top-level package's directory; for a top-level
     module ``m.py``, every ``.py`` file of its directory. A baseline: none (its name
-    alone keys it). Names are relative to the directory searched, sorted."""
+    alone keys it). Names are relative to the directory searched, sorted; the directory
+    `skip` (the sweep's own output, which its cells fill) is left out."""
     if spec.startswith("tuned:"):
         p = Path(spec.removeprefix("tuned:"))
         return [(p.name, p)]
@@ -93,7 +94,7 @@ def policy_files(spec: str) -> list[tuple[str, Path]]:
     # package's portions), named from the directory holding it.
     out: list[tuple[str, Path]] = []
     for i, d in enumerate(paths):
-        out += [(f"{i}:{d.name}/{n}" if len(paths) > 1 else f"{d.name}/{n}", f) for n, f in _files_in(d, True)]
+        out += [(f"{i}:{d.name}/{n}" if len(paths) > 1 else f"{d.name}/{n}", f) for n, f in _files_in(d, True, skip)]
     return out
 
 
@@ -130,11 +131,12 @@ def find_module(name: str) -> tuple[str, list[Path]] | None:
     return ("package", portions) if portions else None
 
 
-def _files_in(d: Path, recursive: bool) -> list[tuple[str, Path]]:
+def _files_in(d: Path, recursive: bool, skip: Path | None = None) -> list[tuple[str, Path]]:
     """The regular files of `d` (and with `recursive` of its subdirectories, symlinks
-    followed once, bytecode caches skipped), named relative to `d` with ``/``, sorted."""
+    followed once, bytecode caches and `skip` left out), named relative to `d` with
+    ``/``, sorted."""
     out: list[tuple[str, Path]] = []
-    seen: set[str] = set()
+    seen: set[str] = {os.path.realpath(skip)} if skip is not None else set()
     for root, dirs, names in os.walk(d, followlinks=True):
         real = os.path.realpath(root)
         if real in seen:
@@ -150,11 +152,11 @@ def _files_in(d: Path, recursive: bool) -> list[tuple[str, Path]]:
     return sorted(out)
 
 
-def policy_digest(spec: str) -> str:
+def policy_digest(spec: str, skip: Path | None = None) -> str:
     """What a policy is, beyond its name: the digest of the names and bytes of its
     files (``policy_files``); a ``tuned:`` file's is its bytes' sha256, as before; ""
     for a policy without files."""
-    files = policy_files(spec)
+    files = policy_files(spec, skip)
     if spec.startswith("tuned:"):
         try:
             return hashlib.sha256(files[0][1].read_bytes()).hexdigest()
@@ -241,7 +243,7 @@ class Store:
         if len(set(paths)) != len(paths):
             raise HarnessError("two cells of the sweep map to the same file name; rename a policy or scenario")
         self.done: dict[tuple[str, str, int], dict[str, Any]] = {}
-        digests = {p: policy_digest(p) for p in dict.fromkeys(c.policy for c in sweep.cells)}
+        digests = {p: policy_digest(p, skip=out) for p in dict.fromkeys(c.policy for c in sweep.cells)}
         self.keys = {c.key: cell_key(c, digests) for c in sweep.cells}
         manifest = self._manifest()
         if resume and (out / SWEEP_FILE).exists():
