@@ -10,9 +10,12 @@ whatever order they finished, in one go or resumed.
 from __future__ import annotations
 
 import hashlib
+import importlib.machinery
 import io
 import json
+import os
 import shutil
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -50,31 +53,125 @@ def cell_path(cell: Cell) -> str:
     return f"{CELLS_DIR}/{path_part(cell.variant.name)}__{path_part(cell.policy)}__seed{cell.seed}.json"
 
 
-#: Policies given by a file, whose bytes are part of their cells' keys.
-FILE_POLICIES = ("tuned:", "learned:", "sb3:")
+#: Policies given by a model file that may read files beside it (``train.json`` of an
+#: SB3 zip): every file of its directory is part of its cells' keys (``tuned:``: the
+#: file alone).
+MODEL_POLICIES = ("learned:", "sb3:")
+#: Directories never part of a key: Python's bytecode caches, which the workers'
+#: imports write (a key must not change because the cells ran).
+SKIPPED_DIRS = frozenset({"__pycache__"})
 
 
-def policy_digest(spec: str) -> str:
-    """What a policy is: a file policy's bytes (so a cell of an older ``tuned:`` file is
-    never resumed), a module policy's source file, else its name alone."""
-    path: str | None = None
-    for prefix in FILE_POLICIES:
+def policy_files(spec: str, skip: Path | None = None) -> list[tuple[str, Path]]:
+    """The files a policy's cells depend on, each with the name it is keyed by, found by
+    path alone: nothing is imported or executed (docs/harness.md, Sweeps).
+
+    ``tuned:PATH``: the file. ``learned:PATH`` and ``sb3:PATH``: every file of the
+    model's directory (the ``train.json`` beside it, ...). ``module:attr``: for a
+    package, every file under its top-level package's directory; for a top-level
+    module ``m.py``, every ``.py`` file of its directory. A baseline: none (its name
+    alone keys it). Names are relative to the directory searched, sorted; the directory
+    `skip` (the sweep's own output, which its cells fill) is left out."""
+    if spec.startswith("tuned:"):
+        p = Path(spec.removeprefix("tuned:"))
+        return [(p.name, p)]
+    for prefix in MODEL_POLICIES:
         if spec.startswith(prefix):
-            path = spec.removeprefix(prefix)
-    if path is None and ":" in spec:
-        import importlib.util
+            p = Path(spec.removeprefix(prefix))
+            files = _files_in(p.parent, recursive=False) if p.parent.is_dir() else []
+            return files if (p.name, p) in files else sorted([*files, (p.name, p)])
+    if ":" not in spec:
+        return []
+    found = find_module(spec.split(":", 1)[0].split(".", 1)[0])
+    if found is None:
+        return []
+    kind, paths = found
+    if kind == "module":
+        module = paths[0]
+        files = [(n, f) for n, f in _files_in(module.parent, recursive=False) if n.endswith(".py")]
+        return files if any(f == module for _, f in files) else sorted([*files, (module.name, module)])
+    # A package: every file under each of its directories (one, or a namespace
+    # package's portions), named from the directory holding it.
+    out: list[tuple[str, Path]] = []
+    for i, d in enumerate(paths):
+        out += [(f"{i}:{d.name}/{n}" if len(paths) > 1 else f"{d.name}/{n}", f) for n, f in _files_in(d, True, skip)]
+    return out
 
+
+def find_module(name: str) -> tuple[str, list[Path]] | None:
+    """Where the import system would find the top-level module `name`, found by path
+    without importing it: ``("package", [DIR])`` for a package (a directory with an
+    ``__init__``), ``("module", [FILE])`` for a module file, ``("package", [DIR, ...])``
+    for a namespace package's portions; None when no directory of ``sys.path`` (``""``
+    the current directory) or the current directory itself holds it (a built-in
+    module, or one a custom finder provides: keyed by its name alone). As the import
+    system's path finder: the first entry holding a package or a module wins, in that
+    order within an entry; the directories without ``__init__`` are a namespace
+    package when no entry holds either."""
+    if not name.isidentifier() or name in sys.builtin_module_names:
+        return None
+    suffixes = importlib.machinery.all_suffixes()
+    cwd = os.getcwd()
+    # "" is the current directory, a relative entry is relative to it.
+    entries = [os.path.normpath(os.path.join(cwd, e)) for e in sys.path]
+    portions: list[Path] = []
+    for entry in dict.fromkeys([*entries, cwd]):
+        d = Path(entry)
+        if not d.is_dir():
+            continue  # a zip file, or missing
+        pkg = d / name
+        if pkg.is_dir():
+            if any((pkg / f"__init__{s}").is_file() for s in suffixes):
+                return ("package", [pkg])
+        for s in suffixes:
+            if (d / f"{name}{s}").is_file():
+                return ("module", [d / f"{name}{s}"])
+        if pkg.is_dir():
+            portions.append(pkg)
+    return ("package", portions) if portions else None
+
+
+def _files_in(d: Path, recursive: bool, skip: Path | None = None) -> list[tuple[str, Path]]:
+    """The regular files of `d` (and with `recursive` of its subdirectories, symlinks
+    followed once, bytecode caches and `skip` left out), named relative to `d` with
+    ``/``, sorted."""
+    out: list[tuple[str, Path]] = []
+    seen: set[str] = {os.path.realpath(skip)} if skip is not None else set()
+    for root, dirs, names in os.walk(d, followlinks=True):
+        real = os.path.realpath(root)
+        if real in seen:
+            dirs[:] = []
+            continue
+        seen.add(real)
+        dirs[:] = sorted(x for x in dirs if x not in SKIPPED_DIRS) if recursive else []
+        rel = Path(root).relative_to(d)
+        for n in names:
+            f = Path(root) / n
+            if f.is_file():
+                out.append(((rel / n).as_posix(), f))
+    return sorted(out)
+
+
+def policy_digest(spec: str, skip: Path | None = None) -> str:
+    """What a policy is, beyond its name: the digest of the names and bytes of its
+    files (``policy_files``); a ``tuned:`` file's is its bytes' sha256, as before; ""
+    for a policy without files."""
+    files = policy_files(spec, skip)
+    if spec.startswith("tuned:"):
         try:
-            found = importlib.util.find_spec(spec.split(":", 1)[0])
-        except (ImportError, ValueError):
-            found = None
-        path = found.origin if found is not None and found.has_location else None
-    if path is None:
+            return hashlib.sha256(files[0][1].read_bytes()).hexdigest()
+        except OSError:
+            return ""
+    if not files:
         return ""
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return ""
+    h = hashlib.sha256()
+    for name, f in files:
+        try:
+            content = hashlib.sha256(f.read_bytes()).hexdigest()
+        except OSError as e:
+            content = f"unreadable: {e.strerror}"
+        h.update(json.dumps([name, content]).encode() + b"\n")
+    return h.hexdigest()
 
 
 def cell_key(cell: Cell, policy_digests: Mapping[str, str]) -> str:
@@ -146,7 +243,7 @@ class Store:
         if len(set(paths)) != len(paths):
             raise HarnessError("two cells of the sweep map to the same file name; rename a policy or scenario")
         self.done: dict[tuple[str, str, int], dict[str, Any]] = {}
-        digests = {p: policy_digest(p) for p in dict.fromkeys(c.policy for c in sweep.cells)}
+        digests = {p: policy_digest(p, skip=out) for p in dict.fromkeys(c.policy for c in sweep.cells)}
         self.keys = {c.key: cell_key(c, digests) for c in sweep.cells}
         manifest = self._manifest()
         if resume and (out / SWEEP_FILE).exists():
@@ -246,23 +343,27 @@ class Store:
 def summarise(sweep: Sweep, records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """The summary: provenance and one row per variant x policy, in cell order."""
     require("sweep's bootstrap intervals need scipy", "ci", "scipy")
-    # One row per grid x variant x policy, over that grid's seeds only (a variant two
-    # grids share has a row in each).
+    # One row per grid x variant x policy, over that grid's seeds only: a variant x
+    # policy that every grid holding it runs over the same seeds is one row, naming no
+    # grid; one that grids hold over different seeds has a row per grid, each naming
+    # its grid (so no grid's point is read from another grid's seeds).
     by_key = {(r["variant"], r["policy"], r["seed"]): r for r in records}
     groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for grid, keys in sweep.grid_cells:
         for key in keys:
             groups.setdefault((grid, key[0], key[1]), []).append(by_key[key])
+    seed_lists: dict[tuple[str, str], set[tuple[int, ...]]] = {}
+    for (_, variant, policy), rs in groups.items():
+        seed_lists.setdefault((variant, policy), set()).add(tuple(r["seed"] for r in rs))
     rows = []
-    seen: dict[tuple[str, str], set[tuple[int, ...]]] = {}
+    merged: set[tuple[str, str]] = set()
     for (grid, variant, policy), rs in groups.items():
-        seeds = tuple(r["seed"] for r in rs)
-        earlier = seen.setdefault((variant, policy), set())
-        if seeds in earlier:
-            continue  # the same row from another grid, same seeds
-        # A later grid's row of a shared variant over other seeds names its grid.
-        named = {"grid": grid} if earlier else {}
-        earlier.add(seeds)
+        per_grid = len(seed_lists[(variant, policy)]) > 1
+        if not per_grid:
+            if (variant, policy) in merged:
+                continue  # the same row from another grid, same seeds
+            merged.add((variant, policy))
+        named = {"grid": grid} if per_grid else {}
         scores = [r["metrics"]["tracking_score_cm"] for r in rs]
         valid = [float(s) for s in scores if s is not None]
         lo, hi = bootstrap_ci(valid, sweep.bootstrap_seed)
@@ -329,7 +430,8 @@ def _axis_unit(sweep: Sweep, path: str) -> str:
 
 
 def _rows_of(summary: Mapping[str, Any], grid: str) -> dict[tuple[str, str], Mapping[str, Any]]:
-    """Grid `grid`'s rows by (variant, policy): its own row of a shared variant first."""
+    """Grid `grid`'s rows by (variant, policy): the rows naming it (of a variant x policy
+    that grids hold over different seeds), else the rows naming no grid."""
     rows = summary["rows"]
     by = {(r["variant"], r["policy"]): r for r in rows if "grid" not in r}
     by.update({(r["variant"], r["policy"]): r for r in rows if r.get("grid") == grid})
@@ -374,8 +476,9 @@ def summary_md(sweep: Sweep, summary: Mapping[str, Any]) -> str:
     ]
     for r in summary["rows"]:
         ci = "–" if r["ci95_low_cm"] is None else f"[{fmt(r['ci95_low_cm'])}, {fmt(r['ci95_high_cm'])}]"
+        variant = f"{r['variant']} ({r['grid']})" if "grid" in r else r["variant"]
         out.append(
-            f"| {r['variant']} | {r['policy']} | {len(r['seeds'])} | {fmt(r['tracking_score_cm'])} | {ci} "
+            f"| {variant} | {r['policy']} | {len(r['seeds'])} | {fmt(r['tracking_score_cm'])} | {ci} "
             f"| {fmt(r['mean_abs_error_cm'])} | {r['falls']} | {r['clipped_actions']} |"
         )
     return "\n".join(out) + "\n"
