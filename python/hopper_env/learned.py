@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import strict_json
+from . import safe_read, strict_json
 from ._core import OBS3D_DIM, OBS_DIM
 from .bench.seeds import seed_set
 
@@ -217,11 +217,14 @@ class _Npz:
         import zipfile
 
         self.p = p
+        self._f = safe_read.open_regular(p, "learned actor file", safe_read.ACTOR_BYTES_MAX)
         try:
-            self._zip = zipfile.ZipFile(p)
+            self._zip = zipfile.ZipFile(self._f)
         except OSError as e:
+            self._f.close()
             raise ValueError(f"cannot read learned actor file {p}: {e.strerror or e}") from None
         except zipfile.BadZipFile:
+            self._f.close()
             raise ValueError(f"learned actor file {p} is not a numpy .npz file (not a zip archive)") from None
         self.files = {n[: -len(".npy")] for n in self._zip.namelist() if n.endswith(".npy")}
 
@@ -249,6 +252,7 @@ class _Npz:
 
     def close(self) -> None:
         self._zip.close()
+        self._f.close()
 
 
 def load(path: str | Path) -> Actor:

@@ -16,6 +16,7 @@ residual base and scale), reset with the same seeds and stepped by hand.
 
 from __future__ import annotations
 
+import io
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from . import learned
+from . import learned, safe_read
 from .scenarios import ScenarioLike, scenario_json, scenario_model
 from .vector import VectorPneumaticHopperEnv
 from .vector3d import VectorPneumaticHopper3DEnv
@@ -311,8 +312,9 @@ class SB3Policy:
         meta: dict[str, Any] = {}
         train_json = p.with_name("train.json")
         if train_json.is_file():
+            text = safe_read.read_text(train_json, "train.json", safe_read.PARAMS_BYTES_MAX)
             try:
-                meta = strict_json.loads(train_json.read_text())
+                meta = strict_json.loads(text)
             except ValueError as e:
                 raise ValueError(f"{train_json} is not strict JSON: {e}") from None
             if not isinstance(meta, dict):
@@ -351,12 +353,13 @@ class SB3Policy:
 def _load_model(p: Path) -> Any:
     from stable_baselines3 import PPO, SAC, TD3
 
-    if not p.is_file():
-        raise ValueError(f"cannot read SB3 model {p}: no such file")
+    # Read once, checked as every input file (docs/harness.md, Guarantees), then
+    # handed to each algorithm in turn.
+    data = safe_read.read_bytes(p, "SB3 model", safe_read.SB3_BYTES_MAX)
     last: Exception | None = None
     for cls in (PPO, SAC, TD3):
         try:
-            return cls.load(p, device="cpu")
+            return cls.load(io.BytesIO(data), device="cpu")
         except Exception as e:  # noqa: BLE001 - try the other algorithm; report the last error
             last = e
     raise ValueError(f"cannot load SB3 model {p} as PPO, SAC or TD3: {last}")

@@ -10,7 +10,7 @@ import os
 from collections.abc import Mapping
 from typing import Any, Union
 
-from . import _core
+from . import _core, safe_read
 
 ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
@@ -48,7 +48,9 @@ def load_scenario(scenario: ScenarioLike) -> dict[str, Any]:
         if name in _core.builtin_scenario_names():
             text = _core.builtin_scenario(name)
         elif name.endswith(".json") or os.sep in name or os.path.exists(name):
-            text = _core.scenario_from_file(name)
+            # Read here, checked as every input file (a FIFO or /dev/zero is refused),
+            # then parsed and validated by the core as `scenario_from_file` would.
+            text = _core.validate_scenario(safe_read.read_text(name, "scenario file", safe_read.SCENARIO_BYTES_MAX))
         else:
             # Raises the core's "unknown scenario 'x'; known: ..." error.
             text = _core.builtin_scenario(name)

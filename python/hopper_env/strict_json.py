@@ -10,6 +10,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from . import safe_read
+
 #: Largest integer magnitude an input file may hold: seeds are at most 2^64 - 1, and no
 #: parameter needs more; a bigger one would overflow `float()` (10^400) or the core.
 INT_MAX = 2**64 - 1
@@ -68,14 +70,14 @@ def loads(text: str | bytes) -> Any:
     return doc
 
 
-def load_file(path: str | Path, what: str) -> Any:
+def load_file(path: str | Path, what: str, cap: int = safe_read.PARAMS_BYTES_MAX) -> Any:
     """The strict JSON document in the file `path`; a ValueError naming `what` (``tuned
-    parameter file``) and the file when it cannot be read or is not strict JSON."""
+    parameter file``) and the file when it cannot be read, is not a regular file of at
+    most `cap` bytes (``hopper_env.safe_read``) or is not strict JSON."""
     p = Path(path)
+    text = safe_read.read_text(p, what, cap)
     try:
-        return loads(p.read_text())
-    except OSError as e:
-        raise ValueError(f"cannot read {what} {p}: {e.strerror or e}") from None
+        return loads(text)
     except ValueError as e:
         raise ValueError(f"{what} {p} is not JSON: {e}") from None
 

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hopper_env import strict_json
+from hopper_env import safe_read, strict_json
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require
 from hopper_env.bench.metrics import LOST_HOP_CAP_CM
@@ -65,8 +65,12 @@ def load_run(path: str | Path) -> Run:
     records: list[dict[str, Any]] = []
     for f in files:
         try:
-            data = strict_json.loads(f.read_text())
-        except (OSError, ValueError) as e:
+            text = safe_read.read_text(f, "summary", safe_read.SUMMARY_BYTES_MAX)
+        except ValueError as e:
+            raise HarnessError(str(e)) from None
+        try:
+            data = strict_json.loads(text)
+        except ValueError as e:
             raise HarnessError(f"cannot read '{f}': {e}") from None
         runs = data.get("runs") if isinstance(data, dict) else None
         if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):

@@ -66,10 +66,12 @@ def _learned_on_3d(path: str) -> bool:
 def _tuned_on_3d(path: str) -> bool:
     """Whether the tuned file at `path` was tuned on 3-D scenarios only (False for a
     file that does not read; the pre-flight reports it)."""
+    from hopper_env import strict_json
     from hopper_env.scenarios import resolve_scenario, scenario_model
 
     try:
-        names = json.loads(Path(path).read_text())["scenarios"]
+        # Read as the pre-flight reads it: a FIFO or a huge file is refused, not read.
+        names = strict_json.load_file(path, "tuned parameter file")["scenarios"]
         return bool(names) and all(scenario_model(resolve_scenario(n)[1]) == "3d" for n in names)
     except (OSError, ValueError, KeyError, TypeError, HarnessError):
         return False
