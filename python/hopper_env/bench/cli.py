@@ -19,6 +19,7 @@ from typing import Any
 
 from hopper_env.bench.commands import flags
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.escape import printable
 from hopper_env.bench.seeds import TRAIN_SEED_MIN
 
 #: Per-episode time limit of ``score`` (s): far beyond any scenario's run time (a few
@@ -30,7 +31,7 @@ class _OneLineParser(argparse.ArgumentParser):
     """Usage errors as one line and exit code 2."""
 
     def error(self, message: str) -> Any:
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {printable(message)}\n")
 
 
 def _run(sub: Any) -> None:
@@ -234,10 +235,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         command = importlib.import_module(f"hopper_env.bench.commands.{args.command}")
         return int(command.main(args))
     except HarnessError as e:
-        print(f"hopper-bench: error: {e}", file=sys.stderr)
+        print(f"hopper-bench: error: {printable(str(e))}", file=sys.stderr)
         return 2
     except (ValueError, TypeError, OSError) as e:
-        print(f"hopper-bench: error: {e}", file=sys.stderr)
+        print(f"hopper-bench: error: {printable(str(e))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("hopper-bench: interrupted; earlier results are intact", file=sys.stderr)

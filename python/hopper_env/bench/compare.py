@@ -22,6 +22,7 @@ from typing import Any
 
 from hopper_env import safe_read, strict_json
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.escape import printable
 from hopper_env.bench.extras import require
 from hopper_env.bench.metrics import LOST_HOP_CAP_CM
 
@@ -189,7 +190,8 @@ class ScenarioComparison:
         worse = len(self.failed_cells)
         p = "–" if self.p_value is None else f"{self.p_value:.3g}"
         return (
-            f"{'PASS' if self.ok else 'FAIL'} {self.scenario}: tracking score {self.baseline_mean_cm:.4f} -> "
+            f"{'PASS' if self.ok else 'FAIL'} {printable(self.scenario)}: "
+            f"tracking score {self.baseline_mean_cm:.4f} -> "
             f"{self.current_mean_cm:.4f} cm, change {self.mean_change_cm:+.4f} cm "
             f"[per-seed range {min(ch):+.4f}, {max(ch):+.4f}] over {len(ch)} seeds; "
             f"{worse}/{len(ch)} cells worse beyond tolerance; Wilcoxon p {p} ({self.test_note})"
@@ -234,8 +236,9 @@ class Comparison:
         pols = sorted({c.current_policy for c in self.cells})
         bpols = sorted({c.baseline_policy for c in self.cells})
         return (
-            f"{'PASS' if self.ok else 'FAIL'}: {', '.join(pols)} against baseline {self.baseline} "
-            f"({', '.join(bpols)}): {len(self.scenarios)} scenarios, {len(self.cells)} cells, "
+            f"{'PASS' if self.ok else 'FAIL'}: {printable(', '.join(pols))} against baseline "
+            f"{printable(self.baseline)} ({printable(', '.join(bpols))}): "
+            f"{len(self.scenarios)} scenarios, {len(self.cells)} cells, "
             f"{n_fail} scenarios worse "
             f"(tolerance {self.tol_abs_cm} cm + {self.tol_rel:g} x baseline, alpha {self.alpha})"
         )

@@ -24,6 +24,7 @@ from typing import Any
 
 from hopper_env.bench.compare import Comparison
 from hopper_env.bench.episode import RunResult
+from hopper_env.bench.escape import printable, workflow_data, workflow_property
 from hopper_env.bench.output import atomic_write
 from hopper_env.bench.paper import PAPER_TABLE_IV, TABLE_IV_CONTROLLERS, TABLE_IV_SCENARIOS
 
@@ -225,38 +226,32 @@ def junit_xml(cases: Sequence[Case], suite: str = "hopper-bench") -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def _esc_data(s: str) -> str:
-    return s.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
-
-
-def _esc_prop(s: str) -> str:
-    return _esc_data(s).replace(":", "%3A").replace(",", "%2C")
-
-
 def github_annotations(cases: Sequence[Case], lines: Sequence[str]) -> str:
     """`::error` per failed case, `::notice` per result line (GitHub Actions workflow
     commands, escaped as the runner expects)."""
     out = []
     for c in cases:
         for f in c.failures:
-            out.append(f"::error title={_esc_prop(f'hopper-bench {c.scenario} {c.name}')}::{_esc_data(f)}")
+            title = printable(f"hopper-bench {c.scenario} {c.name}")
+            out.append(f"::error title={workflow_property(title)}::{workflow_data(f)}")
     for ln in lines:
-        out.append(f"::notice title=hopper-bench::{_esc_data(ln)}")
+        out.append(f"::notice title=hopper-bench::{workflow_data(ln)}")
     return "\n".join(out) + "\n"
 
 
 def _md_cell(v: Any) -> str:
-    return str(v).replace("|", "\\|")
+    return printable(str(v)).replace("|", "\\|")
 
 
 def markdown(title: str, lines: Sequence[str], cases: Sequence[Case], comp: Comparison | None) -> str:
     """Job summary / pull-request comment: verdict, per-scenario table, failures."""
     ok = all(c.ok for c in cases)
-    out = [f"## {title}: {'PASS' if ok else 'FAIL'}", ""]
+    out = [f"## {printable(title)}: {'PASS' if ok else 'FAIL'}", ""]
     if comp is not None:
         out += [
             f"Tracking score (cm, lower is better; each hop lost to a fall is charged a fixed cap), "
-            f"baseline `{comp.baseline}` against `{comp.current}`. A cell fails when it is worse by more than "
+            f"baseline `{printable(comp.baseline)}` against `{printable(comp.current)}`. "
+            f"A cell fails when it is worse by more than "
             f"{comp.tol_abs_cm} cm + {comp.tol_rel:g} x baseline; the interval is the range of the paired "
             f"per-seed changes.",
             "",
@@ -273,7 +268,7 @@ def markdown(title: str, lines: Sequence[str], cases: Sequence[Case], comp: Comp
                 f"| {len(s.failed_cells)} | {p} |"
             )
         if comp.unpaired:
-            out += ["", f"Not compared (in one run only): {', '.join(comp.unpaired)}"]
+            out += ["", f"Not compared (in one run only): {printable(', '.join(comp.unpaired))}"]
         out.append("")
     else:
         out += [f"- {_md_cell(ln)}" for ln in lines] + [""]

@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from hopper_env.bench import compare, reports
+from hopper_env.bench.escape import printable
 from hopper_env.bench.extras import missing
 from hopper_env.bench.output import atomic_write
 
@@ -23,7 +24,7 @@ def main(args: argparse.Namespace) -> int:
     for ln in lines:
         print(ln)
     for u in comp.unpaired:
-        print(f"not compared: {u}")
+        print(f"not compared: {printable(u)}")
     cases = reports.comparison_cases(comp)
     title = f"hopper-bench compare {args.a} {args.b}"
     reports.write_reports("compare", title, cases, lines, comp, args.junit, args.json, args.github)

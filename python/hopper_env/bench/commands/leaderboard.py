@@ -11,6 +11,7 @@ from hopper_env.bench import leaderboard3d as lb3d
 from hopper_env.bench.commands.common import check_out, preflight, warn_clipped
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.escape import printable
 from hopper_env.bench.extras import require
 from hopper_env.bench.output import locked, publish, result_files
 from hopper_env.bench.reports import fmt
@@ -78,7 +79,7 @@ def main(args: argparse.Namespace) -> int:
         publish(out, files, check_out)
     warn_clipped(results)
     for r in ranks[:5]:
-        print(f"{r['rank']}. {r['policy']}: {fmt(r['overall_score_cm'])} cm, falls {r['falls']}")
+        print(f"{r['rank']}. {printable(r['policy'])}: {fmt(r['overall_score_cm'])} cm, falls {r['falls']}")
     grid = f"{len(specs)} policies x {len(scenarios)} scenarios, {len(jobs)} episodes"
     if sec3 is not None:
         grid += f"; 3-D section: {len(on_3d)} policies x {len(sec3['scenarios'])} scenarios, {len(jobs3)} episodes"

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from hopper_env.bench.commands.common import check_out, preflight, warn_clipped
 from hopper_env.bench.engine import run_many
+from hopper_env.bench.escape import printable
 from hopper_env.bench.output import locked, write_results
 from hopper_env.bench.reports import fmt, metrics_table
 from hopper_env.scenarios import resolve_scenario
@@ -32,7 +33,8 @@ def main(args: argparse.Namespace) -> int:
     for r in results:
         m = r.metrics
         print(
-            f"{r.scenario} {r.policy} seed {r.seed}: tracking score {fmt(m['tracking_score_cm'])} cm, "
+            f"{printable(r.scenario)} {printable(r.policy)} seed {r.seed}: "
+            f"tracking score {fmt(m['tracking_score_cm'])} cm, "
             f"mean abs {fmt(m['mean_abs_error_cm'])} cm, "
             f"rel {fmt(m['mean_rel_error_pct'])} %, max {fmt(m['max_abs_error_cm'])} cm, falls {m['falls']}, "
             f"clipped {m['clipped_actions']}"

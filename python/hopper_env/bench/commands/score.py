@@ -13,6 +13,7 @@ from hopper_env.bench import compare, reports
 from hopper_env.bench.commands.common import check_score_out, preflight, warn_clipped
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.escape import printable
 from hopper_env.bench.output import locked, publish, summary_json, summary_record
 from hopper_env.bench.reports import fmt
 from hopper_env.scenarios import resolve_scenario
@@ -80,7 +81,8 @@ def _gate(args: argparse.Namespace, results: list[Any], records: list[dict[str, 
             falls = sum(r.metrics["falls"] for r in rs)
             ok = falls == 0 and math.isfinite(worst) and worst <= limit
             lines.append(
-                f"{'PASS' if ok else 'FAIL'}: {args.policy} on {sc} seeds {','.join(str(r.seed) for r in rs)}: "
+                f"{'PASS' if ok else 'FAIL'}: {printable(args.policy)} on {printable(sc)} "
+                f"seeds {','.join(str(r.seed) for r in rs)}: "
                 f"mean abs error {fmt(worst)} cm (limit {limit} cm), falls {falls}"
             )
         cases += reports.threshold_cases(records, limit)
