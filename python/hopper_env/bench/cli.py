@@ -229,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(flags.utf8_argv(argv, parser))
     try:
         # The subcommand's module, imported only when it runs (the extras stay lazy).
         command = importlib.import_module(f"hopper_env.bench.commands.{args.command}")

@@ -5,10 +5,27 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Sequence
 
 from hopper_env.bench.action_mode import ACTION_MODES
 from hopper_env.bench.engine import ENGINES
+from hopper_env.bench.escape import printable
 from hopper_env.bench.seeds import SEEDS_MAX, parse_seeds
+
+
+def utf8_argv(argv: Sequence[str] | None, parser: argparse.ArgumentParser) -> list[str]:
+    """The command line (`argv`, else ``sys.argv[1:]``), each argument checked to be
+    UTF-8 text. A path or policy holding bytes that are not (a file name the interpreter
+    decoded with ``surrogateescape``) is refused here, before any episode, as one line
+    and exit 2: the records, reports and terminals it would be written to are UTF-8
+    (docs/harness.md, Guarantees)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    for a in args:
+        try:
+            a.encode("utf-8")
+        except UnicodeEncodeError:
+            parser.error(f"argument '{printable(a)}' is not UTF-8 text (a name holding bytes that are not UTF-8)")
+    return args
 
 
 def policy(value: str) -> str:
