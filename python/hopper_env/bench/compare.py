@@ -338,6 +338,12 @@ def _score(r: dict[str, Any], run: Run) -> float:
     m = r["metrics"]
     if METRIC not in m:
         raise HarnessError(f"{run.label} records no {METRIC} (written by an older hopper-bench); regenerate it")
+    if m[METRIC] is None:
+        # Written for a scenario that schedules no scored hop: there is nothing to compare.
+        raise HarnessError(
+            f"{run.label}: {r['scenario']} seed {r['seed']} has '{METRIC}' null (no hop scheduled after the "
+            "skipped ones), which cannot be compared"
+        )
     return float(m[METRIC])
 
 
