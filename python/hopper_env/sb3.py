@@ -311,7 +311,9 @@ class SB3Policy:
         self.model = _MODELS[key]
         meta: dict[str, Any] = {}
         train_json = p.with_name("train.json")
-        if train_json.is_file():
+        # exists(), not is_file(): a train.json that is a FIFO or a directory is refused
+        # by the read, not taken for an absent one.
+        if train_json.exists():
             text = safe_read.read_text(train_json, "train.json", safe_read.PARAMS_BYTES_MAX)
             try:
                 meta = strict_json.loads(text)
