@@ -170,14 +170,15 @@ def comparison_cases(comp: Comparison) -> list[Case]:
     return out
 
 
-#: Characters XML 1.0 cannot hold, even escaped: C0 controls but tab, LF and CR.
-_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+#: Characters XML 1.0 cannot hold, even escaped: C0 controls but tab, LF and CR, lone
+#: surrogates (a name's bytes that are not UTF-8, which no UTF-8 file can hold either).
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 
 def _xml_text(s: str) -> str:
-    """`s` with each character XML cannot hold written as ``\\xNN`` (a policy's name or
-    message may hold any; docs/harness.md, Guarantees)."""
-    return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}", s)
+    """`s` with each character XML cannot hold written as ``\\xNN`` or ``\\uNNNN`` (a
+    policy's name or message may hold any; docs/harness.md, Guarantees)."""
+    return _NOT_XML.sub(lambda m: repr(m.group())[1:-1], s)
 
 
 def junit_xml(cases: Sequence[Case], suite: str = "hopper-bench") -> str:
@@ -317,7 +318,7 @@ def comparison_png(comp: Comparison) -> bytes:
             ax.plot(bad, [s.cells[i].current_cm for i in bad], "x", color="tab:red", ms=10, label="worse")
         ax.set_xticks(x, [str(c.seed) for c in s.cells])
         ax.set_xlabel("seed")
-        ax.set_title(f"{s.scenario}: {s.mean_change_cm:+.3f} cm", fontsize=9)
+        ax.set_title(f"{printable(s.scenario)}: {s.mean_change_cm:+.3f} cm", fontsize=9)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("tracking score (cm)")
     axes[0][-1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
