@@ -73,6 +73,15 @@ def test_an_sb3_zip_that_is_a_fifo_is_refused(tmp_path: Path) -> None:
     one_line_exit_2(bench(*SCORE, "--policy", f"sb3:{f}", timeout=FIFO_TIMEOUT_S), "is a FIFO")
 
 
+def test_an_sb3_train_json_that_is_a_fifo_is_refused_not_ignored(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    shutil.copy(ROOT / "results" / "learned" / "ppo_residual" / "model.zip", tmp_path / "model.zip")
+    fifo(tmp_path / "train.json")
+    p = bench(*SCORE, "--policy", f"sb3:{tmp_path / 'model.zip'}", timeout=FIFO_TIMEOUT_S)
+    one_line_exit_2(p, "train.json")
+    assert "is a FIFO" in p.stderr
+
+
 def sparse(path: Path, size: int) -> Path:
     """A file of `size` bytes that takes no disk space (a hole, read as zeros)."""
     with open(path, "wb") as f:
@@ -149,6 +158,18 @@ def test_a_newline_in_a_compared_policy_forges_no_verdict_line(tmp_path: Path, p
     # The scenario's line and the summary line, then their two notices.
     verdict_lines_are_ours(p.stdout, 4)
     assert all(ln.startswith(("PASS", "::notice title=hopper-bench::PASS")) for ln in p.stdout.splitlines())
+
+
+def test_a_compared_label_that_is_not_utf8_prints_and_writes_every_report(tmp_path: Path, paper_1d_run: Path) -> None:
+    # JSON's \udcff escape is a lone surrogate, which no UTF-8 stream can hold.
+    a = summary_with(tmp_path, paper_1d_run, "a.json", policy="p\udcff\u2028x")
+    junit, report, out = tmp_path / "j.xml", tmp_path / "r.json", tmp_path / "out"
+    p = bench("compare", str(a), str(paper_1d_run), "--junit", str(junit), "--json", str(report), "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    verdict_lines_are_ours(p.stdout, 3)
+    assert "(p\\udcff\\u2028x)" in p.stdout.splitlines()[1]
+    assert "p\\udcff" in junit.read_text() and json.loads(report.read_text())["ok"] is True
+    assert {f.name for f in out.iterdir()} >= {"comparison.md", "comparison.json", "comparison.png"}
 
 
 def test_a_newline_in_a_scenario_path_is_one_error_line(tmp_path: Path) -> None:
