@@ -41,22 +41,26 @@ def _kind(mode: int) -> str:
     return next((name for test, name in _KINDS if test(mode)), "not a regular file")
 
 
+def _check(st: os.stat_result, p: Path, what: str, cap: int) -> None:
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{what} {p} is {_kind(st.st_mode)}, not a regular file")
+    if st.st_size > cap:
+        raise ValueError(f"{what} {p} is {st.st_size} bytes, more than the cap of {cap} bytes")
+
+
 def open_regular(path: str | os.PathLike[str], what: str, cap: int) -> BinaryIO:
-    """`path` opened for reading in binary, after checking on the open descriptor (so
-    that nothing can swap the file in between) that it is a regular file of at most
-    `cap` bytes. Opened non-blocking, so that a FIFO without a writer is refused
-    rather than waited on."""
+    """`path` opened for reading in binary, once it is known to be a regular file of at
+    most `cap` bytes: checked before the open (a device is never opened) and again on
+    the open descriptor (nothing can be swapped in between). Opened non-blocking, so
+    that a FIFO put in its place meanwhile is refused rather than waited on."""
     p = Path(path)
     try:
+        _check(os.stat(p), p, what, cap)
         fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as e:
         raise ValueError(f"cannot read {what} {p}: {e.strerror or e}") from None
     try:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            raise ValueError(f"{what} {p} is {_kind(st.st_mode)}, not a regular file")
-        if st.st_size > cap:
-            raise ValueError(f"{what} {p} is {st.st_size} bytes, more than the cap of {cap} bytes")
+        _check(os.fstat(fd), p, what, cap)
         # Regular files ignore O_NONBLOCK; reads block as usual.
         return os.fdopen(fd, "rb")
     except BaseException:
