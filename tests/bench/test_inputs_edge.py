@@ -172,6 +172,14 @@ def test_a_compared_label_that_is_not_utf8_prints_and_writes_every_report(tmp_pa
     assert {f.name for f in out.iterdir()} >= {"comparison.md", "comparison.json", "comparison.png"}
 
 
+def test_a_newline_in_an_out_directory_forges_no_line(tmp_path: Path, paper_1d_run: Path) -> None:
+    out = tmp_path / FORGED
+    p = bench("compare", str(paper_1d_run), str(paper_1d_run), "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    verdict_lines_are_ours(p.stdout, 3)
+    assert p.stdout.splitlines()[2].startswith("wrote ") and (out / "comparison.md").is_file()
+
+
 def test_a_newline_in_a_scenario_path_is_one_error_line(tmp_path: Path) -> None:
     p = bench("run", "--scenario", str(tmp_path / f"{FORGED}.json"), "--policy", "fixed", "--out", str(tmp_path / "o"))
     one_line_exit_2(p, "cannot read scenario file")

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.escape import printable
 from hopper_env.env import DEFAULT_RESIDUAL_BASE, DEFAULT_RESIDUAL_SCALE, ENV_VERSIONS
 from hopper_env.strict_json import is_finite_number
 
@@ -71,7 +72,7 @@ def clipped_warning(policy: str, clipped: int, hops: int, mode: str, where: str)
     box, which is expected). One line per policy and command, not per run (issue 24)."""
     if clipped <= 0:
         return None
-    what = f"{clipped} of {hops} actions of {policy} ({where}) were clipped"
+    what = f"{clipped} of {hops} actions of {printable(policy)} ({printable(where)}) were clipped"
     if mode == "residual":
         # Expected at the edge of the box: base + scale a past a bound the base sits at.
         return (

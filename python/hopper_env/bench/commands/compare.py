@@ -36,5 +36,5 @@ def main(args: argparse.Namespace) -> int:
             atomic_write(out / "comparison.png", reports.comparison_png(comp))
         except ImportError:
             raise missing("compare --out draws a PNG and needs matplotlib", "plot") from None
-        print(f"wrote {out}: comparison.md, comparison.json, comparison.png")
+        print(f"wrote {printable(str(out))}: comparison.md, comparison.json, comparison.png")
     return 0 if comp.ok else 1

@@ -83,5 +83,5 @@ def main(args: argparse.Namespace) -> int:
     grid = f"{len(specs)} policies x {len(scenarios)} scenarios, {len(jobs)} episodes"
     if sec3 is not None:
         grid += f"; 3-D section: {len(on_3d)} policies x {len(sec3['scenarios'])} scenarios, {len(jobs3)} episodes"
-    print(f"wrote {out}: {', '.join(lb.FILES)}, summary.json ({grid})")
+    print(f"wrote {printable(str(out))}: {', '.join(lb.FILES)}, summary.json ({grid})")
     return 0

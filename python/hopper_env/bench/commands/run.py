@@ -40,5 +40,5 @@ def main(args: argparse.Namespace) -> int:
             f"clipped {m['clipped_actions']}"
         )
     warn_clipped(results)
-    print(f"wrote {out}")
+    print(f"wrote {printable(str(out))}")
     return 0
