@@ -20,8 +20,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hopper_env import strict_json
+from hopper_env import safe_read, strict_json
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.escape import printable
 from hopper_env.bench.extras import require
 from hopper_env.bench.metrics import LOST_HOP_CAP_CM
 
@@ -65,8 +66,12 @@ def load_run(path: str | Path) -> Run:
     records: list[dict[str, Any]] = []
     for f in files:
         try:
-            data = strict_json.loads(f.read_text())
-        except (OSError, ValueError) as e:
+            text = safe_read.read_text(f, "summary", safe_read.SUMMARY_BYTES_MAX)
+        except ValueError as e:
+            raise HarnessError(str(e)) from None
+        try:
+            data = strict_json.loads(text)
+        except ValueError as e:
             raise HarnessError(f"cannot read '{f}': {e}") from None
         runs = data.get("runs") if isinstance(data, dict) else None
         if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):
@@ -185,7 +190,8 @@ class ScenarioComparison:
         worse = len(self.failed_cells)
         p = "–" if self.p_value is None else f"{self.p_value:.3g}"
         return (
-            f"{'PASS' if self.ok else 'FAIL'} {self.scenario}: tracking score {self.baseline_mean_cm:.4f} -> "
+            f"{'PASS' if self.ok else 'FAIL'} {printable(self.scenario)}: "
+            f"tracking score {self.baseline_mean_cm:.4f} -> "
             f"{self.current_mean_cm:.4f} cm, change {self.mean_change_cm:+.4f} cm "
             f"[per-seed range {min(ch):+.4f}, {max(ch):+.4f}] over {len(ch)} seeds; "
             f"{worse}/{len(ch)} cells worse beyond tolerance; Wilcoxon p {p} ({self.test_note})"
@@ -230,8 +236,9 @@ class Comparison:
         pols = sorted({c.current_policy for c in self.cells})
         bpols = sorted({c.baseline_policy for c in self.cells})
         return (
-            f"{'PASS' if self.ok else 'FAIL'}: {', '.join(pols)} against baseline {self.baseline} "
-            f"({', '.join(bpols)}): {len(self.scenarios)} scenarios, {len(self.cells)} cells, "
+            f"{'PASS' if self.ok else 'FAIL'}: {printable(', '.join(pols))} against baseline "
+            f"{printable(self.baseline)} ({printable(', '.join(bpols))}): "
+            f"{len(self.scenarios)} scenarios, {len(self.cells)} cells, "
             f"{n_fail} scenarios worse "
             f"(tolerance {self.tol_abs_cm} cm + {self.tol_rel:g} x baseline, alpha {self.alpha})"
         )
@@ -331,6 +338,12 @@ def _score(r: dict[str, Any], run: Run) -> float:
     m = r["metrics"]
     if METRIC not in m:
         raise HarnessError(f"{run.label} records no {METRIC} (written by an older hopper-bench); regenerate it")
+    if m[METRIC] is None:
+        # Written for a scenario that schedules no scored hop: there is nothing to compare.
+        raise HarnessError(
+            f"{run.label}: {r['scenario']} seed {r['seed']} has '{METRIC}' null (no hop scheduled after the "
+            "skipped ones), which cannot be compared"
+        )
     return float(m[METRIC])
 
 
