@@ -73,7 +73,9 @@ def _install(python: str) -> dict[str, Any]:
         "import json, hopper_env, hopper_env.bench.provenance as p; "
         "print(json.dumps({'version': p.package_version(), 'file': hopper_env.__file__}))"
     )
-    info = json.loads(subprocess.run([python, "-c", code], capture_output=True, text=True, check=True).stdout)
+    info: dict[str, Any] = json.loads(
+        subprocess.run([python, "-c", code], capture_output=True, text=True, check=True).stdout
+    )
     # The install's own tree, when it was made from a checkout (its commit); else unknown.
     info["python"] = python
     return info

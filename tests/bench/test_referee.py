@@ -93,7 +93,8 @@ found = []
 def policy(obs):
     envs = [
         o for o in gc.get_objects()
-        if str(getattr(type(o), "__module__", "")).startswith("hopper_env") and hasattr(o, "set_state") and not isinstance(o, type)
+        if str(getattr(type(o), "__module__", "")).startswith("hopper_env")
+        and hasattr(o, "set_state") and not isinstance(o, type)
     ]
     f = sys._getframe(1)
     while f is not None:
@@ -344,8 +345,6 @@ def test_a_contestant_serves_one_policy_and_is_killed_at_the_end() -> None:
 
 
 def test_a_contestant_that_sends_nothing_is_killed_at_its_deadline() -> None:
-    import numpy as np
-
     c = referee.Contestant.start()
     try:
         referee.load("time:sleep", None, 30, c)
