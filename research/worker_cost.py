@@ -37,13 +37,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=20)
     args = ap.parse_args()
-    from hopper_env.bench import engine, worker
+    from hopper_env.bench import engine, forkserver, worker
     from hopper_env.bench.referee import run_episode
 
     task = worker.Task(_nothing, (), "nothing")
     rows = []
     rows.append(("worker start + empty task (fork)", *_timed(lambda: worker.run_one(task), args.repeats)))
-    fs = worker.forkserver_context()
+    fs = forkserver.forkserver_context()
     t = time.perf_counter()
     fs.Process(target=_nothing).start()  # starts the server, once per command
     server = time.perf_counter() - t

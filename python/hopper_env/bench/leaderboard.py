@@ -332,34 +332,7 @@ def markdown(
         "| rank | policy | normalized | overall | " + " | ".join(heads) + " |",
         "|---:|---|---:|---:|" + "---:|" * len(scenarios),
     ]
-    lines += head
-    track = TRACKS[0]
-    for r in ranks:
-        if r.get("track", TRACKS[0]) != track:
-            track = r["track"]
-            lines += [
-                "",
-                f"Privileged track ({PRIVILEGED_MARK}): the policies that read the simulator, ranked apart,",
-                "never among the observation-only controllers above (docs/harness.md, The referee and the",
-                "contestant).",
-                "",
-                *head,
-            ]
-        norm = r.get("normalized_mean")
-        overall = fmt(r["overall_score_cm"])
-        if "overall_ci95_cm" in r:
-            overall += f" [{fmt(r['overall_ci95_cm'][0])}, {fmt(r['overall_ci95_cm'][1])}]"
-        label = track_label(_label(r["policy"], r.get("training_runs")), r)
-        row = [str(r["rank"]), f"`{label}`", fmt(norm, 3), overall]
-        for s in scenarios:
-            c = cell[(r["policy"], s)]
-            lo, hi = c["ci95_cm"]
-            same = lo == hi or (math.isnan(lo) and math.isnan(hi))
-            text = fmt(c["score_cm"]) if same else f"{fmt(c['score_cm'])} [{fmt(lo)}, {fmt(hi)}]"
-            if c["falls"]:
-                text += f" ({c['falls']} falls)"
-            row.append(text)
-        lines.append("| " + " | ".join(row) + " |")
+    lines += _ranked_rows(ranks, cell, scenarios, head)
     lines += [
         "",
         "## Normalized scores",
@@ -398,6 +371,45 @@ def markdown(
     if labels:
         lines += ["", "Policy files: " + ", ".join(f"`{k}` = `{v}`" for k, v in labels.items()) + "."]
     return "\n".join(lines) + "\n"
+
+
+def _ranked_rows(
+    ranks: Sequence[Mapping[str, Any]],
+    cell: Mapping[tuple[str, str], Mapping[str, Any]],
+    scenarios: Sequence[str],
+    head: Sequence[str],
+) -> list[str]:
+    """The ranking table: the observation-only rows, then the privileged track's under
+    a heading and a table of their own."""
+    lines = list(head)
+    track = TRACKS[0]
+    for r in ranks:
+        if r.get("track", TRACKS[0]) != track:
+            track = r["track"]
+            lines += [
+                "",
+                f"Privileged track ({PRIVILEGED_MARK}): the policies that read the simulator, ranked apart,",
+                "never among the observation-only controllers above (docs/harness.md, The referee and the",
+                "contestant).",
+                "",
+                *head,
+            ]
+        norm = r.get("normalized_mean")
+        overall = fmt(r["overall_score_cm"])
+        if "overall_ci95_cm" in r:
+            overall += f" [{fmt(r['overall_ci95_cm'][0])}, {fmt(r['overall_ci95_cm'][1])}]"
+        label = track_label(_label(r["policy"], r.get("training_runs")), r)
+        row = [str(r["rank"]), f"`{label}`", fmt(norm, 3), overall]
+        for s in scenarios:
+            c = cell[(r["policy"], s)]
+            lo, hi = c["ci95_cm"]
+            same = lo == hi or (math.isnan(lo) and math.isnan(hi))
+            text = fmt(c["score_cm"]) if same else f"{fmt(c['score_cm'])} [{fmt(lo)}, {fmt(hi)}]"
+            if c["falls"]:
+                text += f" ({c['falls']} falls)"
+            row.append(text)
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
 
 
 def _zoo_seed_lines(

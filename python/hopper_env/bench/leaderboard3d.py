@@ -111,9 +111,7 @@ def markdown(sec: Mapping[str, Any]) -> str:
         lines.append(
             # Labelled as on the planar board: a tuned or learned row says it is one run.
             f"| {r['rank']} | `{lb.track_label(lb._label(r['policy']), r)}` | "
-            f"{fmt(r['overall_score_cm'])} | {r['falls']} | "
-            + " | ".join(vals)
-            + " |"
+            f"{fmt(r['overall_score_cm'])} | {r['falls']} | " + " | ".join(vals) + " |"
         )
     if sec["not_on_3d"]:
         lines += [

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from hopper_env.bench import contestant as contestant_side
-from hopper_env.bench import protocol
+from hopper_env.bench import forkserver, protocol
 from hopper_env.bench.action_mode import ACTION_MODES, env_kwargs, policy_action_mode
 from hopper_env.bench.episode import EpisodeTimeout, RunResult, ask, deadline, hop_row, make_env, model_plant_of
 from hopper_env.bench.errors import HarnessError
@@ -115,10 +115,8 @@ class Contestant:
         holds nothing of any task yet (docs/harness.md, The referee and the contestant)."""
         import multiprocessing
 
-        from hopper_env.bench import worker
-
         mine, theirs = multiprocessing.Pipe()
-        worker.flush()
+        forkserver.flush()
         pid = os.fork()
         if pid == 0:  # the contestant
             code = 1
@@ -135,11 +133,9 @@ class Contestant:
         """A new contestant from the forkserver, whose server is a fresh interpreter, so
         that nothing of this process's memory (earlier episodes' rows, targets) is in
         the contestant's: for ``run_episode`` in any process, and the Ray engine."""
-        from hopper_env.bench import worker
-
-        ctx = worker.forkserver_context()
+        ctx = forkserver.forkserver_context()
         mine, theirs = ctx.Pipe()
-        worker.flush()
+        forkserver.flush()
         proc = ctx.Process(target=contestant_side.serve, args=(theirs, limits or contestant_side.default_limits()))
         proc.daemon = True
         proc.start()

@@ -25,6 +25,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.forkserver import flush, forkserver_context
 
 #: Seconds the parent waits past a task's timeout before it kills the worker: the
 #: worker's own SIGALRM (``episode._deadline``) names the hop it stopped at first.
@@ -59,26 +60,6 @@ def _context() -> Any:
     if sys.platform == "win32":
         return multiprocessing.get_context("spawn")
     return forkserver_context()
-
-
-#: Modules the forkserver's server imports besides the harness (`preload`).
-_EXTRA_PRELOAD: list[str] = []
-
-
-def preload(modules: Sequence[str]) -> None:
-    """`modules` imported once in the forkserver's server (when it has not started yet),
-    not in every worker it forks: torch and SB3 for ``sb3:`` policies."""
-    for m in modules:
-        if m not in _EXTRA_PRELOAD:
-            _EXTRA_PRELOAD.append(m)
-
-
-def forkserver_context() -> Any:
-    """The forkserver context, its server preloaded with the harness: imported once in
-    the server, not in every worker it forks."""
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["hopper_env.bench.referee", "hopper_env.bench.commands.common", *_EXTRA_PRELOAD])
-    return ctx
 
 
 def _die_with_parent(driver: int) -> None:
@@ -123,12 +104,6 @@ def _release_forkserver() -> None:
         if fd is not None and multiprocessing.parent_process() is not None and server._forkserver_pid is None:
             os.close(fd)
             server._forkserver_alive_fd = None
-
-
-def flush() -> None:
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(BaseException):
-            stream.flush()
 
 
 def _serve(conn: Connection, driver: int, fresh: bool = False) -> None:

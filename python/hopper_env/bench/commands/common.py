@@ -9,7 +9,7 @@ import sys
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from hopper_env.bench import extras, referee, worker
+from hopper_env.bench import extras, forkserver, referee, worker
 from hopper_env.bench.action_mode import clipped_warnings
 from hopper_env.bench.leaderboard import FILES as LEADERBOARD_FILES
 from hopper_env.bench.output import RUN_FILES, Owner, writes
@@ -91,7 +91,7 @@ def preflight(
     if spec.startswith("sb3:"):
         what = "--policy sb3:PATH needs stable-baselines3 and torch"
         extras.check_installed(what, "rl", "stable_baselines3", "torch")
-        worker.preload(SB3_PRELOAD)
+        forkserver.preload(SB3_PRELOAD)
     if referee.is_trusted(spec):
         info = _check_policy(spec, action_mode, timeout_s)
     else:

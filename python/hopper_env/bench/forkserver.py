@@ -1,0 +1,36 @@
+"""The forkserver the harness starts its referee workers and contestants from
+(docs/harness.md, The referee and the contestant): its server is a fresh interpreter,
+so that a process it forks holds nothing of the driver's memory."""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+#: Modules the forkserver's server imports besides the harness (`preload`).
+_EXTRA_PRELOAD: list[str] = []
+
+
+def preload(modules: Sequence[str]) -> None:
+    """`modules` imported once in the forkserver's server (when it has not started yet),
+    not in every worker it forks: torch and SB3 for ``sb3:`` policies."""
+    for m in modules:
+        if m not in _EXTRA_PRELOAD:
+            _EXTRA_PRELOAD.append(m)
+
+
+def forkserver_context() -> Any:
+    """The forkserver context, its server preloaded with the harness: imported once in
+    the server, not in every worker it forks."""
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["hopper_env.bench.referee", "hopper_env.bench.commands.common", *_EXTRA_PRELOAD])
+    return ctx
+
+
+def flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(BaseException):
+            stream.flush()
