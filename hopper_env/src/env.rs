@@ -42,6 +42,8 @@ pub struct StepResult {
 struct EpisodeState {
     /// Noise and random-target stream.
     rng: ChaCha8Rng,
+    /// Where the episode's draws began.
+    origin: Origin,
     /// Targets (apex height m, forward speed m/s) of every hop.
     targets: Vec<(f64, f64)>,
     /// Index of the coming hop.
@@ -58,7 +60,7 @@ struct EpisodeState {
     base_action: f64,
 }
 
-pub use crate::snapshot::{EnvState, Status};
+pub use crate::snapshot::{EnvState, Origin, Status};
 
 /// The per-hop environment: one [`HopperEnv::step`] is one hop from apex to apex.
 #[derive(Clone)]
@@ -194,6 +196,21 @@ pub(crate) fn draw_random_targets(
     }
 }
 
+/// The draws of a reset from `rng`, in order: the drop height (m), then the random
+/// target levels over the scenario's targets and headings (the restore check of
+/// snapshots, [`crate::snapshot::Origin::derive`], draws them again).
+pub(crate) fn draw_episode(
+    sc: &Scenario,
+    p: &PlantParams,
+    rng: &mut ChaCha8Rng,
+) -> (f64, Vec<(f64, f64)>, Vec<f64>) {
+    let y0 = drop_height(sc, p, rng);
+    let mut targets = sc.targets();
+    let mut headings = sc.headings();
+    draw_random_targets(sc, rng, &mut targets, &mut headings);
+    (y0, targets, headings)
+}
+
 /// The observation before the first hop: the drop from rest at `y0` (m) with speed
 /// `xdot0` (m/s) reads as a virtual vertical lift-off at L_max that would reach `y0`,
 /// after a stance of the nominal duration; `target` is the first hop's.
@@ -268,6 +285,7 @@ impl HopperEnv {
         );
         let state = EpisodeState {
             rng: ChaCha8Rng::seed_from_u64(0),
+            origin: Origin::default(),
             targets: scenario.targets(),
             hop: 0,
             status: Status::NotReset,
@@ -351,13 +369,11 @@ impl HopperEnv {
     pub fn reset(&mut self, seed: Option<u64>) -> Observation {
         if let Some(seed) = seed {
             self.state.rng = ChaCha8Rng::seed_from_u64(seed);
+            self.state.origin.seed = seed;
         }
-        let rng = &mut self.state.rng;
+        self.state.origin.reset_at = self.state.rng.get_word_pos();
         let ini = &self.scenario.initial;
-        let y0 = drop_height(&self.scenario, &self.cfg.plant, rng);
-        let mut targets = self.scenario.targets();
-        let mut headings = vec![0.0; targets.len()];
-        draw_random_targets(&self.scenario, rng, &mut targets, &mut headings);
+        let (y0, targets, _) = draw_episode(&self.scenario, &self.cfg.plant, &mut self.state.rng);
         self.sim = Simulator::new(self.cfg.clone(), y0, ini.xdot0, NOMINAL_STANCE_TIME);
         self.sim.st.inputs.xdot_d = targets[0].1;
         self.state.obs_true = drop_observation(&self.cfg.plant, y0, ini.xdot0, targets[0]);
@@ -533,6 +549,7 @@ impl HopperEnv {
             scenario_hash: self.scenario.hash(),
             sim: self.sim.st.clone(),
             rng: ep.rng,
+            origin: ep.origin,
             targets: ep.targets,
             hop: ep.hop,
             status: ep.status,
@@ -549,6 +566,7 @@ impl HopperEnv {
         self.sim.st = state.sim;
         self.state = EpisodeState {
             rng: state.rng,
+            origin: state.origin,
             targets: state.targets,
             hop: state.hop,
             status: state.status,

@@ -76,6 +76,43 @@ pub enum HopperError {
     /// A state snapshot that does not parse or does not fit the environment.
     #[error("invalid state snapshot: {0}")]
     BadSnapshot(String),
+    /// A state snapshot whose targets are not the ones the environment's scenario and
+    /// the snapshot's seed give (restoring it would move the goalposts; see
+    /// docs/environment.md, Snapshots).
+    #[error(
+        "state: {field} differ from what scenario '{scenario}' with seed {seed} gives: \
+         {field}[{hop}].{part} = {given}, expected {expected}"
+    )]
+    NotFromScenario {
+        /// The snapshot's field, e.g. `targets`.
+        field: String,
+        /// The environment's scenario.
+        scenario: String,
+        /// The seed the snapshot names (`origin.seed`).
+        seed: u64,
+        /// The first hop that differs.
+        hop: usize,
+        /// The part of that hop's entry, e.g. `y_d`.
+        part: String,
+        /// The snapshot's value.
+        given: f64,
+        /// What the scenario and the seed give.
+        expected: f64,
+    },
+    /// A state snapshot whose noise stream is not one its seed starts: the stream's key
+    /// and number come from the seed, only its position advances during an episode.
+    #[error(
+        "state: rng differs from what seed {seed} gives (rng.seed is not the seed's key \
+         or rng.stream = {stream} is not {expected_stream}); only rng.word_pos advances"
+    )]
+    NotFromSeed {
+        /// The seed the snapshot names (`origin.seed`).
+        seed: u64,
+        /// The snapshot's stream number.
+        stream: u64,
+        /// The seed's stream number.
+        expected_stream: u64,
+    },
 }
 
 /// Checks `lo <= value <= hi` (and finiteness), naming `field` in the error.

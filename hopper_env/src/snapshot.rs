@@ -1,17 +1,21 @@
 //! The environment's snapshot ([`EnvState`]) and its validation: a snapshot is
 //! checked as strictly as a scenario (unknown keys rejected, every number in its
 //! range) and must come from the same scenario, so that restoring one can neither hang
-//! a step nor change the configuration (see docs/environment.md, Snapshots).
+//! a step nor change the configuration, and its targets must be the ones that scenario
+//! and its seed give, so that it cannot move the goalposts (see docs/environment.md,
+//! Snapshots).
 
+use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{FAST_COMPONENTS, STATE_NAMES};
+use crate::env::draw_episode;
 use crate::error::check_range;
 use crate::error::HopperError;
 use crate::integrator::{ERR_OLD_INITIAL, H_FLOOR};
 use crate::observation::{Observation, OBS_FIELDS};
-use crate::params::SimConfig;
+use crate::params::{PlantParams, SimConfig};
 use crate::scenario::Scenario;
 use crate::sim::{FailureReason, Phase, SimState};
 
@@ -32,6 +36,85 @@ pub enum Status {
     Truncated,
 }
 
+/// Where an episode's draws began (part of its snapshot, [`EnvState::origin`]): with
+/// the scenario, it gives the episode's targets, which a snapshot therefore cannot
+/// rewrite.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Origin {
+    /// Seed of the last seeded reset (0 before any: a new environment's stream).
+    pub seed: u64,
+    /// Word position of the noise stream when the episode's reset began drawing (0
+    /// after a seeded reset; where the last episode left it after an unseeded one).
+    pub reset_at: u128,
+}
+
+/// The scenario-derived part of an episode: targets (apex height m, forward speed m/s)
+/// and headings (rad) of every hop.
+pub(crate) type Derived = (Vec<(f64, f64)>, Vec<f64>);
+
+impl Origin {
+    /// The targets and headings that the reset this origin names drew for `scenario`
+    /// (the scenario's own before any reset), after checking that `rng` is the stream
+    /// of `self.seed` at or past `self.reset_at`.
+    pub(crate) fn derive(
+        &self,
+        scenario: &Scenario,
+        plant: &PlantParams,
+        rng: &ChaCha8Rng,
+        status: &Status,
+    ) -> Result<Derived, HopperError> {
+        let mut start = ChaCha8Rng::seed_from_u64(self.seed);
+        if rng.get_seed() != start.get_seed() || rng.get_stream() != start.get_stream() {
+            return Err(HopperError::NotFromSeed {
+                seed: self.seed,
+                stream: rng.get_stream(),
+                expected_stream: start.get_stream(),
+            });
+        }
+        let pos = rng.get_word_pos();
+        if self.reset_at > pos {
+            return Err(bad(format!(
+                "origin.reset_at = {} is past rng.word_pos; allowed [0, {pos}]",
+                self.reset_at
+            )));
+        }
+        if *status == Status::NotReset {
+            return Ok((scenario.targets(), scenario.headings()));
+        }
+        start.set_word_pos(self.reset_at);
+        let (_, targets, headings) = draw_episode(scenario, plant, &mut start);
+        Ok((targets, headings))
+    }
+}
+
+/// Checks a snapshot's targets against the `expected` ones, entry by entry in bits
+/// (both as long as the scenario's hops); the error names the first that differs.
+pub(crate) fn check_targets<const N: usize>(
+    scenario: &Scenario,
+    seed: u64,
+    parts: [&str; N],
+    given: impl IntoIterator<Item = [f64; N]>,
+    expected: impl IntoIterator<Item = [f64; N]>,
+) -> Result<(), HopperError> {
+    for (hop, (g, e)) in given.into_iter().zip(expected).enumerate() {
+        for ((part, a), b) in parts.iter().zip(g).zip(e) {
+            if a.to_bits() != b.to_bits() {
+                return Err(HopperError::NotFromScenario {
+                    field: "targets".into(),
+                    scenario: scenario.name.clone(),
+                    seed,
+                    hop,
+                    part: (*part).into(),
+                    given: a,
+                    expected: b,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Everything that changes during an episode: restoring it continues bit for bit. This
 /// is the snapshot's (serialised) form; the environment keeps the simulator state in
 /// its simulator only, and [`crate::HopperEnv::snapshot`] copies it in here.
@@ -45,6 +128,9 @@ pub struct EnvState {
     /// Noise and random-target stream.
     #[serde(with = "rng_serde")]
     pub rng: ChaCha8Rng,
+    /// Where the episode's draws began: the targets must be what it and the scenario
+    /// give.
+    pub origin: Origin,
     /// Targets (apex height m, forward speed m/s) of every hop.
     pub targets: Vec<(f64, f64)>,
     /// Index of the coming hop.
@@ -158,6 +244,16 @@ impl EnvState {
             in_range(&format!("targets[{i}].xdot_d"), *v, -5.0, 5.0)?;
         }
         self.validate_counters()?;
+        let (expected, _) = self
+            .origin
+            .derive(scenario, &cfg.plant, &self.rng, &self.status)?;
+        check_targets(
+            scenario,
+            self.origin.seed,
+            ["y_d", "xdot_d"],
+            self.targets.iter().map(|&(y, v)| [y, v]),
+            expected.iter().map(|&(y, v)| [y, v]),
+        )?;
         self.validate_sim(scenario, cfg)?;
         finite_obs("obs_true", &self.obs_true)?;
         finite_obs("obs", &self.obs)

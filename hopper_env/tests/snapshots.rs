@@ -140,6 +140,7 @@ fn tampered_snapshots_are_rejected_with_the_field_named() {
             "scenario_hash",
             "sim",
             "rng",
+            "origin",
             "targets",
             "hop",
             "status",

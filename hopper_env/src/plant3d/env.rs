@@ -12,15 +12,15 @@ use super::params::Sim3dConfig;
 use super::sim::{HopRecord3d, SimState3d, Simulator3d, StepObserver3d};
 use crate::action::{map_action, no_base, ActionMode, BaseFactory, BasePolicy};
 use crate::env::{
-    actuate, add_sensor_noise, check_running, draw_random_targets, drop_height, drop_observation,
-    gaussian, uniform, StepInfo,
+    actuate, add_sensor_noise, check_running, draw_episode, drop_observation, gaussian, uniform,
+    StepInfo,
 };
 use crate::error::HopperError;
 use crate::options::EnvOptions;
 use crate::reward::reward;
 use crate::scenario::Scenario;
 use crate::sim::NOMINAL_STANCE_TIME;
-use crate::snapshot::Status;
+use crate::snapshot::{check_targets, Origin, Status};
 use crate::strict_json::from_str_named;
 
 /// The target of one hop: apex height (m), commanded speed (m/s) and heading (rad).
@@ -65,6 +65,9 @@ pub struct EnvState3d {
     /// Noise, random-target and push stream.
     #[serde(with = "crate::snapshot::rng_serde")]
     pub rng: ChaCha8Rng,
+    /// Where the episode's draws began: the targets must be what it and the scenario
+    /// give.
+    pub origin: Origin,
     /// Targets of every hop.
     pub targets: Vec<Target3d>,
     /// Index of the coming hop.
@@ -141,6 +144,7 @@ impl HopperEnv3d {
             scenario_hash: scenario.hash(),
             sim: sim.st.clone(),
             rng: ChaCha8Rng::seed_from_u64(0),
+            origin: Origin::default(),
             targets,
             hop: 0,
             status: Status::NotReset,
@@ -224,12 +228,10 @@ impl HopperEnv3d {
     pub fn reset(&mut self, seed: Option<u64>) -> Observation3d {
         if let Some(seed) = seed {
             self.st.rng = ChaCha8Rng::seed_from_u64(seed);
+            self.st.origin.seed = seed;
         }
-        let rng = &mut self.st.rng;
-        let y0 = drop_height(&self.scenario, &self.cfg.plant, rng);
-        let mut pairs = self.scenario.targets();
-        let mut headings = self.scenario.headings();
-        draw_random_targets(&self.scenario, rng, &mut pairs, &mut headings);
+        self.st.origin.reset_at = self.st.rng.get_word_pos();
+        let (y0, pairs, headings) = draw_episode(&self.scenario, &self.cfg.plant, &mut self.st.rng);
         self.st.targets = targets3d(pairs, headings);
         let t0 = self.st.targets[0];
         let frame = Frame::of(t0.heading);
@@ -480,6 +482,19 @@ impl HopperEnv3d {
             }
         }
         crate::snapshot::validate_counters(&state.status, state.hop, n as u32)?;
+        let (pairs, headings) =
+            state
+                .origin
+                .derive(&self.scenario, &self.cfg.plant, &state.rng, &state.status)?;
+        check_targets(
+            &self.scenario,
+            state.origin.seed,
+            ["y_d", "v_d", "heading"],
+            state.targets.iter().map(|t| [t.y_d, t.v_d, t.heading]),
+            targets3d(pairs, headings)
+                .iter()
+                .map(|t| [t.y_d, t.v_d, t.heading]),
+        )?;
         validate_sim_state(&self.cfg, &state.sim)?;
         for (name, o) in [("obs_true", &state.obs_true), ("obs", &state.obs)] {
             for (v, f) in o.to_array().iter().zip(&OBS3D_FIELDS) {
