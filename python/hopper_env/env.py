@@ -262,7 +262,9 @@ class SingleEnvMethods(CoreOptions):
 
     def set_state(self, state: str) -> None:
         """Continues from a `get_state()` snapshot of an environment of the same
-        scenario; the next `step` is bit-identical to the one after the snapshot."""
+        scenario; the next `step` is bit-identical to the one after the snapshot. A
+        snapshot whose targets are not the ones the scenario and its seed give is
+        refused with a ValueError naming the field (docs/environment.md, Snapshots)."""
         if not isinstance(state, str):
             raise TypeError(f"state must be the str from get_state(), got {type(state).__name__}")
         self._core.set_state(state)

@@ -150,8 +150,9 @@ class VectorEnvMethods(CoreOptions, JsonPickled):
         return str(self._core.get_state(index))
 
     def set_state(self, index: int, state: str) -> None:
-        """Restores sub-environment `index`; the snapshot of an ended episode is
-        autoreset on the next step."""
+        """Restores sub-environment `index`, refusing a snapshot as the single
+        environment's `set_state` does; the snapshot of an ended episode is autoreset
+        on the next step."""
         self._core.set_state(index, state)
         self._seeded[index] = True
 

@@ -254,7 +254,8 @@ impl Env {
         Ok(HopperEnv::state_to_json(&self.lock()?.inner.snapshot()))
     }
 
-    /// Continues from a `get_state()` of an environment of the same scenario.
+    /// Continues from a `get_state()` of an environment of the same scenario, whose
+    /// targets must be the ones that scenario and the snapshot's seed give.
     fn set_state(&self, state_json: &str) -> BindResult<()> {
         let state = HopperEnv::state_from_json(state_json)?;
         let mut c = self.lock()?;

@@ -210,7 +210,8 @@ impl Env3d {
         Ok(HopperEnv3d::state_to_json(&self.lock()?.snapshot()))
     }
 
-    /// Continues from a `get_state()` of an environment of the same scenario.
+    /// Continues from a `get_state()` of an environment of the same scenario, whose
+    /// targets must be the ones that scenario and the snapshot's seed give.
     fn set_state(&self, state_json: &str) -> BindResult<()> {
         let state = HopperEnv3d::state_from_json(state_json)?;
         Ok(self.lock()?.restore(&state)?)

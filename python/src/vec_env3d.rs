@@ -290,7 +290,8 @@ impl VecEnv3d {
         ))
     }
 
-    /// Sets one sub-environment's state (a `get_state()` of the same scenario); a
+    /// Sets one sub-environment's state (a `get_state()` of the same scenario, whose
+    /// targets must be the ones that scenario and the snapshot's seed give); a
     /// snapshot of an ended episode is autoreset on the next step.
     fn set_state(&self, index: &Bound<'_, PyAny>, state_json: &str) -> BindResult<()> {
         let mut inner = self.lock()?;
