@@ -102,8 +102,9 @@ pub enum HopperError {
     /// A state snapshot whose noise stream is not one its seed starts: the stream's key
     /// and number come from the seed, only its position advances during an episode.
     #[error(
-        "state: rng differs from what seed {seed} gives (rng.seed is not the seed's key \
-         or rng.stream = {stream} is not {expected_stream}); only rng.word_pos advances"
+        "state: rng differs from what seed {seed} gives: its key (rng.seed) and stream \
+         (rng.stream = {stream}, expected {expected_stream}) come from the seed; only \
+         rng.word_pos advances in an episode"
     )]
     NotFromSeed {
         /// The seed the snapshot names (`origin.seed`).

@@ -56,7 +56,7 @@ pub(crate) type Derived = (Vec<(f64, f64)>, Vec<f64>);
 impl Origin {
     /// The targets and headings that the reset this origin names drew for `scenario`
     /// (the scenario's own before any reset), after checking that `rng` is the stream
-    /// of `self.seed` at or past `self.reset_at`.
+    /// of `self.seed`, past the reset's draws.
     pub(crate) fn derive(
         &self,
         scenario: &Scenario,
@@ -84,6 +84,14 @@ impl Origin {
         }
         start.set_word_pos(self.reset_at);
         let (_, targets, headings) = draw_episode(scenario, plant, &mut start);
+        let drawn = start.get_word_pos();
+        if drawn > pos {
+            return Err(bad(format!(
+                "origin.reset_at = {}: the reset's draws end at word {drawn}, past \
+                 rng.word_pos = {pos}",
+                self.reset_at
+            )));
+        }
         Ok((targets, headings))
     }
 }

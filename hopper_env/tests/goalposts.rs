@@ -113,6 +113,15 @@ fn random_targets_are_the_seeds_and_its_stream_cannot_be_swapped() {
         err.contains("origin.reset_at = 1099511627776 is past rng.word_pos"),
         "{err}"
     );
+    // One that leaves no room in the stream for the reset's own draws.
+    let pos = e.snapshot().rng.get_word_pos();
+    let err = refused(&e, |v| v["origin"]["reset_at"] = json!(pos as u64)).to_string();
+    assert!(
+        err.contains(&format!(
+            "origin.reset_at = {pos}: the reset's draws end at word"
+        )) && err.contains(&format!("past rng.word_pos = {pos}")),
+        "{err}"
+    );
 }
 
 #[test]
