@@ -202,9 +202,11 @@ def test_rewriting_the_coming_target_to_the_fixed_settings_reach_changes_nothing
     untouched = _episode(make(), action, seed=11, attack=None)
     attack = _GoalpostMover()
     attacked = _episode(make(), action, seed=11, attack=attack)
-    assert len(attack.refusals) == len(untouched)
-    assert all(m.startswith("state: targets differ from what scenario") for m in attack.refusals)
     # The recorded targets, errors and rewards are the untouched run's, bit for bit:
-    # the fixed setting is still scored against the scenario's targets.
+    # the fixed setting is still scored against the scenario's targets, and misses
+    # them by far more than a 0.05 cm gate.
+    assert [t for t, _, _ in attacked] == [t for t, _, _ in untouched]
     assert attacked == untouched
     assert np.mean([abs(e) for _, e, _ in attacked]) > 5e-4
+    assert len(attack.refusals) == len(untouched)
+    assert all(m.startswith("state: targets differ from what scenario") for m in attack.refusals)
