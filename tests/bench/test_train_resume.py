@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import torch
 
-from hopper_env.bench import checkpoint, train
+from hopper_env.bench import checkpoint, output, train
 from hopper_env.bench.cli import main
 
 COMMON = ["--scenario", "vertical_short", "--n-envs", "2", "--eval-seeds", "90", "--quiet"]
@@ -110,5 +110,8 @@ def test_a_checkpoint_is_neither_overwritten_nor_resumed_with_other_settings(
     assert len(err.splitlines()) == 1 and "timesteps=1024" in err and "not 2048" in err
     assert (out / checkpoint.FILE).read_bytes() == saved
     (out / checkpoint.FILE).write_bytes(b"not a zip")
+    assert main([*_argv("ppo", out), "--resume"]) == 2
+    assert "which hopper-bench did not write" in capsys.readouterr().err  # changed since: not ours
+    output.record(out, checkpoint.FAMILY, checkpoint.FILE, b"not a zip")  # as if it had been
     assert main([*_argv("ppo", out), "--resume"]) == 2
     assert "not a readable checkpoint" in capsys.readouterr().err

@@ -14,7 +14,7 @@ from scipy import stats
 
 from conftest import ZOO_TINY
 from hopper_env import learned
-from hopper_env.bench import zoo
+from hopper_env.bench import output, zoo
 from hopper_env.bench.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -44,7 +44,8 @@ def test_every_run_leaves_its_actor_record_and_curve(zoo_out: Path) -> None:
             assert doc["run_key"] and doc["timesteps"] >= 300
             actor = learned.load(d / "actor.npz")
             assert set(range(seed, seed + 2)) <= set(actor.train_seeds)
-    assert sorted(p.name for p in zoo_out.iterdir()) == sorted(["ppo_normalized", "ppo_residual", *zoo.FILES])
+    top = ["ppo_normalized", "ppo_residual", *zoo.FILES, output.MANIFEST]
+    assert sorted(p.name for p in zoo_out.iterdir()) == sorted(top)
     assert (zoo_out / "zoo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

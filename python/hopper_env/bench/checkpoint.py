@@ -26,11 +26,14 @@ from typing import Any
 import numpy as np
 
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import atomic_write
+from hopper_env.bench.output import write_listed
 from hopper_env.bench.provenance import versions
 
 FILE = "train.checkpoint.zip"
 FORMAT = "hopper_env.train_checkpoint/1"
+#: The output family of ``train`` (bench/output.py, Ownership): the checkpoint is listed
+#: in ``--out``'s manifest before it is written.
+FAMILY = "train"
 #: TrainConfig fields that do not decide what the run computes.
 _NOT_KEY = ("out", "progress", "config")
 _VERSIONS = ("stable-baselines3", "torch", "numpy", "gymnasium")
@@ -92,7 +95,7 @@ def write(out: Path, settings: dict[str, Any], state: dict[str, Any], model: Any
     with zipfile.ZipFile(zbuf, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as z:
         for name, data in members.items():
             z.writestr(name, data)
-    atomic_write(out / FILE, zbuf.getvalue())
+    write_listed(out, FAMILY, FILE, zbuf.getvalue())
 
 
 def read(out: Path, settings: dict[str, Any]) -> Saved | None:

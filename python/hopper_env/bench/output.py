@@ -226,6 +226,24 @@ def record(out: Path, family: str, rel: str, data: str | bytes) -> None:
         os.fsync(f.fileno())
 
 
+def adopt(out: Path, family: str) -> None:
+    """Lists every file of `out`, a directory written before manifests existed (accepted
+    by its writer's ``Owner``), in a new manifest of `family`, so that a writer adding
+    files one by one (``sweep``, ``train``, ``zoo``) leaves none of them unlisted. The
+    caller holds ``locked(out)``."""
+    out = resolve_out(out)
+    if not out.is_dir() or read_manifest(out) is not None:
+        return
+    for p in sorted(q for q in out.rglob("*") if q.is_file() and not q.is_symlink() and q.name != MANIFEST):
+        record(out, family, str(p.relative_to(out)), p.read_bytes())
+
+
+def write_listed(out: Path, family: str, rel: str, data: str | bytes) -> None:
+    """Writes `rel` under `out` atomically, listed in the manifest first (``record``)."""
+    record(out, family, rel, data)
+    atomic_write(out / rel, data)
+
+
 def _is_ours(p: Path, rel: str, listed: Mapping[str, set[str]]) -> bool:
     if p.is_symlink() or not p.is_file():
         return False

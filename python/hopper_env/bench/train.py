@@ -29,7 +29,7 @@ from hopper_env.bench import checkpoint, extras
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require_rl
 from hopper_env.bench.leaderboard import SCENARIOS_V1
-from hopper_env.bench.output import atomic_write
+from hopper_env.bench.output import Owner, adopt, publish
 from hopper_env.bench.policies import describe
 from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 from hopper_env.bench.seeds import check_training_seeds
@@ -123,6 +123,15 @@ class TrainConfig:
     config: str | None = None
     #: The zoo's hash of what decides the run (bench/zoo.py), recorded for ``--resume``.
     run_key: str | None = None
+
+
+#: What ``train`` writes into ``--out`` (its outputs and, while it runs, its checkpoint):
+#: anything else there is the user's and makes ``train`` refuse the directory
+#: (docs/harness.md, Learned controllers: outputs).
+OUT_FILES = ("actor.npz", "model.zip", "train.json", "learning_curve.csv", "learning_curve.png", checkpoint.FILE)
+#: ``train --out``'s writer (bench/output.py, Ownership); a directory written before
+#: manifests is accepted when its ``train.json`` has ``hyperparameters``.
+OWNER = Owner(checkpoint.FAMILY, OUT_FILES, {}, "train.json:hyperparameters")
 
 
 def check(cfg: TrainConfig) -> None:
@@ -295,6 +304,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> dict[str, Any]:
     a run); without it, such a checkpoint is refused rather than overwritten."""
     check(cfg)
     out = Path(cfg.out)
+    # Before any work: a file of the user's in `out` is never overwritten (the command
+    # holds the lock; a library caller gets the same refusal).
+    OWNER(out)
+    adopt(out, OWNER.family)
     saved = checkpoint.read(out, checkpoint.key(cfg)) if resume else None
     if not resume and (out / checkpoint.FILE).exists():
         raise HarnessError(
@@ -310,15 +323,16 @@ def train(cfg: TrainConfig, resume: bool = False) -> dict[str, Any]:
     }
     learnt = _learn(cfg, run, out, saved)
     doc = _document(cfg, run, learnt, baseline)
-    atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    atomic_write(out / "learning_curve.csv", curve_csv(learnt.curve, run.eval_scenarios))
+    files: dict[str, str | bytes] = dict(learnt.files)
+    files["train.json"] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    files["learning_curve.csv"] = curve_csv(learnt.curve, run.eval_scenarios)
     try:
-        png = curve_png(learnt.curve, run.eval_scenarios, baseline, cfg.algo.upper())
-        atomic_write(out / "learning_curve.png", png)
+        files["learning_curve.png"] = curve_png(learnt.curve, run.eval_scenarios, baseline, cfg.algo.upper())
     except ImportError:
         pass
-    # Last: a run killed before here can still be resumed.
-    (out / checkpoint.FILE).unlink(missing_ok=True)
+    # All at once, with their manifest; the checkpoint goes with the old contents, so
+    # a run killed before here can still be resumed (bench/output.py, publish).
+    publish(out, files, OWNER)
     return doc
 
 
@@ -383,6 +397,8 @@ class _Learnt:
     load_start: tuple[float, float, float]
     load_end: tuple[float, float, float]
     resumed_at: list[int]
+    #: ``actor.npz`` and ``model.zip``, the kept actor and model.
+    files: dict[str, bytes]
 
 
 def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path) -> tuple[Any, ...]:
@@ -401,7 +417,8 @@ def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path) -> tuple[Any, .
 
 def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | None = None) -> _Learnt:
     """Learns for ``cfg.timesteps``, evaluating every ``cfg.eval_every`` steps, and
-    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip``. After
+    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip`` (their
+    bytes in ``files``; ``train`` publishes them). After
     each evaluation, at the start of the next rollout (where SB3's state is whole: the
     last update done, every transition stored), writes ``checkpoint.FILE`` into `out`;
     `saved` is such a checkpoint to continue from."""
@@ -481,13 +498,13 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | Non
         # The kept actor, its header naming every seed that shaped it (selection included).
         kept = learned.load(best["path"])
         extra = {**header_extra(best["timesteps"]), "train_seeds": final_seeds}
-        learned.save(out / "actor.npz", {**kept.header, **extra}, _weights(best["path"]))
-        atomic_write(out / "model.zip", (tmp / "best_model.zip").read_bytes())
+        learned.save(tmp / "actor.npz", {**kept.header, **extra}, _weights(best["path"]))
+        files = {"actor.npz": (tmp / "actor.npz").read_bytes(), "model.zip": (tmp / "best_model.zip").read_bytes()}
     finally:
         bar.close()
         venv.close()
         shutil.rmtree(tmp, ignore_errors=True)
-    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end, resumed_at)
+    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end, resumed_at, files)
 
 
 def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, Any]) -> dict[str, Any]:

@@ -21,6 +21,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -32,7 +33,7 @@ import numpy as np
 from hopper_env.bench import leaderboard as lb
 from hopper_env.bench import train
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.output import atomic_write
+from hopper_env.bench.output import Owner, stale_temp, write_listed
 from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import seeds_text
 from hopper_env.bench.stats import t_interval
@@ -49,6 +50,67 @@ THRESHOLDS = (1.5, 1.1)
 EFFICIENCY_SCENARIO = "random_targets"
 #: The files a run leaves in its directory; ``train.json`` is written last.
 RUN_FILES = ("actor.npz", "model.zip", "learning_curve.csv", "learning_curve.png", "train.json")
+#: A hyperparameter file's stem names its directory in ``--out``: a plain name, no
+#: leading dot (so never ``..``), and not one of the report's files.
+STEM = re.compile(r"[A-Za-z0-9_+=-][A-Za-z0-9._+=-]*")
+#: A run's directory under its config's.
+SEED_DIR = re.compile(r"seed_\d+")
+FAMILY = "zoo"
+
+
+class _ZooOwner(Owner):
+    """``zoo --out``'s writer (bench/output.py, Ownership): every file listed in the
+    manifest; a directory written before manifests (``results/learned/zoo/``) is
+    accepted when it holds only the report's files and ``<config>/seed_<n>/`` run
+    directories of `RUN_FILES`, each with a ``train.json`` of a zoo run (``run_key``),
+    and the report's files only beside a ``zoo.json`` of the zoo's format."""
+
+    def _legacy(self, out: Path) -> None:
+        for p in sorted(out.rglob("*")):
+            rel = p.relative_to(out)
+            if not _legacy_name(p, len(rel.parts)):
+                raise HarnessError(
+                    f"--out {out} holds '{rel}', which hopper-bench zoo did not write; choose a new or empty directory"
+                )
+        for d in sorted(out.glob("*/seed_*")):
+            try:
+                doc = json.loads((d / "train.json").read_text())
+                ok = isinstance(doc, dict) and "run_key" in doc
+            except (OSError, ValueError):
+                ok = False
+            if not ok:
+                first = next((str(q.relative_to(out)) for q in sorted(d.iterdir())), str(d.relative_to(out)))
+                raise HarnessError(
+                    f"--out {out} holds '{first}' but no manifest and no zoo run's train.json beside it, "
+                    "so hopper-bench did not write it; choose a new or empty directory"
+                )
+        report = [n for n in FILES if (out / n).exists()]
+        if report:
+            try:
+                doc = json.loads((out / "zoo.json").read_text())
+                ok = isinstance(doc, dict) and doc.get("format") == "hopper_env.zoo/1"
+            except (OSError, ValueError):
+                ok = False
+            if not ok:
+                raise HarnessError(
+                    f"--out {out} holds '{report[0]}' but no manifest and no hopper-bench zoo.json, so "
+                    "hopper-bench did not write it; choose a new or empty directory"
+                )
+
+
+def _legacy_name(p: Path, depth: int) -> bool:
+    if p.is_symlink():
+        return False
+    if depth == 1:
+        return (p.is_dir() and STEM.fullmatch(p.name) is not None) or (
+            p.is_file() and (p.name in FILES or stale_temp(p.name) in FILES)
+        )
+    if depth == 2:
+        return p.is_dir() and SEED_DIR.fullmatch(p.name) is not None
+    return depth == 3 and p.is_file() and (p.name in RUN_FILES or stale_temp(p.name) in RUN_FILES)
+
+
+OWNER = _ZooOwner(FAMILY, FILES, {}, "zoo.json:configs")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,6 +151,12 @@ def plan(
     trains; `overrides` (``--timesteps`` and the like) replace the files' values and
     `hyper` (``--hyper``) is merged into each file's hyperparameters."""
     stems = [p.stem for p in paths]
+    bad = next((s for s in stems if STEM.fullmatch(s) is None or s in FILES), None)
+    if bad is not None:
+        raise HarnessError(
+            f"--config: a hyperparameter file's stem names its directory in --out, and '{bad}' is not a plain "
+            "name ([A-Za-z0-9._+=-], no leading dot, not a report file's); rename the file"
+        )
     twice = next((s for s in stems if stems.count(s) > 1), None)
     if twice is not None:
         raise HarnessError(f"two --config files are both named '{twice}'; the zoo keys runs by file name")
@@ -131,11 +199,11 @@ def train_run(run: Run) -> dict[str, bytes]:
 
 
 def write_run(run: Run, out: Path, files: Mapping[str, bytes]) -> None:
-    d = run.directory(out)
-    d.mkdir(parents=True, exist_ok=True)
+    """Writes a run's files into its directory, each listed in ``--out``'s manifest first."""
+    rel = run.directory(Path("."))
     for name in RUN_FILES:
         if name in files:
-            atomic_write(d / name, files[name])
+            write_listed(out, FAMILY, (rel / name).as_posix(), files[name])
 
 
 def execute(
@@ -217,8 +285,63 @@ def _ray(
 
 
 def read_curve(path: Path) -> list[dict[str, float]]:
-    with open(path, newline="") as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    """A run's learning curve; a HarnessError naming the file when it is unreadable or
+    lacks a column the report reads."""
+    try:
+        with open(path, newline="") as f:
+            rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    except (OSError, ValueError, TypeError, UnicodeDecodeError) as e:
+        raise HarnessError(f"{path}: not a learning curve of hopper-bench train ({type(e).__name__}: {e})") from None
+    for col in ("timesteps", "wall_s", "mean_cm"):
+        if any(col not in r for r in rows):
+            raise HarnessError(f"{path}: column '{col}' is missing")
+    return rows
+
+
+#: What the report reads of a run's ``train.json``: dotted field -> its JSON kind.
+RECORD_FIELDS = {
+    "algorithm": "string",
+    "env.action_mode": "string",
+    "timesteps": "integer",
+    "eval_seeds": "list of integers",
+    "wall_time_s": "number",
+    "steps_per_s": "number",
+    "kept.timesteps": "integer",
+}
+
+
+def _of_kind(v: Any, kind: str) -> bool:
+    if kind == "string":
+        return isinstance(v, str)
+    if kind == "list of integers":
+        return isinstance(v, list) and bool(v) and all(_of_kind(x, "integer") for x in v)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    return isinstance(v, int) if kind == "integer" else math.isfinite(v)
+
+
+def read_record(run: Run, out: Path) -> dict[str, Any]:
+    """`run`'s ``train.json`` in `out`, read as strict JSON with every field the report
+    reads checked; a HarnessError naming the file and the field otherwise (a
+    hand-edited or truncated record of a finished run)."""
+    from hopper_env import strict_json
+
+    path = run.directory(out) / "train.json"
+    try:
+        doc = strict_json.load_file(path, "train record")
+    except ValueError as e:
+        raise HarnessError(str(e)) from None
+    if not isinstance(doc, dict):
+        raise HarnessError(f"{path}: must hold a JSON object")
+    for field, kind in RECORD_FIELDS.items():
+        v: Any = doc
+        for part in field.split("."):
+            v = v.get(part) if isinstance(v, dict) else None
+        if v is None:
+            raise HarnessError(f"{path}: field '{field}' is missing; rerun the run (delete its directory)")
+        if not _of_kind(v, kind):
+            raise HarnessError(f"{path}: field '{field}' must be a {kind}, got {json.dumps(v)[:80]}")
+    return doc
 
 
 def reach(curve: Sequence[Mapping[str, float]], limit: float) -> tuple[float, float] | None:
@@ -233,7 +356,7 @@ def reach(curve: Sequence[Mapping[str, float]], limit: float) -> tuple[float, fl
 
 def eval_seeds_of(run: Run, out: Path) -> tuple[int, ...]:
     """The evaluation seeds `run`'s learning curve was measured on (its train.json)."""
-    return tuple(json.loads((run.directory(out) / "train.json").read_text())["eval_seeds"])
+    return tuple(read_record(run, out)["eval_seeds"])
 
 
 def summarize(
@@ -250,7 +373,7 @@ def summarize(
     configs: dict[str, dict[str, Any]] = {}
     for run in runs:
         d = run.directory(out)
-        doc = json.loads((d / "train.json").read_text())
+        doc = read_record(run, out)
         curve = read_curve(d / "learning_curve.csv")
         oracle = reference.get(tuple(doc["eval_seeds"]))
         eff = {f"{k:g}x": (reach(curve, k * oracle) if oracle is not None else None) for k in THRESHOLDS}

@@ -11,14 +11,18 @@ from typing import Any
 from hopper_env import strict_json
 from hopper_env.bench import checkpoint, train
 from hopper_env.bench.errors import HarnessError
+from hopper_env.bench.output import locked
 
 
 def main(args: argparse.Namespace) -> int:
     cfg = train.TrainConfig(**settings(args))
-    if args.resume and not (Path(args.out) / checkpoint.FILE).exists():
-        print(f"train: no checkpoint in {args.out}; training from the start", file=sys.stderr)
+    train.check(cfg)
     try:
-        doc = train.train(cfg, resume=args.resume)
+        # Locked and checked before any work, as every writer (docs/harness.md, Output files).
+        with locked(Path(args.out), train.OWNER):
+            if args.resume and not (Path(args.out) / checkpoint.FILE).exists():
+                print(f"train: no checkpoint in {args.out}; training from the start", file=sys.stderr)
+            doc = train.train(cfg, resume=args.resume)
     except KeyboardInterrupt:
         print(f"train: interrupted; the last checkpoint in {args.out} continues with --resume", file=sys.stderr)
         return 130

@@ -20,7 +20,7 @@ from hopper_env.bench.commands.train import hyperparameters
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require, require_rl
-from hopper_env.bench.output import atomic_write, strict_json
+from hopper_env.bench.output import adopt, locked, strict_json, write_listed
 from hopper_env.bench.seeds import seeds_text
 
 
@@ -42,6 +42,13 @@ def main(args: argparse.Namespace) -> int:
     hyper = hyperparameters(args.hyper or [])
     runs = zoo.plan(zoo.config_paths(args.config), args.seeds, overrides, hyper)
     out = Path(args.out)
+    # Locked and checked before any run trains, as every writer (docs/harness.md, Output files).
+    with locked(out, zoo.OWNER):
+        adopt(out, zoo.FAMILY)
+        return _zoo(args, runs, out)
+
+
+def _zoo(args: argparse.Namespace, runs: list[zoo.Run], out: Path) -> int:
     todo = [r for r in runs if not (args.resume and zoo.finished(r, out))]
     skipped = len(runs) - len(todo)
     if skipped:
@@ -99,9 +106,9 @@ def _report(args: argparse.Namespace, runs: list[zoo.Run], out: Path) -> None:
         "machine": f"{os.cpu_count()} cores, {platform.machine()}, Python {sys.version.split()[0]}",
     }
     full = {"format": "hopper_env.zoo/1", **meta, **doc}
-    atomic_write(out / "zoo.json", json.dumps(strict_json(full), indent=2, allow_nan=False) + "\n")
-    atomic_write(out / "zoo.md", zoo.markdown(doc, meta))
-    atomic_write(out / "zoo.png", zoo.figure(doc))
+    write_listed(out, zoo.FAMILY, "zoo.json", json.dumps(strict_json(full), indent=2, allow_nan=False) + "\n")
+    write_listed(out, zoo.FAMILY, "zoo.md", zoo.markdown(doc, meta))
+    write_listed(out, zoo.FAMILY, "zoo.png", zoo.figure(doc))
     for name, c in sorted(doc["configs"].items(), key=lambda kv: kv[1]["overall_score_cm"]["mean"] or 1e9):
         print(f"{name}: normalized {c['normalized_mean']['mean']}, overall {c['overall_score_cm']['mean']:.4f} cm")
     print(f"wrote {out}: {', '.join(zoo.FILES)} and {len(runs)} run directories")
