@@ -401,12 +401,12 @@ class _Learnt:
     files: dict[str, bytes]
 
 
-def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path) -> tuple[Any, ...]:
-    """The training loop's state at its start: fresh, or `saved`'s (whose model and
-    env then replace `run`'s, and whose kept files go to `tmp`)."""
+def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path, out: Path) -> tuple[Any, ...]:
+    """The training loop's state at its start: fresh, or `saved`'s (read from `out`;
+    its model and env then replace `run`'s, and its kept files go to `tmp`)."""
     if saved is None:
         return [], {"mean_cm": math.inf}, [0.0], os.getloadavg(), [], 0.0
-    run.model, run.venv = checkpoint.restore(saved, run, tmp)
+    run.model, run.venv = checkpoint.restore(saved, run, tmp, out / checkpoint.FILE)
     st = saved.state
     best = st["best"]
     if "path" in best:
@@ -430,7 +430,7 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | Non
     # The kept actor and model live outside `out` until the run ends (the checkpoint
     # carries them), so that a killed run leaves no folder there.
     tmp = Path(tempfile.mkdtemp(prefix="hopper-train-"))
-    curve, best, eval_time, load_start, resumed_at, elapsed = _start(run, saved, tmp)
+    curve, best, eval_time, load_start, resumed_at, elapsed = _start(run, saved, tmp, out)
     model, venv = run.model, run.venv
     t0 = time.monotonic() - elapsed
 
