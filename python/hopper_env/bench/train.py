@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hopper_env.bench import checkpoint, extras
+from hopper_env.bench import checkpoint, extras, memory
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require_rl
 from hopper_env.bench.leaderboard import SCENARIOS_V1
@@ -166,7 +166,9 @@ def check(cfg: TrainConfig) -> None:
     for k, v in cfg.overrides.items():
         if k not in DEFAULTS[cfg.algo]:
             raise HarnessError(f"unknown {cfg.algo} hyperparameter '{k}'; known: {', '.join(DEFAULTS[cfg.algo])}")
-        _check_hyper(k, v, DEFAULTS[cfg.algo][k])
+        _check_hyper(k, v, DEFAULTS[cfg.algo][k], cfg.algo)
+    # Sizes within their ranges may still not fit together: refused before SB3 allocates.
+    memory.check_train(cfg.algo, {**DEFAULTS[cfg.algo], **cfg.overrides}, cfg.n_envs)
 
 
 #: Hyperparameters that may be 0; every other integer one is a count of at least 1.
@@ -175,12 +177,18 @@ _MAY_BE_ZERO = ("learning_starts",)
 _FRACTIONS = ("gamma", "gae_lambda", "tau", "action_noise_std")
 
 
-def _check_hyper(key: str, value: Any, default: Any) -> None:
+#: At most this many hidden layers in ``policy_kwargs.net_arch``.
+MAX_LAYERS = 64
+
+
+def _check_hyper(key: str, value: Any, default: Any, algo: str) -> None:
     """A ``--hyper`` value of the kind and range of its default, so that SB3's own
     asserts (``n_steps=0``) never reach the user (docs/harness.md, Guarantees)."""
     if isinstance(default, dict):
         if not isinstance(value, dict):
             raise HarnessError(f"--hyper {key} must be a JSON object, got {json.dumps(value)}")
+        if "net_arch" in value:
+            _check_net_arch(value["net_arch"], algo)
         return
     if key == "ent_coef" and value == "auto":
         return
@@ -193,6 +201,22 @@ def _check_hyper(key: str, value: Any, default: Any) -> None:
     if not is_finite_number(value) or not 0 <= value <= hi or (key == "learning_rate" and value == 0):
         raise HarnessError(
             f"--hyper {key} must be a number in [0, {hi:g}] (learning_rate > 0), got {json.dumps(value)}"
+        )
+
+
+def _check_net_arch(arch: Any, algo: str) -> None:
+    """``policy_kwargs.net_arch``: a list of hidden widths, or SB3's object of them
+    (``pi`` and ``vf`` for PPO, ``pi`` and ``qf`` for SAC and TD3)."""
+    keys = ("pi", "vf") if algo == "ppo" else ("pi", "qf")
+    lists = list(arch.values()) if isinstance(arch, dict) else [arch]
+    ok = not isinstance(arch, dict) or (bool(arch) and set(arch) <= set(keys))
+    for widths in lists:
+        ok = ok and isinstance(widths, list) and len(widths) <= MAX_LAYERS
+        ok = ok and all(not isinstance(w, bool) and isinstance(w, int) and 1 <= w <= 2**31 - 1 for w in widths)
+    if not ok:
+        raise HarnessError(
+            f"--hyper policy_kwargs.net_arch must be a list of at most {MAX_LAYERS} integers in [1, 2^31 - 1] "
+            f"(or an object of such lists under {' and '.join(keys)}), got {json.dumps(arch)[:80]}"
         )
 
 
@@ -383,6 +407,13 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     except (AssertionError, ValueError, TypeError) as e:
         # SB3 checks combinations (batch_size against n_steps x n_envs) with asserts.
         raise HarnessError(f"{cfg.algo} refused the hyperparameters: {describe(e)}") from None
+    except (MemoryError, RuntimeError) as e:
+        # Past the estimate of bench/memory.py (a machine short of free memory): torch's
+        # allocation error or numpy's MemoryError, as one line.
+        raise HarnessError(
+            f"{cfg.algo} could not allocate its model with these sizes (buffer_size, n_steps, "
+            f"batch_size, policy_kwargs.net_arch, --n-envs): {describe(e)[:200]}"
+        ) from None
     train_seeds = list(range(cfg.seed, cfg.seed + cfg.n_envs))
     return _Run(named, eval_scenarios, spec, venv, model, hyper, lost_hop_cost, train_seeds)
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hopper_env.bench import extras
+from hopper_env.bench import extras, memory
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.evaluator import Evaluator
 from hopper_env.bench.extras import require
@@ -54,6 +54,8 @@ def tune(
     cluster, None for a local instance of `workers` CPUs); the document is the same."""
     cma = require("tune needs the cma package", "tune", "cma")
     _check(train_seeds, generations, popsize, sigma0, cma_seed, engine, address)
+    # A popsize in range may not fit: refused before the vector environments are built.
+    memory.check_tune(popsize, len(train_seeds), _hops(scenarios))
     ev = _evaluator(engine, family_name, scenarios, train_seeds, popsize, address, workers)
     fam = ev.family
     opts = {"popsize": popsize, "seed": cma_seed, "maxiter": generations, "verbose": -9, "tolx": 0, "tolfun": 0}
@@ -115,6 +117,24 @@ def _check(
         raise HarnessError(f"unknown engine '{engine}'; known: local, ray")
     if engine == "local" and address is not None:
         raise HarnessError("--address is for --engine ray")
+
+
+def _hops(scenarios: Sequence[str]) -> list[int]:
+    """Each scenario's hop count, from a vector environment of one (as the evaluator's)."""
+    from hopper_env import VectorPneumaticHopper3DEnv, VectorPneumaticHopperEnv
+    from hopper_env.scenarios import resolve_scenario, scenario_model
+
+    hops = []
+    try:
+        for spec in scenarios:
+            _, text = resolve_scenario(spec)
+            make = VectorPneumaticHopper3DEnv if scenario_model(text) == "3d" else VectorPneumaticHopperEnv
+            venv = make(1, scenario=json.loads(text), action_mode="metres")
+            hops.append(len(venv.core.targets(0)))
+            venv.close()
+    except ValueError as e:
+        raise HarnessError(str(e)) from None
+    return hops
 
 
 def _evaluator(
