@@ -18,6 +18,7 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecNormalize
 
 from hopper_env import PneumaticHopperEnv, learned, sb3
+from hopper_env.bench import output
 from hopper_env.bench.cli import main
 from hopper_env.bench.episode import run_episode
 from hopper_env.bench.policies import resolve_policy
@@ -252,7 +253,8 @@ def test_train_writes_model_actor_curve_and_provenance(trained: Path) -> None:
     assert float(kept["mean_cm"]) == doc["eval_kept"]["mean_cm"]
     assert (trained / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (trained / "model.zip").stat().st_size > 0
-    assert not [p for p in trained.iterdir() if p.name.startswith(".")]
+    # No temporary file left; the one dot file is the manifest (docs/harness.md, Ownership).
+    assert [p.name for p in trained.iterdir() if p.name.startswith(".")] == [output.MANIFEST]
 
 
 def test_kept_actor_scores_as_evaluated_and_matches_sb3(
