@@ -107,3 +107,16 @@ def test_a_member_named_outside_the_kept_directory_is_refused_before_anything_is
     p = _resume(tmp_path, _zip({**saved, f"kept/../../{name}": b"written outside"}))
     refused(p, f"member 'kept/../../{name}' is not expected")
     assert not escaped.exists()
+
+
+def test_a_checkpoint_written_before_manifests_is_still_resumed(saved: dict[str, bytes], tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / checkpoint.FILE).write_bytes(_zip(saved))  # no manifest: a run stopped before they existed
+    p = bench(*ARGV, "--out", str(out), "--resume")
+    assert p.returncode == 0, p.stderr
+    assert "resumed at hop 128" in p.stdout and not (out / checkpoint.FILE).exists()
+    # A zip that is no checkpoint, alone in --out, is the user's.
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / checkpoint.FILE).write_bytes(_zip({"state.json": b"{}"}))
+    refused(bench(*ARGV, "--out", str(tmp_path / "mine"), "--resume"), "no hopper-bench train.json")

@@ -137,6 +137,17 @@ def read(out: Path, settings: dict[str, Any]) -> Saved | None:
     return Saved(doc["state"], members)
 
 
+def is_checkpoint(path: Path) -> bool:
+    """Whether `path` is a zip whose ``state.json`` is of `FORMAT` (nothing unpickled):
+    how a run stopped before manifests existed is told from a user's file."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            doc = json.loads(z.read("state.json"))
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError, RecursionError, EOFError, RuntimeError):
+        return False
+    return isinstance(doc, dict) and doc.get("format") == FORMAT
+
+
 def _bad(path: Path, why: str) -> HarnessError:
     return HarnessError(f"--resume: {path} is not a readable checkpoint: {why}; delete it to start over")
 

@@ -129,9 +129,22 @@ class TrainConfig:
 #: anything else there is the user's and makes ``train`` refuse the directory
 #: (docs/harness.md, Learned controllers: outputs).
 OUT_FILES = ("actor.npz", "model.zip", "train.json", "learning_curve.csv", "learning_curve.png", checkpoint.FILE)
-#: ``train --out``'s writer (bench/output.py, Ownership); a directory written before
-#: manifests is accepted when its ``train.json`` has ``hyperparameters``.
-OWNER = Owner(checkpoint.FAMILY, OUT_FILES, {}, "train.json:hyperparameters")
+
+
+class _TrainOwner(Owner):
+    """``train --out``'s writer (bench/output.py, Ownership). A directory written before
+    manifests holding only `OUT_FILES` is accepted when its ``train.json`` has
+    ``hyperparameters`` or, for a run stopped before manifests existed, when it holds
+    only a checkpoint whose ``state.json`` is of ``checkpoint.FORMAT``."""
+
+    def _legacy(self, out: Path) -> None:
+        names = {p.name for p in out.iterdir()}
+        if names == {checkpoint.FILE} and checkpoint.is_checkpoint(out / checkpoint.FILE):
+            return
+        super()._legacy(out)
+
+
+OWNER = _TrainOwner(checkpoint.FAMILY, OUT_FILES, {}, "train.json:hyperparameters")
 
 
 def check(cfg: TrainConfig) -> None:
