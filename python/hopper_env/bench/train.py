@@ -25,11 +25,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hopper_env.bench import checkpoint, extras
+from hopper_env.bench import checkpoint, extras, memory
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.extras import require_rl
 from hopper_env.bench.leaderboard import SCENARIOS_V1
-from hopper_env.bench.output import atomic_write
+from hopper_env.bench.output import Owner, adopt, publish
 from hopper_env.bench.policies import describe
 from hopper_env.bench.provenance import git_commit, scenario_hash, versions
 from hopper_env.bench.seeds import check_training_seeds
@@ -125,6 +125,28 @@ class TrainConfig:
     run_key: str | None = None
 
 
+#: What ``train`` writes into ``--out`` (its outputs and, while it runs, its checkpoint):
+#: anything else there is the user's and makes ``train`` refuse the directory
+#: (docs/harness.md, Learned controllers: outputs).
+OUT_FILES = ("actor.npz", "model.zip", "train.json", "learning_curve.csv", "learning_curve.png", checkpoint.FILE)
+
+
+class _TrainOwner(Owner):
+    """``train --out``'s writer (bench/output.py, Ownership). A directory written before
+    manifests holding only `OUT_FILES` is accepted when its ``train.json`` has
+    ``hyperparameters`` or, for a run stopped before manifests existed, when it holds
+    only a checkpoint whose ``state.json`` is of ``checkpoint.FORMAT``."""
+
+    def _legacy(self, out: Path) -> None:
+        names = {p.name for p in out.iterdir()}
+        if names == {checkpoint.FILE} and checkpoint.is_checkpoint(out / checkpoint.FILE):
+            return
+        super()._legacy(out)
+
+
+OWNER = _TrainOwner(checkpoint.FAMILY, OUT_FILES, {}, "train.json:hyperparameters")
+
+
 def check(cfg: TrainConfig) -> None:
     from hopper_env.tuned import L_SET_MAX, L_SET_MIN
 
@@ -157,7 +179,9 @@ def check(cfg: TrainConfig) -> None:
     for k, v in cfg.overrides.items():
         if k not in DEFAULTS[cfg.algo]:
             raise HarnessError(f"unknown {cfg.algo} hyperparameter '{k}'; known: {', '.join(DEFAULTS[cfg.algo])}")
-        _check_hyper(k, v, DEFAULTS[cfg.algo][k])
+        _check_hyper(k, v, DEFAULTS[cfg.algo][k], cfg.algo)
+    # Sizes within their ranges may still not fit together: refused before SB3 allocates.
+    memory.check_train(cfg.algo, {**DEFAULTS[cfg.algo], **cfg.overrides}, cfg.n_envs)
 
 
 #: Hyperparameters that may be 0; every other integer one is a count of at least 1.
@@ -166,12 +190,18 @@ _MAY_BE_ZERO = ("learning_starts",)
 _FRACTIONS = ("gamma", "gae_lambda", "tau", "action_noise_std")
 
 
-def _check_hyper(key: str, value: Any, default: Any) -> None:
+#: At most this many hidden layers in ``policy_kwargs.net_arch``.
+MAX_LAYERS = 64
+
+
+def _check_hyper(key: str, value: Any, default: Any, algo: str) -> None:
     """A ``--hyper`` value of the kind and range of its default, so that SB3's own
     asserts (``n_steps=0``) never reach the user (docs/harness.md, Guarantees)."""
     if isinstance(default, dict):
         if not isinstance(value, dict):
             raise HarnessError(f"--hyper {key} must be a JSON object, got {json.dumps(value)}")
+        if "net_arch" in value:
+            _check_net_arch(value["net_arch"], algo)
         return
     if key == "ent_coef" and value == "auto":
         return
@@ -184,6 +214,22 @@ def _check_hyper(key: str, value: Any, default: Any) -> None:
     if not is_finite_number(value) or not 0 <= value <= hi or (key == "learning_rate" and value == 0):
         raise HarnessError(
             f"--hyper {key} must be a number in [0, {hi:g}] (learning_rate > 0), got {json.dumps(value)}"
+        )
+
+
+def _check_net_arch(arch: Any, algo: str) -> None:
+    """``policy_kwargs.net_arch``: a list of hidden widths, or SB3's object of them
+    (``pi`` and ``vf`` for PPO, ``pi`` and ``qf`` for SAC and TD3)."""
+    keys = ("pi", "vf") if algo == "ppo" else ("pi", "qf")
+    lists = list(arch.values()) if isinstance(arch, dict) else [arch]
+    ok = not isinstance(arch, dict) or (bool(arch) and set(arch) <= set(keys))
+    for widths in lists:
+        ok = ok and isinstance(widths, list) and len(widths) <= MAX_LAYERS
+        ok = ok and all(not isinstance(w, bool) and isinstance(w, int) and 1 <= w <= 2**31 - 1 for w in widths)
+    if not ok:
+        raise HarnessError(
+            f"--hyper policy_kwargs.net_arch must be a list of at most {MAX_LAYERS} integers in [1, 2^31 - 1] "
+            f"(or an object of such lists under {' and '.join(keys)}), got {json.dumps(arch)[:80]}"
         )
 
 
@@ -295,6 +341,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> dict[str, Any]:
     a run); without it, such a checkpoint is refused rather than overwritten."""
     check(cfg)
     out = Path(cfg.out)
+    # Before any work: a file of the user's in `out` is never overwritten (the command
+    # holds the lock; a library caller gets the same refusal).
+    OWNER(out)
+    adopt(out, OWNER.family)
     saved = checkpoint.read(out, checkpoint.key(cfg)) if resume else None
     if not resume and (out / checkpoint.FILE).exists():
         raise HarnessError(
@@ -310,15 +360,16 @@ def train(cfg: TrainConfig, resume: bool = False) -> dict[str, Any]:
     }
     learnt = _learn(cfg, run, out, saved)
     doc = _document(cfg, run, learnt, baseline)
-    atomic_write(out / "train.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    atomic_write(out / "learning_curve.csv", curve_csv(learnt.curve, run.eval_scenarios))
+    files: dict[str, str | bytes] = dict(learnt.files)
+    files["train.json"] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    files["learning_curve.csv"] = curve_csv(learnt.curve, run.eval_scenarios)
     try:
-        png = curve_png(learnt.curve, run.eval_scenarios, baseline, cfg.algo.upper())
-        atomic_write(out / "learning_curve.png", png)
+        files["learning_curve.png"] = curve_png(learnt.curve, run.eval_scenarios, baseline, cfg.algo.upper())
     except ImportError:
         pass
-    # Last: a run killed before here can still be resumed.
-    (out / checkpoint.FILE).unlink(missing_ok=True)
+    # All at once, with their manifest; the checkpoint goes with the old contents, so
+    # a run killed before here can still be resumed (bench/output.py, publish).
+    publish(out, files, OWNER)
     return doc
 
 
@@ -369,6 +420,13 @@ def _setup(cfg: TrainConfig, out: Path) -> _Run:
     except (AssertionError, ValueError, TypeError) as e:
         # SB3 checks combinations (batch_size against n_steps x n_envs) with asserts.
         raise HarnessError(f"{cfg.algo} refused the hyperparameters: {describe(e)}") from None
+    except (MemoryError, RuntimeError) as e:
+        # Past the estimate of bench/memory.py (a machine short of free memory): torch's
+        # allocation error or numpy's MemoryError, as one line.
+        raise HarnessError(
+            f"{cfg.algo} could not allocate its model with these sizes (buffer_size, n_steps, "
+            f"batch_size, policy_kwargs.net_arch, --n-envs): {describe(e)[:200]}"
+        ) from None
     train_seeds = list(range(cfg.seed, cfg.seed + cfg.n_envs))
     return _Run(named, eval_scenarios, spec, venv, model, hyper, lost_hop_cost, train_seeds)
 
@@ -383,14 +441,16 @@ class _Learnt:
     load_start: tuple[float, float, float]
     load_end: tuple[float, float, float]
     resumed_at: list[int]
+    #: ``actor.npz`` and ``model.zip``, the kept actor and model.
+    files: dict[str, bytes]
 
 
-def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path) -> tuple[Any, ...]:
-    """The training loop's state at its start: fresh, or `saved`'s (whose model and
-    env then replace `run`'s, and whose kept files go to `tmp`)."""
+def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path, out: Path) -> tuple[Any, ...]:
+    """The training loop's state at its start: fresh, or `saved`'s (read from `out`;
+    its model and env then replace `run`'s, and its kept files go to `tmp`)."""
     if saved is None:
         return [], {"mean_cm": math.inf}, [0.0], os.getloadavg(), [], 0.0
-    run.model, run.venv = checkpoint.restore(saved, run, tmp)
+    run.model, run.venv = checkpoint.restore(saved, run, tmp, out / checkpoint.FILE)
     st = saved.state
     best = st["best"]
     if "path" in best:
@@ -401,7 +461,8 @@ def _start(run: _Run, saved: checkpoint.Saved | None, tmp: Path) -> tuple[Any, .
 
 def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | None = None) -> _Learnt:
     """Learns for ``cfg.timesteps``, evaluating every ``cfg.eval_every`` steps, and
-    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip``. After
+    keeps the best (or last) evaluated actor as ``actor.npz`` and ``model.zip`` (their
+    bytes in ``files``; ``train`` publishes them). After
     each evaluation, at the start of the next rollout (where SB3's state is whole: the
     last update done, every transition stored), writes ``checkpoint.FILE`` into `out`;
     `saved` is such a checkpoint to continue from."""
@@ -413,7 +474,7 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | Non
     # The kept actor and model live outside `out` until the run ends (the checkpoint
     # carries them), so that a killed run leaves no folder there.
     tmp = Path(tempfile.mkdtemp(prefix="hopper-train-"))
-    curve, best, eval_time, load_start, resumed_at, elapsed = _start(run, saved, tmp)
+    curve, best, eval_time, load_start, resumed_at, elapsed = _start(run, saved, tmp, out)
     model, venv = run.model, run.venv
     t0 = time.monotonic() - elapsed
 
@@ -481,13 +542,13 @@ def _learn(cfg: TrainConfig, run: _Run, out: Path, saved: checkpoint.Saved | Non
         # The kept actor, its header naming every seed that shaped it (selection included).
         kept = learned.load(best["path"])
         extra = {**header_extra(best["timesteps"]), "train_seeds": final_seeds}
-        learned.save(out / "actor.npz", {**kept.header, **extra}, _weights(best["path"]))
-        atomic_write(out / "model.zip", (tmp / "best_model.zip").read_bytes())
+        learned.save(tmp / "actor.npz", {**kept.header, **extra}, _weights(best["path"]))
+        files = {"actor.npz": (tmp / "actor.npz").read_bytes(), "model.zip": (tmp / "best_model.zip").read_bytes()}
     finally:
         bar.close()
         venv.close()
         shutil.rmtree(tmp, ignore_errors=True)
-    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end, resumed_at)
+    return _Learnt(curve, best, final_seeds, wall, eval_time[0], load_start, load_end, resumed_at, files)
 
 
 def _document(cfg: TrainConfig, run: _Run, learnt: _Learnt, baseline: dict[str, Any]) -> dict[str, Any]:
