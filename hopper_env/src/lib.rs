@@ -14,6 +14,7 @@
 pub const PLANT_VERSION: u32 = 4;
 
 pub mod action;
+pub mod draws;
 pub mod dynamics;
 pub mod env;
 pub mod error;

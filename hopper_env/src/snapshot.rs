@@ -9,8 +9,8 @@ use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::draws::draw_episode;
 use crate::dynamics::{FAST_COMPONENTS, STATE_NAMES};
-use crate::env::draw_episode;
 use crate::error::check_range;
 use crate::error::HopperError;
 use crate::integrator::{ERR_OLD_INITIAL, H_FLOOR};

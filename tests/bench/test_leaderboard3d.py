@@ -20,8 +20,10 @@ def test_3d_scenarios_form_a_section_with_the_policies_that_run_there(tmp_path: 
     sec = doc["section_3d"]
     assert sec["scenarios"] == ["turn_3d", "push_recovery_3d"]
     assert sec["not_on_3d"] == ["oracle_lookahead"]
-    ranked = [r["policy"] for r in sec["ranking"]]
-    assert ranked[0] == "oracle" and set(ranked) == {"oracle", "exact_td_1d", "paper_1d"}
+    ranked = [(r["track"], r["rank"], r["policy"]) for r in sec["ranking"]]
+    # The oracle reads the simulator: rank 1 of the privileged track, after the others.
+    assert ranked[-1] == ("privileged", 1, "oracle")
+    assert {p for t, _, p in ranked if t == "observation"} == {"exact_td_1d", "paper_1d"}
     assert all(len(c["seeds"]) == 5 and c["ci95_cm"][0] <= c["score_cm"] <= c["ci95_cm"][1] for c in sec["cells"])
     md = (out / "leaderboard.md").read_text()
     assert "## The 3-D plant" in md and "`oracle_lookahead`" in md.split("## The 3-D plant", 1)[1]

@@ -91,7 +91,7 @@ def test_the_wheel_installs_and_runs_without_rust(minor: str, wheel: Path, tmp_p
     score = subprocess.run(
         [bench, "score", "--scenario", "vertical_short", "--policy", "oracle", "--max-abs-error-cm", "0.05"], **run
     )
-    assert score.stdout.startswith("PASS: oracle on vertical_short"), score.stdout
+    assert score.stdout.startswith("PASS: oracle (privileged: sees the simulator) on vertical_short"), score.stdout
     if not full:
         return
     subprocess.run([bench, "reproduce", "--out", "paper", "--quiet"], **run)
