@@ -17,9 +17,10 @@ survive every variant.
   ``EXTRA_POLICIES``, the ones ``results/leaderboard/leaderboard.md`` was made with), its
   scenarios and seeds, scored and ranked by ``hopper_env.bench.leaderboard``.
 
-    python -m research.plant_sensitivity --out results/paper/plant_sensitivity
+    PYTHONPATH=python/examples python -m research.plant_sensitivity --out results/paper/plant_sensitivity
 
-writes ``<out>.md`` and ``<out>.json``; progress on stderr. Every number in them is a
+(``PYTHONPATH`` for ``EXTRA_POLICIES``, as for the leaderboard's command) writes
+``<out>.md`` and ``<out>.json``; progress on stderr. Every number in them is a
 metric of these runs. The whole leaderboard is flown under each variant (4 x 19
 policies x 6 scenarios x 10 seeds, plus 150 reading runs): measured 5-8 min wall, 3.1-3.6
 CPU-minutes, with ``--workers 2`` under ``nice -n 5`` on the 2-core machine shared at
@@ -29,6 +30,7 @@ load 4-5, so no subset of seeds is needed.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import itertools
 import json
 import sys
@@ -55,12 +57,9 @@ from hopper_env.bench.reports import fmt
 from hopper_env.bench.seeds import seeds_text
 from hopper_env.scenarios import load_scenario, merge_overrides
 
-ROOT = Path(__file__).resolve().parent.parent
-
 #: Policies the committed leaderboard adds to the shipped set (its command's
-#: ``--policy``; importable with python/examples on the path).
+#: ``--policy``; importable with ``PYTHONPATH=python/examples``).
 EXTRA_POLICIES = ("apex_feedback:ApexFeedback",)
-EXAMPLES = ROOT / "python" / "examples"
 
 #: The speed-loop variants: name -> (control overrides, what it is). None is the
 #: plant's current defaults; "decoupled" keeps the default k_v_att.
@@ -214,8 +213,6 @@ def run_all(
 ) -> dict[str, Any]:
     """The runs: per variant, `policies` x `scenarios` x `seeds` (nominal models); per
     plant reading, `table_policies` on each of `bases` (models told the plant, seed 0)."""
-    if str(EXAMPLES) not in sys.path:
-        sys.path.insert(0, str(EXAMPLES))  # the workers fork and inherit it
     by_variant: dict[str, list[RunResult]] = {}
     for v, (control, _) in variants.items():
         log(f"variant {v}: {len(policies)} policies x {len(scenarios)} scenarios x {len(seeds)} seeds")
@@ -561,8 +558,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     a = ap.parse_args(argv)
+    missing = [p for p in EXTRA_POLICIES if importlib.util.find_spec(p.partition(":")[0]) is None]
+    if missing:
+        print(f"cannot import {', '.join(missing)}: run with PYTHONPATH=python/examples", file=sys.stderr)
+        return 2
     check_claims(table_iv_policies())
-    cmd = "python -m research.plant_sensitivity --out " + a.out + (f" --workers {a.workers}" if a.workers != 2 else "")
+    cmd = "PYTHONPATH=python/examples python -m research.plant_sensitivity --out " + a.out
+    cmd += f" --workers {a.workers}" if a.workers != 2 else ""
     report(
         Path(a.out),
         cmd,
