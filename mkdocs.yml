@@ -5,8 +5,9 @@
 # reference comes from the docstrings (mkdocstrings).
 site_name: hopper_env
 site_description: A Gymnasium environment of a planar pneumatic one-legged hopper (Harbick & Sukhatme, ICRA 2002)
-# Links to files outside docs/ (README.md, results/, sources) point here (the hooks).
-repo_url: https://example.invalid/hopper_env
+# No repo_url: the project has no published repository address, so the header links to
+# none, and links to files outside docs/ (README.md, results/, sources) name the file's
+# path instead of linking to it (the hooks; a repo_url here would make them links).
 docs_dir: docs
 site_dir: site
 # The hook script lives outside docs/ so that it is not published as a page's file.

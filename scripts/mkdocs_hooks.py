@@ -6,9 +6,11 @@
   layout (the sections and tables of the `PneumaticHopperEnv` docstring, which
   tests/env/test_schema.py checks, a rendered frame, the leaderboard's top rows).
 - Links to files outside docs/ (README.md, results/, source files) point to the file in
-  the repository (`repo_url`), after checking that the file exists: a link to a missing
-  file fails `mkdocs build --strict` like a broken link inside the site, which MkDocs
-  itself checks.
+  the repository when mkdocs.yml gives its `repo_url`; without one (the project has no
+  published repository address) such a link becomes its text and the file's path in the
+  repository, with no link. Either way the file must exist: a link to a missing file
+  fails `mkdocs build --strict` like a broken link inside the site, which MkDocs itself
+  checks.
 """
 
 from __future__ import annotations
@@ -200,12 +202,13 @@ def env_card(env_id: str, version: int, image: str, scenario: str = "vertical_sh
 
 # ---- Links to files outside docs/ ----------------------------------------------------
 
-LINK = re.compile(r"(\]\()([^)\s#]+)(#[^)\s]*)?(\))")
+LINK = re.compile(r"(!?\[[^\[\]]*\])\(([^)\s#]+)(#[^)\s]*)?\)")
 
 
 def outside_links(markdown: str, page_src: str, docs_dir: Path, repo_url: str) -> tuple[str, list[str]]:
-    """The page with its relative links to files outside docs/ pointed at the repository,
-    and the links whose file does not exist."""
+    """The page with its relative links to files outside docs/ pointed at the repository
+    (`repo_url`), or without one made plain text naming the file's path, and the links
+    whose file does not exist."""
     missing: list[str] = []
     base = (docs_dir / page_src).parent
 
@@ -227,8 +230,11 @@ def outside_links(markdown: str, page_src: str, docs_dir: Path, repo_url: str) -
         if not resolved.exists():
             missing.append(target)
             return m.group(0)
+        if not repo_url:
+            text = m.group(1).removeprefix("!")[1:-1]
+            return f"`{rel}`" if text.strip("`") == str(rel) else f"{text} (`{rel}`)"
         kind = "tree" if resolved.is_dir() else "blob"
-        return f"{m.group(1)}{repo_url.rstrip('/')}/{kind}/main/{rel}{m.group(3) or ''}{m.group(4)}"
+        return f"{m.group(1)}({repo_url.rstrip('/')}/{kind}/main/{rel}{m.group(3) or ''})"
 
     # Not inside code: fenced blocks are left as they are.
     pieces = re.split(r"(^```.*?^```)", markdown, flags=re.M | re.S)

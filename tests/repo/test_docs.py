@@ -5,6 +5,7 @@ environment cards from the docstring tables test_schema.py checks, the API refer
 from __future__ import annotations
 
 import importlib.util
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -81,6 +82,17 @@ def test_links_outside_docs_point_to_the_repository_and_missing_files_are_report
     assert "(https://example.invalid/hopper_env/blob/main/results/perf/perf.md)" in text
     assert "(model.md#apex)" in text and "(https://example.org/x)" in text and "[code](../nope.md)" in text
     assert missing == ["../no_such_file.md"]
+
+
+def test_without_a_repo_url_links_outside_docs_name_the_file_and_link_nowhere() -> None:
+    # mkdocs.yml has no repo_url (no published repository address): no placeholder link.
+    hooks = _hooks()
+    md = "[readme](../README.md#set-up) [the\ntable](../results/perf/perf.md) [in](model.md#apex) [gone](../nope.md)\n"
+    text, missing = hooks.outside_links(md, "install.md", REPO / "docs", "")
+    assert text == "readme (`README.md`) the\ntable (`results/perf/perf.md`) [in](model.md#apex) [gone](../nope.md)\n"
+    assert missing == ["../nope.md"]
+    assert hooks.outside_links("[`README.md`](../README.md)", "install.md", REPO / "docs", "")[0] == "`README.md`"
+    assert not re.search(r"^repo_(url|name):", (REPO / "mkdocs.yml").read_text(), flags=re.M)
 
 
 def test_the_3d_id_has_a_card_with_its_observation_table_and_the_3d_board(site: Path) -> None:
