@@ -110,7 +110,8 @@ class BaselinePolicy:
 
 class OraclePolicy:
     """Finds, on a copy of the environment's simulator, the setting whose next apex is
-    the target (to ``tol`` metres). An upper bound, not a realisable controller."""
+    the target (to ``tol`` metres). A reference on the true simulator, not a realisable
+    controller, and not an upper bound: it looks one hop ahead (docs/baselines.md, oracle)."""
 
     needs_env = True
     name = "oracle"
@@ -139,7 +140,8 @@ class OracleLookaheadPolicy:
     """At each apex, tries candidate settings for this hop, scores each over the next
     ``horizon`` hops (this one, then the greedy oracle) on copies of the true simulator,
     and takes the cheapest; ties go to the greedy oracle's setting (docs/baselines.md,
-    oracle_lookahead). An upper bound, not a realisable controller."""
+    oracle_lookahead). A reference on the true simulator, not a realisable controller,
+    and one planner's result, not an upper bound."""
 
     needs_env = True
     name = "oracle_lookahead"
