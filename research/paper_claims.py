@@ -36,6 +36,11 @@ SETTLE_HOPS = 5
 #: The bands the docs' sentences name (cm): the oscillation and the settled accuracy.
 BANDS_CM = (0.1, 1.0, 2.0)
 LATERAL = tuple(name for name, _ in TABLE_IV_SCENARIOS)
+#: The paper's one figure at the top speed: the leg sweeps "approximately +-15 degrees"
+#: during stance (Section III), and the tolerance this report reads "approximately" as:
+#: a mean angle at touch-down (lift-off) within 10 % of +15 (-15) deg.
+PAPER_SWEEP_DEG = 15.0
+SWEEP_TOL_DEG = 1.5
 VERTICAL = "vertical"
 
 
@@ -71,6 +76,55 @@ def fractions(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
 
 def profile(name: str) -> list[dict[str, Any]]:
     return [{"hops": s["hops"], "y_d": s.get("y_d")} for s in load_scenario(name)["profile"]]
+
+
+def sweep_check(top: dict[str, Any]) -> dict[str, Any]:
+    """The measured sweep against the paper's +-`PAPER_SWEEP_DEG` to `SWEEP_TOL_DEG`: per
+    run (``scenario/policy``), whether the mean angle at touch-down is within the
+    tolerance of +15 deg and the one at lift-off of -15 deg; the same for the medians
+    over the runs."""
+
+    def within(td: float, lo: float) -> bool:
+        return abs(td - PAPER_SWEEP_DEG) <= SWEEP_TOL_DEG and abs(lo + PAPER_SWEEP_DEG) <= SWEEP_TOL_DEG
+
+    td = [v["theta_td_deg"] for v in top.values()]
+    lo = [v["theta_lo_deg"] for v in top.values()]
+    return {
+        "paper_deg": PAPER_SWEEP_DEG,
+        "tol_deg": SWEEP_TOL_DEG,
+        "median_td_within": abs(float(np.median(td)) - PAPER_SWEEP_DEG) <= SWEEP_TOL_DEG,
+        "median_lo_within": abs(float(np.median(lo)) + PAPER_SWEEP_DEG) <= SWEEP_TOL_DEG,
+        "within": [k for k, v in top.items() if within(v["theta_td_deg"], v["theta_lo_deg"])],
+        "outside": [k for k, v in top.items() if not within(v["theta_td_deg"], v["theta_lo_deg"])],
+    }
+
+
+def sweep_sentence(top: dict[str, Any], check: dict[str, Any]) -> str:
+    """The comparison with the paper's figure, as the data give it: agreement is stated
+    only for what is within the tolerance."""
+    n = len(top)
+    head = f"Against the paper's +-{check['paper_deg']:g} deg, to {check['tol_deg']:g} deg (10 %): "
+    ends = {"touch-down": check["median_td_within"], "lift-off": check["median_lo_within"]}
+    if all(ends.values()):
+        verdict = "the medians over the runs agree with it at touch-down and at lift-off"
+    elif any(ends.values()):
+        ok = next(k for k, v in ends.items() if v)
+        bad = next(k for k, v in ends.items() if not v)
+        verdict = f"the median over the runs agrees with it at {ok}, not at {bad}"
+    else:
+        verdict = "the medians over the runs do not agree with it at either end"
+    out = check["outside"]
+    if not out:
+        return head + verdict + f", and so does every run ({n} of {n}) at both ends."
+    pols = sorted({k.split("/", 1)[1] for k in out})
+    td = [top[k]["theta_td_deg"] for k in out]
+    lo = [top[k]["theta_lo_deg"] for k in out]
+    return (
+        head + verdict + f"; {len(check['within'])} of {n} runs are within it at both ends, the other {len(out)} "
+        f"are not (touch-down {min(td):+.1f} to {max(td):+.1f} deg, lift-off {min(lo):+.1f} to {max(lo):+.1f}): "
+        + ", ".join(f"`{p}`" for p in pols)
+        + "."
+    )
 
 
 def measure(csv_dir: Path) -> dict[str, Any]:
@@ -109,7 +163,13 @@ def measure(csv_dir: Path) -> dict[str, Any]:
             vmax = max(r["target_speed"] for r in rows)
             held_bias[sc] = float(np.mean([100.0 * r["error"] for r in rows if r["target_speed"] == vmax]))
         osc[f"bias_at_top_speed/{pol}"] = held_bias
-    return {"top_speed": top, "speed": speed, "settled": osc, "vertical_profile": profile(VERTICAL)}
+    return {
+        "top_speed": top,
+        "sweep_vs_paper": sweep_check(top),
+        "speed": speed,
+        "settled": osc,
+        "vertical_profile": profile(VERTICAL),
+    }
 
 
 def _pct(x: float) -> str:
@@ -152,12 +212,13 @@ def markdown(doc: dict[str, Any]) -> str:
         "",
         "The paper gives no top speed; the lateral scenarios ramp to "
         f"{', '.join(f'{v:.1f}' for v in sorted(vmax))} m/s, "
-        "this project's choice. It agrees with the one figure the paper gives: the leg sweeps "
+        "this project's choice, checked against the one figure the paper gives: the leg sweeps "
         '"approximately +-15 degrees" during stance "at the top lateral velocities studied" (Section III). '
         f"Measured, over the hops held at the top speed of every run of {lat} "
         f"that does not fall ({len(top)} runs), the mean angle of the leg from the vertical: at touch-down "
         f"{float(np.median(td)):+.1f} deg (median over the runs; {min(td):+.1f} to {max(td):+.1f}), at lift-off "
-        f"{float(np.median(lo)):+.1f} deg ({min(lo):+.1f} to {max(lo):+.1f}).",
+        f"{float(np.median(lo)):+.1f} deg ({min(lo):+.1f} to {max(lo):+.1f}). "
+        + sweep_sentence(top, m["sweep_vs_paper"]),
         "",
         "## How closely the speed loop holds the ramp",
         "",
