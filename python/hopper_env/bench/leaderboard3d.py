@@ -12,7 +12,7 @@ from typing import Any
 
 from hopper_env.bench import leaderboard as lb
 from hopper_env.bench import paper3d
-from hopper_env.bench.episode import RunResult
+from hopper_env.bench.episode import PRIVILEGED_MARK, RunResult
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.reports import fmt
 
@@ -102,10 +102,17 @@ def markdown(sec: Mapping[str, Any]) -> str:
         "score, ranked by the mean over the 3-D scenarios; no normalized score (its anchor, "
         "`oracle_lookahead`, has no 3-D version).",
         "",
+    ]
+    head = [
         "| rank | policy | overall (cm) | falls | " + " | ".join(scenarios) + " |",
         "|" + "---|" * (4 + len(scenarios)),
     ]
+    lines += head
+    track = lb.TRACKS[0]
     for r in sec["ranking"]:
+        if r.get("track", track) != track:
+            track = r["track"]
+            lines += ["", f"Privileged track ({PRIVILEGED_MARK}), ranked apart:", "", *head]
         cs = [cell[(r["policy"], s)] for s in scenarios]
         vals = [f"{fmt(c['score_cm'])} [{fmt(c['ci95_cm'][0])}, {fmt(c['ci95_cm'][1])}]" for c in cs]
         lines.append(
