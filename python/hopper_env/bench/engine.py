@@ -113,8 +113,15 @@ def iter_results(
     policy is untrusted code (docs/harness.md, The referee and the contestant). The first failure
     ends the iteration with its HarnessError."""
     workers = workers or min(len(jobs), os.cpu_count() or 1)
+    planned = chunks(jobs, workers)
+    if len(planned) == 1 and (early := referee.take_early(planned[0][0])) is not None:
+        # One chunk and a contestant forked at the command's start: this process is the
+        # referee (it never imports user code), with no forkserver to start.
+        policy, chunk = planned[0]
+        yield from referee.fly(chunk, policy, timeout_s, action_mode, model_knows_plant, early)
+        return
     tasks = []
-    for policy, chunk in chunks(jobs, workers):
+    for policy, chunk in planned:
         fn = functools.partial(
             _chunk, policy, chunk, timeout_s=timeout_s, action_mode=action_mode, model_knows_plant=model_knows_plant
         )

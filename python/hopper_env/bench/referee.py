@@ -108,6 +108,9 @@ class Contestant:
         self.proc = proc
         self.conn = conn
         self.spec = spec
+        #: What its policy's load reported, and the ``--action-mode`` flag it was
+        #: loaded with, once loaded (`load`).
+        self.loaded: tuple[protocol.Loaded, str | None] | None = None
 
     @classmethod
     def fork(cls, limits: contestant_side.Limits | None = None) -> Contestant:
@@ -232,6 +235,8 @@ def load(
             raise HarnessError(f"policy {spec}: {e}") from None
         return protocol.Loaded(mode, kw, seeds, getattr(policy, "needs_env", False) is True), None
     c = contestant or Contestant.start(_limits(timeout_s, 1))
+    if c.loaded is not None and c.spec == spec and c.loaded[1] == action_mode:
+        return c.loaded[0], c
     c.spec = spec
     try:
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
@@ -249,7 +254,36 @@ def load(
     except BaseException:
         c.close()
         raise
+    c.loaded = (info, action_mode)
     return info, c
+
+
+#: A contestant forked at a command's start (`start_early`), for a run whose episodes
+#: all fit one chunk: the driver is then its referee, with no forkserver to start.
+_EARLY: list[Contestant] = []
+
+
+def start_early(spec: str) -> None:
+    """Forks a contestant for user policy `spec` now, while this process holds nothing
+    but its modules and its command line; `take_early` hands it to the pre-flight and to
+    a one-chunk run. Nothing for the project's own policies."""
+    if is_trusted(spec) or _EARLY:
+        return
+    c = Contestant.fork()
+    c.spec = spec
+    _EARLY.append(c)
+
+
+def take_early(spec: str) -> Contestant | None:
+    """The early contestant of `spec`, if there is one still unused (it stays for the
+    next taker until `close_early`)."""
+    return next((c for c in _EARLY if c.spec == spec), None)
+
+
+def close_early() -> None:
+    """Ends the early contestant, used or not."""
+    while _EARLY:
+        _EARLY.pop().close()
 
 
 def _check_loaded(info: protocol.Loaded, spec: str, flag: str | None) -> None:
@@ -300,6 +334,8 @@ def fly(
         for p in (contestant, c):
             if p is not None:
                 p.close()
+                if p in _EARLY:
+                    _EARLY.remove(p)
     out = []
     for ep in eps:
         skip = int(json.loads(ep.text).get("skip_hops", 0))

@@ -92,8 +92,13 @@ def preflight(
         what = "--policy sb3:PATH needs stable-baselines3 and torch"
         extras.check_installed(what, "rl", "stable_baselines3", "torch")
         forkserver.preload(SB3_PRELOAD)
+    early = referee.take_early(spec)
     if referee.is_trusted(spec):
         info = _check_policy(spec, action_mode, timeout_s)
+    elif early is not None:
+        # Loaded in the contestant forked at the command's start, which stays for the run.
+        loaded, _ = referee.load(spec, action_mode, timeout_s, early)
+        info = PolicyInfo(loaded.train_seeds, loaded.needs_env)
     else:
         fn = functools.partial(_check_policy, spec, action_mode, timeout_s)
         limit = None if timeout_s is None else timeout_s + worker.GRACE_S

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from hopper_env.bench import referee
 from hopper_env.bench.commands.common import check_out, preflight, warn_clipped
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.escape import printable
@@ -14,6 +15,16 @@ from hopper_env.scenarios import resolve_scenario
 
 
 def main(args: argparse.Namespace) -> int:
+    try:
+        return _main(args)
+    finally:
+        referee.close_early()
+
+
+def _main(args: argparse.Namespace) -> int:
+    if args.engine == "local":
+        # A user policy's contestant, forked before this process reads any scenario.
+        referee.start_early(args.policy)
     resolve_scenario(args.scenario)
     preflight(args.policy, args.action_mode, timeout_s=args.timeout_s)
     jobs = [(args.scenario, args.policy, s) for s in args.seeds]

@@ -9,7 +9,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from hopper_env.bench import compare, reports
+from hopper_env.bench import compare, referee, reports
 from hopper_env.bench.commands.common import check_score_out, preflight, warn_clipped
 from hopper_env.bench.engine import run_many
 from hopper_env.bench.errors import HarnessError
@@ -20,12 +20,21 @@ from hopper_env.scenarios import resolve_scenario
 
 
 def main(args: argparse.Namespace) -> int:
+    try:
+        return _main(args)
+    finally:
+        referee.close_early()
+
+
+def _main(args: argparse.Namespace) -> int:
     limit = args.max_abs_error_cm
     if limit is None and args.baseline is None:
         raise HarnessError("score needs --max-abs-error-cm, --baseline or both")
     if limit is not None and not (math.isfinite(limit) and limit > 0):
         raise HarnessError(f"--max-abs-error-cm must be a positive number, got {limit}")
     compare.check_settings(args.tol_abs_cm, args.tol_rel, args.alpha)
+    # A user policy's contestant, forked before this process reads any scenario.
+    referee.start_early(args.policy)
     preflight(args.policy, args.action_mode, timeout_s=args.timeout_s)
     base = None
     if args.baseline is not None:
