@@ -138,17 +138,29 @@ def _table_md(header: list[str], rows: list[list[str]]) -> str:
 
 
 def leaderboard_rows(spatial: bool = False) -> str:
-    """The board's top rows: the planar table, or its 3-D section."""
+    """The board's top rows: the planar table, or its 3-D section; the observation-only
+    track's top rows, then the privileged track's (the policies that read the simulator)."""
     data = json.loads((ROOT / "results/leaderboard/leaderboard.json").read_text(encoding="utf-8"))
     ranking = data["section_3d"]["ranking"] if spatial else data["ranking"]
+    shown = [r for r in ranking if r.get("track", "observation") == "observation"][:LEADERBOARD_ROWS]
+    shown += [r for r in ranking if r.get("track") == "privileged"]
     rows = [
-        [str(r["rank"]), f"`{r['policy']}`", f"{r['overall_score_cm']:.3f}", str(r["falls"]), str(r["clipped_actions"])]
-        for r in ranking[:LEADERBOARD_ROWS]
+        [
+            str(r["rank"]),
+            r.get("track", "observation"),
+            f"`{r['policy']}`",
+            f"{r['overall_score_cm']:.3f}",
+            str(r["falls"]),
+            str(r["clipped_actions"]),
+        ]
+        for r in shown
     ]
-    head = ["rank", "policy", "overall score (cm)", "falls", "clipped actions"]
+    head = ["rank", "track", "policy", "overall score (cm)", "falls", "clipped actions"]
     where = "the 3-D section of the leaderboard" if spatial else "the leaderboard"
     return (
-        f"The top {LEADERBOARD_ROWS} of [{where}](../../results/leaderboard/leaderboard.md)"
+        f"The top {LEADERBOARD_ROWS} observation-only rows and the privileged track (the policies"
+        " that read the simulator, ranked apart)"
+        f" of [{where}](../../results/leaderboard/leaderboard.md)"
         f" (`{data['command']}`, seeds {data['seeds'][0]}-{data['seeds'][-1]}, plant version"
         f" {data['plant_version']}); the tracking score and its cap are defined in [CI scoring](../ci.md).\n\n"
         + _table_md(head, rows)
