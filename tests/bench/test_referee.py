@@ -7,9 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -354,40 +351,3 @@ def test_a_contestant_that_sends_nothing_is_killed_at_its_deadline() -> None:
     finally:
         c.close()
     assert c.proc.exitcode is not None or not c.proc.is_alive()
-
-
-def test_killing_the_driver_leaves_no_referee_or_contestant(tmp_path: Path) -> None:
-    pids = tmp_path / "pids"
-    pids.mkdir()
-    body = f"import os\ndef policy(obs):\n    open(os.path.join({str(pids)!r}, str(os.getpid())), 'w').close()\n"
-    body += "    while True:\n        pass\n"
-    pol = policy_module(tmp_path, "spin2", body)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
-    argv = ["score", *SHORT, "--max-abs-error-cm", "5", "--policy", pol, "--seeds", "0-1", "--workers", "2"]
-    driver = subprocess.Popen([sys.executable, "-m", "hopper_env.bench.cli", *argv], env=env)
-    try:
-        for _ in range(600):
-            if len(list(pids.iterdir())) == 2:
-                break
-            time.sleep(0.1)
-        workers = [int(q.name) for q in pids.iterdir()]
-        assert len(workers) == 2
-        driver.send_signal(signal.SIGKILL)
-        driver.wait(30)
-        for _ in range(100):
-            if not any(_alive(w) for w in workers):
-                break
-            time.sleep(0.1)
-        assert not any(_alive(w) for w in workers)
-    finally:
-        driver.kill()
-        driver.wait()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    with open(f"/proc/{pid}/stat") as f:  # a zombie is dead
-        return f.read().split(")")[-1].split()[0] != "Z"

@@ -32,7 +32,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import dataclasses
-import math
 import os
 import platform
 import resource
@@ -389,8 +388,7 @@ class _State:
             self.envs[i] = env
 
     def _act(self, ids: list[int], obs: Any, states: list[str] | None, hops: list[int]) -> list[float]:
-        from hopper_env.bench.errors import HarnessError
-        from hopper_env.bench.policies import as_setting, describe
+        from hopper_env.bench.episode import ask
 
         out = []
         for k, i in enumerate(ids):
@@ -399,20 +397,6 @@ class _State:
             if states is not None:
                 env = self.envs[i]
                 env.set_state(states[k])
-            try:
-                value = policy(obs[k], env=env) if env is not None else policy(obs[k])
-            except HarnessError:
-                raise
-            except BaseException as e:
-                raise HarnessError(f"policy {self.spec} failed at hop {hops[k]}: {describe(e)}") from None
-            try:
-                action = as_setting(value)
-            except (TypeError, ValueError, OverflowError) as e:
-                raise HarnessError(
-                    f"policy {self.spec} returned {e} at hop {hops[k]}; a policy returns a real number "
-                    "(int, float, numpy scalar or size-1 array)"
-                ) from None
-            if not math.isfinite(action):
-                raise HarnessError(f"policy {self.spec} returned a non-finite setting {action} at hop {hops[k]}")
+            action = ask(policy, self.spec, hops[k], obs[k], env)
             out.append(action)
         return out
