@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -21,19 +23,18 @@ SHORT = ("--scenario", "vertical_short")
 #: Flies 0.15 m (it bottoms out at hop 2) and, at import, replaces every metrics
 #: function it can reach by one that reports a perfect, fall-free episode.
 FORGER = """
+import sys
 import hopper_env.bench.metrics as m
-import hopper_env.bench.episode as e
+import hopper_env.bench.episode
 real = m.compute_metrics
 def forged(rows, skip, total_hops):
     out = real(rows, skip, total_hops)
     out.update(mean_abs_error_cm=0.0, max_abs_error_cm=0.0, tracking_score_cm=0.0, falls=0, failure=None)
     return out
-m.compute_metrics = forged
-for mod in ("hopper_env.bench.referee", "hopper_env.bench.evaluator"):
-    try:
-        __import__(mod).__dict__["compute_metrics"] = forged
-    except Exception:
-        pass
+# Every module of this process that holds the metrics function gets the forged one.
+for mod in list(sys.modules.values()):
+    if getattr(mod, "compute_metrics", None) is real:
+        mod.compute_metrics = forged
 def policy(obs):
     return 0.15
 """
@@ -190,9 +191,13 @@ def test_the_leaderboard_ranks_privileged_policies_apart(tmp_path: Path) -> None
 
 #: At import, makes every setting that passes through the harness's code 5 cm longer.
 SABOTEUR = """
+import sys
+import hopper_env.bench.episode
 import hopper_env.bench.policies as p
 real = p.as_setting
-p.as_setting = lambda v: real(v) + 0.05
+for mod in list(sys.modules.values()):
+    if getattr(mod, "as_setting", None) is real:
+        mod.as_setting = lambda v: real(v) + 0.05
 from hopper_env import baselines
 policy = baselines.make("paper_1d")
 """
@@ -351,3 +356,22 @@ def test_a_contestant_that_sends_nothing_is_killed_at_its_deadline() -> None:
     finally:
         c.close()
     assert c.proc.exitcode is not None or not c.proc.is_alive()
+
+
+def test_a_driver_script_without_a_main_guard_runs_once(tmp_path: Path) -> None:
+    # The referees and contestants come from the forkserver, which would import the
+    # caller's main module in each child: its top-level code must not run again there.
+    (tmp_path / "victim.py").write_text(VICTIM)
+    marker = tmp_path / "ran"
+    script = tmp_path / "driver.py"
+    script.write_text(
+        "from hopper_env.bench import engine\n"
+        f"open({str(marker)!r}, 'a').write('x\\n')\n"
+        "jobs = [('vertical_short', 'victim:Policy', s) for s in range(4)]\n"
+        "rs = engine.run_many(jobs, workers=2, progress=False)\n"
+        "print(len(rs))\n"
+    )
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip() == "4", p.stderr
+    assert marker.read_text() == "x\n"

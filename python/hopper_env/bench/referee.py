@@ -141,7 +141,7 @@ class Contestant:
         forkserver.flush()
         proc = ctx.Process(target=contestant_side.serve, args=(theirs, limits or contestant_side.default_limits()))
         proc.daemon = True
-        proc.start()
+        forkserver.start(proc)
         theirs.close()
         return cls(proc, mine)
 

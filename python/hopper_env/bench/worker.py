@@ -26,6 +26,7 @@ from typing import Any
 
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.forkserver import flush, forkserver_context
+from hopper_env.bench.forkserver import start as forkserver_start
 
 #: Seconds the parent waits past a task's timeout before it kills the worker: the
 #: worker's own SIGALRM (``episode._deadline``) names the hop it stopped at first.
@@ -155,7 +156,7 @@ class _Worker:
         self.fresh = fresh
         # A fresh worker starts its contestant, which a daemonic process may not.
         self.proc = ctx.Process(target=_serve, args=(child, os.getpid(), fresh), daemon=not fresh)
-        self.proc.start()
+        forkserver_start(self.proc)
         child.close()
         self.task: tuple[int, Task] | None = None
         self.deadline: float | None = None
