@@ -1,11 +1,14 @@
 //! Persistent worker threads for the vector environment (docs/performance.md, Vector
 //! environment). On the virtual machines this benchmark runs on, starting a thread and
-//! joining it costs about 0.1 ms, and waking a parked one about as much: at 64
-//! sub-environments that is a quarter of a 2-thread step. A worker that stays alive and
-//! spins for a short while after each job takes the next one at once; past that while
-//! it parks, so an idle vector environment costs no CPU. Hand-written because the
-//! project's dependencies have no thread pool (rayon is not among them), and a job here
-//! is always one closure per worker per step.
+//! joining it costs about 0.1 ms, and waking a parked one about as much, so the workers
+//! stay alive from step to step. Nothing here waits for a thread that has not started
+//! its job: the submitter takes back a job no worker has begun (`collect` runs it on the
+//! calling thread), so a worker the scheduler has not run, because another process
+//! holds its core, delays nobody. Waits block: a worker spins only briefly for its next
+//! job before it parks, and `collect` spins briefly for a started job before it sleeps
+//! on a condition variable, so a thread that waits gives its core to the one it waits
+//! for. Hand-written because the project's dependencies have no thread pool (rayon is
+//! not among them), and a job here is always one closure per worker per step.
 
 use std::collections::VecDeque;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -15,13 +18,19 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// How long a worker spins for its next job before it parks: longer than the Python
-/// side of a vector step (tens of microseconds), far shorter than a step.
-const SPIN: Duration = Duration::from_micros(500);
+/// side of a vector step (tens of microseconds), short enough that a spinning worker
+/// takes little from a caller that shares its core.
+const SPIN: Duration = Duration::from_micros(SPIN_US);
+const SPIN_US: u64 = 100;
+/// How long `collect` spins for a started job before it sleeps: about one hop, the
+/// most a worker still holds once the queues are empty.
+const COLLECT_SPIN: Duration = Duration::from_micros(50);
 
 const IDLE: u8 = 0;
 const READY: u8 = 1;
-const DONE: u8 = 2;
-const EXIT: u8 = 3;
+const RUNNING: u8 = 2;
+const DONE: u8 = 3;
+const EXIT: u8 = 4;
 
 type Job<T> = Box<dyn FnOnce() -> T + Send>;
 
@@ -31,7 +40,23 @@ struct Shared<T> {
     /// The job's result, or None when the job panicked.
     result: Mutex<Option<Option<T>>>,
     park: Mutex<()>,
+    /// Signalled when a job is submitted (or the worker is to exit).
     wake: Condvar,
+    /// Signalled when a job is done.
+    done: Condvar,
+}
+
+impl<T> Shared<T> {
+    fn new() -> Self {
+        Self {
+            state: AtomicU8::new(IDLE),
+            job: Mutex::new(None),
+            result: Mutex::new(None),
+            park: Mutex::new(()),
+            wake: Condvar::new(),
+            done: Condvar::new(),
+        }
+    }
 }
 
 struct Worker<T> {
@@ -52,11 +77,27 @@ impl<T: Send + 'static> Default for WorkerPool<T> {
     }
 }
 
+fn run<T>(job: Option<Job<T>>) -> Option<T> {
+    job.and_then(|job| catch_unwind(AssertUnwindSafe(job)).ok())
+}
+
 fn work_loop<T: Send + 'static>(shared: Arc<Shared<T>>) {
     loop {
         let start = Instant::now();
-        let mut state = shared.state.load(Ordering::Acquire);
-        while state != READY && state != EXIT {
+        loop {
+            let state = shared.state.load(Ordering::Acquire);
+            if state == EXIT {
+                return;
+            }
+            // The submitter may take the job back at any moment before this succeeds.
+            if state == READY
+                && shared
+                    .state
+                    .compare_exchange(READY, RUNNING, Ordering::AcqRel, Ordering::Acquire)
+                    .is_ok()
+            {
+                break;
+            }
             if start.elapsed() < SPIN {
                 std::hint::spin_loop();
             } else {
@@ -71,15 +112,13 @@ fn work_loop<T: Send + 'static>(shared: Arc<Shared<T>>) {
                     })
                     .unwrap_or_else(|e| e.into_inner());
             }
-            state = shared.state.load(Ordering::Acquire);
-        }
-        if state == EXIT {
-            return;
         }
         let job = shared.job.lock().unwrap_or_else(|e| e.into_inner()).take();
-        let out = job.and_then(|job| catch_unwind(AssertUnwindSafe(job)).ok());
+        let out = run(job);
         *shared.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(out);
+        let _guard = shared.park.lock().unwrap_or_else(|e| e.into_inner());
         shared.state.store(DONE, Ordering::Release);
+        shared.done.notify_one();
     }
 }
 
@@ -87,13 +126,7 @@ impl<T: Send + 'static> WorkerPool<T> {
     /// Grows the pool to `n` workers; false when a thread could not be started.
     pub fn ensure(&mut self, n: usize) -> bool {
         while self.workers.len() < n {
-            let shared = Arc::new(Shared {
-                state: AtomicU8::new(IDLE),
-                job: Mutex::new(None),
-                result: Mutex::new(None),
-                park: Mutex::new(()),
-                wake: Condvar::new(),
-            });
+            let shared = Arc::new(Shared::new());
             let theirs = Arc::clone(&shared);
             match std::thread::Builder::new()
                 .name("hopper-vec-env".into())
@@ -119,16 +152,30 @@ impl<T: Send + 'static> WorkerPool<T> {
         shared.wake.notify_one();
     }
 
-    /// Waits for worker `i`'s job; None when it panicked.
+    /// Worker `i`'s job's result; None when it panicked. A job the worker has not
+    /// started is taken back and run here, on the calling thread, so that the caller
+    /// never waits for a worker the scheduler has not run.
     pub fn collect(&self, i: usize) -> Option<T> {
         let shared = &self.workers[i].shared;
+        if shared
+            .state
+            .compare_exchange(READY, IDLE, Ordering::AcqRel, Ordering::Acquire)
+            .is_ok()
+        {
+            let job = shared.job.lock().unwrap_or_else(|e| e.into_inner()).take();
+            return run(job);
+        }
         let start = Instant::now();
-        while shared.state.load(Ordering::Acquire) != DONE {
-            if start.elapsed() < SPIN {
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
-            }
+        while shared.state.load(Ordering::Acquire) != DONE && start.elapsed() < COLLECT_SPIN {
+            std::hint::spin_loop();
+        }
+        if shared.state.load(Ordering::Acquire) != DONE {
+            let guard = shared.park.lock().unwrap_or_else(|e| e.into_inner());
+            // DONE is stored under this lock, so no notification is lost.
+            let _guard = shared
+                .done
+                .wait_while(guard, |_| shared.state.load(Ordering::Acquire) != DONE)
+                .unwrap_or_else(|e| e.into_inner());
         }
         let out = shared
             .result
@@ -247,6 +294,44 @@ mod tests {
         assert_eq!(q.take(0), Some(1));
         assert_eq!(q.take(0), None);
         assert_eq!(q.take(1), None);
+    }
+
+    #[test]
+    fn a_job_its_worker_never_starts_runs_on_the_caller() {
+        // A worker the scheduler never runs: its state with no thread behind it.
+        let pool: WorkerPool<std::thread::ThreadId> = WorkerPool {
+            workers: vec![Worker {
+                shared: Arc::new(Shared::new()),
+                handle: None,
+            }],
+        };
+        for _ in 0..2 {
+            pool.submit(0, Box::new(|| std::thread::current().id()));
+            assert_eq!(pool.collect(0), Some(std::thread::current().id()));
+        }
+    }
+
+    #[test]
+    fn collect_sleeps_until_a_started_job_is_done() {
+        let mut pool: WorkerPool<(u32, std::thread::ThreadId)> = WorkerPool::default();
+        assert!(pool.ensure(1));
+        let (tx, rx) = std::sync::mpsc::channel::<u32>();
+        pool.submit(
+            0,
+            Box::new(move || (rx.recv().unwrap_or(0), std::thread::current().id())),
+        );
+        while pool.workers[0].shared.state.load(Ordering::Acquire) != RUNNING {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let sender = std::thread::spawn(move || {
+            // Far past COLLECT_SPIN, so collect has gone to sleep by then.
+            std::thread::sleep(Duration::from_millis(20));
+            tx.send(7).unwrap();
+        });
+        let (got, on) = pool.collect(0).unwrap();
+        sender.join().unwrap();
+        assert_eq!(got, 7);
+        assert_ne!(on, std::thread::current().id());
     }
 
     #[test]
