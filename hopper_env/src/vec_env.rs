@@ -267,8 +267,17 @@ pub struct VecJson<S> {
     pub pending_reset: Vec<bool>,
 }
 
+/// The thread count `threads = 0` stands for: one per core this process may use, not
+/// per core of the machine. `available_parallelism` gives, on Linux, the CPUs of the
+/// process's affinity mask (`sched_getaffinity`, as `taskset` or a container's cpuset
+/// set it), capped by a cgroup v1 or v2 CPU quota (quota over period, at least 1);
+/// elsewhere the cores the system reports. 1 when it cannot tell.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 impl<M: VecMember> VecEnv<M> {
-    /// `num_envs` copies of `proto`; `threads = 0` uses every core.
+    /// `num_envs` copies of `proto`; `threads = 0` uses [`default_threads`].
     pub(crate) fn build(
         proto: &M,
         num_envs: usize,
@@ -295,7 +304,7 @@ impl<M: VecMember> VecEnv<M> {
             });
         }
         let threads = if threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
+            default_threads()
         } else {
             threads
         }
@@ -558,7 +567,7 @@ impl<M: VecMember> VecEnv<M> {
 }
 
 impl VecEnv<HopperEnv> {
-    /// `num_envs` copies of `proto`; `threads = 0` uses every core; `record_path`
+    /// `num_envs` copies of `proto`; `threads = 0` uses [`default_threads`]; `record_path`
     /// keeps each sub-environment's last hop path.
     pub fn new(
         proto: &HopperEnv,
@@ -615,6 +624,41 @@ mod tests {
             }
         }
         assert_eq!(resets, 5, "every env ended its 100-hop episode once");
+    }
+
+    #[test]
+    fn every_thread_count_gives_one_threads_bits_at_every_size() {
+        // Wide actions end some episodes early, so steps mix hops and autoresets and
+        // the threads' shares differ in cost from step to step.
+        let run = |n: usize, threads: usize| {
+            let mut v = VecHopperEnv::new(&proto(), n, threads, false).unwrap();
+            let seeds: Vec<Option<u64>> = (0..n as u64).map(|i| Some(40 + i)).collect();
+            v.reset(&seeds, &vec![true; n]).unwrap();
+            let mut outs = Vec::new();
+            for k in 0..60 {
+                let acts: Vec<f64> = (0..n)
+                    .map(|i| 0.15 + 0.14 * (((i * 7 + k * 3) % 11) as f64 / 10.0))
+                    .collect();
+                // Debug text: equal for equal bits, NaN (a phase that did not happen)
+                // included, which `==` would not take as equal.
+                outs.push(format!("{:?}", v.step(&acts).unwrap()));
+            }
+            (outs, v.to_json())
+        };
+        for n in [1, 2, 7, 64] {
+            let (want, want_json) = run(n, 1);
+            assert!(
+                want.iter().any(|o| o.contains("autoreset: true")),
+                "no episode ended at N = {n}"
+            );
+            for threads in [2, 3, 8] {
+                let (got, got_json) = run(n, threads);
+                assert_eq!(got, want, "N = {n}, {threads} threads");
+                let json =
+                    got_json.replace(&format!("\"threads\":{}", threads.min(n)), "\"threads\":1");
+                assert_eq!(json, want_json, "N = {n}, {threads} threads");
+            }
+        }
     }
 
     #[test]

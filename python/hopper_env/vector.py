@@ -178,8 +178,9 @@ class VectorPneumaticHopperEnv(VectorEnvMethods, gym.vector.VectorEnv):
 
     Arguments: `num_envs`, and `scenario`, `overrides`, `action_mode`, `render_mode`,
     `render_size`, `env_version`, `lost_hop_cost`, `residual_base`, `residual_scale` as
-    for the single environment; `num_threads` (None: one per core). In the residual
-    mode every sub-environment calls its base policy in Rust, in its own thread.
+    for the single environment; `num_threads` (None: one per core this process may use,
+    its affinity mask and CPU quota counted). In the residual mode every sub-environment
+    calls its base policy in Rust, in its own thread.
     `gym.make_vec("hopper_env/PneumaticHopper-v1", ...)` passes `env_version=1`.
     """
 

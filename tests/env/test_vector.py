@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -121,6 +125,19 @@ def test_native_thread_counts_agree(threads: int) -> None:
     ref = hopper_env.VectorPneumaticHopperEnv(5, scenario=SHORT, num_threads=1)
     ref.reset(seed=3)
     assert out == b"".join(ref.step(a)[0].tobytes() for a in actions)
+
+
+def test_native_default_threads_follow_the_cores_the_process_may_use() -> None:
+    # One core allowed (as taskset or a container's cpuset would): the default is one
+    # thread, whatever the machine has. In a child, so this process keeps its cores.
+    one = min(os.sched_getaffinity(0))
+    code = (
+        "import os, hopper_env\n"
+        f"os.sched_setaffinity(0, {{{one}}})\n"
+        f"print(hopper_env.VectorPneumaticHopperEnv(4, scenario={SHORT!r}).core.num_threads)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "1"
 
 
 def test_native_set_state_of_an_ended_episode_autoresets_next() -> None:

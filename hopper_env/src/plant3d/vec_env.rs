@@ -152,7 +152,7 @@ impl VecMember for HopperEnv3d {
 }
 
 impl VecEnv<HopperEnv3d> {
-    /// `num_envs` copies of `proto`; `threads = 0` uses every core.
+    /// `num_envs` copies of `proto`; `threads = 0` uses [`crate::vec_env::default_threads`].
     pub fn new(proto: &HopperEnv3d, num_envs: usize, threads: usize) -> Result<Self, HopperError> {
         Self::build(proto, num_envs, threads, false)
     }
