@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import statistics
 
+import torch
 from report import finish
 from stable_baselines3 import PPO
 
@@ -32,6 +33,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--md", help="also write the result as Markdown to this file")
     args = ap.parse_args(argv)
 
+    # One torch thread, as hopper-bench train (--torch-threads 1): the network is small,
+    # and torch's default of a thread per core contends with the env and other processes.
+    torch.set_num_threads(1)
     # The recipe: train's vector env (normalised observations, reward x 100), gamma 0.5.
     venv = sb3.training_vec_env(["random_targets"], N_ENVS, SEED, action_mode="normalized", env_version=1)
     model = PPO("MlpPolicy", venv, gamma=TRAIN_GAMMA, n_steps=256, batch_size=256, seed=SEED, device="cpu")

@@ -290,7 +290,8 @@ class SB3Policy:
     """An SB3 ``model.zip`` as a harness policy: ``model.predict(obs, deterministic=True)``.
 
     The model is loaded once per process and cached by path, so that a scoring worker
-    that runs many episodes pays torch's import and the load once. Beside the zip, a
+    that runs many episodes pays torch's import and the load once; loading sets
+    torch to one thread in the process (``torch.set_num_threads(1)``). Beside the zip, a
     ``train.json`` of ``hopper-bench train`` (if present) gives the environment
     (``env``: action mode, version, residual base and scale, declared as attributes as
     by :class:`hopper_env.learned.Actor`), the observation statistics (``obs_norm``)
@@ -353,7 +354,13 @@ class SB3Policy:
 
 
 def _load_model(p: Path) -> Any:
+    import torch
     from stable_baselines3 import PPO, SAC, TD3
+
+    # One torch thread: the harness scores in one worker process per core, and a
+    # one-observation forward pass of a small network gains nothing from more, while
+    # torch's default (a thread per core in each worker) oversubscribes the cores.
+    torch.set_num_threads(1)
 
     # Read once, checked as every input file (docs/harness.md, Guarantees), then
     # handed to each algorithm in turn.
