@@ -375,3 +375,12 @@ def test_a_driver_script_without_a_main_guard_runs_once(tmp_path: Path) -> None:
     p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=120)
     assert p.returncode == 0 and p.stdout.strip() == "4", p.stderr
     assert marker.read_text() == "x\n"
+
+
+def test_a_privileged_policy_reads_a_copy_of_the_3d_simulator(tmp_path: Path) -> None:
+    # The copy is built as the referee's own environment (episode.make_env), also on
+    # the 3-D plant, whose environment takes only version 1.
+    (tmp_path / "asks.py").write_text(ASKS)
+    p = bench("score", "--scenario", "turn_3d", "--policy", "asks:Policy", "--max-abs-error-cm", "0.05", path=tmp_path)
+    assert p.returncode == 0, (p.stdout, p.stderr)
+    assert "asks:Policy (privileged: sees the simulator) on turn_3d" in p.stdout

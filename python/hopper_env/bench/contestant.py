@@ -43,6 +43,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from hopper_env.bench import protocol
+from hopper_env.bench.forkserver import flush
 
 _PR_SET_PDEATHSIG = 1
 _PR_SET_NO_NEW_PRIVS = 38
@@ -268,12 +269,6 @@ def harden(conn: Connection, limits: Limits) -> str | None:
     return install_seccomp()
 
 
-def _flush() -> None:
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(BaseException):
-            stream.flush()
-
-
 def serve(conn: Connection, limits: Limits) -> None:
     """The contestant's life: hardened, then messages in, replies out, until ``close``
     or the pipe ends; it leaves with os._exit, so that a thread the policy started cannot
@@ -289,7 +284,7 @@ def serve(conn: Connection, limits: Limits) -> None:
         except BaseException:
             os._exit(0)
         if not isinstance(msg, tuple) or not msg or msg[0] == "close":
-            _flush()
+            flush()
             os._exit(0)
         try:
             reply = state.handle(msg)
@@ -297,11 +292,28 @@ def serve(conn: Connection, limits: Limits) -> None:
             reply = protocol.error_reply(str(e))
         except BaseException as e:  # SystemExit or anything else of the policy's
             reply = protocol.error_reply(f"policy {state.spec} failed: {describe(e)}")
-        _flush()
+        flush()
         try:
             conn.send_bytes(reply)
         except BaseException:
             os._exit(1)
+
+
+def loaded_info(policy: Any, spec: str, flag: str | None, fresh: bool = True) -> protocol.Loaded:
+    """What a loaded policy declares, checked: its action mode (with the
+    ``--action-mode`` flag), its environment arguments, its ``train_seeds`` and
+    ``needs_env``; the referee's own policies are described by the same function."""
+    from hopper_env.bench.action_mode import env_kwargs, policy_action_mode
+    from hopper_env.bench.errors import HarnessError
+    from hopper_env.bench.seeds import seed_set
+
+    mode = policy_action_mode(policy, spec, flag)
+    kw = env_kwargs(policy, spec, mode)
+    try:
+        seeds = tuple(sorted(seed_set(getattr(policy, "train_seeds", ()), "train_seeds")))
+    except ValueError as e:
+        raise HarnessError(f"policy {spec}: {e}") from None
+    return protocol.Loaded(mode, kw, seeds, getattr(policy, "needs_env", False) is True, fresh)
 
 
 class _State:
@@ -330,23 +342,14 @@ class _State:
         raise ValueError(f"unknown message {kind!r}")
 
     def _load(self, spec: str, flag: str | None) -> bytes:
-        from hopper_env.bench.action_mode import env_kwargs, policy_action_mode
         from hopper_env.bench.policies import resolve_policy
-        from hopper_env.bench.seeds import seed_set
 
         self.spec = spec
         first = resolve_policy(spec)
-        mode = policy_action_mode(first, spec, flag)
-        kw = env_kwargs(first, spec, mode)
-        try:
-            seeds = sorted(seed_set(getattr(first, "train_seeds", ()), "train_seeds"))
-        except ValueError as e:
-            from hopper_env.bench.errors import HarnessError
-
-            raise HarnessError(f"policy {spec}: {e}") from None
-        self.needs_env = getattr(first, "needs_env", False) is True
         second = resolve_policy(spec)
         fresh = second is not first
+        info = loaded_info(first, spec, flag, fresh)
+        self.needs_env = info.needs_env
         spare = [second, first]
 
         def make() -> Any:
@@ -356,7 +359,7 @@ class _State:
             return spare.pop() if spare else resolve_policy(spec)
 
         self.factory = make
-        return protocol.load_reply(protocol.Loaded(mode, kw, tuple(int(s) for s in seeds), self.needs_env, fresh))
+        return protocol.load_reply(info)
 
     def _reset(self, ids: list[int]) -> None:
         from hopper_env.bench.errors import HarnessError
@@ -375,15 +378,12 @@ class _State:
                     raise HarnessError(f"policy {self.spec} failed in reset(): {describe(e)}") from None
 
     def _reset_env(self, ids: list[int], text: str, mode: str, kwargs: dict[str, Any], seeds: list[int]) -> None:
-        import json
-
-        from hopper_env import PneumaticHopper3DEnv, PneumaticHopperEnv
-        from hopper_env.scenarios import scenario_model
+        from hopper_env.bench.episode import make_env
 
         self._reset(ids)
-        make = PneumaticHopper3DEnv if scenario_model(text) == "3d" else PneumaticHopperEnv
         for i, seed in zip(ids, seeds):
-            env = make(scenario=json.loads(text), action_mode=mode, **kwargs)
+            # The copy is built as the referee builds its own (episode.make_env).
+            env = make_env(text, mode, self.spec, dict(kwargs))
             env.reset(seed=seed)
             self.envs[i] = env
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import signal
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -53,3 +54,17 @@ def start(proc: Any) -> None:
         if main is not None:
             main.__dict__.pop("__spec__", None)
             main.__dict__.update(saved)
+
+
+def how_ended(proc: Any) -> str:
+    """How process `proc` (a multiprocessing.Process or the referee's forked one) ended:
+    its exit code, or the signal that killed it (SIGXCPU: its CPU-time limit)."""
+    code = proc.exitcode
+    if code is not None and code < 0:
+        with contextlib.suppress(ValueError):
+            name = signal.Signals(-code).name
+            if name == "SIGXCPU":
+                return "signal SIGXCPU: its CPU-time limit was reached"
+            return f"signal {name}"
+        return f"signal {-code}"
+    return f"exit code {code}"

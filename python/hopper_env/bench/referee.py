@@ -30,7 +30,7 @@ import numpy as np
 
 from hopper_env.bench import contestant as contestant_side
 from hopper_env.bench import forkserver, protocol
-from hopper_env.bench.action_mode import ACTION_MODES, env_kwargs, policy_action_mode
+from hopper_env.bench.action_mode import ACTION_MODES
 from hopper_env.bench.episode import EpisodeTimeout, RunResult, ask, deadline, hop_row, make_env, model_plant_of
 from hopper_env.bench.errors import HarnessError
 from hopper_env.bench.metrics import compute_metrics
@@ -53,18 +53,6 @@ def is_trusted(spec: str) -> bool:
     """Whether `spec` is the project's own code (a baseline name, ``tuned:``,
     ``learned:``), run by the referee; anything else runs in a contestant."""
     return spec.startswith(("tuned:", "learned:")) or ":" not in spec
-
-
-def _how(proc: Any) -> str:
-    code = proc.exitcode
-    if code is not None and code < 0:
-        with contextlib.suppress(ValueError):
-            name = signal.Signals(-code).name
-            if name == "SIGXCPU":
-                return "signal SIGXCPU: its CPU-time limit was reached"
-            return f"signal {name}"
-        return f"signal {-code}"
-    return f"exit code {code}"
 
 
 class _Forked:
@@ -161,7 +149,7 @@ class Contestant:
             except (EOFError, OSError):
                 self.proc.join(1)
                 raise HarnessError(
-                    f"{what}: the contestant process died without a result ({_how(self.proc)})"
+                    f"{what}: the contestant process died without a result ({forkserver.how_ended(self.proc)})"
                 ) from None
             try:
                 reply = protocol.decode(data)
@@ -172,7 +160,9 @@ class Contestant:
             return reply
         if self.proc.sentinel in ready:
             self.proc.join(1)
-            raise HarnessError(f"{what}: the contestant process died without a result ({_how(self.proc)})")
+            raise HarnessError(
+                f"{what}: the contestant process died without a result ({forkserver.how_ended(self.proc)})"
+            )
         self.kill()
         raise EpisodeTimeout(f"{what}: no reply within its time limit (the contestant process was killed)")
 
@@ -225,15 +215,7 @@ def load(
         if contestant is not None:
             contestant.close()
         policy = resolve_policy(spec)
-        mode = policy_action_mode(policy, spec, action_mode)
-        kw = env_kwargs(policy, spec, mode)
-        from hopper_env.bench.seeds import seed_set
-
-        try:
-            seeds = tuple(sorted(seed_set(getattr(policy, "train_seeds", ()), "train_seeds")))
-        except ValueError as e:
-            raise HarnessError(f"policy {spec}: {e}") from None
-        return protocol.Loaded(mode, kw, seeds, getattr(policy, "needs_env", False) is True), None
+        return contestant_side.loaded_info(policy, spec, action_mode), None
     c = contestant or Contestant.start(_limits(timeout_s, 1))
     if c.loaded is not None and c.spec == spec and c.loaded[1] == action_mode:
         return c.loaded[0], c

@@ -25,7 +25,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from hopper_env.bench.errors import HarnessError
-from hopper_env.bench.forkserver import flush, forkserver_context
+from hopper_env.bench.forkserver import flush, forkserver_context, how_ended
 from hopper_env.bench.forkserver import start as forkserver_start
 
 #: Seconds the parent waits past a task's timeout before it kills the worker: the
@@ -178,15 +178,6 @@ class _Worker:
             self.proc.kill()
 
 
-def _how(proc: Any) -> str:
-    code = proc.exitcode
-    if code is not None and code < 0:
-        with contextlib.suppress(ValueError):
-            return f"signal {signal.Signals(-code).name}"
-        return f"signal {-code}"
-    return f"exit code {code}"
-
-
 def run_tasks(tasks: Sequence[Task], workers: int) -> Iterator[tuple[int, Any]]:
     """(task index, value) as each task finishes, across `workers` processes reused
     across tasks. The first task that fails, dies, or runs past its timeout ends the
@@ -218,7 +209,7 @@ def run_tasks(tasks: Sequence[Task], workers: int) -> Iterator[tuple[int, Any]]:
                     except (EOFError, OSError):
                         w.proc.join(1)
                         raise HarnessError(
-                            f"{task.label}: the worker process died without a result ({_how(w.proc)})"
+                            f"{task.label}: the worker process died without a result ({how_ended(w.proc)})"
                         ) from None
                     if status != "ok":
                         raise HarnessError(value)
@@ -233,7 +224,7 @@ def run_tasks(tasks: Sequence[Task], workers: int) -> Iterator[tuple[int, Any]]:
                         w.give(*todo.pop())
                 elif w.proc.sentinel in ready:
                     w.proc.join(1)
-                    raise HarnessError(f"{task.label}: the worker process died without a result ({_how(w.proc)})")
+                    raise HarnessError(f"{task.label}: the worker process died without a result ({how_ended(w.proc)})")
                 elif w.deadline is not None and time.monotonic() >= w.deadline:
                     w.kill()
                     raise HarnessError(
